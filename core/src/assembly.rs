@@ -1,0 +1,442 @@
+//! Evaluation of all constraints and assembly of the global sparse matrices.
+//!
+//! With R_an = df_a/dx_n (M x N_dof), the energy E = sum_a f_a^2 / 2 has
+//!
+//! * gradient dE/dx = R^T f,
+//! * Gram term (R^T R)_nm = sum_a R_an R_am,
+//! * prestress P_nm = sum_a f_a d2f_a/dx_n dx_m,
+//! * Hessian H = R^T R + P,
+//!
+//! and for every global parameter p (gamma, dilation) the blocks df_a/dp, dE/dp, d2E/dp dx and
+//! d2E/dp dq, from the same local derivatives. All four matrices share one sparsity pattern: the
+//! union of the stencil-by-stencil blocks, built once per topology.
+//!
+//! Determinism: each entry of every global matrix or vector is a sum of local contributions in one
+//! fixed order (row order of the constraints, then stencil order), whatever the number of threads.
+//! Evaluation runs in parallel over blocks of constraints writing disjoint buffers; assembly runs in
+//! parallel over matrix entries, each gathering its own contributions.
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::Mat;
+use rayon::prelude::*;
+
+use crate::constraint::{BlockError, Order};
+use crate::error::{RigidityError, Result};
+use crate::system::System;
+
+/// Largest stencil the assembly supports (local indices are packed in 8 bits).
+pub const MAX_STENCIL: usize = 256;
+
+/// Constraints per parallel task.
+const BLOCK: usize = 1024;
+
+/// Values, local gradients and local Hessians of every constraint at one configuration.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    order: Order,
+    values: Vec<f64>,
+    gradients: Vec<f64>,
+    hessians: Vec<f64>,
+}
+
+impl Evaluation {
+    pub(crate) fn compute(system: &System, order: Order) -> Result<Self> {
+        let vars = system.variable_values()?;
+        let m = system.n_constraints();
+        let mut values = vec![0.0; m];
+        let mut gradients = vec![0.0; if order >= Order::Gradient { system.grad_offset[m] } else { 0 }];
+        let mut hessians = vec![0.0; if order >= Order::Hessian { system.hess_offset[m] } else { 0 }];
+
+        // Cut the three buffers into blocks of BLOCK constraints (never crossing a set boundary).
+        struct Task<'a> {
+            set: usize,
+            a0: usize,
+            values: &'a mut [f64],
+            gradients: &'a mut [f64],
+            hessians: &'a mut [f64],
+        }
+        let mut tasks = Vec::new();
+        let (mut vrest, mut grest, mut hrest) = (&mut values[..], &mut gradients[..], &mut hessians[..]);
+        for (s, set) in system.sets().iter().enumerate() {
+            let mut a0 = 0;
+            while a0 < set.len() {
+                let a1 = (a0 + BLOCK).min(set.len());
+                let (r0, r1) = (system.row(s, a0), system.row(s, a1 - 1) + 1);
+                let ng = if order >= Order::Gradient { system.grad_offset[r1] - system.grad_offset[r0] } else { 0 };
+                let nh = if order >= Order::Hessian { system.hess_offset[r1] - system.hess_offset[r0] } else { 0 };
+                let (v, vr) = core::mem::take(&mut vrest).split_at_mut(a1 - a0);
+                let (g, gr) = core::mem::take(&mut grest).split_at_mut(ng);
+                let (h, hr) = core::mem::take(&mut hrest).split_at_mut(nh);
+                (vrest, grest, hrest) = (vr, gr, hr);
+                tasks.push(Task { set: s, a0, values: v, gradients: g, hessians: h });
+                a0 = a1;
+            }
+        }
+        let results: Vec<_> = tasks
+            .into_par_iter()
+            .map(|t| {
+                let set = &system.sets()[t.set];
+                set.evaluate_block(t.a0, &vars, order, t.values, t.gradients, t.hessians)
+                    .map_err(|(a, e)| (t.set, a, e))
+            })
+            .collect();
+        if let Some(Err((s, a, e))) = results.into_iter().find(|r| r.is_err()) {
+            let set = &system.sets()[s];
+            let name = set.name().to_string();
+            return Err(match e {
+                BlockError::Local(le) => {
+                    let var = le.local_var.and_then(|k| set.stencil(a).get(k).copied());
+                    RigidityError::Singular {
+                        set: name,
+                        constraint: a,
+                        var,
+                        label: var.map(|v| system.label(v)).unwrap_or_default(),
+                        reason: le.reason,
+                    }
+                }
+                BlockError::NonFinite { what, value, slot } => {
+                    let var = slot.and_then(|k| set.stencil(a).get(k).copied());
+                    RigidityError::NonFiniteOutput {
+                        set: name,
+                        constraint: a,
+                        what,
+                        value,
+                        var,
+                        label: var.map(|v| system.label(v)).unwrap_or_default(),
+                    }
+                }
+            });
+        }
+        Ok(Self { order, values, gradients, hessians })
+    }
+
+    /// The order this evaluation was made to.
+    pub fn order(&self) -> Order {
+        self.order
+    }
+
+    /// f_a for every row.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Local gradient of row `r` (empty below [`Order::Gradient`]).
+    pub fn local_gradient<'a>(&'a self, system: &System, r: usize) -> &'a [f64] {
+        if self.order < Order::Gradient {
+            return &[];
+        }
+        &self.gradients[system.grad_offset[r]..system.grad_offset[r + 1]]
+    }
+
+    /// Local Hessian of row `r`, row-major (empty below [`Order::Hessian`]).
+    pub fn local_hessian<'a>(&'a self, system: &System, r: usize) -> &'a [f64] {
+        if self.order < Order::Hessian {
+            return &[];
+        }
+        &self.hessians[system.hess_offset[r]..system.hess_offset[r + 1]]
+    }
+
+    /// E = sum_a f_a^2 / 2, summed in row order.
+    pub fn energy(&self) -> f64 {
+        0.5 * self.values.iter().map(|f| f * f).sum::<f64>()
+    }
+
+    /// dE/dx = R^T f over the dofs. Needs [`Order::Gradient`].
+    pub fn energy_gradient(&self, system: &System) -> Vec<f64> {
+        assert!(self.order >= Order::Gradient, "energy_gradient needs an evaluation of order Gradient");
+        let p = system.pattern();
+        let r = p.rigidity_values(&self.gradients);
+        p.r_transpose_times(&r, &self.values)
+    }
+
+    /// dE/dp for every parameter p. Needs [`Order::Gradient`].
+    pub fn parameter_gradient(&self, system: &System) -> Vec<f64> {
+        assert!(self.order >= Order::Gradient, "parameter_gradient needs an evaluation of order Gradient");
+        let mut out = vec![0.0; system.parameters().len()];
+        for &(r, k, p) in &system.pattern().param_slots {
+            out[p] += self.values[r] * self.gradients[system.grad_offset[r] + k];
+        }
+        out
+    }
+
+    /// Assemble every global matrix. Needs [`Order::Hessian`].
+    pub fn assemble(&self, system: &System) -> Assembly {
+        assert!(self.order >= Order::Hessian, "assemble needs an evaluation of order Hessian");
+        let pat = system.pattern();
+        let m = system.n_constraints();
+        let n = system.n_dof();
+        let r_vals = pat.rigidity_values(&self.gradients);
+        let gradient = pat.r_transpose_times(&r_vals, &self.values);
+
+        let nnz = pat.h_row_idx.len();
+        let mut gram = vec![0.0; nnz];
+        let mut pre = vec![0.0; nnz];
+        gram.par_iter_mut().zip(pre.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(e, (g, p))| {
+            let (mut sg, mut sp) = (0.0, 0.0);
+            for &c in &pat.h_contrib[pat.h_contrib_ptr[e]..pat.h_contrib_ptr[e + 1]] {
+                let (r, k, l) = unpack(c);
+                let g0 = system.grad_offset[r];
+                let nr = system.grad_offset[r + 1] - g0;
+                sg += self.gradients[g0 + k] * self.gradients[g0 + l];
+                sp += self.values[r] * self.hessians[system.hess_offset[r] + k * nr + l];
+            }
+            *g = sg;
+            *p = sp;
+        });
+        let hess: Vec<f64> = gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect();
+
+        let symbolic_h = || {
+            SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone())
+        };
+        let symbolic_r = SymbolicSparseColMat::new_checked(m, n, pat.r_col_ptr.clone(), None, pat.r_row_idx.clone());
+
+        // Parameter blocks, sequential in row order.
+        let np = system.parameters().len();
+        let mut df_dp = vec![vec![0.0; m]; np];
+        let mut de_dp = vec![0.0; np];
+        let mut d2e_dp_dx = vec![vec![0.0; n]; np];
+        let mut d2e_dp_dq = vec![0.0; np * np];
+        let mut slot = 0;
+        let slots = &pat.param_slots;
+        while slot < slots.len() {
+            let r = slots[slot].0;
+            let end = slot + slots[slot..].iter().take_while(|s| s.0 == r).count();
+            let (s, a) = system.locate_row(r);
+            let stencil = system.sets()[s].stencil(a);
+            let g0 = system.grad_offset[r];
+            let nr = stencil.len();
+            let h0 = system.hess_offset[r];
+            let f = self.values[r];
+            for &(_, k, p) in &slots[slot..end] {
+                let gk = self.gradients[g0 + k];
+                df_dp[p][r] += gk;
+                de_dp[p] += f * gk;
+                for (l, &var) in stencil.iter().enumerate() {
+                    let h = self.gradients[g0 + l] * gk + f * self.hessians[h0 + k * nr + l];
+                    if let Some(d) = system.dof_of_var(var) {
+                        d2e_dp_dx[p][d] += h;
+                    } else if let Some(q) = system.param_of_var(var) {
+                        d2e_dp_dq[p * np + q] += h;
+                    }
+                }
+            }
+            slot = end;
+        }
+
+        Assembly {
+            energy: self.energy(),
+            residuals: self.values.clone(),
+            gradient,
+            rigidity: SparseColMat::new(symbolic_r, r_vals),
+            gram: SparseColMat::new(symbolic_h(), gram),
+            prestress: SparseColMat::new(symbolic_h(), pre),
+            hessian: SparseColMat::new(symbolic_h(), hess),
+            parameters: ParameterBlocks {
+                names: system.parameters().iter().map(|p| p.name.clone()).collect(),
+                df_dp,
+                de_dp,
+                d2e_dp_dx,
+                d2e_dp_dq,
+            },
+        }
+    }
+}
+
+/// Derivatives with respect to the global parameters, next to the matrices over dofs.
+#[derive(Debug, Clone)]
+pub struct ParameterBlocks {
+    /// Parameter names, in the system's order.
+    pub names: Vec<String>,
+    /// df_a/dp: one vector of length M per parameter.
+    pub df_dp: Vec<Vec<f64>>,
+    /// dE/dp.
+    pub de_dp: Vec<f64>,
+    /// d2E/dp dx: one vector of length N_dof per parameter (the `b` of the shear modulus).
+    pub d2e_dp_dx: Vec<Vec<f64>>,
+    /// d2E/dp dq, row-major n_params x n_params.
+    pub d2e_dp_dq: Vec<f64>,
+}
+
+impl ParameterBlocks {
+    /// Index of the parameter called `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// d2E/dp dq for parameters `p` and `q`.
+    pub fn second(&self, p: usize, q: usize) -> f64 {
+        self.d2e_dp_dq[p * self.names.len() + q]
+    }
+}
+
+/// Every global derivative of E at one configuration.
+#[derive(Debug, Clone)]
+pub struct Assembly {
+    /// E = sum f^2 / 2.
+    pub energy: f64,
+    /// f_a, in row order.
+    pub residuals: Vec<f64>,
+    /// dE/dx over the dofs.
+    pub gradient: Vec<f64>,
+    /// The rigidity matrix R (M x N_dof).
+    pub rigidity: SparseColMat<usize, f64>,
+    /// The Gram term R^T R (N_dof x N_dof, both triangles stored).
+    pub gram: SparseColMat<usize, f64>,
+    /// The prestress matrix P = sum_a f_a d2f_a (both triangles stored).
+    pub prestress: SparseColMat<usize, f64>,
+    /// The Hessian H = R^T R + P (both triangles stored).
+    pub hessian: SparseColMat<usize, f64>,
+    /// Parameter blocks.
+    pub parameters: ParameterBlocks,
+}
+
+impl Assembly {
+    /// Largest |dE/dx_n|.
+    pub fn max_force(&self) -> f64 {
+        self.gradient.iter().fold(0.0, |m, g| m.max(g.abs()))
+    }
+}
+
+/// A sparse matrix as a dense faer matrix.
+pub fn dense(m: &SparseColMat<usize, f64>) -> Mat<f64> {
+    m.to_dense()
+}
+
+#[inline]
+fn pack(r: usize, k: usize, l: usize) -> u64 {
+    ((r as u64) << 16) | ((k as u64) << 8) | l as u64
+}
+
+#[inline]
+fn unpack(c: u64) -> (usize, usize, usize) {
+    ((c >> 16) as usize, ((c >> 8) & 0xff) as usize, (c & 0xff) as usize)
+}
+
+/// Sparsity patterns of R and H, and where each entry's contributions live in an
+/// [`Evaluation`]'s buffers.
+#[derive(Debug, Clone)]
+pub(crate) struct Pattern {
+    pub r_col_ptr: Vec<usize>,
+    pub r_row_idx: Vec<usize>,
+    r_contrib_ptr: Vec<usize>,
+    r_contrib: Vec<usize>,
+    pub h_col_ptr: Vec<usize>,
+    pub h_row_idx: Vec<usize>,
+    h_contrib_ptr: Vec<usize>,
+    h_contrib: Vec<u64>,
+    /// (row, stencil slot, parameter) for every stencil entry that is a parameter, in row order.
+    pub param_slots: Vec<(usize, usize, usize)>,
+}
+
+impl Pattern {
+    pub(crate) fn build(system: &System) -> Self {
+        let n = system.n_dof();
+        // Each row's dof slots: (slot, dof).
+        let rows: Vec<(usize, usize)> = system
+            .sets()
+            .iter()
+            .enumerate()
+            .flat_map(|(s, set)| (0..set.len()).map(move |a| (s, a)))
+            .collect();
+        let dof_slots = |r: usize| {
+            let (s, a) = rows[r];
+            system.sets()[s].stencil(a).iter().enumerate().filter_map(|(k, &v)| system.dof_of_var(v).map(|d| (k, d)))
+        };
+        let m = rows.len();
+
+        // R: column counts, then fill in row order (rows within a column come out sorted).
+        let mut r_count = vec![0usize; n + 1];
+        let mut h_count = vec![0usize; n + 1];
+        let mut param_slots = Vec::new();
+        for r in 0..m {
+            let k = dof_slots(r).count();
+            for (_, d) in dof_slots(r) {
+                r_count[d + 1] += 1;
+                h_count[d + 1] += k;
+            }
+            let (s, a) = rows[r];
+            for (slot, &v) in system.sets()[s].stencil(a).iter().enumerate() {
+                if let Some(p) = system.param_of_var(v) {
+                    param_slots.push((r, slot, p));
+                }
+            }
+        }
+        for d in 0..n {
+            r_count[d + 1] += r_count[d];
+            h_count[d + 1] += h_count[d];
+        }
+        let mut r_entries = vec![(0usize, 0usize); r_count[n]];
+        let mut h_entries = vec![(0usize, 0u64); h_count[n]];
+        let mut r_next = r_count.clone();
+        let mut h_next = h_count.clone();
+        for r in 0..m {
+            let g0 = system.grad_offset[r];
+            for (l, dl) in dof_slots(r) {
+                r_entries[r_next[dl]] = (r, g0 + l);
+                r_next[dl] += 1;
+                for (k, dk) in dof_slots(r) {
+                    h_entries[h_next[dl]] = (dk, pack(r, k, l));
+                    h_next[dl] += 1;
+                }
+            }
+        }
+        // H: sort each column by row, stably (contributions stay in row order), in parallel.
+        {
+            let mut cols: Vec<&mut [(usize, u64)]> = Vec::with_capacity(n);
+            let mut rest = &mut h_entries[..];
+            for d in 0..n {
+                let (c, r) = core::mem::take(&mut rest).split_at_mut(h_count[d + 1] - h_count[d]);
+                cols.push(c);
+                rest = r;
+            }
+            cols.into_par_iter().with_min_len(256).for_each(|c| c.sort_by_key(|e| e.0));
+        }
+        let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
+        let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
+        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
+    }
+
+    /// Values of R in its pattern, from the local gradients.
+    pub(crate) fn rigidity_values(&self, gradients: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.r_row_idx.len()];
+        out.par_iter_mut().enumerate().with_min_len(4096).for_each(|(e, v)| {
+            *v = self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum();
+        });
+        out
+    }
+
+    /// R^T y, with R given by its values in this pattern.
+    pub(crate) fn r_transpose_times(&self, r_vals: &[f64], y: &[f64]) -> Vec<f64> {
+        let n = self.r_col_ptr.len() - 1;
+        (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|j| (self.r_col_ptr[j]..self.r_col_ptr[j + 1]).map(|e| r_vals[e] * y[self.r_row_idx[e]]).sum())
+            .collect()
+    }
+}
+
+/// Merge entries with equal (column, row) into one pattern entry with a list of contributions.
+fn compress<C: Copy>(n: usize, count: &[usize], entries: &[(usize, C)]) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<C>) {
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::with_capacity(entries.len());
+    let mut contrib_ptr = Vec::with_capacity(entries.len() + 1);
+    let mut contrib = Vec::with_capacity(entries.len());
+    col_ptr.push(0);
+    contrib_ptr.push(0);
+    for d in 0..n {
+        let col = &entries[count[d]..count[d + 1]];
+        let mut i = 0;
+        while i < col.len() {
+            let row = col[i].0;
+            while i < col.len() && col[i].0 == row {
+                contrib.push(col[i].1);
+                i += 1;
+            }
+            row_idx.push(row);
+            contrib_ptr.push(contrib.len());
+        }
+        col_ptr.push(row_idx.len());
+    }
+    (col_ptr, row_idx, contrib_ptr, contrib)
+}

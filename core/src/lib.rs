@@ -1,0 +1,53 @@
+//! # rigidity-core
+//!
+//! Exact first and second derivatives of constraint energies, and the sparse matrices of rigidity
+//! theory built from them.
+//!
+//! A model is a list of scalar constraints f_a(x; p) over coordinates x and a few global
+//! parameters p (the box shear gamma, a dilation), with energy E = sum_a f_a^2 / 2 (stiffnesses
+//! folded into f_a). From each constraint's value, local gradient and local Hessian the
+//! [`System`] assembles
+//!
+//! * the rigidity matrix R_an = df_a/dx_n (M x N_dof),
+//! * the Gram term R^T R,
+//! * the prestress matrix P = sum_a f_a d2f_a/dx dx,
+//! * the Hessian H = R^T R + P,
+//!
+//! as faer sparse matrices, with the parameter blocks dE/dp, d2E/dp dx, d2E/dp dq beside them.
+//!
+//! Three back-ends produce the local derivatives behind one trait, [`ConstraintSet`]:
+//! closures and generic functions over [`num_dual`]'s dual numbers ([`dual`]), hand-written
+//! implementations ([`spring`]), and the constraint DSL of the `rigidity-macros` crate.
+//! [`fd`] checks any of them against finite differences.
+//!
+//! ```
+//! use rigidity_core::{dual::FnSet, System};
+//! use num_dual::DualNum;
+//! // Three points on a line, x0 pinned; two bars of rest length 1 (f = x_{i+1} - x_i - 1).
+//! let bars = FnSet::new("bar", vec![[0, 1], [1, 2]], |_a, [xa, xb]| (xb - xa) - 1.0);
+//! let system = System::builder(vec![0.0, 1.5, 2.0], 1)
+//!     .pin_point(0)?
+//!     .constraints(bars)
+//!     .build()?;
+//! let asm = system.assemble()?;
+//! assert_eq!(asm.residuals, vec![0.5, -0.5]);
+//! assert!((asm.energy - 0.25).abs() < 1e-15);
+//! # Ok::<(), rigidity_core::RigidityError>(())
+//! ```
+
+pub mod assembly;
+pub mod constraint;
+pub mod dual;
+pub mod error;
+pub mod fd;
+pub mod motions;
+pub mod spring;
+pub mod system;
+
+pub use assembly::{Assembly, Evaluation, ParameterBlocks};
+pub use constraint::{ConstraintSet, Local, LocalBuffers, Order, Stencils};
+pub use error::{LocalError, Result, RigidityError};
+pub use system::{Parameter, System, SystemBuilder};
+
+pub use faer;
+pub use num_dual;

@@ -1,0 +1,173 @@
+//! The hand-written Lees-Edwards spring: the accuracy and speed baseline for the other back-ends.
+//!
+//! A spring joins point i to the periodic image of point j. With box sides (lx, ly), shear gamma,
+//! integer image shift (sx, sy) and dilation eps (all lengths scaled by 1 + eps), the bond vector is
+//!
+//! d = (1 + eps) u,   u = x_j - x_i + (sx lx + sy gamma ly, sy ly),
+//!
+//! and the constraint is f = c (|d| - l0) with c = sqrt(2 k_l), so that f^2/2 = k_l (L - l0)^2.
+//! Stencil: (x_i, y_i, x_j, y_j, gamma, eps). Units: lengths in the box's units, f in
+//! sqrt(energy).
+//!
+//! Derivatives: u is linear in (x_i, y_i, x_j, y_j, gamma) with constant Jacobian columns J_k, so with
+//! l = |u| and n = u / l,
+//!
+//! dl/dq_k = n . J_k,   d2l/dq_k dq_l = (J_k . J_l - (n . J_k)(n . J_l)) / l,
+//!
+//! df/dq_k = c (1 + eps) dl/dq_k, df/deps = c l, d2f/dq_k dq_l = c (1 + eps) d2l/dq_k dq_l,
+//! d2f/deps dq_k = c dl/dq_k, d2f/deps2 = 0.
+
+use crate::constraint::{ConstraintSet, Local};
+use crate::error::LocalError;
+
+/// One spring of a periodic 2D network.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spring {
+    /// First point.
+    pub i: usize,
+    /// Second point (its image `shift` is meant).
+    pub j: usize,
+    /// Image shift (sx, sy), integers.
+    pub shift: [i32; 2],
+    /// Rest length l0.
+    pub rest_length: f64,
+}
+
+/// Geometry shared by every spring of a periodic 2D network.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeesEdwards {
+    /// Box side along x.
+    pub lx: f64,
+    /// Box side along y.
+    pub ly: f64,
+    /// Global variable index of the shear gamma.
+    pub gamma_var: usize,
+    /// Global variable index of the dilation eps.
+    pub dilation_var: usize,
+}
+
+/// Hand-written springs with f = sqrt(2 k_l) (|d| - l0); see the module documentation.
+#[derive(Debug, Clone)]
+pub struct HandSpringSet {
+    springs: Vec<Spring>,
+    stencils: Vec<[usize; 6]>,
+    lattice: LeesEdwards,
+    c: f64,
+}
+
+impl HandSpringSet {
+    /// Springs between points whose coordinates are variables (2p, 2p + 1), stiffness k_l.
+    pub fn new(springs: Vec<Spring>, lattice: LeesEdwards, k_l: f64) -> Self {
+        let stencils = springs
+            .iter()
+            .map(|s| [2 * s.i, 2 * s.i + 1, 2 * s.j, 2 * s.j + 1, lattice.gamma_var, lattice.dilation_var])
+            .collect();
+        Self { springs, stencils, lattice, c: (2.0 * k_l).sqrt() }
+    }
+
+    /// The springs.
+    pub fn springs(&self) -> &[Spring] {
+        &self.springs
+    }
+}
+
+impl ConstraintSet for HandSpringSet {
+    fn name(&self) -> &str {
+        "spring"
+    }
+    fn len(&self) -> usize {
+        self.springs.len()
+    }
+    fn stencil(&self, a: usize) -> &[usize] {
+        &self.stencils[a]
+    }
+    fn max_stencil(&self) -> usize {
+        6
+    }
+
+    #[inline]
+    fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> Result<(), LocalError> {
+        let sp = &self.springs[a];
+        let (sx, sy) = (sp.shift[0] as f64, sp.shift[1] as f64);
+        let (lx, ly) = (self.lattice.lx, self.lattice.ly);
+        let (gamma, eps) = (q[4], q[5]);
+        let s = 1.0 + eps;
+        let ux = q[2] - q[0] + sx * lx + sy * gamma * ly;
+        let uy = q[3] - q[1] + sy * ly;
+        let l = (ux * ux + uy * uy).sqrt();
+        let c = self.c;
+        out.value = c * (s * l - sp.rest_length);
+        if !out.wants_gradient() {
+            return Ok(());
+        }
+        if l == 0.0 {
+            return Err(LocalError::singular(Some(2), "zero-length bond: the derivative of |d| does not exist"));
+        }
+        let (nx, ny) = (ux / l, uy / l);
+        // J_k as (x, y) pairs for q_0..q_4; dl/dq_k = n . J_k.
+        let jx = [-1.0, 0.0, 1.0, 0.0, sy * ly];
+        let jy = [0.0, -1.0, 0.0, 1.0, 0.0];
+        let mut dl = [0.0; 5];
+        for k in 0..5 {
+            dl[k] = nx * jx[k] + ny * jy[k];
+            out.gradient[k] = c * s * dl[k];
+        }
+        out.gradient[5] = c * l;
+        if !out.wants_hessian() {
+            return Ok(());
+        }
+        let h = &mut *out.hessian;
+        let inv_l = 1.0 / l;
+        for k in 0..5 {
+            for m in k..5 {
+                let v = c * s * (jx[k] * jx[m] + jy[k] * jy[m] - dl[k] * dl[m]) * inv_l;
+                h[k * 6 + m] = v;
+                h[m * 6 + k] = v;
+            }
+            h[k * 6 + 5] = c * dl[k];
+            h[5 * 6 + k] = c * dl[k];
+        }
+        h[35] = 0.0;
+        Ok(())
+    }
+}
+
+/// The same spring through num-dual: the generic form the hand-written one is checked and timed
+/// against.
+#[derive(Debug, Clone)]
+pub struct DualSpring {
+    springs: Vec<Spring>,
+    stencils: Vec<[usize; 6]>,
+    lattice: LeesEdwards,
+    c: f64,
+}
+
+impl DualSpring {
+    /// As [`HandSpringSet::new`].
+    pub fn new(springs: Vec<Spring>, lattice: LeesEdwards, k_l: f64) -> Self {
+        let h = HandSpringSet::new(springs, lattice, k_l);
+        Self { springs: h.springs, stencils: h.stencils, lattice, c: h.c }
+    }
+}
+
+impl crate::dual::DualConstraint<6> for DualSpring {
+    fn name(&self) -> &str {
+        "spring"
+    }
+    fn len(&self) -> usize {
+        self.springs.len()
+    }
+    fn stencil(&self, a: usize) -> &[usize; 6] {
+        &self.stencils[a]
+    }
+    #[inline]
+    fn value<D: crate::dual::Scalar>(&self, a: usize, q: [D; 6]) -> D {
+        let sp = &self.springs[a];
+        let (sx, sy) = (sp.shift[0] as f64, sp.shift[1] as f64);
+        let (lx, ly) = (self.lattice.lx, self.lattice.ly);
+        let s = q[5] + 1.0;
+        let ux = (q[2] - q[0] + q[4] * (sy * ly) + sx * lx) * s;
+        let uy = (q[3] - q[1] + sy * ly) * s;
+        ((ux * ux + uy * uy).sqrt() - sp.rest_length) * self.c
+    }
+}

@@ -1,0 +1,377 @@
+//! A model as the core sees it: variables, constraint sets and trivial motions.
+//!
+//! Variables are numbered globally: the coordinates first (`0..n_coords`, in the model's order,
+//! e.g. x0, y0, x1, y1, ...), then the global parameters (`n_coords..n_coords + n_params`, e.g. the
+//! box shear gamma and a box dilation). Coordinates that are not pinned are the degrees of freedom
+//! (dofs), numbered `0..n_dof` in the same order. The energy is E = sum_a f_a^2 / 2 over every
+//! constraint of every set.
+
+use std::sync::OnceLock;
+
+use crate::assembly::{Evaluation, Pattern};
+use crate::constraint::{BatchEvaluate, ConstraintSet, Order};
+use crate::error::{RigidityError, Result};
+
+/// A named global parameter (the box shear `gamma`, the box dilation `dilation`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Its name, for messages and reports.
+    pub name: String,
+    /// Its current value.
+    pub value: f64,
+}
+
+/// Builds a [`System`]; see [`System::builder`].
+pub struct SystemBuilder {
+    coords: Vec<f64>,
+    point_dim: usize,
+    pinned: Vec<bool>,
+    params: Vec<Parameter>,
+    sets: Vec<Box<dyn BatchEvaluate>>,
+    trivial: Vec<Vec<f64>>,
+}
+
+impl std::fmt::Debug for SystemBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SystemBuilder")
+            .field("n_coords", &self.coords.len())
+            .field("params", &self.params)
+            .field("sets", &self.sets.len())
+            .finish()
+    }
+}
+
+impl SystemBuilder {
+    /// Declare a global parameter and return its variable index (use it in stencils).
+    pub fn add_parameter(&mut self, name: impl Into<String>, value: f64) -> usize {
+        self.params.push(Parameter { name: name.into(), value });
+        self.coords.len() + self.params.len() - 1
+    }
+
+    /// Declare a global parameter (chaining form of [`add_parameter`](Self::add_parameter)).
+    pub fn parameter(mut self, name: impl Into<String>, value: f64) -> Self {
+        self.add_parameter(name, value);
+        self
+    }
+
+    /// Hold point `p` fixed: its coordinates are read by constraints but are not dofs.
+    pub fn pin_point(mut self, p: usize) -> Result<Self> {
+        let d = self.point_dim;
+        if (p + 1) * d > self.coords.len() {
+            return Err(RigidityError::Invalid(format!(
+                "pinned point {p} does not exist (there are {} points)",
+                self.coords.len() / d
+            )));
+        }
+        for c in p * d..(p + 1) * d {
+            self.pinned[c] = true;
+        }
+        Ok(self)
+    }
+
+    /// Add a set of constraints.
+    pub fn constraints(mut self, set: impl ConstraintSet + 'static) -> Self {
+        self.sets.push(Box::new(set));
+        self
+    }
+
+    /// Add a boxed set of constraints.
+    pub fn boxed_constraints(mut self, set: Box<dyn ConstraintSet>) -> Self {
+        self.sets.push(Box::new(set));
+        self
+    }
+
+    /// The trivial (Euclidean) motions, each a vector over the dofs. The model knows them (two
+    /// translations in a periodic box; translations and rotations for a free framework); see
+    /// [`crate::motions`].
+    pub fn trivial_motions(mut self, motions: Vec<Vec<f64>>) -> Self {
+        self.trivial = motions;
+        self
+    }
+
+    /// Check every stencil and build the system.
+    pub fn build(self) -> Result<System> {
+        let n_coords = self.coords.len();
+        let n_vars = n_coords + self.params.len();
+        for set in &self.sets {
+            for a in 0..set.len() {
+                let st = set.stencil(a);
+                if st.len() > crate::assembly::MAX_STENCIL {
+                    return Err(RigidityError::BadStencil {
+                        set: set.name().to_string(),
+                        constraint: a,
+                        len: st.len(),
+                        reason: format!("more than the supported {}", crate::assembly::MAX_STENCIL),
+                    });
+                }
+                if let Some((slot, &var)) = st.iter().enumerate().find(|(_, &v)| v >= n_vars) {
+                    return Err(RigidityError::StencilOutOfRange {
+                        set: set.name().to_string(),
+                        constraint: a,
+                        slot,
+                        var,
+                        n_vars,
+                    });
+                }
+            }
+        }
+        let mut dof_of_var = vec![None; n_vars];
+        let mut var_of_dof = Vec::new();
+        for (c, &pin) in self.pinned.iter().enumerate() {
+            if !pin {
+                dof_of_var[c] = Some(var_of_dof.len());
+                var_of_dof.push(c);
+            }
+        }
+        let n_dof = var_of_dof.len();
+        for (k, m) in self.trivial.iter().enumerate() {
+            if m.len() != n_dof {
+                return Err(RigidityError::Invalid(format!(
+                    "trivial motion {k} has {} components, the system has {n_dof} dofs",
+                    m.len()
+                )));
+            }
+        }
+        let mut row_offset = Vec::with_capacity(self.sets.len() + 1);
+        row_offset.push(0);
+        for set in &self.sets {
+            row_offset.push(row_offset.last().unwrap() + set.len());
+        }
+        let mut grad_offset = Vec::with_capacity(row_offset[self.sets.len()] + 1);
+        let mut hess_offset = Vec::with_capacity(row_offset[self.sets.len()] + 1);
+        grad_offset.push(0);
+        hess_offset.push(0);
+        for set in &self.sets {
+            for a in 0..set.len() {
+                let n = set.stencil(a).len();
+                grad_offset.push(grad_offset.last().unwrap() + n);
+                hess_offset.push(hess_offset.last().unwrap() + n * n);
+            }
+        }
+        Ok(System {
+            coords: self.coords,
+            grad_offset,
+            hess_offset,
+            point_dim: self.point_dim,
+            params: self.params,
+            sets: self.sets,
+            trivial: self.trivial,
+            dof_of_var,
+            var_of_dof,
+            row_offset,
+            pattern: OnceLock::new(),
+        })
+    }
+}
+
+/// Variables, constraint sets and trivial motions: everything the analysis needs.
+pub struct System {
+    coords: Vec<f64>,
+    point_dim: usize,
+    params: Vec<Parameter>,
+    sets: Vec<Box<dyn BatchEvaluate>>,
+    trivial: Vec<Vec<f64>>,
+    dof_of_var: Vec<Option<usize>>,
+    var_of_dof: Vec<usize>,
+    row_offset: Vec<usize>,
+    /// Start of row r's local gradient in an [`Evaluation`]'s flat buffer (length M + 1).
+    pub(crate) grad_offset: Vec<usize>,
+    /// Start of row r's local Hessian in an [`Evaluation`]'s flat buffer (length M + 1).
+    pub(crate) hess_offset: Vec<usize>,
+    pattern: OnceLock<Pattern>,
+}
+
+impl std::fmt::Debug for System {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("System")
+            .field("n_coords", &self.coords.len())
+            .field("n_dof", &self.n_dof())
+            .field("params", &self.params)
+            .field("sets", &self.sets.iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>())
+            .finish()
+    }
+}
+
+impl System {
+    /// Start a system from its coordinates, grouped in points of `point_dim` components (the
+    /// grouping names variables in messages and lets [`SystemBuilder::pin_point`] pin points).
+    pub fn builder(coords: Vec<f64>, point_dim: usize) -> SystemBuilder {
+        let point_dim = point_dim.max(1);
+        let pinned = vec![false; coords.len()];
+        SystemBuilder { coords, point_dim, pinned, params: Vec::new(), sets: Vec::new(), trivial: Vec::new() }
+    }
+
+    /// Number of coordinates (pinned ones included).
+    pub fn n_coords(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Number of global variables (coordinates and parameters).
+    pub fn n_vars(&self) -> usize {
+        self.coords.len() + self.params.len()
+    }
+
+    /// Number of degrees of freedom N_dof (unpinned coordinates).
+    pub fn n_dof(&self) -> usize {
+        self.var_of_dof.len()
+    }
+
+    /// Number of constraints M over all sets.
+    pub fn n_constraints(&self) -> usize {
+        *self.row_offset.last().unwrap()
+    }
+
+    /// Components per point.
+    pub fn point_dim(&self) -> usize {
+        self.point_dim
+    }
+
+    /// The constraint sets, in the order added; rows of R follow this order.
+    pub fn sets(&self) -> &[Box<dyn BatchEvaluate>] {
+        &self.sets
+    }
+
+    /// Global row of constraint `a` of set `s`.
+    pub fn row(&self, s: usize, a: usize) -> usize {
+        self.row_offset[s] + a
+    }
+
+    /// Set index and index within the set of global row `r`.
+    pub fn locate_row(&self, r: usize) -> (usize, usize) {
+        let s = self.row_offset.partition_point(|&o| o <= r) - 1;
+        (s, r - self.row_offset[s])
+    }
+
+    /// All coordinates (pinned included).
+    pub fn coordinates(&self) -> &[f64] {
+        &self.coords
+    }
+
+    /// Replace all coordinates.
+    pub fn set_coordinates(&mut self, coords: &[f64]) -> Result<()> {
+        if coords.len() != self.coords.len() {
+            return Err(RigidityError::Invalid(format!(
+                "{} coordinates given, the system has {}",
+                coords.len(),
+                self.coords.len()
+            )));
+        }
+        self.coords.copy_from_slice(coords);
+        Ok(())
+    }
+
+    /// The dof values, in dof order.
+    pub fn dofs(&self) -> Vec<f64> {
+        self.var_of_dof.iter().map(|&v| self.coords[v]).collect()
+    }
+
+    /// Replace the dof values.
+    pub fn set_dofs(&mut self, x: &[f64]) -> Result<()> {
+        if x.len() != self.n_dof() {
+            return Err(RigidityError::Invalid(format!("{} dof values given, the system has {}", x.len(), self.n_dof())));
+        }
+        for (d, &v) in self.var_of_dof.iter().enumerate() {
+            self.coords[v] = x[d];
+        }
+        Ok(())
+    }
+
+    /// Add `step * dx` to the dofs.
+    pub fn displace(&mut self, dx: &[f64], step: f64) {
+        for (d, &v) in self.var_of_dof.iter().enumerate() {
+            self.coords[v] += step * dx[d];
+        }
+    }
+
+    /// The global parameters.
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.params
+    }
+
+    /// Index (into [`parameters`](Self::parameters)) of the parameter called `name`.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Set parameter `k` (index into [`parameters`](Self::parameters)).
+    pub fn set_parameter(&mut self, k: usize, value: f64) {
+        self.params[k].value = value;
+    }
+
+    /// Dof of global variable `var`, if it is one.
+    pub fn dof_of_var(&self, var: usize) -> Option<usize> {
+        self.dof_of_var.get(var).copied().flatten()
+    }
+
+    /// Global variable of dof `d`.
+    pub fn var_of_dof(&self, d: usize) -> usize {
+        self.var_of_dof[d]
+    }
+
+    /// Parameter index of global variable `var`, if it is a parameter.
+    pub fn param_of_var(&self, var: usize) -> Option<usize> {
+        var.checked_sub(self.coords.len()).filter(|&k| k < self.params.len())
+    }
+
+    /// The trivial motions the model supplied, over dofs.
+    pub fn trivial_motions(&self) -> &[Vec<f64>] {
+        &self.trivial
+    }
+
+    /// A readable name for global variable `var`: `point 17 y`, `gamma`.
+    pub fn label(&self, var: usize) -> String {
+        if let Some(k) = self.param_of_var(var) {
+            return format!("parameter {}", self.params[k].name);
+        }
+        let d = self.point_dim;
+        if d == 1 {
+            return format!("coordinate {var}");
+        }
+        let axis = ["x", "y", "z"].get(var % d).map(|s| s.to_string()).unwrap_or_else(|| format!("{}", var % d));
+        format!("point {} {axis}", var / d)
+    }
+
+    /// Current value of every global variable, coordinates then parameters; checks that all
+    /// are finite.
+    pub(crate) fn variable_values(&self) -> Result<Vec<f64>> {
+        let mut v = Vec::with_capacity(self.n_vars());
+        v.extend_from_slice(&self.coords);
+        v.extend(self.params.iter().map(|p| p.value));
+        if let Some((var, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(RigidityError::NonFiniteVariable { var, label: self.label(var), value });
+        }
+        Ok(v)
+    }
+
+    /// The sparsity pattern of R and H, built on first use and kept (it depends on the
+    /// stencils only).
+    pub(crate) fn pattern(&self) -> &Pattern {
+        self.pattern.get_or_init(|| Pattern::build(self))
+    }
+
+    /// Evaluate every constraint to `order`, in parallel; deterministic for any thread count.
+    pub fn evaluate(&self, order: Order) -> Result<Evaluation> {
+        Evaluation::compute(self, order)
+    }
+
+    /// The energy E = sum_a f_a^2 / 2.
+    pub fn energy(&self) -> Result<f64> {
+        Ok(self.evaluate(Order::Value)?.energy())
+    }
+
+    /// The constraint values f_a, in row order.
+    pub fn residuals(&self) -> Result<Vec<f64>> {
+        Ok(self.evaluate(Order::Value)?.values().to_vec())
+    }
+
+    /// E and dE/dx over the dofs.
+    pub fn energy_gradient(&self) -> Result<(f64, Vec<f64>)> {
+        let ev = self.evaluate(Order::Gradient)?;
+        Ok((ev.energy(), ev.energy_gradient(self)))
+    }
+
+    /// Assemble R, Gram, P, H and the parameter blocks.
+    pub fn assemble(&self) -> Result<crate::assembly::Assembly> {
+        Ok(self.evaluate(Order::Hessian)?.assemble(self))
+    }
+}

@@ -1,0 +1,185 @@
+//! The assembled matrices against independent computations, determinism, and bad input.
+
+mod common;
+
+use nalgebra::SVector;
+use num_dual::{hessian, Dual2SVec64, DualNum};
+use rigidity_core::dual::DualSet;
+use rigidity_core::fd::{check_energy, FdOptions};
+use rigidity_core::spring::{DualSpring, HandSpringSet, Spring};
+use rigidity_core::{RigidityError, System};
+
+/// 3 x 3 lattice: 9 points, 18 dofs, 27 springs; plus gamma and dilation: 20 variables.
+const NV: usize = 20;
+
+fn network(seed: u64, hand: bool) -> (System, common::Lattice) {
+    let l = common::lattice(3, 0.2, 0.9, seed);
+    let le = common::lees_edwards(&l);
+    let b = System::builder(l.coords.clone(), 2).parameter("gamma", 0.03).parameter("dilation", 0.01);
+    let b = if hand {
+        b.constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+    } else {
+        b.constraints(DualSet::new(DualSpring::new(l.springs.clone(), le, 2.0)))
+    };
+    (b.build().unwrap(), l)
+}
+
+/// E(x, gamma, eps) = k_l sum (|d| - l0)^2 written out directly, for num-dual.
+fn energy<D: DualNum<Primitive = f64> + Copy>(v: &SVector<D, NV>, l: &common::Lattice) -> D {
+    let (gamma, s) = (v[18], v[19] + 1.0);
+    let mut e = D::from(0.0);
+    for sp in &l.springs {
+        let (sx, sy) = (sp.shift[0] as f64, sp.shift[1] as f64);
+        let dx = (v[2 * sp.j] - v[2 * sp.i] + gamma * (sy * l.ly) + sx * l.lx) * s;
+        let dy = (v[2 * sp.j + 1] - v[2 * sp.i + 1] + sy * l.ly) * s;
+        let len = (dx * dx + dy * dy).sqrt();
+        e += (len - sp.rest_length).powi(2) * 2.0;
+    }
+    e
+}
+
+#[test]
+fn hessian_is_gram_plus_prestress_and_matches_num_dual_energy() {
+    for seed in 0..4 {
+        for hand in [true, false] {
+            let (system, l) = network(seed, hand);
+            let asm = system.assemble().unwrap();
+            let mut x = l.coords.clone();
+            x.extend([0.03, 0.01]);
+            let (e, g, h) = hessian(|v: SVector<Dual2SVec64<NV>, NV>| energy(&v, &l), &SVector::from_column_slice(&x));
+            let scale = h.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let gscale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(common::rel(asm.energy, e, e) < 1e-12);
+            let (hd, gd, pd) = (asm.hessian.to_dense(), asm.gram.to_dense(), asm.prestress.to_dense());
+            for i in 0..18 {
+                assert!(common::rel(asm.gradient[i], g[i], gscale) < 1e-12, "gradient {i}");
+                for j in 0..18 {
+                    // Exactly the sum, entry by entry.
+                    assert_eq!(hd[(i, j)], gd[(i, j)] + pd[(i, j)]);
+                    assert!(common::rel(hd[(i, j)], h[(i, j)], scale) < 1e-12, "H[{i},{j}] {} vs {}", hd[(i, j)], h[(i, j)]);
+                }
+            }
+            let pb = &asm.parameters;
+            for p in 0..2 {
+                assert!(common::rel(pb.de_dp[p], g[18 + p], gscale) < 1e-12);
+                for i in 0..18 {
+                    assert!(common::rel(pb.d2e_dp_dx[p][i], h[(18 + p, i)], scale) < 1e-12);
+                }
+                for q in 0..2 {
+                    assert!(common::rel(pb.second(p, q), h[(18 + p, 18 + q)], scale) < 1e-12);
+                }
+            }
+            // Gram = R^T R.
+            let r = asm.rigidity.to_dense();
+            let rtr = r.transpose() * &r;
+            for i in 0..18 {
+                for j in 0..18 {
+                    assert!((rtr[(i, j)] - gd[(i, j)]).abs() <= 1e-13 * scale);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn energy_derivatives_match_finite_differences() {
+    let (mut system, _) = network(7, true);
+    let report = check_energy(&mut system, &FdOptions::default()).unwrap();
+    assert!(report.worst_error() < 1e-7, "{report}");
+    // Left as found.
+    let (again, _) = network(7, true);
+    assert_eq!(system.coordinates(), again.coordinates());
+}
+
+#[test]
+fn assembly_is_bitwise_identical_for_any_thread_count() {
+    let l = common::lattice(40, 0.2, 0.9, 3);
+    let le = common::lees_edwards(&l);
+    let system = System::builder(l.coords.clone(), 2)
+        .parameter("gamma", 0.01)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+        .build()
+        .unwrap();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| system.assemble().unwrap())
+    };
+    let (a, b) = (run(1), run(3));
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(a.hessian.val()), bits(b.hessian.val()));
+    assert_eq!(bits(a.rigidity.val()), bits(b.rigidity.val()));
+    assert_eq!(bits(&a.gradient), bits(&b.gradient));
+    assert_eq!(bits(&a.parameters.d2e_dp_dx[0]), bits(&b.parameters.d2e_dp_dx[0]));
+    assert_eq!(a.energy.to_bits(), b.energy.to_bits());
+}
+
+fn spring_system(coords: Vec<f64>, springs: Vec<Spring>) -> Result<System, RigidityError> {
+    let n = coords.len();
+    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    System::builder(coords, 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(springs, le, 2.0))
+        .build()
+}
+
+#[test]
+fn bad_input_gives_named_errors() {
+    let s = |i, j| Spring { i, j, shift: [0, 0], rest_length: 1.0 };
+    // Stencil out of range: spring 1 names point 5 of a 3-point system.
+    let err = spring_system(vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0], vec![s(0, 1), s(1, 5)]).unwrap_err();
+    assert!(matches!(err, RigidityError::StencilOutOfRange { constraint: 1, var: 10, .. }), "{err}");
+    assert!(err.to_string().contains("spring[1]"), "{err}");
+
+    // Non-finite coordinate: named by point and axis.
+    let sys = spring_system(vec![0.0, 0.0, f64::NAN, 0.0], vec![s(0, 1)]).unwrap();
+    let err = sys.assemble().unwrap_err();
+    assert!(matches!(err, RigidityError::NonFiniteVariable { var: 2, .. }), "{err}");
+    assert!(err.to_string().contains("point 1 x"), "{err}");
+
+    // Zero-length bond: hand-written and num-dual both give an error naming spring and variable.
+    let sys = spring_system(vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0], vec![s(0, 1), s(1, 2)]).unwrap();
+    let err = sys.assemble().unwrap_err();
+    assert!(matches!(err, RigidityError::Singular { constraint: 1, var: Some(4), .. }), "{err}");
+    assert!(err.to_string().contains("spring[1]") && err.to_string().contains("zero-length"), "{err}");
+    // The value alone is still defined there.
+    assert_eq!(sys.energy().unwrap(), 2.0 * (2f64.sqrt() - 1.0).powi(2) + 2.0);
+
+    let coords = vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
+    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: 6, dilation_var: 7 };
+    let sys = System::builder(coords, 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(DualSet::new(DualSpring::new(vec![s(0, 1), s(1, 2)], le, 2.0)))
+        .build()
+        .unwrap();
+    let err = sys.assemble().unwrap_err();
+    assert!(matches!(err, RigidityError::NonFiniteOutput { constraint: 1, var: Some(_), .. }), "{err}");
+
+    // A pinned point that does not exist.
+    let err = System::builder(vec![0.0; 4], 2).pin_point(2).unwrap_err();
+    assert!(err.to_string().contains("pinned point 2"), "{err}");
+}
+
+#[test]
+fn pinned_points_are_not_dofs() {
+    let s = |i, j| Spring { i, j, shift: [0, 0], rest_length: 1.0 };
+    let n = 6;
+    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    let sys = System::builder(vec![0.0, 0.0, 1.2, 0.1, 0.5, 0.9], 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .pin_point(0)
+        .unwrap()
+        .constraints(HandSpringSet::new(vec![s(0, 1), s(1, 2), s(2, 0)], le, 2.0))
+        .build()
+        .unwrap();
+    assert_eq!(sys.n_dof(), 4);
+    let asm = sys.assemble().unwrap();
+    assert_eq!(asm.rigidity.nrows(), 3);
+    assert_eq!(asm.rigidity.ncols(), 4);
+    assert_eq!(asm.hessian.nrows(), 4);
+    let report = check_energy(&mut { sys }, &FdOptions::default()).unwrap();
+    assert!(report.worst_error() < 1e-7, "{report}");
+}
