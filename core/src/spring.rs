@@ -165,9 +165,49 @@ impl crate::dual::DualConstraint<6> for DualSpring {
         let sp = &self.springs[a];
         let (sx, sy) = (sp.shift[0] as f64, sp.shift[1] as f64);
         let (lx, ly) = (self.lattice.lx, self.lattice.ly);
-        let s = q[5] + 1.0;
-        let ux = (q[2] - q[0] + q[4] * (sy * ly) + sx * lx) * s;
-        let uy = (q[3] - q[1] + sy * ly) * s;
-        ((ux * ux + uy * uy).sqrt() - sp.rest_length) * self.c
+        let ux = q[2] - q[0] + q[4] * (sy * ly) + sx * lx;
+        let uy = q[3] - q[1] + sy * ly;
+        let l = (ux.powi(2) + uy.powi(2)).sqrt();
+        (l * (q[5] + 1.0) - sp.rest_length) * self.c
     }
+}
+
+/// A periodic test network: an n x n square lattice of unit spacing with one diagonal per square
+/// (6 bonds per point, 3n^2 springs), points displaced by up to `jitter` along each axis and rest
+/// lengths `rest_length * (1 +- 10%)`, all from `seed`. Bonds across the boundary carry their image
+/// shifts. Returns (coordinates, springs, box side).
+pub fn triangulated_lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) -> (Vec<f64>, Vec<Spring>, f64) {
+    // SplitMix64: a small, well-mixed generator, enough for a fixture.
+    let mut state = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut uniform = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut coords = Vec::with_capacity(2 * n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            coords.push(ix as f64 + jitter * uniform());
+            coords.push(iy as f64 + jitter * uniform());
+        }
+    }
+    let id = |ix: usize, iy: usize| iy * n + ix;
+    let mut springs = Vec::with_capacity(3 * n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            for (dx, dy) in [(1usize, 0usize), (0, 1), (1, 1)] {
+                let (jx, jy) = (ix + dx, iy + dy);
+                springs.push(Spring {
+                    i: id(ix, iy),
+                    j: id(jx % n, jy % n),
+                    shift: [(jx / n) as i32, (jy / n) as i32],
+                    rest_length: rest_length * (1.0 + 0.1 * uniform()),
+                });
+            }
+        }
+    }
+    (coords, springs, n as f64)
 }

@@ -1,12 +1,9 @@
 //! Test fixtures: small periodic spring networks with explicit image shifts.
 #![allow(dead_code)]
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rigidity_core::spring::{LeesEdwards, Spring};
+use rigidity_core::spring::{triangulated_lattice, LeesEdwards, Spring};
 
-/// A jittered n x n square lattice in a periodic box of side n * spacing, with horizontal,
-/// vertical and one diagonal bond per site; bonds across the boundary carry image shifts.
+/// A jittered periodic lattice (see [`triangulated_lattice`]).
 pub struct Lattice {
     pub coords: Vec<f64>,
     pub springs: Vec<Spring>,
@@ -15,29 +12,8 @@ pub struct Lattice {
 }
 
 pub fn lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) -> Lattice {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let spacing = 1.0;
-    let (lx, ly) = (n as f64 * spacing, n as f64 * spacing);
-    let mut coords = Vec::with_capacity(2 * n * n);
-    for iy in 0..n {
-        for ix in 0..n {
-            coords.push(ix as f64 * spacing + jitter * rng.random_range(-1.0..1.0));
-            coords.push(iy as f64 * spacing + jitter * rng.random_range(-1.0..1.0));
-        }
-    }
-    let id = |ix: usize, iy: usize| iy * n + ix;
-    let mut springs = Vec::new();
-    for iy in 0..n {
-        for ix in 0..n {
-            for (dx, dy) in [(1usize, 0usize), (0, 1), (1, 1)] {
-                let (jx, jy) = (ix + dx, iy + dy);
-                let shift = [(jx / n) as i32, (jy / n) as i32];
-                let l0 = rest_length * rng.random_range(0.9..1.1);
-                springs.push(Spring { i: id(ix, iy), j: id(jx % n, jy % n), shift, rest_length: l0 });
-            }
-        }
-    }
-    Lattice { coords, springs, lx, ly }
+    let (coords, springs, side) = triangulated_lattice(n, jitter, rest_length, seed);
+    Lattice { coords, springs, lx: side, ly: side }
 }
 
 /// Global variable indices of gamma and dilation for a system with `n_coords` coordinates.

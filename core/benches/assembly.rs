@@ -1,0 +1,39 @@
+//! Assembly of R and H (with Gram, P and the parameter blocks) for large spring networks.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::{Order, System};
+
+fn network(n: usize) -> System {
+    let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
+    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    System::builder(coords, 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(springs, le, 2.0))
+        .build()
+        .unwrap()
+}
+
+fn assembly(c: &mut Criterion) {
+    let mut g = c.benchmark_group("assembly");
+    g.sample_size(10);
+    // 3 n^2 springs: n = 183 gives 1.0e5, n = 577 gives 1.0e6.
+    for n in [183usize, 577] {
+        let system = network(n);
+        let m = system.n_constraints();
+        g.throughput(Throughput::Elements(m as u64));
+        system.assemble().unwrap(); // the pattern is built once per topology
+        g.bench_function(BenchmarkId::new("R, Gram, P, H", m), |b| b.iter(|| system.assemble().unwrap()));
+        g.bench_function(BenchmarkId::new("energy gradient", m), |b| {
+            b.iter(|| system.evaluate(Order::Gradient).unwrap().energy_gradient(&system))
+        });
+        g.bench_function(BenchmarkId::new("pattern (once per topology)", m), |b| {
+            b.iter_with_large_drop(|| network(n).assemble().unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, assembly);
+criterion_main!(benches);
