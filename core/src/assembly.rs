@@ -168,21 +168,7 @@ impl Evaluation {
         let r_vals = pat.rigidity_values(&self.gradients);
         let gradient = pat.r_transpose_times(&r_vals, &self.values);
 
-        let nnz = pat.h_row_idx.len();
-        let mut gram = vec![0.0; nnz];
-        let mut pre = vec![0.0; nnz];
-        gram.par_iter_mut().zip(pre.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(e, (g, p))| {
-            let (mut sg, mut sp) = (0.0, 0.0);
-            for &c in &pat.h_contrib[pat.h_contrib_ptr[e]..pat.h_contrib_ptr[e + 1]] {
-                let (r, k, l) = unpack(c);
-                let g0 = system.grad_offset[r];
-                let nr = system.grad_offset[r + 1] - g0;
-                sg += self.gradients[g0 + k] * self.gradients[g0 + l];
-                sp += self.values[r] * self.hessians[system.hess_offset[r] + k * nr + l];
-            }
-            *g = sg;
-            *p = sp;
-        });
+        let (gram, pre) = pat.gram_and_weighted(system, &self.gradients, &self.hessians, &self.values);
         let hess: Vec<f64> = gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect();
 
         let symbolic_h = || {
@@ -239,6 +225,27 @@ impl Evaluation {
                 d2e_dp_dq,
             },
         }
+    }
+}
+
+impl Evaluation {
+    /// The stress-weighted second derivative sum_a w_a d2f_a/dx dx (N_dof x N_dof), for any
+    /// weights w over the rows: w = f gives P, w = a self stress gives the form of the
+    /// second-order test. Needs [`Order::Hessian`].
+    pub fn weighted_hessian(&self, system: &System, w: &[f64]) -> Result<SparseColMat<usize, f64>> {
+        assert!(self.order >= Order::Hessian, "weighted_hessian needs an evaluation of order Hessian");
+        if w.len() != self.values.len() {
+            return Err(RigidityError::Invalid(format!(
+                "{} weights given for {} constraints",
+                w.len(),
+                self.values.len()
+            )));
+        }
+        let pat = system.pattern();
+        let n = system.n_dof();
+        let (_, vals) = pat.gram_and_weighted(system, &[], &self.hessians, w);
+        let sym = SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone());
+        Ok(SparseColMat::new(sym, vals))
     }
 }
 
@@ -394,6 +401,29 @@ impl Pattern {
         let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
         let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
         Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
+    }
+
+    /// Gram values sum g_k g_l, and weighted second derivatives sum w_r d2f_r, in the H pattern.
+    pub(crate) fn gram_and_weighted(&self, system: &System, gradients: &[f64], hessians: &[f64], w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let nnz = self.h_row_idx.len();
+        let mut gram = vec![0.0; nnz];
+        let mut weighted = vec![0.0; nnz];
+        let with_gram = !gradients.is_empty();
+        gram.par_iter_mut().zip(weighted.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(e, (g, p))| {
+            let (mut sg, mut sp) = (0.0, 0.0);
+            for &c in &self.h_contrib[self.h_contrib_ptr[e]..self.h_contrib_ptr[e + 1]] {
+                let (r, k, l) = unpack(c);
+                let g0 = system.grad_offset[r];
+                let nr = system.grad_offset[r + 1] - g0;
+                if with_gram {
+                    sg += gradients[g0 + k] * gradients[g0 + l];
+                }
+                sp += w[r] * hessians[system.hess_offset[r] + k * nr + l];
+            }
+            *g = sg;
+            *p = sp;
+        });
+        (gram, weighted)
     }
 
     /// Values of R in its pattern, from the local gradients.

@@ -43,6 +43,10 @@ pub enum RigidityError {
     #[error("constraint {set}[{constraint}] produced a non-finite {what} ({value}){at}", at = at_var(*var, label))]
     NonFiniteOutput { set: String, constraint: usize, what: &'static str, value: f64, var: Option<usize>, label: String },
 
+    /// A decomposition failed to converge.
+    #[error("{what} did not converge")]
+    Numerical { what: String },
+
     /// Input data (a model description, a vector) has the wrong size or content.
     #[error("{0}")]
     Invalid(String),

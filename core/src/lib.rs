@@ -35,15 +35,24 @@
 //! # Ok::<(), rigidity_core::RigidityError>(())
 //! ```
 
+pub mod analysis;
 pub mod assembly;
+pub mod classify;
 pub mod constraint;
 pub mod dual;
+pub mod eigen;
 pub mod error;
 pub mod fd;
+pub mod modes;
 pub mod motions;
+pub mod random;
+pub mod second_order;
+pub mod shear;
+pub mod spectrum;
 pub mod spring;
 pub mod system;
 
+pub use analysis::{analyze, Analysis, AnalysisOptions};
 pub use assembly::{Assembly, Evaluation, ParameterBlocks};
 pub use constraint::{ConstraintSet, Local, LocalBuffers, Order, Stencils};
 pub use error::{LocalError, Result, RigidityError};

@@ -177,16 +177,8 @@ impl crate::dual::DualConstraint<6> for DualSpring {
 /// lengths `rest_length * (1 +- 10%)`, all from `seed`. Bonds across the boundary carry their image
 /// shifts. Returns (coordinates, springs, box side).
 pub fn triangulated_lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) -> (Vec<f64>, Vec<Spring>, f64) {
-    // SplitMix64: a small, well-mixed generator, enough for a fixture.
-    let mut state = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut uniform = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut rng = crate::random::SplitMix64::new(seed);
+    let mut uniform = move || 2.0 * rng.uniform() - 1.0;
     let mut coords = Vec::with_capacity(2 * n * n);
     for iy in 0..n {
         for ix in 0..n {

@@ -1,0 +1,95 @@
+//! Dense symmetric eigendecompositions and orthonormal bases, on faer.
+
+use faer::sparse::SparseColMat;
+use faer::{Mat, MatRef, Side};
+
+use crate::error::{RigidityError, Result};
+
+/// Eigenvalues in ascending order, with the eigenvectors as columns if asked for.
+#[derive(Debug, Clone)]
+pub struct Eigen {
+    /// Ascending eigenvalues.
+    pub values: Vec<f64>,
+    /// Orthonormal eigenvectors, column k for `values[k]`.
+    pub vectors: Option<Mat<f64>>,
+}
+
+/// Eigendecomposition of the symmetric matrix `a` (its lower triangle is read).
+pub fn eigh(a: MatRef<'_, f64>, vectors: bool, what: &str) -> Result<Eigen> {
+    let fail = |_| RigidityError::Numerical { what: format!("the eigendecomposition of {what}") };
+    if a.nrows() == 0 {
+        return Ok(Eigen { values: Vec::new(), vectors: vectors.then(|| Mat::zeros(0, 0)) });
+    }
+    if vectors {
+        let evd = a.self_adjoint_eigen(Side::Lower).map_err(fail)?;
+        let s = evd.S().column_vector();
+        let values = (0..a.nrows()).map(|i| s[i]).collect();
+        Ok(Eigen { values, vectors: Some(evd.U().to_owned()) })
+    } else {
+        let values = a.self_adjoint_eigenvalues(Side::Lower).map_err(fail)?;
+        Ok(Eigen { values, vectors: None })
+    }
+}
+
+/// An orthonormal basis of the column space of `a`, dropping directions whose singular value is
+/// below `rel_tol` times the largest.
+pub fn orthonormal_basis(a: MatRef<'_, f64>, rel_tol: f64) -> Result<Mat<f64>> {
+    if a.ncols() == 0 || a.nrows() == 0 {
+        return Ok(Mat::zeros(a.nrows(), 0));
+    }
+    let svd = a.thin_svd().map_err(|_| RigidityError::Numerical { what: "a singular value decomposition".into() })?;
+    let s = svd.S().column_vector();
+    let smax = (0..s.nrows()).fold(0.0f64, |m, i| m.max(s[i]));
+    let keep: Vec<usize> = (0..s.nrows()).filter(|&i| s[i] > rel_tol * smax && smax > 0.0).collect();
+    let u = svd.U();
+    Ok(Mat::from_fn(a.nrows(), keep.len(), |i, j| u[(i, keep[j])]))
+}
+
+/// Sparse (CSC) times dense.
+pub fn sparse_times_dense(a: &SparseColMat<usize, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut out = Mat::zeros(a.nrows(), b.ncols());
+    let (sym, vals) = a.parts();
+    let col_ptr = sym.col_ptr();
+    let row_idx = sym.row_idx();
+    for j in 0..a.ncols() {
+        for e in col_ptr[j]..col_ptr[j + 1] {
+            let (i, v) = (row_idx[e], vals[e]);
+            for c in 0..b.ncols() {
+                out[(i, c)] += v * b[(j, c)];
+            }
+        }
+    }
+    out
+}
+
+/// Column `j` of a dense matrix as a vector.
+pub fn column(a: MatRef<'_, f64>, j: usize) -> Vec<f64> {
+    (0..a.nrows()).map(|i| a[(i, j)]).collect()
+}
+
+/// Dense matrix with the given vectors as columns.
+pub fn from_columns(n: usize, cols: &[Vec<f64>]) -> Mat<f64> {
+    Mat::from_fn(n, cols.len(), |i, j| cols[j][i])
+}
+
+/// Euclidean inner product.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Largest absolute entry.
+pub fn norm_inf(a: &[f64]) -> f64 {
+    a.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// Sparse matrix times vector.
+pub fn sparse_times_vec(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.nrows()];
+    let (sym, vals) = a.parts();
+    for j in 0..a.ncols() {
+        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+            out[sym.row_idx()[e]] += vals[e] * x[j];
+        }
+    }
+    out
+}
