@@ -34,13 +34,24 @@ pub fn eigh(a: MatRef<'_, f64>, vectors: bool, what: &str) -> Result<Eigen> {
 /// An orthonormal basis of the column space of `a`, dropping directions whose singular value is
 /// below `rel_tol` times the largest.
 pub fn orthonormal_basis(a: MatRef<'_, f64>, rel_tol: f64) -> Result<Mat<f64>> {
+    basis_above(a, |smax| rel_tol * smax)
+}
+
+/// An orthonormal basis of the column space of `a`, dropping directions whose singular value is
+/// below the absolute threshold `tol` (for columns of unit scale).
+pub fn orthonormal_basis_abs(a: MatRef<'_, f64>, tol: f64) -> Result<Mat<f64>> {
+    basis_above(a, |_| tol)
+}
+
+fn basis_above(a: MatRef<'_, f64>, threshold: impl Fn(f64) -> f64) -> Result<Mat<f64>> {
     if a.ncols() == 0 || a.nrows() == 0 {
         return Ok(Mat::zeros(a.nrows(), 0));
     }
     let svd = a.thin_svd().map_err(|_| RigidityError::Numerical { what: "a singular value decomposition".into() })?;
     let s = svd.S().column_vector();
     let smax = (0..s.nrows()).fold(0.0f64, |m, i| m.max(s[i]));
-    let keep: Vec<usize> = (0..s.nrows()).filter(|&i| s[i] > rel_tol * smax && smax > 0.0).collect();
+    let t = threshold(smax);
+    let keep: Vec<usize> = (0..s.nrows()).filter(|&i| s[i] > t && smax > 0.0).collect();
     let u = svd.U();
     Ok(Mat::from_fn(a.nrows(), keep.len(), |i, j| u[(i, keep[j])]))
 }

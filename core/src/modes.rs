@@ -8,7 +8,7 @@
 use faer::{Mat, MatRef};
 
 use crate::assembly::Assembly;
-use crate::eigen::{eigh, orthonormal_basis, Eigen};
+use crate::eigen::{eigh, orthonormal_basis, orthonormal_basis_abs, Eigen};
 use crate::error::Result;
 
 /// A count of zero eigenvalues, with the values on both sides of the threshold.
@@ -122,8 +122,9 @@ pub fn modes(asm: &Assembly, trivial: &[Vec<f64>], tolerance: f64, clear_ratio: 
     ))
 }
 
-/// Orthonormal basis of the part of span(`a`) orthogonal to the orthonormal columns of `t`.
+/// Orthonormal basis of the part of span(`a`) orthogonal to the orthonormal columns of `t`; `a`
+/// has orthonormal columns too, so directions left with norm below 1e-6 lay in span(`t`).
 pub fn project_out(a: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let p = a.to_owned() - t * (t.transpose() * a);
-    orthonormal_basis(p.as_ref(), 1e-8)
+    orthonormal_basis_abs(p.as_ref(), 1e-6)
 }

@@ -422,8 +422,10 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
         let mut z = z0;
         let mut r = res(&z);
         let mut mu = 1e-3;
-        for _ in 0..200 {
-            if norm2(&r).sqrt() <= 0.1 * tol {
+        // Near a degenerate common zero (where the Jacobian vanishes, as for semi-definite forms)
+        // the iteration converges linearly, so run well past the acceptance tolerance.
+        for _ in 0..500 {
+            if norm2(&r).sqrt() <= 1e-8 * tol {
                 break;
             }
             // Tangent Jacobian: rows 2 (Q_J z) projected orthogonal to z.
@@ -458,7 +460,7 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
         if best.as_ref().is_none_or(|b| n < b.0) {
             best = Some((n, z));
         }
-        if n <= 0.1 * tol {
+        if n <= 1e-8 * tol {
             break;
         }
     }

@@ -1,1 +1,17 @@
+//! # rigidity-models
+//!
+//! The paper's models on the rigidity engine: bar frameworks, spring networks, vertex models and
+//! disk packings; the `rigidity/1` configuration format; the analysis report `rigidity-report/1`;
+//! and the `rigidity` command.
 
+pub mod config;
+pub mod error;
+pub mod framework;
+pub mod io;
+pub mod model;
+pub mod report;
+pub mod spring;
+
+pub use config::{Configuration, Kind};
+pub use error::ModelError;
+pub use model::{build_system, Model};

@@ -1,0 +1,34 @@
+//! From a configuration to the system the engine analyses.
+
+use rigidity_core::System;
+
+use crate::config::{Configuration, Kind};
+use crate::error::ModelError;
+
+/// A built model: the system and what the analysis needs to know about its geometry.
+#[derive(Debug)]
+pub struct Model {
+    /// The system.
+    pub system: System,
+    /// Box volume V = lx ly, or `None` for a free boundary.
+    pub volume: Option<f64>,
+    /// Spatial dimension.
+    pub dim: usize,
+    /// The kind.
+    pub kind: Kind,
+}
+
+/// Build the system of any supported kind.
+pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
+    let system = match cfg.kind {
+        Kind::Framework => crate::framework::framework_system(cfg)?,
+        Kind::Spring => crate::spring::spring_system(cfg)?,
+        Kind::Vertex | Kind::Disks => {
+            return Err(ModelError::Invalid(format!(
+                "kind \"{}\" is not supported by this version yet (spring and framework are)",
+                cfg.kind.as_str()
+            )))
+        }
+    };
+    Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind })
+}

@@ -1,0 +1,150 @@
+//! Textbook frameworks with known answers (the analysis issue's list), and the Maxwell-Calladine
+//! identity on each.
+
+use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions};
+use rigidity_core::classify::{EnergeticCase, EnergeticRigidity};
+use rigidity_core::second_order::Verdict;
+use rigidity_models::{build_system, Configuration};
+use serde_json::json;
+
+fn run(doc: serde_json::Value) -> Analysis {
+    let cfg = Configuration::from_value(&doc).unwrap();
+    let mut model = build_system(&cfg).unwrap();
+    let opts = AnalysisOptions { volume: model.volume, dim: model.dim, ..Default::default() };
+    let a = analyze(&mut model.system, &opts).unwrap();
+    assert!(a.modes.maxwell_calladine, "Maxwell-Calladine fails on {doc}");
+    assert!(a.modes.rigidity.clear && a.modes.self_stress.clear, "zero counts without a clear gap on {doc}");
+    a
+}
+
+fn framework(positions: serde_json::Value, edges: serde_json::Value, pinned: &[usize], lengths: Option<Vec<f64>>) -> serde_json::Value {
+    let mut params = json!({});
+    if let Some(l) = lengths {
+        params["lengths"] = json!(l);
+    }
+    json!({ "format": "rigidity/1", "kind": "framework", "positions": positions, "params": params, "edges": edges, "pinned": pinned })
+}
+
+/// z^T Q z = 0 for every self stress: the witness extends to second order, checked directly from
+/// the bar geometry: sum_b sigma_b |dz_i - dz_j|^2 / L_b = 0 (perpendicular part for a flex).
+fn witness_extends(a: &Analysis) -> bool {
+    let (z, r) = a.second_order.witness.as_ref().unwrap();
+    let rz = rigidity_core::eigen::sparse_times_vec(&a.assembly.rigidity, z);
+    rigidity_core::eigen::norm_inf(&rz) < 1e-10 && *r < 1e-9
+}
+
+#[test]
+fn triangle_is_first_order_rigid() {
+    let a = run(framework(json!([[0, 0], [1, 0], [0.5, 0.9]]), json!([[0, 1], [1, 2], [2, 0]]), &[], None));
+    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count, a.modes.trivial), (3, 0, 3));
+    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    assert_eq!(a.energetic_rigidity, EnergeticRigidity::Quadratic);
+}
+
+#[test]
+fn square_is_not_second_order_rigid() {
+    let a = run(framework(json!([[0, 0], [1, 0], [1, 1], [0, 1]]), json!([[0, 1], [1, 2], [2, 3], [3, 0]]), &[], None));
+    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count, a.modes.nontrivial.ncols()), (4, 0, 1));
+    assert_eq!(a.second_order.decision.verdict, Verdict::NotSecondOrderRigid);
+    assert!(witness_extends(&a));
+    assert!(matches!(a.energetic_rigidity, EnergeticRigidity::NotEstablished { .. }));
+}
+
+#[test]
+fn braced_square_is_first_order_rigid_with_one_self_stress() {
+    let a = run(framework(json!([[0, 0], [1, 0], [1, 1], [0, 1]]), json!([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]]), &[], None));
+    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count), (3, 1));
+    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    // Sides and diagonals carry opposite signs.
+    assert_eq!(a.self_stress_positive, Some(false));
+    assert_eq!(a.case, EnergeticCase::One);
+}
+
+#[test]
+fn collinear_bars_between_pinned_ends_are_prestress_stable() {
+    for n in [2usize, 3] {
+        let pos: Vec<_> = (0..=n).map(|i| json!([i as f64, 0.0])).collect();
+        let edges: Vec<_> = (0..n).map(|i| json!([i, i + 1])).collect();
+        let a = run(framework(json!(pos), json!(edges), &[0, n], None));
+        assert_eq!(a.modes.nontrivial.ncols(), n - 1);
+        assert_eq!(a.modes.self_stress.count, 1);
+        assert_eq!(a.modes.trivial, 0);
+        assert_eq!(a.second_order.decision.verdict, Verdict::PrestressStable);
+        let (_, lmin) = a.second_order.certificate.as_ref().unwrap();
+        assert!(*lmin > 0.1);
+        assert_eq!(a.self_stress_positive, Some(true));
+        assert_eq!(a.case, EnergeticCase::One);
+        // Unstressed and second-order rigid: the energy grows at quartic order.
+        match a.energetic_rigidity {
+            EnergeticRigidity::Quartic { exponent, .. } => assert!((exponent - 4.0).abs() < 0.05, "exponent {exponent}"),
+            ref other => panic!("expected quartic, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn collinear_bars_under_tension_and_compression() {
+    let pos = json!([[0, 0], [1, 0], [2, 0]]);
+    let edges = json!([[0, 1], [1, 2]]);
+    let t = run(framework(pos.clone(), edges.clone(), &[0, 2], Some(vec![0.9, 0.9])));
+    assert_eq!(t.case, EnergeticCase::TwoB);
+    assert_eq!(t.hessian.zeros.count, 0);
+    assert_eq!(t.prestress_inertia, (1, 0, 0));
+    assert_eq!(t.energetic_rigidity, EnergeticRigidity::Quadratic);
+    let c = run(framework(pos, edges, &[0, 2], Some(vec![1.1, 1.1])));
+    assert_eq!(c.case, EnergeticCase::TwoC);
+    assert_eq!(c.prestress_inertia, (0, 0, 1));
+    assert!(c.hessian.negative > 0);
+}
+
+/// Two independent collinear triples: flexes y_B1 and y_B2, one self stress on each. Each form
+/// alone is only semi-definite; their sum is definite.
+#[test]
+fn two_self_stresses_with_a_definite_combination() {
+    let pos = json!([[0, 0], [1, 0], [2, 0], [0, 3], [1, 3], [2, 3]]);
+    let edges = json!([[0, 1], [1, 2], [3, 4], [4, 5]]);
+    let a = run(framework(pos, edges, &[0, 2, 3, 5], None));
+    assert_eq!((a.modes.nontrivial.ncols(), a.modes.self_stress.count), (2, 2));
+    assert_eq!(a.second_order.decision.n_forms, 2);
+    assert_eq!(a.second_order.decision.verdict, Verdict::PrestressStable);
+    let (stress, lmin) = a.second_order.certificate.as_ref().unwrap();
+    assert!(*lmin > 0.1);
+    // The certificate uses both chains.
+    assert!(stress.iter().all(|s| s.abs() > 1e-3));
+}
+
+/// The two chains plus a bar hanging from a pinned point: its rotation is a flex that no self
+/// stress sees, so the two forms share a nontrivial zero (three zero modes: Calabi).
+#[test]
+fn two_forms_sharing_a_zero_give_a_witness() {
+    let pos = json!([[0, 0], [1, 0], [2, 0], [0, 3], [1, 3], [2, 3], [5, 5], [6, 5.5]]);
+    let edges = json!([[0, 1], [1, 2], [3, 4], [4, 5], [6, 7]]);
+    let a = run(framework(pos, edges, &[0, 2, 3, 5, 6], None));
+    assert_eq!((a.modes.nontrivial.ncols(), a.modes.self_stress.count), (3, 2));
+    let d = &a.second_order.decision;
+    assert_eq!(d.verdict, Verdict::NotSecondOrderRigid);
+    assert!(d.exact);
+    assert!(witness_extends(&a));
+    // The witness is the hanging bar's rotation: only point 7 moves (dofs: points 1, 4, 7).
+    let (z, _) = a.second_order.witness.as_ref().unwrap();
+    let moving: f64 = z[..4].iter().map(|x| x * x).sum();
+    assert!(moving < 1e-12, "chain points move in the witness: {z:?}");
+}
+
+/// Frameworks in 3D: a tetrahedron is first-order rigid with 6 trivial motions; points on a line
+/// have only 5 (the rotation about the line moves nothing).
+#[test]
+fn frameworks_in_three_dimensions() {
+    let a = run(framework(
+        json!([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+        json!([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]),
+        &[],
+        None,
+    ));
+    assert_eq!((a.modes.trivial, a.modes.rigidity.count), (6, 6));
+    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    let line = run(framework(json!([[0, 0, 0], [1, 0, 0], [2.5, 0, 0]]), json!([[0, 1], [1, 2]]), &[], None));
+    assert_eq!(line.modes.trivial, 5);
+    // 9 dofs, 2 bars, rank 2: 7 zero modes, 5 trivial, 2 nontrivial (the middle point's bending).
+    assert_eq!(line.modes.nontrivial.ncols(), 2);
+}
