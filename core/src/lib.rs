@@ -45,6 +45,7 @@ pub mod error;
 pub mod fd;
 pub mod modes;
 pub mod motions;
+pub mod newton;
 pub mod random;
 pub mod second_order;
 pub mod shear;

@@ -1,0 +1,85 @@
+//! The shear modulus of Eq. 1 (with the square) against the second difference of the relaxed
+//! energy under imposed shear, on a prestressed periodic network.
+
+mod common;
+
+use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::motions::translations;
+use rigidity_core::newton::{Newton, NewtonOptions, NewtonStatus};
+use rigidity_core::spring::HandSpringSet;
+use rigidity_core::System;
+
+fn network(gamma: f64) -> (System, f64) {
+    // A triangulated lattice with rest lengths 10% short: under tension, rigid, prestressed.
+    let l = common::lattice(5, 0.15, 0.9, 11);
+    let le = common::lees_edwards(&l);
+    let n = l.coords.len() / 2;
+    let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
+    let sys = System::builder(l.coords.clone(), 2)
+        .parameter("gamma", gamma)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+        .trivial_motions(translations(n, 2, &dof, 2 * n))
+        .build()
+        .unwrap();
+    (sys, l.lx * l.ly)
+}
+
+fn relaxed_energy(sys: &mut System) -> f64 {
+    let mut newton = Newton::new(sys, NewtonOptions { force_tol: 1e-14, ..Default::default() }).unwrap();
+    let status = newton.run(sys, 100).unwrap();
+    assert!(status == NewtonStatus::Converged || (status == NewtonStatus::Stalled && newton.max_force < 1e-12), "{status:?} at {}", newton.max_force);
+    newton.energy
+}
+
+#[test]
+fn shear_modulus_matches_second_difference_of_relaxed_energy() {
+    let (mut sys, volume) = network(0.0);
+    let e0 = relaxed_energy(&mut sys);
+    assert!(e0 > 1e-3, "the network must be prestressed");
+    let x0 = sys.dofs();
+    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let a = analyze(&mut sys, &opts).unwrap();
+    assert_eq!(a.modes.self_stress.count, a.modes.n_constraints - (a.modes.n_dof - a.modes.rigidity.count));
+    let g = a.shear.unwrap().g;
+    assert!(g > 0.0);
+    // Relaxation matters here: G is well below its affine part.
+    assert!(a.shear.unwrap().relaxation > 1e-3 * a.shear.unwrap().affine);
+
+    let k = sys.parameter_index("gamma").unwrap();
+    let delta = 2e-4;
+    let mut e = [0.0; 2];
+    for (s, sign) in [1.0, -1.0].iter().enumerate() {
+        sys.set_dofs(&x0).unwrap();
+        sys.set_parameter(k, sign * delta);
+        e[s] = relaxed_energy(&mut sys);
+    }
+    let g_fd = (e[0] - 2.0 * e0 + e[1]) / (delta * delta) / volume;
+    let rel = (g - g_fd).abs() / g.abs();
+    assert!(rel < 1e-4, "G = {g}, second difference {g_fd}, relative {rel:e}");
+    // The affine estimate alone does not pass the same test.
+    let affine = a.shear.unwrap().affine;
+    assert!((affine - g_fd).abs() / g_fd.abs() > 1e-3);
+}
+
+#[test]
+fn pressure_is_minus_de_dv() {
+    let (mut sys, volume) = network(0.0);
+    relaxed_energy(&mut sys);
+    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let a = analyze(&mut sys, &opts).unwrap();
+    let p = a.pressure.unwrap();
+    // Dilate by (1 + eps): V = V0 (1 + eps)^2; dE/dV by central differences at fixed reduced
+    // positions (affine), which is the relaxed derivative at a force-balanced state.
+    let k = sys.parameter_index("dilation").unwrap();
+    let h = 1e-6;
+    sys.set_parameter(k, h);
+    let ep = sys.energy().unwrap();
+    sys.set_parameter(k, -h);
+    let em = sys.energy().unwrap();
+    let dv = volume * ((1.0 + h).powi(2) - (1.0 - h).powi(2));
+    let p_fd = -(ep - em) / dv;
+    // Tension: negative pressure.
+    assert!(p < 0.0);
+    assert!((p - p_fd).abs() / p.abs() < 1e-6, "p = {p}, finite differences {p_fd}");
+}

@@ -1,0 +1,80 @@
+//! The `rigidity` command on good and bad input: exit codes and messages.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rigidity"))
+}
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rigidity-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Run `analyze` on `text`; returns (success, stdout, stderr).
+fn analyze(name: &str, text: &str, json: bool) -> (bool, String, String) {
+    let p = write(name, text);
+    let mut c = bin();
+    c.arg("analyze").arg(&p);
+    if json {
+        c.arg("--json");
+    }
+    let out = c.output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+const SQUARE: &str = r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0],[1,1],[0,1]],"params":{},"edges":[[0,1],[1,2],[2,3],[3,0],[0,2],[1,3]]}"#;
+
+#[test]
+fn analyze_prints_a_summary_and_a_report() {
+    let (ok, out, err) = analyze("braced.json", SQUARE, false);
+    assert!(ok, "{err}");
+    assert!(out.contains("states of self stress N_s = 1"), "{out}");
+    let (ok, out, err) = analyze("braced.json", SQUARE, true);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["format"], "rigidity-report/1");
+    assert_eq!(v["zero_modes"]["rigidity"], 3);
+    assert_eq!(v["zero_modes"]["self_stresses"], 1);
+    assert_eq!(v["zero_modes"]["trivial"], 3);
+    assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+    assert_eq!(v["energetic_case"], "1");
+    assert!(v["shear_modulus"].is_null() && v["pressure"].is_null());
+    assert_eq!(v["self_stress_positive"], false);
+    for key in ["energy", "max_force", "tolerances", "lowest_eigenvalues", "n_dof", "n_constraints", "kind"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+}
+
+#[test]
+fn bad_input_exits_nonzero_with_one_clear_message() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("malformed", r#"{"format": "rigidity/1", "kind": "#, "malformed JSON at line 1"),
+        ("missing", r#"{"format":"rigidity/1","kind":"framework","params":{},"edges":[]}"#, "key `positions`: missing required key"),
+        ("mistyped", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,"a"]],"edges":[]}"#, "key `positions[0][1]`: expected a number"),
+        ("range", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,2]]}"#, "key `edges[0][1]`: position index 2 is out of range"),
+        ("shift", r#"{"format":"rigidity/1","kind":"spring","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_l":1,"l0":1},"edges":[[0,1,0.5,0]]}"#, "key `edges[0][2]`: image shift must be an integer"),
+        ("cell", r#"{"format":"rigidity/1","kind":"vertex","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_a":1,"k_p":1,"a0":1,"p0":3.8},"cells":[[[0,0,0],[1,0,0]]]}"#, "key `cells[0]`: a cell needs at least 3 corners"),
+        ("radius", r#"{"format":"rigidity/1","kind":"disks","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k":1},"radii":[0.5,-0.1]}"#, "key `radii[1]`: radius must be positive"),
+        ("nonfinite", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,1e999]],"edges":[]}"#, "malformed JSON"),
+        ("pinned", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,1]],"pinned":[3]}"#, "key `pinned[0]`: position index 3 is out of range"),
+        ("format", r#"{"format":"rigidity/2","kind":"framework","positions":[],"edges":[]}"#, "key `format`"),
+        ("kind", r#"{"format":"rigidity/1","kind":"foam","positions":[],"edges":[]}"#, "unknown kind \"foam\""),
+        ("box", r#"{"format":"rigidity/1","kind":"spring","positions":[[0,0]],"params":{"k_l":1,"l0":1},"edges":[]}"#, "key `box`: a periodic box is required"),
+        ("zero-bar", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[0,0]],"edges":[[0,1]],"params":{"lengths":[1]}}"#, "bar[0]"),
+    ];
+    for (name, text, expected) in cases {
+        let (ok, out, err) = analyze(&format!("{name}.json"), text, false);
+        assert!(!ok, "{name}: expected failure, got {out}");
+        assert!(err.contains(expected), "{name}: expected `{expected}` in: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: one message, got {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+    let out = bin().args(["analyze", "/nonexistent/cfg.json"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/cfg.json"));
+}
