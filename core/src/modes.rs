@@ -84,7 +84,7 @@ pub fn modes(asm: &Assembly, trivial: &[Vec<f64>], tolerance: f64, clear_ratio: 
     let r = asm.rigidity.to_dense();
     let (m, n) = (r.nrows(), r.ncols());
     let gram = eigh(asm.gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
-    let rrt = &r * r.transpose();
+    let rrt = outer_gram(&asm.rigidity);
     let left = eigh(rrt.as_ref(), true, "R R^T")?;
     let rigidity = count_zeros(&gram.values, tolerance, clear_ratio);
     let self_stress = count_zeros(&left.values, tolerance, clear_ratio);
@@ -120,6 +120,21 @@ pub fn modes(asm: &Assembly, trivial: &[Vec<f64>], tolerance: f64, clear_ratio: 
         },
         gram,
     ))
+}
+
+/// R R^T (M x M, dense) from the sparse R: the sum over columns of their outer products.
+pub fn outer_gram(r: &faer::sparse::SparseColMat<usize, f64>) -> Mat<f64> {
+    let mut out = Mat::zeros(r.nrows(), r.nrows());
+    let (sym, vals) = r.parts();
+    for j in 0..r.ncols() {
+        let range = sym.col_ptr()[j]..sym.col_ptr()[j + 1];
+        for a in range.clone() {
+            for b in range.clone() {
+                out[(sym.row_idx()[a], sym.row_idx()[b])] += vals[a] * vals[b];
+            }
+        }
+    }
+    out
 }
 
 /// Orthonormal basis of the part of span(`a`) orthogonal to the orthonormal columns of `t`; `a`

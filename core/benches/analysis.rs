@@ -1,0 +1,40 @@
+//! The full analysis (three spectra, modes, G, the second-order test) of a 2000-dof system, with
+//! faer's dense symmetric eigendecomposition of its Hessian alone beside it.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::eigen::eigh;
+use rigidity_core::motions::translations;
+use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::System;
+
+fn network() -> (System, f64) {
+    // 32 x 32 points: 2048 dofs, 3072 springs.
+    let (coords, springs, side) = triangulated_lattice(32, 0.2, 0.9, 1);
+    let n = coords.len() / 2;
+    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
+    let sys = System::builder(coords, 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(springs, le, 2.0))
+        .trivial_motions(translations(n, 2, &dof, 2 * n))
+        .build()
+        .unwrap();
+    (sys, side * side)
+}
+
+fn analysis(c: &mut Criterion) {
+    let (mut sys, volume) = network();
+    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let h = sys.assemble().unwrap().hessian.to_dense();
+    let mut g = c.benchmark_group("analysis-2048-dof");
+    g.sample_size(10);
+    g.bench_function("faer eigh of H (values and vectors)", |b| b.iter(|| eigh(h.as_ref(), true, "H").unwrap()));
+    g.bench_function("faer eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
+    g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, analysis);
+criterion_main!(benches);
