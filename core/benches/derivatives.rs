@@ -43,8 +43,9 @@ fn springs(c: &mut Criterion) {
     let mut vars = coords.clone();
     vars.extend([0.01, 0.0]);
     let hand = HandSpringSet::new(springs.clone(), le, 2.0);
+    let dsl = rigidity_core::spring::dsl_spring_set(&springs, le, 2.0);
     let dual = DualSet::new(DualSpring::new(springs, le, 2.0));
-    bench_set(c, "spring", &[("hand-written", &hand), ("num-dual", &dual)], &vars);
+    bench_set(c, "spring", &[("hand-written", &hand), ("DSL", &dsl), ("num-dual", &dual)], &vars);
 }
 
 criterion_group!(benches, springs);

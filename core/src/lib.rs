@@ -39,6 +39,7 @@ pub mod analysis;
 pub mod assembly;
 pub mod classify;
 pub mod constraint;
+pub mod dsl;
 pub mod dual;
 pub mod eigen;
 pub mod error;
@@ -58,6 +59,11 @@ pub use assembly::{Assembly, Evaluation, ParameterBlocks};
 pub use constraint::{ConstraintSet, Local, LocalBuffers, Order, Stencils};
 pub use error::{LocalError, Result, RigidityError};
 pub use system::{Parameter, System, SystemBuilder};
+
+pub use rigidity_macros::constraint;
+
+// The generated code names `::rigidity_core`; this lets the crate use its own macro.
+extern crate self as rigidity_core;
 
 pub use faer;
 pub use num_dual;

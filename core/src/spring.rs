@@ -203,3 +203,32 @@ pub fn triangulated_lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) 
     }
     (coords, springs, n as f64)
 }
+
+/// The same spring in the constraint DSL. Stencil (x_i, y_i, x_j, y_j, gamma, eps).
+#[crate::constraint]
+pub fn dsl_spring(
+    xi: Point,
+    xj: Point,
+    gamma: f64,
+    eps: f64,
+    #[param] shift: Point,
+    #[param] lx: f64,
+    #[param] ly: f64,
+    #[param] l0: f64,
+    #[param] c: f64,
+) -> f64 {
+    let d = (xj - xi + vec2(shift.x * lx + shift.y * gamma * ly, shift.y * ly)) * (1.0 + eps);
+    c * (norm(d) - l0)
+}
+
+/// Springs through the DSL kernel: a [`crate::dsl::KernelSet`] of [`DslSpring`].
+pub fn dsl_spring_set(springs: &[Spring], lattice: LeesEdwards, k_l: f64) -> crate::dsl::KernelSet<DslSpring> {
+    let mut set = crate::dsl::KernelSet::named("spring");
+    let c = (2.0 * k_l).sqrt();
+    for s in springs {
+        let stencil = [2 * s.i, 2 * s.i + 1, 2 * s.j, 2 * s.j + 1, lattice.gamma_var, lattice.dilation_var];
+        let params = DslSpringParams { shift: [s.shift[0] as f64, s.shift[1] as f64], lx: lattice.lx, ly: lattice.ly, l0: s.rest_length, c };
+        set.push(&stencil, params).expect("a spring stencil has 6 slots");
+    }
+    set
+}

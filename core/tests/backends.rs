@@ -11,7 +11,8 @@ use rigidity_core::{ConstraintSet, LocalBuffers, Order, System};
 
 const FD_TOL: f64 = 1e-7;
 
-fn one_spring(q: [f64; 4], shift: [i32; 2], gamma: f64, eps: f64) -> (System, System) {
+/// One spring through the hand-written, num-dual and DSL back-ends.
+fn three_springs(q: [f64; 4], shift: [i32; 2], gamma: f64, eps: f64) -> (System, System, System) {
     let lattice = LeesEdwards { lx: 3.0, ly: 2.5, gamma_var: 4, dilation_var: 5 };
     let springs = vec![Spring { i: 0, j: 1, shift, rest_length: 0.8 }];
     let build = |set: Box<dyn ConstraintSet>| {
@@ -24,7 +25,8 @@ fn one_spring(q: [f64; 4], shift: [i32; 2], gamma: f64, eps: f64) -> (System, Sy
     };
     (
         build(Box::new(HandSpringSet::new(springs.clone(), lattice, 2.0))),
-        build(Box::new(DualSet::new(DualSpring::new(springs, lattice, 2.0)))),
+        build(Box::new(DualSet::new(DualSpring::new(springs.clone(), lattice, 2.0)))),
+        build(Box::new(rigidity_core::spring::dsl_spring_set(&springs, lattice, 2.0))),
     )
 }
 
@@ -150,15 +152,17 @@ proptest! {
         sx in -1i32..=1, sy in -1i32..=1,
         gamma in -0.3f64..0.3, eps in -0.1f64..0.1,
     ) {
-        let (hand, dual) = one_spring(q, [sx, sy], gamma, eps);
+        let (hand, dual, dsl) = three_springs(q, [sx, sy], gamma, eps);
         prop_assume!(local(&hand).gradient.iter().all(|g| g.is_finite()));
-        let (a, b) = (local(&hand), local(&dual));
+        let (a, b, c) = (local(&hand), local(&dual), local(&dsl));
         // Bond lengths here are >= ~1e-2, so the two formulas agree to rounding.
         let ux = q[2] - q[0] + sx as f64 * 3.0 + sy as f64 * gamma * 2.5;
         let uy = q[3] - q[1] + sy as f64 * 2.5;
         prop_assume!((ux * ux + uy * uy).sqrt() > 1e-2);
         assert_same(&a, &b, 1e-13);
+        assert_same(&c, &b, 1e-13);
         assert_fd(&hand, "hand-written spring");
+        assert_fd(&dsl, "DSL spring");
         assert_fd(&dual, "num-dual spring");
         // The gamma column (slot 4) must be active when the bond crosses the top boundary.
         if sy != 0 {

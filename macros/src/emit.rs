@@ -1,0 +1,498 @@
+//! Straight-line Rust from the graphs: value, gradient and (upper-triangle, symmetric-filled)
+//! Hessian, each node computed once, constants folded, zero entries never written.
+//!
+//! With cyclic sums S_j = sum_k g_j(window at k), the outer value F(S, x) is differentiated by the
+//! chain rule: dF = sum_j F_{S_j} dS_j + F_x, and
+//! d2F = sum_{j,l} F_{S_j S_l} dS_j dS_l^T + sum_j F_{S_j} d2S_j + (cross terms with x) + F_xx.
+//! The d2S_j are accumulated corner by corner from each window's Hessian, weighted by F_{S_j}, so a
+//! polygon of n corners costs O(n) window work beyond the dense outer-product blocks.
+
+use std::collections::HashMap;
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::graph::{Graph, Id, Op};
+use crate::lower::{Lowered, ParamRef, Program, Slot};
+use crate::spec::{InputKind, ParamKind, Spec};
+
+/// Stack space for the sums' gradient buffers; larger stencils use the heap.
+const STACK: usize = 64;
+
+struct Derivs {
+    grad: Vec<Id>,
+    /// hess[i][j - i] for j >= i.
+    hess: Vec<Vec<Id>>,
+}
+
+fn derivatives(g: &mut Graph, value: Id, nvars: usize) -> Derivs {
+    let mut memo = HashMap::new();
+    let grad: Vec<Id> = (0..nvars).map(|v| g.derivative(value, v, &mut memo)).collect();
+    let hess = (0..nvars).map(|i| (i..nvars).map(|j| g.derivative(grad[i], j, &mut memo)).collect()).collect();
+    Derivs { grad, hess }
+}
+
+fn literal(x: f64) -> TokenStream {
+    if x.is_finite() {
+        let l = Literal::f64_suffixed(x);
+        quote!(#l)
+    } else if x.is_nan() {
+        quote!(f64::NAN)
+    } else if x > 0.0 {
+        quote!(f64::INFINITY)
+    } else {
+        quote!(f64::NEG_INFINITY)
+    }
+}
+
+/// Emits the nodes of one graph as `let` statements, once each.
+struct Emitter<'a> {
+    g: &'a Graph,
+    prefix: String,
+    done: Vec<bool>,
+    var: &'a dyn Fn(usize) -> TokenStream,
+    param: &'a dyn Fn(usize) -> TokenStream,
+}
+
+impl<'a> Emitter<'a> {
+    fn new(g: &'a Graph, prefix: &str, var: &'a dyn Fn(usize) -> TokenStream, param: &'a dyn Fn(usize) -> TokenStream) -> Self {
+        Self { g, prefix: prefix.to_string(), done: vec![false; g.nodes.len()], var, param }
+    }
+
+    fn name(&self, id: Id) -> Ident {
+        format_ident!("{}{}", self.prefix, id)
+    }
+
+    /// A reference to node `id` (a literal for constants), emitting nothing.
+    fn get(&self, id: Id) -> TokenStream {
+        match self.g.constant(id) {
+            Some(x) => literal(x),
+            None => {
+                let n = self.name(id);
+                quote!(#n)
+            }
+        }
+    }
+
+    /// `let` statements for every node `roots` need that is not emitted yet.
+    fn emit(&mut self, roots: &[Id]) -> TokenStream {
+        let mut need = vec![false; self.g.nodes.len()];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if need[id] || self.done[id] || self.g.constant(id).is_some() {
+                continue;
+            }
+            need[id] = true;
+            match self.g.nodes[id] {
+                Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+                    stack.push(a);
+                    stack.push(b);
+                }
+                Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) => stack.push(a),
+                Op::Const(_) | Op::Var(_) | Op::Param(_) => {}
+            }
+        }
+        let mut out = TokenStream::new();
+        for id in 0..self.g.nodes.len() {
+            if !need[id] {
+                continue;
+            }
+            self.done[id] = true;
+            let n = self.name(id);
+            let e = match self.g.nodes[id] {
+                Op::Const(_) => unreachable!("constants are inlined"),
+                Op::Var(i) => (self.var)(i),
+                Op::Param(i) => (self.param)(i),
+                Op::Add(a, b) => {
+                    let (a, b) = (self.get(a), self.get(b));
+                    quote!(#a + #b)
+                }
+                Op::Sub(a, b) => {
+                    let (a, b) = (self.get(a), self.get(b));
+                    quote!(#a - #b)
+                }
+                Op::Mul(a, b) => {
+                    let (a, b) = (self.get(a), self.get(b));
+                    quote!(#a * #b)
+                }
+                Op::Div(a, b) => {
+                    let (a, b) = (self.get(a), self.get(b));
+                    quote!(#a / #b)
+                }
+                Op::Neg(a) => {
+                    let a = self.get(a);
+                    quote!(-#a)
+                }
+                Op::Powi(a, k) => {
+                    let a = self.get(a);
+                    if k == 2 {
+                        quote!(#a * #a)
+                    } else {
+                        quote!(#a.powi(#k))
+                    }
+                }
+                Op::Powf(a, c) => {
+                    let (a, c) = (self.get(a), self.get(c));
+                    quote!(#a.powf(#c))
+                }
+                Op::Sqrt(a) => {
+                    let a = self.get(a);
+                    quote!(#a.sqrt())
+                }
+                Op::Exp(a) => {
+                    let a = self.get(a);
+                    quote!(#a.exp())
+                }
+                Op::Ln(a) => {
+                    let a = self.get(a);
+                    quote!(#a.ln())
+                }
+                Op::Sin(a) => {
+                    let a = self.get(a);
+                    quote!(#a.sin())
+                }
+                Op::Cos(a) => {
+                    let a = self.get(a);
+                    quote!(#a.cos())
+                }
+                Op::Tan(a) => {
+                    let a = self.get(a);
+                    quote!(#a.tan())
+                }
+                Op::Atan2(y, x) => {
+                    let (y, x) = (self.get(y), self.get(x));
+                    quote!(#y.atan2(#x))
+                }
+                Op::Abs(a) => {
+                    let a = self.get(a);
+                    quote!(#a.abs())
+                }
+                Op::Sign(a) => {
+                    let a = self.get(a);
+                    quote!(if #a > 0.0 { 1.0f64 } else if #a < 0.0 { -1.0f64 } else { 0.0f64 })
+                }
+            };
+            out.extend(quote!(let #n: f64 = #e;));
+        }
+        out
+    }
+}
+
+/// Stencil layout: where each input's slots start.
+struct Layout {
+    /// Slot offset of each input (an expression: it may involve the corner count).
+    offset: Vec<TokenStream>,
+    fixed: usize,
+    polygon: Option<usize>,
+}
+
+fn layout(spec: &Spec) -> Layout {
+    let mut fixed = 0usize;
+    let mut after_polygon = false;
+    let mut offset = Vec::new();
+    let mut polygon = None;
+    for (i, inp) in spec.inputs.iter().enumerate() {
+        let base = fixed;
+        offset.push(if after_polygon { quote!((#base + 2 * __nc)) } else { quote!(#base) });
+        match inp.kind {
+            InputKind::Point => fixed += 2,
+            InputKind::Scalar => fixed += 1,
+            InputKind::Polygon => {
+                after_polygon = true;
+                polygon = Some(i);
+            }
+        }
+    }
+    Layout { offset, fixed, polygon }
+}
+
+fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
+    match p {
+        ParamRef::Scalar(i) => {
+            let n = &spec.params[i].name;
+            quote!(params.#n)
+        }
+        ParamRef::Vector(i, c) => {
+            let n = &spec.params[i].name;
+            quote!(params.#n[#c])
+        }
+        ParamRef::Corner { param, offset, comp } => {
+            let n = &spec.params[param].name;
+            let k = corner_ident(offset);
+            quote!(params.#n[#k][#comp])
+        }
+    }
+}
+
+fn corner_ident(offset: i64) -> Ident {
+    if offset >= 0 {
+        format_ident!("__k_p{}", offset as u64)
+    } else {
+        format_ident!("__k_m{}", (-offset) as u64)
+    }
+}
+
+/// Slot index of a graph variable, as an expression (`usize`).
+fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
+    match slot {
+        Slot::Fixed { input, comp } => {
+            let o = &lay.offset[input];
+            quote!((#o + #comp))
+        }
+        Slot::Corner { offset, comp } => {
+            let base = &lay.offset[lay.polygon.expect("corner slots need a polygon")];
+            let k = corner_ident(offset);
+            quote!((#base + 2 * #k + #comp))
+        }
+        Slot::Sum(_) => unreachable!("sum values are not stencil slots"),
+    }
+}
+
+/// Write `h` (a node) into out.hessian at (a, b) and (b, a), or once on the diagonal.
+fn hess_store(a: &TokenStream, b: &TokenStream, h: &TokenStream, diagonal: bool) -> TokenStream {
+    if diagonal {
+        quote!(out.hessian[#a * __n + #a] += #h;)
+    } else {
+        quote!(
+            out.hessian[#a * __n + #b] += #h;
+            out.hessian[#b * __n + #a] += #h;
+        )
+    }
+}
+
+/// The body of `LocalKernel::evaluate`.
+pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
+    let lay = layout(spec);
+    let fixed = lay.fixed;
+    let name = spec.name.to_string();
+    let outer_vars = prog.outer.vars.clone();
+    let od = derivatives(&mut prog.outer.graph, prog.value, outer_vars.len());
+    let sum_derivs: Vec<Derivs> = prog.sums.iter_mut().map(|(w, t)| { let n = w.vars.len(); derivatives(&mut w.graph, *t, n) }).collect();
+
+    let outer_params = prog.outer.params.clone();
+    let var_outer = |i: usize| -> TokenStream {
+        match outer_vars[i] {
+            Slot::Sum(j) => {
+                let s = format_ident!("__s{}", j);
+                quote!(#s)
+            }
+            slot => {
+                let e = slot_expr(&lay, slot);
+                quote!(q[#e])
+            }
+        }
+    };
+    let param_outer = |i: usize| param_expr(spec, outer_params[i]);
+    let g = &prog.outer.graph;
+    let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
+
+    let fixed_vars: Vec<usize> = (0..outer_vars.len()).filter(|&i| !matches!(outer_vars[i], Slot::Sum(_))).collect();
+    let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
+
+    // Checks on the stencil length and per-corner parameters.
+    let mut prelude = TokenStream::new();
+    prelude.extend(quote!(let __n = q.len();));
+    if lay.polygon.is_some() {
+        let min = fixed + 6;
+        prelude.extend(quote!(
+            if __n < #min || (__n - #fixed) % 2 != 0 {
+                return Err(::rigidity_core::LocalError::singular(None, format!(
+                    "constraint `{}` reads {} fixed slots and a polygon of at least 3 corners (2 slots each); the stencil has {}", #name, #fixed, __n)));
+            }
+            let __nc = (__n - #fixed) / 2;
+        ));
+        for p in &spec.params {
+            if p.kind == ParamKind::Corners {
+                let pn = &p.name;
+                let ps = pn.to_string();
+                prelude.extend(quote!(
+                    if params.#pn.len() != __nc {
+                        return Err(::rigidity_core::LocalError::singular(None, format!(
+                            "parameter `{}` has {} entries for a polygon of {} corners", #ps, params.#pn.len(), __nc)));
+                    }
+                ));
+            }
+        }
+    } else {
+        prelude.extend(quote!(
+            if __n != #fixed {
+                return Err(::rigidity_core::LocalError::singular(None, format!("constraint `{}` reads {} slots; the stencil has {}", #name, #fixed, __n)));
+            }
+        ));
+    }
+
+    // Corner indices k + o (mod n) for every offset any window reads.
+    let mut offsets: Vec<i64> = prog.sums.iter().flat_map(|(w, _)| w.offsets()).collect();
+    offsets.sort();
+    offsets.dedup();
+    let corner_indices: TokenStream = offsets
+        .iter()
+        .map(|&o| {
+            let k = corner_ident(o);
+            if o == 0 {
+                quote!(let #k = __k;)
+            } else {
+                quote!(let #k = ((__k as i64 + #o).rem_euclid(__nc as i64)) as usize;)
+            }
+        })
+        .collect();
+
+    // Pass 1: the sums' values.
+    let mut pass1 = TokenStream::new();
+    for (j, (w, t)) in prog.sums.iter().enumerate() {
+        let s = format_ident!("__s{}", j);
+        let wv = window_var(&lay, w);
+        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let body = we.emit(&[*t]);
+        let tv = we.get(*t);
+        pass1.extend(quote!(let mut #s = 0.0f64;));
+        let _ = s;
+        pass1.extend(quote!(for __k in 0..__nc { #corner_indices #body #s += #tv; }));
+    }
+
+    let value_code = oe.emit(&[prog.value]);
+    let value = oe.get(prog.value);
+
+    // Gradient phase.
+    let grad_code = oe.emit(&od.grad);
+    let mut grad_store = TokenStream::new();
+    for &i in &fixed_vars {
+        let gi = od.grad[i];
+        if g.constant(gi) == Some(0.0) {
+            continue;
+        }
+        let s = slot_expr(&lay, outer_vars[i]);
+        let v = oe.get(gi);
+        grad_store.extend(quote!(out.gradient[#s] += #v;));
+    }
+
+    // Hessian phase (outer).
+    let hess_roots: Vec<Id> = od.hess.iter().flatten().copied().collect();
+    let hess_code = oe.emit(&hess_roots);
+    let mut hess_store_code = TokenStream::new();
+    let h_of = |i: usize, j: usize| if i <= j { od.hess[i][j - i] } else { od.hess[j][i - j] };
+    for (ai, &i) in fixed_vars.iter().enumerate() {
+        for &j in &fixed_vars[ai..] {
+            let h = h_of(i, j);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let (si, sj) = (slot_expr(&lay, outer_vars[i]), slot_expr(&lay, outer_vars[j]));
+            let hv = oe.get(h);
+            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j));
+        }
+    }
+
+    // Pass 2: window gradients into dS_j, and window Hessians weighted by F_{S_j}.
+    let mut buffers = TokenStream::new();
+    let mut pass2 = TokenStream::new();
+    let mut sum_grad = TokenStream::new();
+    let mut sum_hess = TokenStream::new();
+    for (j, ((w, t), wd)) in prog.sums.iter().zip(&sum_derivs).enumerate() {
+        let Some(sv) = sum_var(j) else { continue };
+        let ds = format_ident!("__ds{}", j);
+        let ds_stack = format_ident!("__ds{}_stack", j);
+        let ds_heap = format_ident!("__ds{}_heap", j);
+        buffers.extend(quote!(
+            let mut #ds_stack = [0.0f64; #STACK];
+            let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
+            let #ds: &mut [f64] = if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
+        ));
+        let wv = window_var(&lay, w);
+        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let mut body = we.emit(&wd.grad);
+        for (v, &gid) in wd.grad.iter().enumerate() {
+            if w.graph.constant(gid) == Some(0.0) {
+                continue;
+            }
+            let s = slot_expr(&lay, w.vars[v]);
+            let gv = we.get(gid);
+            body.extend(quote!(#ds[#s] += #gv;));
+        }
+        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
+        let hbody = we.emit(&roots);
+        let weight = oe.get(od.grad[sv]);
+        let mut hstore = TokenStream::new();
+        for a in 0..w.vars.len() {
+            for b in a..w.vars.len() {
+                let h = wd.hess[a][b - a];
+                if w.graph.constant(h) == Some(0.0) {
+                    continue;
+                }
+                let (sa, sb) = (slot_expr(&lay, w.vars[a]), slot_expr(&lay, w.vars[b]));
+                let hv = we.get(h);
+                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b));
+            }
+        }
+        let _ = t;
+        if g.constant(od.grad[sv]) != Some(0.0) {
+            body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
+        }
+        pass2.extend(quote!({ #body }));
+
+        // Gradient: F_{S_j} dS_j.
+        if g.constant(od.grad[sv]) != Some(0.0) {
+            sum_grad.extend(quote!(for __a in 0..__n { out.gradient[__a] += #weight * #ds[__a]; }));
+        }
+        // Hessian: cross terms with fixed variables and with other sums.
+        for &i in &fixed_vars {
+            let h = h_of(i, sv);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let si = slot_expr(&lay, outer_vars[i]);
+            let hv = oe.get(h);
+            sum_hess.extend(quote!(for __a in 0..__n {
+                let __v = #hv * #ds[__a];
+                out.hessian[__a * __n + #si] += __v;
+                out.hessian[#si * __n + __a] += __v;
+            }));
+        }
+        for l in j..prog.sums.len() {
+            let Some(lv) = sum_var(l) else { continue };
+            let h = h_of(sv, lv);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let hv = oe.get(h);
+            let dl = format_ident!("__ds{}", l);
+            sum_hess.extend(if l == j {
+                quote!(for __a in 0..__n { let __v = #hv * #ds[__a]; if __v != 0.0 { for __b in 0..__n { out.hessian[__a * __n + __b] += __v * #ds[__b]; } } })
+            } else {
+                quote!(for __a in 0..__n { for __b in 0..__n { out.hessian[__a * __n + __b] += #hv * (#ds[__a] * #dl[__b] + #dl[__a] * #ds[__b]); } })
+            });
+        }
+    }
+    let pass2 = if prog.sums.is_empty() { TokenStream::new() } else { quote!(for __k in 0..__nc { #corner_indices #pass2 }) };
+
+    quote! {
+        #prelude
+        #pass1
+        #value_code
+        out.value = #value;
+        if out.wants_gradient() {
+            let __hess = out.wants_hessian();
+            #grad_code
+            #grad_store
+            #buffers
+            #pass2
+            #sum_grad
+            if __hess {
+                #hess_code
+                #hess_store_code
+                #sum_hess
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Variable loads of a window graph.
+fn window_var<'a>(lay: &'a Layout, w: &'a Lowered) -> impl Fn(usize) -> TokenStream + 'a {
+    move |i| {
+        let s = slot_expr(lay, w.vars[i]);
+        quote!(q[#s])
+    }
+}
