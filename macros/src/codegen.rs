@@ -103,3 +103,38 @@ fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The expansion, formatted, for snapshots: what a user reads with `cargo expand`.
+    pub(crate) fn pretty(attr: TokenStream, item: TokenStream) -> String {
+        let file: syn::File = syn::parse2(expand(attr, item)).expect("the expansion parses");
+        prettyplease::unparse(&file)
+    }
+
+    #[test]
+    fn spring_expansion() {
+        let item = quote! {
+            /// A Lees-Edwards spring.
+            pub fn spring(xi: Point, xj: Point, gamma: f64, eps: f64,
+                          #[param] shift: Point, #[param] lx: f64, #[param] ly: f64, #[param] l0: f64, #[param] c: f64) -> f64 {
+                let d = (xj - xi + vec2(shift.x * lx + shift.y * gamma * ly, shift.y * ly)) * (1.0 + eps);
+                c * (norm(d) - l0)
+            }
+        };
+        insta::assert_snapshot!(pretty(TokenStream::new(), item));
+    }
+
+    #[test]
+    fn area_expansion() {
+        let item = quote! {
+            /// A cell's area: the shoelace sum over its corners.
+            pub fn area(p: Polygon, #[param] a0: f64) -> f64 {
+                sum(k, cross(p[k], p[k + 1])) * 0.5 - a0
+            }
+        };
+        insta::assert_snapshot!(pretty(TokenStream::new(), item));
+    }
+}

@@ -84,11 +84,11 @@ impl<'a> Emitter<'a> {
             }
             need[id] = true;
             match self.g.nodes[id] {
-                Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+                Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
                     stack.push(a);
                     stack.push(b);
                 }
-                Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) => stack.push(a),
+                Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => stack.push(a),
                 Op::Const(_) | Op::Var(_) | Op::Param(_) => {}
             }
         }
@@ -114,10 +114,6 @@ impl<'a> Emitter<'a> {
                 Op::Mul(a, b) => {
                     let (a, b) = (self.get(a), self.get(b));
                     quote!(#a * #b)
-                }
-                Op::Div(a, b) => {
-                    let (a, b) = (self.get(a), self.get(b));
-                    quote!(#a / #b)
                 }
                 Op::Neg(a) => {
                     let a = self.get(a);
@@ -170,6 +166,10 @@ impl<'a> Emitter<'a> {
                 Op::Sign(a) => {
                     let a = self.get(a);
                     quote!(if #a > 0.0 { 1.0f64 } else if #a < 0.0 { -1.0f64 } else { 0.0f64 })
+                }
+                Op::Recip(a) => {
+                    let a = self.get(a);
+                    quote!(1.0f64 / #a)
                 }
             };
             out.extend(quote!(let #n: f64 = #e;));
@@ -248,15 +248,21 @@ fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
     }
 }
 
-/// Write `h` (a node) into out.hessian at (a, b) and (b, a), or once on the diagonal.
-fn hess_store(a: &TokenStream, b: &TokenStream, h: &TokenStream, diagonal: bool) -> TokenStream {
-    if diagonal {
-        quote!(out.hessian[#a * __n + #a] += #h;)
-    } else {
-        quote!(
+/// Write `h` (a node) into out.hessian at (a, b) and (b, a), or once on the diagonal. `assign`:
+/// every entry is written once (a kernel without sums, whose variables have distinct slots), so
+/// store rather than accumulate.
+fn hess_store(a: &TokenStream, b: &TokenStream, h: &TokenStream, diagonal: bool, assign: bool) -> TokenStream {
+    match (diagonal, assign) {
+        (true, true) => quote!(out.hessian[#a * __n + #a] = #h;),
+        (true, false) => quote!(out.hessian[#a * __n + #a] += #h;),
+        (false, true) => quote!(
+            out.hessian[#a * __n + #b] = #h;
+            out.hessian[#b * __n + #a] = #h;
+        ),
+        (false, false) => quote!(
             out.hessian[#a * __n + #b] += #h;
             out.hessian[#b * __n + #a] += #h;
-        )
+        ),
     }
 }
 
@@ -287,6 +293,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
 
     let fixed_vars: Vec<usize> = (0..outer_vars.len()).filter(|&i| !matches!(outer_vars[i], Slot::Sum(_))).collect();
+    let assign = prog.sums.is_empty();
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
 
     // Checks on the stencil length and per-corner parameters.
@@ -364,7 +371,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         }
         let s = slot_expr(&lay, outer_vars[i]);
         let v = oe.get(gi);
-        grad_store.extend(quote!(out.gradient[#s] += #v;));
+        grad_store.extend(if assign { quote!(out.gradient[#s] = #v;) } else { quote!(out.gradient[#s] += #v;) });
     }
 
     // Hessian phase (outer).
@@ -380,7 +387,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             }
             let (si, sj) = (slot_expr(&lay, outer_vars[i]), slot_expr(&lay, outer_vars[j]));
             let hv = oe.get(h);
-            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j));
+            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j, assign));
         }
     }
 
@@ -423,7 +430,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
                 }
                 let (sa, sb) = (slot_expr(&lay, w.vars[a]), slot_expr(&lay, w.vars[b]));
                 let hv = we.get(h);
-                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b));
+                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
             }
         }
         let _ = t;
@@ -474,6 +481,9 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         out.value = #value;
         if out.wants_gradient() {
             let __hess = out.wants_hessian();
+            if out.gradient.len() != __n || (__hess && out.hessian.len() != __n * __n) {
+                return Err(::rigidity_core::LocalError::singular(None, "output buffers do not match the stencil"));
+            }
             #grad_code
             #grad_store
             #buffers

@@ -19,7 +19,6 @@ pub enum Op {
     Add(Id, Id),
     Sub(Id, Id),
     Mul(Id, Id),
-    Div(Id, Id),
     Neg(Id),
     Powi(Id, i32),
     /// x^c with c free of variables.
@@ -34,6 +33,8 @@ pub enum Op {
     Abs(Id),
     /// sign(x), with sign(0) = 0 (the derivative of |x| away from 0, extended by 0).
     Sign(Id),
+    /// 1 / x: divisions by one node share one reciprocal.
+    Recip(Id),
 }
 
 /// The graph.
@@ -58,10 +59,10 @@ impl Graph {
         let varying = match op {
             Op::Const(_) | Op::Param(_) => false,
             Op::Var(_) => true,
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
                 self.varying[a] || self.varying[b]
             }
-            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) => {
+            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => {
                 self.varying[a]
             }
         };
@@ -155,6 +156,21 @@ impl Graph {
             let m = self.mul(a, nb);
             return self.neg(m);
         }
+        // Constants gather: c1 (c2 x) = (c1 c2) x.
+        let (ca, cb) = (self.constant(a), self.constant(b));
+        if let Some(c1) = ca.or(cb) {
+            let other = if ca.is_some() { b } else { a };
+            if let Op::Mul(x, y) = self.nodes[other] {
+                if let Some(c2) = self.constant(x) {
+                    let c = self.c(c1 * c2);
+                    return self.mul(c, y);
+                }
+                if let Some(c2) = self.constant(y) {
+                    let c = self.c(c1 * c2);
+                    return self.mul(c, x);
+                }
+            }
+        }
         if a == b {
             return self.intern(Op::Powi(a, 2));
         }
@@ -177,7 +193,23 @@ impl Graph {
             let d = self.div(na, b);
             return self.neg(d);
         }
-        self.intern(Op::Div(a, b))
+        if let Some(y) = self.constant(b) {
+            let r = self.c(1.0 / y);
+            return self.mul(a, r);
+        }
+        // a / b = a * (1 / b): every quotient by b shares one division.
+        let r = self.recip(b);
+        self.mul(a, r)
+    }
+
+    pub fn recip(&mut self, a: Id) -> Id {
+        if let Some(x) = self.constant(a) {
+            return self.c(1.0 / x);
+        }
+        if let Op::Recip(x) = self.nodes[a] {
+            return x;
+        }
+        self.intern(Op::Recip(a))
     }
 
     pub fn neg(&mut self, a: Id) -> Id {
@@ -283,13 +315,6 @@ impl Graph {
                 let (x, y) = (self.mul(da, b), self.mul(a, db));
                 self.add(x, y)
             }
-            Op::Div(a, b) => {
-                // (da - (a/b) db) / b
-                let (da, db) = (self.derivative(a, var, memo), self.derivative(b, var, memo));
-                let t = self.mul(id, db);
-                let num = self.sub(da, t);
-                self.div(num, b)
-            }
             Op::Neg(a) => {
                 let da = self.derivative(a, var, memo);
                 self.neg(da)
@@ -310,11 +335,19 @@ impl Graph {
                 self.mul(t, da)
             }
             Op::Sqrt(a) => {
-                // da / (2 sqrt a)
+                // (1/2) da / sqrt a
                 let da = self.derivative(a, var, memo);
-                let two = self.c(2.0);
-                let den = self.mul(two, id);
-                self.div(da, den)
+                let half = self.c(0.5);
+                let r = self.recip(id);
+                let t = self.mul(half, r);
+                self.mul(t, da)
+            }
+            Op::Recip(a) => {
+                // -da / a^2 = -(1/a)^2 da
+                let da = self.derivative(a, var, memo);
+                let r2 = self.powi(id, 2);
+                let t = self.mul(r2, da);
+                self.neg(t)
             }
             Op::Exp(a) => {
                 let da = self.derivative(a, var, memo);
@@ -394,11 +427,11 @@ mod tests {
         assert_eq!(g.derivative(xy, 0, &mut memo), y);
         let r = g.sqrt(x);
         let d = g.derivative(r, 0, &mut memo);
-        // 1 / (2 sqrt x)
+        // 0.5 / sqrt x: a constant times a reciprocal.
         match g.nodes[d] {
-            Op::Div(num, den) => {
-                assert_eq!(g.constant(num), Some(1.0));
-                assert!(matches!(g.nodes[den], Op::Mul(_, _)));
+            Op::Mul(c, r) => {
+                assert_eq!(g.constant(c), Some(0.5));
+                assert!(matches!(g.nodes[r], Op::Recip(_)));
             }
             ref other => panic!("{other:?}"),
         }

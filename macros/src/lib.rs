@@ -3,7 +3,7 @@
 //! `#[constraint]`: a constraint written as a small function, differentiated symbolically at
 //! compile time into straight-line Rust for its value, gradient and Hessian.
 //!
-//! ```ignore
+//! ```text
 //! use rigidity_core::constraint;
 //!
 //! /// A Lees-Edwards spring: f = c (|d| - l0), d = (1 + eps) (xj - xi + (sx lx + sy gamma ly, sy ly)).
