@@ -100,6 +100,8 @@ struct Lowerer<'a> {
     outer: Lowered,
     sums: Vec<(Lowered, Id, Ident)>,
     memo: HashMap<(Ctx, usize), Val>,
+    /// Bindings of the blocks being lowered (`{ let a = ...; expr }`), innermost last.
+    locals: Vec<(Ident, Ctx, Val)>,
 }
 
 const FUNCTIONS: &str = "sqrt, exp, ln, sin, cos, tan, atan2, hypot, abs, powi, powf, dot, cross, norm, norm2, vec2, sum";
@@ -143,6 +145,12 @@ impl<'a> Lowerer<'a> {
 
     /// A name: a let-binding (latest before `scope`), an input or a parameter.
     fn name(&mut self, ctx: Ctx, ident: &Ident, scope: usize) -> syn::Result<Val> {
+        if let Some((_, c, v)) = self.locals.iter().rev().find(|(n, _, _)| n == ident) {
+            if *c == ctx {
+                return Ok(*v);
+            }
+            return Err(err(ident.span(), format!("`{ident}` is bound inside a sum and cannot be used outside it")));
+        }
         if let Some(i) = self.spec.lets[..scope].iter().rposition(|(n, _)| n == ident) {
             if let Some(v) = self.memo.get(&(ctx, i)) {
                 return Ok(*v);
@@ -276,6 +284,26 @@ impl<'a> Lowerer<'a> {
                 }
             }
             Expr::Index(ix) => self.index(ctx, &ix.expr, &ix.index, ix.span()),
+            Expr::Block(b) => {
+                let depth = self.locals.len();
+                let n = b.block.stmts.len();
+                let mut value = None;
+                for (i, stmt) in b.block.stmts.iter().enumerate() {
+                    match stmt {
+                        syn::Stmt::Local(local) => {
+                            let (syn::Pat::Ident(pi), Some(init)) = (&local.pat, &local.init) else {
+                                return Err(err(local.span(), "expected `let name = expression;`"));
+                            };
+                            let v = self.expr(ctx, &init.expr, scope)?;
+                            self.locals.push((pi.ident.clone(), ctx, v));
+                        }
+                        syn::Stmt::Expr(e, None) if i + 1 == n => value = Some(self.expr(ctx, e, scope)?),
+                        other => return Err(err(other.span(), "a block holds `let` bindings followed by its value")),
+                    }
+                }
+                self.locals.truncate(depth);
+                value.ok_or_else(|| err(b.span(), "a block must end with its value (an expression without `;`)"))
+            }
             Expr::Call(c) => {
                 let Expr::Path(fp) = &*c.func else {
                     return Err(err(c.func.span(), "expected a function name"));
@@ -447,7 +475,7 @@ fn parse_offset(e: &Expr, k: &Ident) -> syn::Result<i64> {
 
 /// Lower the whole constraint.
 pub fn lower(spec: &Spec) -> syn::Result<Program> {
-    let mut l = Lowerer { spec, outer: Lowered::default(), sums: Vec::new(), memo: HashMap::new() };
+    let mut l = Lowerer { spec, outer: Lowered::default(), sums: Vec::new(), memo: HashMap::new(), locals: Vec::new() };
     let body = spec.body.clone();
     let v = l.expr(Ctx::Outer, &body, spec.lets.len())?;
     let value = l.scalar(v, body.span(), "the constraint's value")?;

@@ -5,6 +5,7 @@
 //! and the `rigidity` command.
 
 pub mod config;
+pub mod constraints;
 pub mod error;
 pub mod framework;
 pub mod io;
