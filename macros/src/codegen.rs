@@ -92,7 +92,7 @@ fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;
 
             #[inline]
-            #[allow(unused_variables, unused_mut, clippy::all)]
+            #[allow(unused_variables, unused_mut, unused_unsafe, clippy::all)]
             fn evaluate(
                 params: &Self::Params,
                 q: &[f64],
@@ -122,6 +122,34 @@ mod tests {
                           #[param] shift: Point, #[param] lx: f64, #[param] ly: f64, #[param] l0: f64, #[param] c: f64) -> f64 {
                 let d = (xj - xi + vec2(shift.x * lx + shift.y * gamma * ly, shift.y * ly)) * (1.0 + eps);
                 c * (norm(d) - l0)
+            }
+        };
+        insta::assert_snapshot!(pretty(TokenStream::new(), item));
+    }
+
+    #[test]
+    fn cell_area_expansion() {
+        let item = quote! {
+            pub fn cell_area(p: Polygon, gamma: f64, eps: f64, #[param] shifts: Polygon, #[param] lx: f64, #[param] ly: f64, #[param] a0: f64, #[param] c: f64) -> f64 {
+                let s = 1.0 + eps;
+                let twice = sum(k, {
+                    let a = p[k] + vec2(shifts[k].x * lx + shifts[k].y * gamma * ly, shifts[k].y * ly);
+                    let b = p[k + 1] + vec2(shifts[k + 1].x * lx + shifts[k + 1].y * gamma * ly, shifts[k + 1].y * ly);
+                    cross(a, b)
+                });
+                c * (0.5 * twice * s * s - a0)
+            }
+        };
+        insta::assert_snapshot!(pretty(TokenStream::new(), item));
+    }
+
+    #[test]
+    fn shape_index_expansion() {
+        let item = quote! {
+            pub fn shape_index(p: Polygon, #[param] s0: f64) -> f64 {
+                let twice = sum(k, cross(p[k], p[k + 1]));
+                let per = sum(k, norm(p[k + 1] - p[k]));
+                per / sqrt(0.5 * twice) - s0
             }
         };
         insta::assert_snapshot!(pretty(TokenStream::new(), item));

@@ -6,6 +6,13 @@
 //! d2F = sum_{j,l} F_{S_j S_l} dS_j dS_l^T + sum_j F_{S_j} d2S_j + (cross terms with x) + F_xx.
 //! The d2S_j are accumulated corner by corner from each window's Hessian, weighted by F_{S_j}, so a
 //! polygon of n corners costs O(n) window work beyond the dense outer-product blocks.
+//!
+//! Indexing: the generated code reads the stencil, the per-corner parameters and writes the output
+//! buffers with unchecked indexing. Every index is below its bound by construction: slots are
+//! below n = q.len() (fixed slots by the layout, corner slots because k + o is reduced mod the
+//! corner count), per-corner parameters are indexed by a corner below their checked length, and
+//! the output buffers' lengths n and n^2 are checked on entry. Bounds checks cost a quarter of the
+//! time of a cell's derivatives.
 
 use std::collections::HashMap;
 
@@ -219,7 +226,7 @@ fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
         ParamRef::Corner { param, offset, comp } => {
             let n = &spec.params[param].name;
             let k = corner_ident(offset);
-            quote!(params.#n[#k][#comp])
+            quote!(unsafe { params.#n.get_unchecked(#k)[#comp] })
         }
     }
 }
@@ -253,16 +260,16 @@ fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
 /// store rather than accumulate.
 fn hess_store(a: &TokenStream, b: &TokenStream, h: &TokenStream, diagonal: bool, assign: bool) -> TokenStream {
     match (diagonal, assign) {
-        (true, true) => quote!(out.hessian[#a * __n + #a] = #h;),
-        (true, false) => quote!(out.hessian[#a * __n + #a] += #h;),
-        (false, true) => quote!(
-            out.hessian[#a * __n + #b] = #h;
-            out.hessian[#b * __n + #a] = #h;
-        ),
-        (false, false) => quote!(
-            out.hessian[#a * __n + #b] += #h;
-            out.hessian[#b * __n + #a] += #h;
-        ),
+        (true, true) => quote!(unsafe { *out.hessian.get_unchecked_mut(#a * __n + #a) = #h; }),
+        (true, false) => quote!(unsafe { *out.hessian.get_unchecked_mut(#a * __n + #a) += #h; }),
+        (false, true) => quote!(unsafe {
+            *out.hessian.get_unchecked_mut(#a * __n + #b) = #h;
+            *out.hessian.get_unchecked_mut(#b * __n + #a) = #h;
+        }),
+        (false, false) => quote!(unsafe {
+            *out.hessian.get_unchecked_mut(#a * __n + #b) += #h;
+            *out.hessian.get_unchecked_mut(#b * __n + #a) += #h;
+        }),
     }
 }
 
@@ -284,7 +291,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             }
             slot => {
                 let e = slot_expr(&lay, slot);
-                quote!(q[#e])
+                quote!(unsafe { *q.get_unchecked(#e) })
             }
         }
     };
@@ -336,13 +343,28 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         .iter()
         .map(|&o| {
             let k = corner_ident(o);
+            // The polygon has at least 3 corners, so offsets up to 2 wrap with one comparison.
+            let m = o.unsigned_abs() as usize;
             if o == 0 {
                 quote!(let #k = __k;)
+            } else if o > 0 && m < 3 {
+                quote!(let #k = if __k + #m >= __nc { __k + #m - __nc } else { __k + #m };)
+            } else if o < 0 && m < 3 {
+                quote!(let #k = if __k >= #m { __k - #m } else { __k + __nc - #m };)
             } else {
                 quote!(let #k = ((__k as i64 + #o).rem_euclid(__nc as i64)) as usize;)
             }
         })
         .collect();
+
+    // Sums whose outer weight F_{S_j} does not depend on any sum (F linear in the sums, as for a
+    // cell's area or perimeter): one pass over the corners gives value, gradient and Hessian.
+    let sum_vars: Vec<usize> = (0..outer_vars.len()).filter(|&i| matches!(outer_vars[i], Slot::Sum(_))).collect();
+    let linear = !prog.sums.is_empty()
+        && (0..prog.sums.len()).all(|j| sum_var(j).is_some_and(|sv| !depends_on(&prog.outer.graph, od.grad[sv], &|v| sum_vars.contains(&v))));
+    if linear {
+        return fused(spec, prog, &lay, &od, &sum_derivs, prelude, corner_indices, &outer_vars, &fixed_vars);
+    }
 
     // Pass 1: the sums' values.
     let mut pass1 = TokenStream::new();
@@ -371,7 +393,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         }
         let s = slot_expr(&lay, outer_vars[i]);
         let v = oe.get(gi);
-        grad_store.extend(if assign { quote!(out.gradient[#s] = #v;) } else { quote!(out.gradient[#s] += #v;) });
+        grad_store.extend(if assign { quote!(unsafe { *out.gradient.get_unchecked_mut(#s) = #v; }) } else { quote!(unsafe { *out.gradient.get_unchecked_mut(#s) += #v; }) });
     }
 
     // Hessian phase (outer).
@@ -416,7 +438,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             }
             let s = slot_expr(&lay, w.vars[v]);
             let gv = we.get(gid);
-            body.extend(quote!(#ds[#s] += #gv;));
+            body.extend(quote!(unsafe { *#ds.get_unchecked_mut(#s) += #gv; }));
         }
         let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
         let hbody = we.emit(&roots);
@@ -499,10 +521,210 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     }
 }
 
+/// Whether node `id` depends on a variable for which `pred` holds.
+fn depends_on(g: &Graph, id: Id, pred: &dyn Fn(usize) -> bool) -> bool {
+    let mut seen = vec![false; g.nodes.len()];
+    let mut stack = vec![id];
+    while let Some(n) = stack.pop() {
+        if seen[n] {
+            continue;
+        }
+        seen[n] = true;
+        match g.nodes[n] {
+            Op::Var(v) if pred(v) => return true,
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+                stack.push(a);
+                stack.push(b);
+            }
+            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => stack.push(a),
+            _ => {}
+        }
+    }
+    false
+}
+
+/// One pass over the corners when F is linear in every sum: the weights F_{S_j} are known before
+/// the loop, so each corner's window gradient and Hessian go straight into the output, weighted.
+/// dS_j is kept only when a cross term F_{S_j x} needs it.
+#[allow(clippy::too_many_arguments)]
+fn fused(
+    spec: &Spec,
+    prog: &Program,
+    lay: &Layout,
+    od: &Derivs,
+    sum_derivs: &[Derivs],
+    prelude: TokenStream,
+    corner_indices: TokenStream,
+    outer_vars: &[Slot],
+    fixed_vars: &[usize],
+) -> TokenStream {
+    let g = &prog.outer.graph;
+    let outer_params = prog.outer.params.clone();
+    let var_outer = |i: usize| -> TokenStream {
+        match outer_vars[i] {
+            Slot::Sum(j) => {
+                let s = format_ident!("__s{}", j);
+                quote!(#s)
+            }
+            slot => {
+                let e = slot_expr(lay, slot);
+                quote!(unsafe { *q.get_unchecked(#e) })
+            }
+        }
+    };
+    let param_outer = |i: usize| param_expr(spec, outer_params[i]);
+    let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
+    let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j)).expect("every sum is read");
+    let h_of = |i: usize, j: usize| if i <= j { od.hess[i][j - i] } else { od.hess[j][i - j] };
+
+    // The weights, before the loop (they read fixed variables and parameters only).
+    let weights: Vec<Id> = (0..prog.sums.len()).map(|j| od.grad[sum_var(j)]).collect();
+    let weight_code = oe.emit(&weights);
+    let mut buffers = TokenStream::new();
+    let mut sums_init = TokenStream::new();
+    let mut body = TokenStream::new();
+    let mut cross: Vec<TokenStream> = Vec::new();
+    for (j, ((w, t), wd)) in prog.sums.iter().zip(sum_derivs).enumerate() {
+        let sv = sum_var(j);
+        let s = format_ident!("__s{}", j);
+        sums_init.extend(quote!(let mut #s = 0.0f64;));
+        // Fixed variables with a cross term F_{S_j x}: those need dS_j.
+        let crossing: Vec<usize> = fixed_vars.iter().copied().filter(|&i| g.constant(h_of(i, sv)) != Some(0.0)).collect();
+        let ds = format_ident!("__ds{}", j);
+        if !crossing.is_empty() {
+            let ds_stack = format_ident!("__ds{}_stack", j);
+            let ds_heap = format_ident!("__ds{}_heap", j);
+            buffers.extend(quote!(
+                let mut #ds_stack = [0.0f64; #STACK];
+                let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
+                let #ds: &mut [f64] = if !__hess { &mut #ds_stack[..0] } else if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
+            ));
+        }
+        let wv = window_var(lay, w);
+        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let value = we.emit(&[*t]);
+        let tv = we.get(*t);
+        let grad = we.emit(&wd.grad);
+        let weight = oe.get(weights[j]);
+        let mut gstore = TokenStream::new();
+        let mut dsstore = TokenStream::new();
+        for (v, &gid) in wd.grad.iter().enumerate() {
+            if w.graph.constant(gid) == Some(0.0) {
+                continue;
+            }
+            let sl = slot_expr(lay, w.vars[v]);
+            let gv = we.get(gid);
+            gstore.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#sl) += __wt * #gv; }));
+            if !crossing.is_empty() {
+                dsstore.extend(quote!(unsafe { *#ds.get_unchecked_mut(#sl) += #gv; }));
+            }
+        }
+        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
+        let hess = we.emit(&roots);
+        let mut hstore = TokenStream::new();
+        for a in 0..w.vars.len() {
+            for b in a..w.vars.len() {
+                let h = wd.hess[a][b - a];
+                if w.graph.constant(h) == Some(0.0) {
+                    continue;
+                }
+                let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
+                let hv = we.get(h);
+                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
+            }
+        }
+        body.extend(quote!({
+            #value
+            #s += #tv;
+            if __grad {
+                let __wt: f64 = #weight;
+                #grad
+                #gstore
+                if __hess {
+                    #dsstore
+                    #hess
+                    #hstore
+                }
+            }
+        }));
+        for &i in &crossing {
+            let si = slot_expr(lay, outer_vars[i]);
+            let hv = oe.get(h_of(i, sv));
+            cross.push(quote!((#hv, #si, &*#ds)));
+        }
+    }
+    let value_code = oe.emit(&[prog.value]);
+    let value = oe.get(prog.value);
+    let grad_code = oe.emit(&od.grad);
+    let mut grad_store = TokenStream::new();
+    for &i in fixed_vars {
+        let gi = od.grad[i];
+        if g.constant(gi) == Some(0.0) {
+            continue;
+        }
+        let s = slot_expr(lay, outer_vars[i]);
+        let v = oe.get(gi);
+        grad_store.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#s) += #v; }));
+    }
+    let hess_roots: Vec<Id> = od.hess.iter().flatten().copied().collect();
+    let hess_code = oe.emit(&hess_roots);
+    let mut hess_store_code = TokenStream::new();
+    for (ai, &i) in fixed_vars.iter().enumerate() {
+        for &j in &fixed_vars[ai..] {
+            let h = h_of(i, j);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let (si, sj) = (slot_expr(lay, outer_vars[i]), slot_expr(lay, outer_vars[j]));
+            let hv = oe.get(h);
+            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j, false));
+        }
+    }
+    let mut cross_code = TokenStream::new();
+    if !cross.is_empty() {
+        // Each (weight, slot, dS) triple: H[a][slot] and H[slot][a] += weight dS[a].
+        cross_code.extend(quote!(for (__h, __si, __d) in [#(#cross),*] {
+            for __a in 0..__n {
+                let __v = __h * __d[__a];
+                out.hessian[__a * __n + __si] += __v;
+                out.hessian[__si * __n + __a] += __v;
+            }
+        }));
+    }
+    quote! {
+        #prelude
+        let __grad = out.wants_gradient();
+        let __hess = __grad && out.wants_hessian();
+        if __grad && (out.gradient.len() != __n || (__hess && out.hessian.len() != __n * __n)) {
+            return Err(::rigidity_core::LocalError::singular(None, "output buffers do not match the stencil"));
+        }
+        #weight_code
+        #buffers
+        #sums_init
+        for __k in 0..__nc {
+            #corner_indices
+            #body
+        }
+        #value_code
+        out.value = #value;
+        if __grad {
+            #grad_code
+            #grad_store
+            if __hess {
+                #hess_code
+                #hess_store_code
+                #cross_code
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Variable loads of a window graph.
 fn window_var<'a>(lay: &'a Layout, w: &'a Lowered) -> impl Fn(usize) -> TokenStream + 'a {
     move |i| {
         let s = slot_expr(lay, w.vars[i]);
-        quote!(q[#s])
+        quote!(unsafe { *q.get_unchecked(#s) })
     }
 }

@@ -136,6 +136,18 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// Like [`point`](Self::point), naming a scalar parameter passed where a point belongs.
+    fn point_arg(&self, v: Val, arg: &Expr, what: &str) -> syn::Result<(Id, Id)> {
+        if let (Val::S(_), Expr::Path(p)) = (v, arg) {
+            if let Some(id) = p.path.get_ident() {
+                if self.spec.params.iter().any(|q| &q.name == id && q.kind == ParamKind::Scalar) {
+                    return Err(err(arg.span(), format!("`{id}` is a parameter of type f64, used as a point by {what}")));
+                }
+            }
+        }
+        self.point(v, arg.span(), what)
+    }
+
     fn sum_index(&self, ctx: Ctx) -> Option<&Ident> {
         match ctx {
             Ctx::Window(j) => Some(&self.sums[j].2),
@@ -362,7 +374,7 @@ impl<'a> Lowerer<'a> {
             vals.push(self.expr(ctx, a, scope)?);
         }
         let s = |me: &Self, i: usize| me.scalar(vals[i], args[i].span(), &format!("`{name}`"));
-        let p = |me: &Self, i: usize| me.point(vals[i], args[i].span(), &format!("`{name}`"));
+        let p = |me: &Self, i: usize| me.point_arg(vals[i], args[i], &format!("`{name}`"));
         let unary = ["sqrt", "exp", "ln", "sin", "cos", "tan", "abs"];
         if unary.contains(&name.as_str()) {
             arity(1)?;

@@ -2,7 +2,7 @@
 //! boundary, or in a periodic 2D box; pinned points are not degrees of freedom.
 
 use rigidity_core::motions::{euclidean_motions, translations};
-use rigidity_core::spring::{HandSpringSet, LeesEdwards, Spring};
+use rigidity_core::spring::{dsl_spring_set, LeesEdwards, Spring};
 use rigidity_core::{ConstraintSet, Local, LocalError, System};
 
 use crate::config::{Configuration, Kind};
@@ -114,9 +114,9 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
         Some(bx) => {
             let gamma_var = b.add_parameter("gamma", bx.gamma);
             let dilation_var = b.add_parameter("dilation", 0.0);
-            let springs = cfg.edges.iter().zip(&lengths).map(|(e, &l)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l }).collect();
+            let springs: Vec<Spring> = cfg.edges.iter().zip(&lengths).map(|(e, &l)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l }).collect();
             // k_l = 1/2 makes f = |d| - L.
-            b = b.constraints(HandSpringSet::new(springs, LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var }, 0.5));
+            b = b.constraints(dsl_spring_set(&springs, LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var }, 0.5));
             let mut dof = vec![None; pinned.len()];
             let mut k = 0;
             for (c, &p) in pinned.iter().enumerate() {

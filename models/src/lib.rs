@@ -4,6 +4,7 @@
 //! disk packings; the `rigidity/1` configuration format; the analysis report `rigidity-report/1`;
 //! and the `rigidity` command.
 
+pub mod baseline;
 pub mod config;
 pub mod constraints;
 pub mod error;

@@ -151,6 +151,37 @@ proptest! {
     }
 
     #[test]
+    fn hand_written_cells_agree_with_the_dsl(
+        radii in prop::collection::vec(0.6f64..1.4, 6),
+        shifts in prop::collection::vec(-1i32..=1, 12),
+        gamma in -0.2f64..0.2, eps in -0.05f64..0.05,
+    ) {
+        use rigidity_models::baseline::{CellKind, HandCells};
+        let (lx, ly) = (3.0, 2.5);
+        let n = 6;
+        let mut coords = Vec::new();
+        let mut sh = Vec::new();
+        for k in 0..n {
+            let t = std::f64::consts::TAU * k as f64 / n as f64;
+            coords.push(1.0 + radii[k] * t.cos());
+            coords.push(1.0 + radii[k] * t.sin());
+            sh.push([shifts[2 * k] as f64, shifts[2 * k + 1] as f64]);
+        }
+        let stencil: Vec<usize> = (0..2 * n + 2).collect();
+        let build = |set: Box<dyn ConstraintSet>| System::builder(coords.clone(), 2).parameter("gamma", gamma).parameter("dilation", eps).boxed_constraints(set).build().unwrap();
+        let mut ha = HandCells::new(CellKind::Area, lx, ly, 0.7, 1.3);
+        ha.push(&stencil, sh.clone());
+        let mut da = KernelSet::<CellArea>::new();
+        da.push(&stencil, CellAreaParams { shifts: sh.clone(), lx, ly, a0: 0.7, c: 1.3 }).unwrap();
+        agree(&local(&build(Box::new(ha))), &local(&build(Box::new(da))), 1e-13, "hand-written area");
+        let mut hp = HandCells::new(CellKind::Perimeter, lx, ly, 0.7, 1.3);
+        hp.push(&stencil, sh.clone());
+        let mut dp = KernelSet::<CellPerimeter>::new();
+        dp.push(&stencil, CellPerimeterParams { shifts: sh.clone(), lx, ly, p0: 0.7, c: 1.3 }).unwrap();
+        agree(&local(&build(Box::new(hp))), &local(&build(Box::new(dp))), 1e-13, "hand-written perimeter");
+    }
+
+    #[test]
     fn disk_overlap_agrees(q in prop::array::uniform4(-1.0f64..1.0), sy in -1i32..=1, gamma in -0.2f64..0.2, eps in -0.05f64..0.05) {
         let (lx, ly, sigma, k) = (4.0, 4.0, 1.7, 2.0);
         let rho2 = (q[2] - q[0] + sy as f64 * gamma * ly).powi(2) + (q[3] - q[1] + sy as f64 * ly).powi(2);
