@@ -42,6 +42,7 @@ pub mod constraint;
 pub mod dsl;
 pub mod dual;
 pub mod eigen;
+pub mod fire;
 pub mod error;
 pub mod fd;
 pub mod modes;

@@ -93,9 +93,11 @@ impl Newton {
             system.displace(&dx, t);
             let (energy, grad) = system.energy_gradient()?;
             let max_force = norm_inf(&grad);
-            // Accept a step that lowers the energy, or (at the precision limit, where energies no
-            // longer resolve) one that keeps the energy and lowers the force.
-            if energy < self.energy || (energy <= self.energy && max_force < self.max_force) {
+            // Accept a step that lowers the energy, or (at the precision limit, where energy
+            // differences are rounding) one that keeps the energy to within rounding and lowers
+            // the force.
+            let rounding = 16.0 * f64::EPSILON * self.energy.abs();
+            if energy < self.energy || (energy <= self.energy + rounding && max_force < self.max_force) {
                 self.energy = energy;
                 self.max_force = max_force;
                 self.status = if max_force <= self.options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };

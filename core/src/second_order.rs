@@ -245,7 +245,7 @@ fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>
     if k == 0 {
         return Ok((Vec::new(), Mat::zeros(0, 0)));
     }
-    let svd = kmat.svd().map_err(|_| crate::RigidityError::Numerical { what: "the reduction of the self-stress forms".into() })?;
+    let svd = kmat.thin_svd().map_err(|_| crate::RigidityError::Numerical { what: "the reduction of the self-stress forms".into() })?;
     let s = svd.S().column_vector();
     let v = svd.V();
     let keep: Vec<usize> = (0..s.nrows().min(k)).filter(|&i| s[i] > abs_tol).collect();

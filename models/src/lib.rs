@@ -9,10 +9,15 @@ pub mod config;
 pub mod constraints;
 pub mod error;
 pub mod framework;
+pub mod generate;
 pub mod io;
+pub mod minimize;
 pub mod model;
 pub mod report;
 pub mod spring;
+pub mod t1;
+pub mod vertex;
+pub mod voronoi;
 
 pub use config::{Configuration, Kind};
 pub use error::ModelError;

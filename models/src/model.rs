@@ -23,9 +23,10 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
     let system = match cfg.kind {
         Kind::Framework => crate::framework::framework_system(cfg)?,
         Kind::Spring => crate::spring::spring_system(cfg)?,
-        Kind::Vertex | Kind::Disks => {
+        Kind::Vertex => crate::vertex::vertex_system(cfg)?,
+        Kind::Disks => {
             return Err(ModelError::Invalid(format!(
-                "kind \"{}\" is not supported by this version yet (spring and framework are)",
+                "kind \"{}\" is not supported by this version yet (spring, vertex and framework are)",
                 cfg.kind.as_str()
             )))
         }

@@ -16,7 +16,73 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum Generate {
+    /// A spring network on the edges of a periodic Voronoi tessellation (unminimised).
+    Spring {
+        /// Number of cells N_cell (2 N_cell vertices, 3 N_cell springs).
+        #[arg(long)]
+        cells: usize,
+        /// Seed of the random points.
+        #[arg(long)]
+        seed: u64,
+        /// Rest length l0.
+        #[arg(long, default_value_t = 0.61)]
+        l0: f64,
+        /// Spring constant k_l (E = k_l sum (L - l0)^2).
+        #[arg(long = "k-l", default_value_t = 2.0)]
+        k_l: f64,
+        /// Lloyd steps making the cells more uniform.
+        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
+        relax: usize,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// A vertex model on the cells of a periodic Voronoi tessellation (unminimised).
+    Vertex {
+        /// Number of cells N_cell.
+        #[arg(long)]
+        cells: usize,
+        /// Seed of the random points.
+        #[arg(long)]
+        seed: u64,
+        /// Preferred perimeter p0.
+        #[arg(long, default_value_t = 3.8)]
+        p0: f64,
+        /// Preferred area a0.
+        #[arg(long, default_value_t = 1.0)]
+        a0: f64,
+        /// Area stiffness k_a (0 drops the area constraints).
+        #[arg(long = "k-a", default_value_t = 1.0)]
+        k_a: f64,
+        /// Perimeter stiffness k_p.
+        #[arg(long = "k-p", default_value_t = 1.0)]
+        k_p: f64,
+        /// Lloyd steps making the cells more uniform.
+        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
+        relax: usize,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
+    /// Write an unminimised starting configuration (rigidity/1).
+    #[command(subcommand)]
+    Generate(Generate),
+    /// Minimise a configuration's energy: FIRE, then Newton with the exact Hessian.
+    Minimize {
+        /// The configuration file.
+        config: PathBuf,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// FIRE alone (no Newton polish).
+        #[arg(long)]
+        fire_only: bool,
+    },
     /// Analyse a configuration (rigidity/1): zero modes, self stresses, spectra, shear modulus,
     /// the second-order test and the energetic case.
     Analyze {
@@ -32,7 +98,51 @@ enum Command {
 }
 
 fn run(cli: Cli) -> Result<(), ModelError> {
+    use rigidity_models::generate::{spring_network, vertex_model, Preparation};
     match cli.command {
+        Command::Generate(g) => {
+            let (cfg, out) = match g {
+                Generate::Spring { cells, seed, l0, k_l, relax, output } => {
+                    (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
+                }
+                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
+                    (vertex_model(&Preparation { cells, seed, lloyd: relax }, k_a, k_p, a0, p0)?, output)
+                }
+            };
+            cfg.write(&out)?;
+            eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
+            Ok(())
+        }
+        Command::Minimize { config, output, fire_only } => {
+            use rigidity_models::minimize::{minimize, MinimizeOptions};
+            let mut cfg = Configuration::read(&config)?;
+            let mut model = build_system(&cfg)?;
+            let mut opts = MinimizeOptions::default();
+            if fire_only {
+                opts.newton_steps = 0;
+            }
+            let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
+                let v = rigidity_models::minimize::minimize_vertex(&mut cfg, &opts, &Default::default())?;
+                (v.minimize, Some(v.transitions))
+            } else {
+                let r = minimize(&mut model.system, &opts)?;
+                cfg.positions = model.system.coordinates().to_vec();
+                (r, None)
+            };
+            if let Some(t) = t1s {
+                eprintln!("{t} T1 transitions");
+            }
+            cfg.metadata.insert(
+                "minimization".into(),
+                serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
+            );
+            cfg.write(&output)?;
+            eprintln!(
+                "FIRE {} steps (max force {:.3e}), Newton {} steps: energy {:.12e}, max force {:.3e}{}",
+                r.fire_steps, r.fire_force, r.newton_steps, r.energy, r.max_force, if r.converged { "" } else { " (NOT converged)" }
+            );
+            Ok(())
+        }
         Command::Analyze { config, json, zero_tol } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;

@@ -1,0 +1,195 @@
+//! Energy minimisation: FIRE as the paper (dt 0.001 up to 0.1, force cutoff 1e-12), then Newton
+//! steps with the exact Hessian, which take the force to the limit of double precision.
+
+use rigidity_core::fire::{Fire, FireOptions};
+use rigidity_core::newton::{Newton, NewtonOptions, NewtonStatus};
+use rigidity_core::System;
+
+use crate::error::ModelError;
+
+/// Settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinimizeOptions {
+    /// FIRE settings.
+    pub fire: FireOptions,
+    /// Most FIRE steps.
+    pub fire_steps: usize,
+    /// Newton settings.
+    pub newton: NewtonOptions,
+    /// Most Newton steps (0: FIRE alone).
+    pub newton_steps: usize,
+    /// FIRE hands over to Newton once max |F| is below this.
+    pub handover: f64,
+}
+
+impl Default for MinimizeOptions {
+    fn default() -> Self {
+        Self { fire: FireOptions::default(), fire_steps: 200_000, newton: NewtonOptions { force_tol: 1e-14, ..Default::default() }, newton_steps: 30, handover: 1e-6 }
+    }
+}
+
+/// What the minimisation did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinimizeReport {
+    /// FIRE steps.
+    pub fire_steps: usize,
+    /// max |F| when FIRE stopped.
+    pub fire_force: f64,
+    /// Newton steps.
+    pub newton_steps: usize,
+    /// Final energy.
+    pub energy: f64,
+    /// Final max |F|.
+    pub max_force: f64,
+    /// Whether the force tolerance was reached.
+    pub converged: bool,
+}
+
+/// Minimise: FIRE down to `handover` (or its own cutoff when Newton is off), then Newton.
+pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeReport, ModelError> {
+    let mut fire_opts = opts.fire;
+    if opts.newton_steps > 0 {
+        fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
+    }
+    let mut fire = Fire::new(system, fire_opts)?;
+    fire.run(system, opts.fire_steps)?;
+    let mut report = MinimizeReport {
+        fire_steps: fire.iterations,
+        fire_force: fire.max_force,
+        newton_steps: 0,
+        energy: fire.energy,
+        max_force: fire.max_force,
+        converged: fire.max_force <= opts.fire.force_tol,
+    };
+    if opts.newton_steps > 0 {
+        let mut newton = Newton::new(system, opts.newton)?;
+        newton.run(system, opts.newton_steps)?;
+        report.newton_steps = newton.iterations;
+        report.energy = newton.energy;
+        report.max_force = newton.max_force;
+        report.converged = newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
+    }
+    Ok(report)
+}
+
+/// T1 settings of the vertex-model minimisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct T1Options {
+    /// An edge shorter than this undergoes a T1 transition (paper: 0.01).
+    pub threshold: f64,
+    /// Length of the new edge.
+    pub new_length: f64,
+    /// FIRE steps between edge checks.
+    pub check_every: usize,
+    /// At most this many transitions (a guard against flip-flopping).
+    pub max_transitions: usize,
+}
+
+impl Default for T1Options {
+    fn default() -> Self {
+        Self { threshold: 0.01, new_length: 0.015, check_every: 1, max_transitions: 100_000 }
+    }
+}
+
+/// What a vertex-model minimisation did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VertexReport {
+    /// The last minimisation's report (FIRE and Newton steps summed over restarts).
+    pub minimize: MinimizeReport,
+    /// T1 transitions performed.
+    pub transitions: usize,
+    /// T1 transitions refused because they raised the energy.
+    pub refused: usize,
+}
+
+/// Minimise a vertex model with T1 transitions: FIRE, checking edges every few steps; a short edge
+/// is flipped when the flip lowers the energy (or when it has shrunk below a tenth of the
+/// threshold, so that no zero-length edge is ever left); then Newton, and again if Newton made an
+/// edge short. The configuration is updated in place.
+pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOptions, t1o: &T1Options) -> Result<VertexReport, ModelError> {
+    use crate::t1::{edge_lengths, t1};
+    let mut transitions = 0;
+    let mut refused = 0;
+    let mut total_fire = 0;
+    let mut total_newton = 0;
+    let mut fire_opts = opts.fire;
+    if opts.newton_steps > 0 {
+        fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
+    }
+    'outer: loop {
+        let mut system = crate::vertex::vertex_system(cfg)?;
+        let mut fire = Fire::new(&system, fire_opts)?;
+        let mut skip: Vec<(usize, usize)> = Vec::new();
+        loop {
+            let target = fire.iterations + t1o.check_every;
+            fire.run(&mut system, target.min(opts.fire_steps))?;
+            cfg.positions = system.coordinates().to_vec();
+            // A refused edge is looked at again once it is short enough to be forced.
+            let short = edge_lengths(cfg)
+                .into_iter()
+                .filter(|e| e.2 < t1o.threshold && (e.2 < 0.1 * t1o.threshold || !skip.contains(&(e.0, e.1))))
+                .min_by(|x, y| x.2.total_cmp(&y.2));
+            if let Some((a, k, len)) = short {
+                if transitions >= t1o.max_transitions {
+                    return Err(ModelError::Invalid(format!("more than {} T1 transitions: the minimisation flip-flops", t1o.max_transitions)));
+                }
+                let before = fire.energy;
+                let saved = cfg.clone();
+                if t1(cfg, a, k, t1o.new_length)? {
+                    // A flip that leaves the tiling invalid (a cell not simple) is refused too.
+                    let after = crate::vertex::vertex_system(cfg).ok().and_then(|t| t.energy().ok());
+                    let forced = len < 0.1 * t1o.threshold;
+                    if let Some(after) = after {
+                        if after < before || forced {
+                            transitions += 1;
+                            total_fire += fire.iterations;
+                            continue 'outer;
+                        }
+                    }
+                    refused += 1;
+                }
+                *cfg = saved;
+                skip.push((a, k));
+            }
+            if fire.converged() || fire.iterations >= opts.fire_steps {
+                break;
+            }
+        }
+        total_fire += fire.iterations;
+        let mut report = MinimizeReport {
+            fire_steps: total_fire,
+            fire_force: fire.max_force,
+            newton_steps: total_newton,
+            energy: fire.energy,
+            max_force: fire.max_force,
+            converged: fire.max_force <= opts.fire.force_tol,
+        };
+        if opts.newton_steps > 0 {
+            let before_newton = cfg.positions.clone();
+            let mut newton = Newton::new(&system, opts.newton)?;
+            newton.run(&mut system, opts.newton_steps)?;
+            total_newton += newton.iterations;
+            cfg.positions = system.coordinates().to_vec();
+            let shortest = edge_lengths(cfg).into_iter().min_by(|x, y| x.2.total_cmp(&y.2));
+            if crate::vertex::validate(cfg).is_err() {
+                // Newton's step left the tiling (a cell not simple): keep FIRE's configuration.
+                cfg.positions = before_newton;
+            } else if let Some((a, k, len)) = shortest.filter(|e| e.2 < t1o.threshold) {
+                // Newton moved an edge below the threshold: flip it and minimise again.
+                let saved = cfg.clone();
+                if transitions < t1o.max_transitions && t1(cfg, a, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
+                    transitions += 1;
+                    let _ = len;
+                    continue 'outer;
+                }
+                *cfg = saved;
+            } else {
+                report.newton_steps = total_newton;
+                report.energy = newton.energy;
+                report.max_force = newton.max_force;
+                report.converged = newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
+            }
+        }
+        return Ok(VertexReport { minimize: report, transitions, refused });
+    }
+}

@@ -1,0 +1,203 @@
+//! Periodic Voronoi tessellations (Appendix C): N_cell random points in a periodic square of side
+//! sqrt(N_cell), a few Lloyd steps to make the cells more uniform, then the tessellation, from the
+//! Delaunay triangulation (spade) of the points and their eight images.
+//!
+//! The result has 2 N_cell vertices of degree 3, 3 N_cell edges and N_cell cells, every image
+//! shift explicit: a Voronoi vertex is the circumcentre of one Delaunay triangle (up to lattice
+//! translation), stored wrapped into the box; a cell's corners are its triangles in counterclockwise
+//! order with the shift that unwraps each next to the cell's point.
+
+use std::collections::HashMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+use crate::config::{Corner, Edge};
+use crate::error::ModelError;
+
+#[derive(Debug, Clone, Copy)]
+struct Site {
+    pos: Point2<f64>,
+    id: usize,
+    image: [i32; 2],
+}
+
+impl HasPosition for Site {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.pos
+    }
+}
+
+/// A periodic Voronoi tessellation of a square box of side `side`.
+#[derive(Debug, Clone)]
+pub struct Tessellation {
+    /// Box side.
+    pub side: f64,
+    /// The generating points, flat (x0, y0, x1, y1, ...), in [0, side).
+    pub points: Vec<f64>,
+    /// Voronoi vertices, flat, wrapped into [0, side).
+    pub vertices: Vec<f64>,
+    /// Voronoi edges with image shifts.
+    pub edges: Vec<Edge>,
+    /// Cells (one per point), corners counterclockwise.
+    pub cells: Vec<Vec<Corner>>,
+}
+
+fn wrap(x: f64, side: f64) -> (f64, i32) {
+    let k = (x / side).floor();
+    (x - k * side, k as i32)
+}
+
+/// Tessellate the periodic point set `points` (flat) in a square of side `side`.
+pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError> {
+    let n = points.len() / 2;
+    if n < 4 {
+        return Err(ModelError::Invalid(format!("a periodic tessellation needs at least 4 cells, got {n}")));
+    }
+    let mut sites = Vec::with_capacity(9 * n);
+    for iy in -1..=1 {
+        for ix in -1..=1 {
+            for i in 0..n {
+                let (x, y) = (points[2 * i] + ix as f64 * side, points[2 * i + 1] + iy as f64 * side);
+                sites.push(Site { pos: Point2::new(x, y), id: i, image: [ix, iy] });
+            }
+        }
+    }
+    let tri: DelaunayTriangulation<Site> =
+        DelaunayTriangulation::bulk_load(sites).map_err(|e| ModelError::Invalid(format!("Delaunay triangulation failed: {e:?}")))?;
+    // Unique triangles modulo the lattice: rotate so the smallest point index comes first, and
+    // translate so that point sits in the central image.
+    let mut tri_index: HashMap<(usize, usize, [i32; 2], usize, [i32; 2]), usize> = HashMap::new();
+    let mut triangles: Vec<[(usize, [i32; 2]); 3]> = Vec::new();
+    for face in tri.inner_faces() {
+        let v = face.vertices();
+        let mut s = [*v[0].data(), *v[1].data(), *v[2].data()];
+        if !s.iter().any(|x| x.image == [0, 0]) {
+            continue;
+        }
+        // Counterclockwise.
+        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y) - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
+        if cross < 0.0 {
+            s.swap(1, 2);
+        }
+        let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
+        let t = [s[r], s[(r + 1) % 3], s[(r + 2) % 3]];
+        let rel = |x: &Site| [x.image[0] - t[0].image[0], x.image[1] - t[0].image[1]];
+        let key = (t[0].id, t[1].id, rel(&t[1]), t[2].id, rel(&t[2]));
+        if !tri_index.contains_key(&key) {
+            tri_index.insert(key, triangles.len());
+            triangles.push([(t[0].id, [0, 0]), (t[1].id, rel(&t[1])), (t[2].id, rel(&t[2]))]);
+        }
+    }
+    if triangles.len() != 2 * n {
+        return Err(ModelError::Invalid(format!(
+            "the periodic Delaunay triangulation has {} triangles, expected 2 N_cell = {} (points too few or degenerate)",
+            triangles.len(),
+            2 * n
+        )));
+    }
+    // Circumcentres, wrapped; remember the wrap.
+    let p = |i: usize, s: [i32; 2]| (points[2 * i] + s[0] as f64 * side, points[2 * i + 1] + s[1] as f64 * side);
+    let mut vertices = Vec::with_capacity(4 * n);
+    let mut wraps = Vec::with_capacity(2 * n);
+    for t in &triangles {
+        let (a, b, c) = (p(t[0].0, t[0].1), p(t[1].0, t[1].1), p(t[2].0, t[2].1));
+        let d = 2.0 * (a.0 * (b.1 - c.1) + b.0 * (c.1 - a.1) + c.0 * (a.1 - b.1));
+        if d.abs() < 1e-14 {
+            return Err(ModelError::Invalid("a degenerate (collinear) Delaunay triangle".into()));
+        }
+        let (a2, b2, c2) = (a.0 * a.0 + a.1 * a.1, b.0 * b.0 + b.1 * b.1, c.0 * c.0 + c.1 * c.1);
+        let ux = (a2 * (b.1 - c.1) + b2 * (c.1 - a.1) + c2 * (a.1 - b.1)) / d;
+        let uy = (a2 * (c.0 - b.0) + b2 * (a.0 - c.0) + c2 * (b.0 - a.0)) / d;
+        let (wx, kx) = wrap(ux, side);
+        let (wy, ky) = wrap(uy, side);
+        vertices.push(wx);
+        vertices.push(wy);
+        wraps.push([kx, ky]);
+    }
+    // Cells: the triangles around each point, unwrapped next to it, sorted by angle.
+    let mut around: Vec<Vec<(f64, Corner)>> = vec![Vec::new(); n];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &(i, s) in t {
+            // Seen from point i in its central image, the circumcentre is X_T + (w_T - s) side.
+            let shift = [wraps[ti][0] - s[0], wraps[ti][1] - s[1]];
+            let cx = vertices[2 * ti] + shift[0] as f64 * side - points[2 * i];
+            let cy = vertices[2 * ti + 1] + shift[1] as f64 * side - points[2 * i + 1];
+            around[i].push((cy.atan2(cx), Corner { v: ti, shift }));
+        }
+    }
+    let mut cells = Vec::with_capacity(n);
+    for mut a in around {
+        a.sort_by(|x, y| x.0.total_cmp(&y.0));
+        cells.push(a.into_iter().map(|(_, c)| c).collect::<Vec<_>>());
+    }
+    let edges = cell_edges(&cells)?;
+    if edges.len() != 3 * n {
+        return Err(ModelError::Invalid(format!("the tessellation has {} edges, expected 3 N_cell = {}", edges.len(), 3 * n)));
+    }
+    Ok(Tessellation { side, points: points.to_vec(), vertices, edges, cells })
+}
+
+/// The edges of a cell complex: every pair of consecutive corners, each edge once, as
+/// `[u, v, s_v - s_u]` with u <= v.
+pub fn cell_edges(cells: &[Vec<Corner>]) -> Result<Vec<Edge>, ModelError> {
+    let mut seen: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
+    let mut edges = Vec::new();
+    for cell in cells {
+        let m = cell.len();
+        for k in 0..m {
+            let (a, b) = (cell[k], cell[(k + 1) % m]);
+            let d = [b.shift[0] - a.shift[0], b.shift[1] - a.shift[1]];
+            let back = [-d[0], -d[1]];
+            let key = match a.v.cmp(&b.v) {
+                std::cmp::Ordering::Less => (a.v, b.v, d),
+                std::cmp::Ordering::Greater => (b.v, a.v, back),
+                std::cmp::Ordering::Equal => (a.v, a.v, d.max(back)),
+            };
+            if let std::collections::hash_map::Entry::Vacant(e) = seen.entry(key) {
+                e.insert(edges.len());
+                edges.push(Edge { i: key.0, j: key.1, shift: key.2 });
+            }
+        }
+    }
+    Ok(edges)
+}
+
+/// Centroid of each cell (for Lloyd steps), unwrapped next to the cell's point, then wrapped.
+fn centroids(t: &Tessellation) -> Vec<f64> {
+    let side = t.side;
+    let mut out = Vec::with_capacity(t.points.len());
+    for cell in &t.cells {
+        let pts: Vec<(f64, f64)> = cell
+            .iter()
+            .map(|c| (t.vertices[2 * c.v] + c.shift[0] as f64 * side, t.vertices[2 * c.v + 1] + c.shift[1] as f64 * side))
+            .collect();
+        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
+        for k in 0..pts.len() {
+            let (p, q) = (pts[k], pts[(k + 1) % pts.len()]);
+            let cr = p.0 * q.1 - q.0 * p.1;
+            a += cr;
+            cx += (p.0 + q.0) * cr;
+            cy += (p.1 + q.1) * cr;
+        }
+        out.push(wrap(cx / (3.0 * a), side).0);
+        out.push(wrap(cy / (3.0 * a), side).0);
+    }
+    out
+}
+
+/// N_cell uniform random points in a periodic square of side sqrt(N_cell), `lloyd` Lloyd steps
+/// (each point moved to its cell's centroid), then the tessellation. Reproducible from `seed`.
+pub fn random_tessellation(n_cells: usize, seed: u64, lloyd: usize) -> Result<Tessellation, ModelError> {
+    let side = (n_cells as f64).sqrt();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut points: Vec<f64> = (0..2 * n_cells).map(|_| rng.random_range(0.0..side)).collect();
+    let mut t = tessellate(&points, side)?;
+    for _ in 0..lloyd {
+        points = centroids(&t);
+        t = tessellate(&points, side)?;
+    }
+    Ok(t)
+}

@@ -1,0 +1,140 @@
+//! The paper's first two examples at small size (N_cell = 64): periodic Voronoi spring networks
+//! and vertex models on each side of their transitions, minimised with FIRE and Newton.
+
+use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions};
+use rigidity_core::classify::EnergeticCase;
+use rigidity_core::second_order::Verdict;
+use rigidity_models::generate::{spring_network, vertex_model, Preparation};
+use rigidity_models::minimize::{minimize, minimize_vertex, MinimizeOptions};
+use rigidity_models::{build_system, Configuration, Kind};
+
+const CELLS: usize = 64;
+
+fn analyse(cfg: &Configuration) -> Analysis {
+    let mut model = build_system(cfg).unwrap();
+    let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
+    let a = analyze(&mut model.system, &opts).unwrap();
+    assert!(a.modes.maxwell_calladine);
+    assert!(a.modes.rigidity.clear && a.modes.self_stress.clear && a.hessian.zeros.clear, "counts without a clear gap");
+    a
+}
+
+fn minimised(mut cfg: Configuration) -> Configuration {
+    let opts = MinimizeOptions::default();
+    if cfg.kind == Kind::Vertex {
+        let r = minimize_vertex(&mut cfg, &opts, &Default::default()).unwrap();
+        assert!(r.minimize.max_force < 1e-12, "vertex model not minimised: {r:?}");
+    } else {
+        let mut model = build_system(&cfg).unwrap();
+        let r = minimize(&mut model.system, &opts).unwrap();
+        assert!(r.max_force < 1e-12, "not minimised: {r:?}");
+        cfg.positions = model.system.coordinates().to_vec();
+    }
+    cfg
+}
+
+#[test]
+fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
+    for seed in 0..3 {
+        let cfg = spring_network(&Preparation { cells: CELLS, seed, lloyd: 5 }, 2.0, 0.6).unwrap();
+        assert_eq!((cfg.n_points(), cfg.edges.len()), (2 * CELLS, 3 * CELLS));
+        let v = vertex_model(&Preparation { cells: CELLS, seed, lloyd: 5 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+        assert_eq!(v.cells.len(), CELLS);
+        rigidity_models::vertex::validate(&v).unwrap();
+        // Maxwell-Cremona: a raw Voronoi network has exactly one self stress (the bond tensions
+        // are the dual Delaunay edge lengths).
+        let a = analyse(&cfg);
+        assert_eq!(a.modes.self_stress.count, 1, "seed {seed}");
+        assert_eq!(a.modes.rigidity.count, CELLS + 1);
+    }
+}
+
+#[test]
+fn spring_networks_rigid_and_floppy() {
+    for seed in 1..=3 {
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let n = 2 * CELLS;
+        let rigid = analyse(&minimised(spring_network(&prep, 2.0, 0.55).unwrap()));
+        assert_eq!(rigid.modes.rigidity.count, n / 2 + 1, "seed {seed}");
+        assert_eq!(rigid.modes.self_stress.count, 1);
+        assert_eq!(rigid.hessian.zeros.count, 2);
+        assert!(rigid.shear.unwrap().g > 1e-3);
+        assert_eq!(rigid.self_stress_positive, Some(true));
+        assert_eq!(rigid.second_order.decision.verdict, Verdict::PrestressStable);
+        assert_eq!(rigid.case, EnergeticCase::TwoB);
+
+        let floppy = analyse(&minimised(spring_network(&prep, 2.0, 0.70).unwrap()));
+        assert_eq!(floppy.modes.rigidity.count, n / 2, "seed {seed}");
+        assert_eq!(floppy.modes.self_stress.count, 0);
+        assert!(floppy.shear.unwrap().g.abs() < 1e-10, "G = {}", floppy.shear.unwrap().g);
+        assert!(floppy.energy < 1e-20);
+        assert_eq!(floppy.case, EnergeticCase::One);
+    }
+}
+
+#[test]
+fn vertex_models_rigid_and_floppy() {
+    for seed in [2u64, 3, 4] {
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let rigid = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 3.6).unwrap()));
+        assert_eq!(rigid.modes.rigidity.count, 2 * CELLS + 2, "seed {seed}");
+        assert_eq!(rigid.modes.self_stress.count, 2);
+        assert_eq!(rigid.hessian.zeros.count, 2);
+        assert!(rigid.shear.unwrap().g > 1e-3);
+        assert!(rigid.prestress.negative > 0);
+        assert_eq!(rigid.case, EnergeticCase::TwoC);
+        assert!(rigid.second_order.decision.verdict.is_rigid());
+        // The area self stress gives a vanishing form and is dropped.
+        assert_eq!(rigid.second_order.decision.n_forms, 1);
+
+        let floppy = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 4.0).unwrap()));
+        assert_eq!(floppy.modes.rigidity.count, 2 * CELLS + 1, "seed {seed}");
+        assert_eq!(floppy.modes.self_stress.count, 1);
+        // The one self stress is the area stress (1, 0, ..., 1, 0): equal on every area row.
+        let s = &floppy.modes.self_stresses;
+        let first = s[(0, 0)];
+        for r in 0..CELLS {
+            assert!((s[(r, 0)] - first).abs() < 1e-8, "area row {r}");
+            assert!(s[(CELLS + r, 0)].abs() < 1e-8, "perimeter row {r}");
+        }
+        assert!(floppy.shear.unwrap().g.abs() < 1e-10);
+    }
+}
+
+#[test]
+fn vertex_model_without_area_terms_rigid() {
+    for seed in 1..=2 {
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let rigid = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 3.5).unwrap()));
+        assert_eq!(rigid.modes.self_stress.count, 1);
+        assert_eq!(rigid.modes.rigidity.count, 3 * CELLS + 1);
+        assert_eq!(rigid.prestress.negative, 0);
+        assert_eq!(rigid.case, EnergeticCase::TwoB);
+        assert!(rigid.shear.unwrap().g > 1e-3);
+    }
+}
+
+#[test]
+fn bad_vertex_models_are_named() {
+    let base = vertex_model(&Preparation { cells: 16, seed: 1, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+    // Reversed corner order: not counterclockwise.
+    let mut c = base.clone();
+    c.cells[3].reverse();
+    let e = build_system(&c).unwrap_err().to_string();
+    assert!(e.contains("cell 3 is not counterclockwise"), "{e}");
+    // A wrong shift on one corner: the tiling does not close.
+    let mut c = base.clone();
+    c.cells[5][0].shift[0] += 1;
+    let e = build_system(&c).unwrap_err().to_string();
+    assert!(e.contains("cell 5") || e.contains("do not close") || e.contains("not simple"), "{e}");
+    // A corner dropped: its vertex has degree 2.
+    let mut c = base.clone();
+    let v = c.cells[2].remove(0).v;
+    let e = build_system(&c).unwrap_err().to_string();
+    assert!(e.contains(&format!("vertex {v} has degree 2")) || e.contains("do not close"), "{e}");
+    // Two corners swapped: a bow tie.
+    let mut c = base.clone();
+    c.cells[7].swap(0, 1);
+    let e = build_system(&c).unwrap_err().to_string();
+    assert!(e.contains("cell 7"), "{e}");
+}
