@@ -21,11 +21,17 @@ pub struct NewtonOptions {
     pub zero_tol: f64,
     /// Halvings of the step before giving up on a descent.
     pub max_halvings: usize,
+    /// Above this many dofs the step is solved by a sparse Cholesky factorisation of H + mu I
+    /// (mu = `shift` times the largest diagonal entry, raised tenfold until H + mu I is positive
+    /// definite) instead of the dense eigendecomposition.
+    pub dense_limit: usize,
+    /// Relative regularisation of the sparse step.
+    pub shift: f64,
 }
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        Self { force_tol: 1e-13, zero_tol: 1e-10, max_halvings: 30 }
+        Self { force_tol: 1e-13, zero_tol: 1e-10, max_halvings: 30, dense_limit: 800, shift: 1e-12 }
     }
 }
 
@@ -70,21 +76,11 @@ impl Newton {
             return Ok(self.status);
         }
         let asm = system.evaluate(Order::Hessian)?.assemble(system);
-        let e = eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?;
-        let u = e.vectors.as_ref().unwrap();
-        let g = &asm.gradient;
-        let n = g.len();
-        let mut dx = vec![0.0; n];
-        for (l, &lambda) in e.values.iter().enumerate() {
-            if lambda.abs() < self.options.zero_tol {
-                continue;
-            }
-            let ug: f64 = (0..n).map(|i| u[(i, l)] * g[i]).sum();
-            let c = -ug / lambda.abs();
-            for (i, d) in dx.iter_mut().enumerate() {
-                *d += c * u[(i, l)];
-            }
-        }
+        let dx = if asm.gradient.len() <= self.options.dense_limit {
+            self.dense_step(&asm)?
+        } else {
+            self.sparse_step(&asm)?
+        };
         let x0 = system.dofs();
         let mut t = 1.0;
         self.iterations += 1;
@@ -108,6 +104,61 @@ impl Newton {
         system.set_dofs(&x0)?;
         self.status = NewtonStatus::Stalled;
         Ok(self.status)
+    }
+
+    /// dx = -sum over |lambda| >= zero_tol of (u . g) u / |lambda|.
+    fn dense_step(&self, asm: &crate::assembly::Assembly) -> Result<Vec<f64>> {
+        let e = eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?;
+        let u = e.vectors.as_ref().expect("vectors were asked for");
+        let g = &asm.gradient;
+        let n = g.len();
+        let mut dx = vec![0.0; n];
+        for (l, &lambda) in e.values.iter().enumerate() {
+            if lambda.abs() < self.options.zero_tol {
+                continue;
+            }
+            let ug: f64 = (0..n).map(|i| u[(i, l)] * g[i]).sum();
+            let c = -ug / lambda.abs();
+            for (i, d) in dx.iter_mut().enumerate() {
+                *d += c * u[(i, l)];
+            }
+        }
+        Ok(dx)
+    }
+
+    /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation.
+    fn sparse_step(&self, asm: &crate::assembly::Assembly) -> Result<Vec<f64>> {
+        use faer::linalg::solvers::Solve;
+        let h = &asm.hessian;
+        let n = h.nrows();
+        let (sym, vals) = h.parts();
+        let mut diag_max = 0.0f64;
+        for j in 0..n {
+            for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+                if sym.row_idx()[e] == j {
+                    diag_max = diag_max.max(vals[e].abs());
+                }
+            }
+        }
+        let mut mu = self.options.shift * diag_max.max(f64::MIN_POSITIVE);
+        for _ in 0..20 {
+            let mut shifted = vals.to_vec();
+            for j in 0..n {
+                for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+                    if sym.row_idx()[e] == j {
+                        shifted[e] += mu;
+                    }
+                }
+            }
+            let m = faer::sparse::SparseColMat::new(sym.to_owned().map_err(|_| crate::RigidityError::Numerical { what: "copying the Hessian pattern".into() })?, shifted);
+            if let Ok(llt) = m.sp_cholesky(faer::Side::Lower) {
+                let rhs = faer::Mat::from_fn(n, 1, |i, _| -asm.gradient[i]);
+                let x = llt.solve(&rhs);
+                return Ok((0..n).map(|i| x[(i, 0)]).collect());
+            }
+            mu *= 10.0;
+        }
+        Err(crate::RigidityError::Numerical { what: "the sparse Cholesky factorisation of H + mu I".into() })
     }
 
     /// Step until converged or stalled, at most `max_steps` steps.
