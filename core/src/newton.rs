@@ -59,6 +59,7 @@ pub struct Newton {
     pub max_force: f64,
     /// Status after the last step.
     pub status: NewtonStatus,
+    slow: usize,
 }
 
 impl Newton {
@@ -67,7 +68,7 @@ impl Newton {
         let (energy, g) = system.energy_gradient()?;
         let max_force = norm_inf(&g);
         let status = if max_force <= options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
-        Ok(Self { options, iterations: 0, energy, max_force, status })
+        Ok(Self { options, iterations: 0, energy, max_force, status, slow: 0 })
     }
 
     /// One Newton step; updates the system's dofs.
@@ -94,9 +95,18 @@ impl Newton {
             // the force.
             let rounding = 16.0 * f64::EPSILON * self.energy.abs();
             if energy < self.energy || (energy <= self.energy + rounding && max_force < self.max_force) {
+                // Newton near a minimum cuts the force by orders of magnitude per step; three steps
+                // in a row that do not halve it mean the arithmetic's limit is reached.
+                self.slow = if max_force > 0.5 * self.max_force { self.slow + 1 } else { 0 };
                 self.energy = energy;
                 self.max_force = max_force;
-                self.status = if max_force <= self.options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
+                self.status = if max_force <= self.options.force_tol {
+                    NewtonStatus::Converged
+                } else if self.slow >= 3 {
+                    NewtonStatus::Stalled
+                } else {
+                    NewtonStatus::Running
+                };
                 return Ok(self.status);
             }
             t *= 0.5;
