@@ -343,6 +343,22 @@ impl System {
         Ok(v)
     }
 
+    /// Value, gradient and Hessian of constraint `a` of set `s` alone, at the current variables.
+    pub fn local_derivatives(&self, s: usize, a: usize, order: Order) -> Result<crate::constraint::LocalBuffers> {
+        let vars = self.variable_values()?;
+        let set = &self.sets[s];
+        let q: Vec<f64> = set.stencil(a).iter().map(|&v| vars[v]).collect();
+        let mut out = crate::constraint::LocalBuffers::default();
+        out.evaluate(&**set, a, &q, order).map_err(|e| RigidityError::Singular {
+            set: set.name().to_string(),
+            constraint: a,
+            var: e.local_var.and_then(|k| set.stencil(a).get(k).copied()),
+            label: e.local_var.and_then(|k| set.stencil(a).get(k).copied()).map(|v| self.label(v)).unwrap_or_default(),
+            reason: e.reason,
+        })?;
+        Ok(out)
+    }
+
     /// The sparsity pattern of R and H, built on first use and kept (it depends on the
     /// stencils only).
     pub(crate) fn pattern(&self) -> &Pattern {

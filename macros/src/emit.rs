@@ -376,7 +376,6 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         let body = we.emit(&[*t]);
         let tv = we.get(*t);
         pass1.extend(quote!(let mut #s = 0.0f64;));
-        let _ = s;
         pass1.extend(quote!(for __k in 0..__nc { #corner_indices #body #s += #tv; }));
     }
 
@@ -418,7 +417,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let mut pass2 = TokenStream::new();
     let mut sum_grad = TokenStream::new();
     let mut sum_hess = TokenStream::new();
-    for (j, ((w, t), wd)) in prog.sums.iter().zip(&sum_derivs).enumerate() {
+    for (j, ((w, _), wd)) in prog.sums.iter().zip(&sum_derivs).enumerate() {
         let Some(sv) = sum_var(j) else { continue };
         let ds = format_ident!("__ds{}", j);
         let ds_stack = format_ident!("__ds{}_stack", j);
@@ -455,7 +454,6 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
                 hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
             }
         }
-        let _ = t;
         if g.constant(od.grad[sv]) != Some(0.0) {
             body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
         }

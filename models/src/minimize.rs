@@ -174,12 +174,11 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             if crate::vertex::validate(cfg).is_err() {
                 // Newton's step left the tiling (a cell not simple): keep FIRE's configuration.
                 cfg.positions = before_newton;
-            } else if let Some((a, k, len)) = shortest.filter(|e| e.2 < t1o.threshold) {
+            } else if let Some((a, k, _)) = shortest.filter(|e| e.2 < t1o.threshold) {
                 // Newton moved an edge below the threshold: flip it and minimise again.
                 let saved = cfg.clone();
                 if transitions < t1o.max_transitions && t1(cfg, a, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
                     transitions += 1;
-                    let _ = len;
                     continue 'outer;
                 }
                 *cfg = saved;

@@ -133,7 +133,7 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
         a.sort_by(|x, y| x.0.total_cmp(&y.0));
         cells.push(a.into_iter().map(|(_, c)| c).collect::<Vec<_>>());
     }
-    let edges = cell_edges(&cells)?;
+    let edges = cell_edges(&cells);
     if edges.len() != 3 * n {
         return Err(ModelError::Invalid(format!("the tessellation has {} edges, expected 3 N_cell = {}", edges.len(), 3 * n)));
     }
@@ -142,7 +142,7 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
 
 /// The edges of a cell complex: every pair of consecutive corners, each edge once, as
 /// `[u, v, s_v - s_u]` with u <= v.
-pub fn cell_edges(cells: &[Vec<Corner>]) -> Result<Vec<Edge>, ModelError> {
+pub fn cell_edges(cells: &[Vec<Corner>]) -> Vec<Edge> {
     let mut seen: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
     let mut edges = Vec::new();
     for cell in cells {
@@ -162,7 +162,7 @@ pub fn cell_edges(cells: &[Vec<Corner>]) -> Result<Vec<Edge>, ModelError> {
             }
         }
     }
-    Ok(edges)
+    edges
 }
 
 /// Centroid of each cell (for Lloyd steps), unwrapped next to the cell's point, then wrapped.

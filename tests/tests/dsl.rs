@@ -9,14 +9,9 @@ use rigidity_core::fd::{check_constraints, FdOptions};
 use rigidity_core::{constraint, ConstraintSet, LocalBuffers, Order, System};
 use rigidity_models::constraints::*;
 
+/// Local value, gradient and Hessian of constraint 0 of the first set.
 fn local(system: &System) -> LocalBuffers {
-    let set = &system.sets()[0];
-    let mut vars = system.coordinates().to_vec();
-    vars.extend(system.parameters().iter().map(|p| p.value));
-    let q: Vec<f64> = set.stencil(0).iter().map(|&v| vars[v]).collect();
-    let mut out = LocalBuffers::default();
-    out.evaluate(&**set, 0, &q, Order::Hessian).unwrap();
-    out
+    system.local_derivatives(0, 0, Order::Hessian).unwrap()
 }
 
 fn agree(a: &LocalBuffers, b: &LocalBuffers, tol: f64, what: &str) {
