@@ -29,18 +29,15 @@ fn segments_cross(p: (f64, f64), q: (f64, f64), r: (f64, f64), s: (f64, f64)) ->
     (d1 > 0.0) != (d2 > 0.0) && (d3 > 0.0) != (d4 > 0.0) && d1 != 0.0 && d2 != 0.0 && d3 != 0.0 && d4 != 0.0
 }
 
-/// Check the tessellation: every cell a simple counterclockwise polygon, every edge shared by two
-/// cells with consistent shifts, every vertex of degree 3.
-pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
-    let n = cfg.n_points();
-    let mut degree = vec![0usize; n];
-    let mut directed: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
+/// The first cell that is not a simple counterclockwise polygon, if any (the geometric part of
+/// [`validate`]).
+pub fn first_bad_cell(cfg: &Configuration) -> Option<(usize, String)> {
     for (ci, cell) in cfg.cells.iter().enumerate() {
         let pts = corners(cfg, cell);
         let m = pts.len();
         let area: f64 = (0..m).map(|k| pts[k].0 * pts[(k + 1) % m].1 - pts[(k + 1) % m].0 * pts[k].1).sum::<f64>() / 2.0;
         if area <= 0.0 {
-            return Err(ModelError::Invalid(format!("cell {ci} is not counterclockwise (signed area {area:.6e})")));
+            return Some((ci, format!("cell {ci} is not counterclockwise (signed area {area:.6e})")));
         }
         for a in 0..m {
             for b in a + 2..m {
@@ -48,10 +45,25 @@ pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
                     continue;
                 }
                 if segments_cross(pts[a], pts[(a + 1) % m], pts[b], pts[(b + 1) % m]) {
-                    return Err(ModelError::Invalid(format!("cell {ci} is not simple: its edges {a} and {b} cross")));
+                    return Some((ci, format!("cell {ci} is not simple: its edges {a} and {b} cross")));
                 }
             }
         }
+    }
+    None
+}
+
+/// Check the tessellation: every cell a simple counterclockwise polygon, every edge shared by two
+/// cells with consistent shifts, every vertex of degree 3.
+pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
+    let n = cfg.n_points();
+    let mut degree = vec![0usize; n];
+    let mut directed: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
+    if let Some((_, msg)) = first_bad_cell(cfg) {
+        return Err(ModelError::Invalid(msg));
+    }
+    for (ci, cell) in cfg.cells.iter().enumerate() {
+        let m = cell.len();
         for k in 0..m {
             let (u, v) = (cell[k], cell[(k + 1) % m]);
             degree[u.v] += 1;
