@@ -65,11 +65,11 @@ fn lift<const N: usize>(q: &[f64]) -> Result<[f64; N], LocalError> {
 pub fn write_dual2<const N: usize>(r: &Dual2SVec64<N>, out: &mut Local<'_>) {
     out.value = r.re;
     if out.wants_gradient() {
-        let g = r.v1.clone().unwrap_generic(U1, Const::<N>);
+        let g = r.v1.unwrap_generic(U1, Const::<N>);
         out.gradient.copy_from_slice(g.as_slice());
     }
     if out.wants_hessian() {
-        let h = r.v2.clone().unwrap_generic(Const::<N>, Const::<N>);
+        let h = r.v2.unwrap_generic(Const::<N>, Const::<N>);
         // nalgebra is column-major; the Hessian is symmetric, so either order is the same.
         out.hessian.copy_from_slice(h.as_slice());
     }
