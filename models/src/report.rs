@@ -60,7 +60,26 @@ pub fn flags(a: &Analysis) -> Vec<String> {
     if a.max_force > 1e-8 {
         out.push(format!("not at force balance: max force {:.3e}", a.max_force));
     }
+    if let Some(s) = stressed_floppy(a) {
+        out.push(format!(
+            "floppy (G = {:.3e}) but stressed: {} constraints carry |f| > {:.1e} (a locally stressed floppy state; the paper excludes such samples)",
+            a.shear.map(|g| g.g).unwrap_or(0.0),
+            s.len(),
+            a.case_inputs.unstressed_tol
+        ));
+    }
     out
+}
+
+/// The rows with |f| above the unstressed tolerance when the shear modulus vanishes (|G| below
+/// 1e-10) but the energy does not: a locally stressed floppy state, such as a four-sided cell that
+/// cannot reach its perimeter at its area.
+pub fn stressed_floppy(a: &Analysis) -> Option<Vec<usize>> {
+    let g = a.shear?.g;
+    if g.abs() >= 1e-10 || a.max_residual <= a.case_inputs.unstressed_tol {
+        return None;
+    }
+    Some(a.assembly.residuals.iter().enumerate().filter(|(_, f)| f.abs() > a.case_inputs.unstressed_tol).map(|(r, _)| r).collect())
 }
 
 /// The `rigidity-report/1` object.
@@ -146,6 +165,7 @@ pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions) -> Value {
             "negative": a.prestress_inertia.2,
         },
         "energetic_rigidity": rigidity,
+        "stressed_floppy_constraints": stressed_floppy(a),
         "flags": flags(a),
     })
 }
