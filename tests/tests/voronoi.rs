@@ -138,3 +138,19 @@ fn bad_vertex_models_are_named() {
     let e = build_system(&c).unwrap_err().to_string();
     assert!(e.contains("cell 7"), "{e}");
 }
+
+/// DESIGN.md: above p0* some cells cannot reach their preferred perimeter at their area, leaving a
+/// floppy (G = 0) tissue with E > 0. The report must flag it and say which constraints are stressed.
+#[test]
+fn locally_stressed_floppy_states_are_reported() {
+    let cells = 100;
+    let cfg = minimised(vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap());
+    let a = analyse(&cfg);
+    assert!(a.shear.unwrap().g.abs() < 1e-10);
+    assert!(a.energy > 1e-6);
+    let stressed = rigidity_models::report::stressed_floppy(&a).expect("flagged");
+    // Rows 0..cells are areas, cells..2 cells perimeters: one cell misses its perimeter.
+    let perimeters: Vec<usize> = stressed.iter().copied().filter(|&r| r >= cells).map(|r| r - cells).collect();
+    assert_eq!(perimeters.len(), 1, "{perimeters:?}");
+    assert!(rigidity_models::report::flags(&a).iter().any(|f| f.contains("locally stressed floppy")));
+}
