@@ -124,6 +124,35 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             let target = fire.iterations + t1o.check_every;
             fire.run(&mut system, target.min(opts.fire_steps))?;
             cfg.positions = system.coordinates().to_vec();
+            // A cell folded over itself (a vertex carried across one of its edges): flip the
+            // cell's shortest edge, which unfolds it, if the result is a valid tiling.
+            if let Some((ci, _)) = crate::vertex::first_bad_cell(cfg) {
+                let m = cfg.cells[ci].len();
+                let len = |k: usize| {
+                    let b = cfg.periodic_box.expect("vertex models have a box");
+                    let (p, q) = (cfg.cells[ci][k], cfg.cells[ci][(k + 1) % m]);
+                    let (sp, sq) = (b.shift(p.shift[0], p.shift[1]), b.shift(q.shift[0], q.shift[1]));
+                    let dx = cfg.positions[2 * q.v] + sq[0] - cfg.positions[2 * p.v] - sp[0];
+                    let dy = cfg.positions[2 * q.v + 1] + sq[1] - cfg.positions[2 * p.v + 1] - sp[1];
+                    (dx * dx + dy * dy).sqrt()
+                };
+                let mut order: Vec<usize> = (0..m).collect();
+                order.sort_by(|&x, &y| len(x).total_cmp(&len(y)));
+                let saved = cfg.clone();
+                let mut unfolded = false;
+                for k in order {
+                    if transitions < t1o.max_transitions && t1(cfg, ci, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
+                        unfolded = true;
+                        break;
+                    }
+                    *cfg = saved.clone();
+                }
+                if unfolded {
+                    transitions += 1;
+                    total_fire += fire.iterations;
+                    continue 'outer;
+                }
+            }
             // A refused edge is looked at again once it is short enough to be forced.
             let short = edge_lengths(cfg)
                 .into_iter()

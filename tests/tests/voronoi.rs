@@ -19,8 +19,13 @@ fn analyse(cfg: &Configuration) -> Analysis {
     a
 }
 
-fn minimised(mut cfg: Configuration) -> Configuration {
-    let opts = MinimizeOptions::default();
+fn minimised(cfg: Configuration) -> Configuration {
+    minimised_with(cfg, &MinimizeOptions::default())
+}
+
+/// Minimised to the paper's force cutoff, 1e-12.
+fn minimised_with(mut cfg: Configuration, opts: &MinimizeOptions) -> Configuration {
+    let opts = *opts;
     if cfg.kind == Kind::Vertex {
         let r = minimize_vertex(&mut cfg, &opts, &Default::default()).unwrap();
         assert!(r.minimize.max_force < 1e-12, "vertex model not minimised: {r:?}");
@@ -102,6 +107,18 @@ fn vertex_models_rigid_and_floppy() {
 }
 
 #[test]
+fn vertex_model_without_area_terms_floppy() {
+    for seed in 1..=3 {
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let floppy = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 4.0).unwrap()));
+        assert_eq!(floppy.modes.rigidity.count, 3 * CELLS, "seed {seed}");
+        assert_eq!(floppy.modes.self_stress.count, 0);
+        assert!(floppy.shear.unwrap().g.abs() < 1e-10);
+        assert_eq!(floppy.case, EnergeticCase::One);
+    }
+}
+
+#[test]
 fn vertex_model_without_area_terms_rigid() {
     for seed in 1..=2 {
         let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
@@ -144,7 +161,10 @@ fn bad_vertex_models_are_named() {
 #[test]
 fn locally_stressed_floppy_states_are_reported() {
     let cells = 100;
-    let cfg = minimised(vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap());
+    // FIRE alone to 1e-12: in a stressed floppy state Newton's Hessian has ~200 zero modes and
+    // converges slowly.
+    let fire = MinimizeOptions { newton_steps: 0, ..Default::default() };
+    let cfg = minimised_with(vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap(), &fire);
     let a = analyse(&cfg);
     assert!(a.shear.unwrap().g.abs() < 1e-10);
     assert!(a.energy > 1e-6);
