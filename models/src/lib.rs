@@ -13,6 +13,7 @@ pub mod generate;
 pub mod io;
 pub mod minimize;
 pub mod model;
+pub mod npy;
 pub mod report;
 pub mod spring;
 pub mod t1;

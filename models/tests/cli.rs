@@ -78,3 +78,21 @@ fn bad_input_exits_nonzero_with_one_clear_message() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/cfg.json"));
 }
+
+#[test]
+fn analyze_writes_npy_arrays() {
+    let p = write("braced-npy.json", SQUARE);
+    let prefix = p.with_extension("");
+    let out = bin().arg("analyze").arg(&p).arg("--npy").arg(&prefix).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = |name: &str| std::fs::read(format!("{}_{name}.npy", prefix.display())).unwrap();
+    let h = read("hessian");
+    assert_eq!(&h[..6], b"\x93NUMPY");
+    let hlen = u16::from_le_bytes([h[8], h[9]]) as usize;
+    assert!(std::str::from_utf8(&h[10..10 + hlen]).unwrap().contains("'shape': (8,)"));
+    assert_eq!(h.len() - 10 - hlen, 8 * 8);
+    // One self stress over six bars.
+    let s = read("self_stresses");
+    let slen = u16::from_le_bytes([s[8], s[9]]) as usize;
+    assert!(std::str::from_utf8(&s[10..10 + slen]).unwrap().contains("'shape': (6, 1)"));
+}

@@ -94,6 +94,10 @@ enum Command {
         /// Zero tolerance on eigenvalues.
         #[arg(long, default_value_t = 1e-10)]
         zero_tol: f64,
+        /// Also write NPY arrays PREFIX_hessian.npy, _gram.npy, _prestress.npy (eigenvalues),
+        /// _zero_modes.npy (N_dof x m) and _self_stresses.npy (M x N_s).
+        #[arg(long, value_name = "PREFIX")]
+        npy: Option<String>,
     },
 }
 
@@ -143,11 +147,24 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
-        Command::Analyze { config, json, zero_tol } => {
+        Command::Analyze { config, json, zero_tol, npy } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
             let opts = AnalysisOptions { zero_tol, volume: model.volume, dim: model.dim, ..Default::default() };
             let a = analyze(&mut model.system, &opts)?;
+            if let Some(prefix) = npy {
+                use rigidity_models::npy::write_npy;
+                let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
+                write_npy(&p("hessian"), &[a.hessian.values.len()], &a.hessian.values)?;
+                write_npy(&p("gram"), &[a.gram.values.len()], &a.gram.values)?;
+                write_npy(&p("prestress"), &[a.prestress.values.len()], &a.prestress.values)?;
+                let rows = |m: &rigidity_core::faer::Mat<f64>| -> Vec<f64> {
+                    (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+                };
+                let (z, s) = (&a.modes.nontrivial, &a.modes.self_stresses);
+                write_npy(&p("zero_modes"), &[z.nrows(), z.ncols()], &rows(z))?;
+                write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
+            }
             if json {
                 println!("{}", serde_json::to_string_pretty(&report_json(cfg.kind, &a, &opts)).expect("JSON value"));
             } else {
