@@ -32,6 +32,61 @@ struct Derivs {
     hess: Vec<Vec<Id>>,
 }
 
+impl Derivs {
+    /// d2F/dv_i dv_j from the stored upper triangle.
+    fn h(&self, i: usize, j: usize) -> Id {
+        if i <= j { self.hess[i][j - i] } else { self.hess[j][i - j] }
+    }
+}
+
+/// Load of outer-graph variable `i`: a sum's value, or a stencil slot.
+fn outer_var(lay: &Layout, outer_vars: &[Slot], i: usize) -> TokenStream {
+    match outer_vars[i] {
+        Slot::Sum(j) => {
+            let s = format_ident!("__s{}", j);
+            quote!(#s)
+        }
+        slot => {
+            let e = slot_expr(lay, slot);
+            quote!(unsafe { *q.get_unchecked(#e) })
+        }
+    }
+}
+
+/// Stores of the outer derivatives with respect to the fixed (non-sum) variables: the gradient
+/// entries and the upper-triangle Hessian entries, constant zeros skipped. `assign`: see
+/// [`hess_store`].
+fn fixed_stores(oe: &Emitter<'_>, lay: &Layout, od: &Derivs, outer_vars: &[Slot], fixed_vars: &[usize], assign: bool) -> (TokenStream, TokenStream) {
+    let g = oe.g;
+    let mut grad = TokenStream::new();
+    for &i in fixed_vars {
+        let gi = od.grad[i];
+        if g.constant(gi) == Some(0.0) {
+            continue;
+        }
+        let s = slot_expr(lay, outer_vars[i]);
+        let v = oe.get(gi);
+        grad.extend(if assign {
+            quote!(unsafe { *out.gradient.get_unchecked_mut(#s) = #v; })
+        } else {
+            quote!(unsafe { *out.gradient.get_unchecked_mut(#s) += #v; })
+        });
+    }
+    let mut hess = TokenStream::new();
+    for (ai, &i) in fixed_vars.iter().enumerate() {
+        for &j in &fixed_vars[ai..] {
+            let h = od.h(i, j);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let (si, sj) = (slot_expr(lay, outer_vars[i]), slot_expr(lay, outer_vars[j]));
+            let hv = oe.get(h);
+            hess.extend(hess_store(&si, &sj, &hv, i == j, assign));
+        }
+    }
+    (grad, hess)
+}
+
 fn derivatives(g: &mut Graph, value: Id, nvars: usize) -> Derivs {
     let mut memo = HashMap::new();
     let grad: Vec<Id> = (0..nvars).map(|v| g.derivative(value, v, &mut memo)).collect();
@@ -283,18 +338,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let sum_derivs: Vec<Derivs> = prog.sums.iter_mut().map(|(w, t)| { let n = w.vars.len(); derivatives(&mut w.graph, *t, n) }).collect();
 
     let outer_params = prog.outer.params.clone();
-    let var_outer = |i: usize| -> TokenStream {
-        match outer_vars[i] {
-            Slot::Sum(j) => {
-                let s = format_ident!("__s{}", j);
-                quote!(#s)
-            }
-            slot => {
-                let e = slot_expr(&lay, slot);
-                quote!(unsafe { *q.get_unchecked(#e) })
-            }
-        }
-    };
+    let var_outer = |i: usize| outer_var(&lay, &outer_vars, i);
     let param_outer = |i: usize| param_expr(spec, outer_params[i]);
     let g = &prog.outer.graph;
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
@@ -382,35 +426,12 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let value_code = oe.emit(&[prog.value]);
     let value = oe.get(prog.value);
 
-    // Gradient phase.
+    // Gradient and Hessian phases (outer).
     let grad_code = oe.emit(&od.grad);
-    let mut grad_store = TokenStream::new();
-    for &i in &fixed_vars {
-        let gi = od.grad[i];
-        if g.constant(gi) == Some(0.0) {
-            continue;
-        }
-        let s = slot_expr(&lay, outer_vars[i]);
-        let v = oe.get(gi);
-        grad_store.extend(if assign { quote!(unsafe { *out.gradient.get_unchecked_mut(#s) = #v; }) } else { quote!(unsafe { *out.gradient.get_unchecked_mut(#s) += #v; }) });
-    }
-
-    // Hessian phase (outer).
     let hess_roots: Vec<Id> = od.hess.iter().flatten().copied().collect();
     let hess_code = oe.emit(&hess_roots);
-    let mut hess_store_code = TokenStream::new();
-    let h_of = |i: usize, j: usize| if i <= j { od.hess[i][j - i] } else { od.hess[j][i - j] };
-    for (ai, &i) in fixed_vars.iter().enumerate() {
-        for &j in &fixed_vars[ai..] {
-            let h = h_of(i, j);
-            if g.constant(h) == Some(0.0) {
-                continue;
-            }
-            let (si, sj) = (slot_expr(&lay, outer_vars[i]), slot_expr(&lay, outer_vars[j]));
-            let hv = oe.get(h);
-            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j, assign));
-        }
-    }
+    let (grad_store, hess_store_code) = fixed_stores(&oe, &lay, &od, &outer_vars, &fixed_vars, assign);
+    let h_of = |i: usize, j: usize| od.h(i, j);
 
     // Pass 2: window gradients into dS_j, and window Hessians weighted by F_{S_j}.
     let mut buffers = TokenStream::new();
@@ -558,22 +579,11 @@ fn fused(
 ) -> TokenStream {
     let g = &prog.outer.graph;
     let outer_params = prog.outer.params.clone();
-    let var_outer = |i: usize| -> TokenStream {
-        match outer_vars[i] {
-            Slot::Sum(j) => {
-                let s = format_ident!("__s{}", j);
-                quote!(#s)
-            }
-            slot => {
-                let e = slot_expr(lay, slot);
-                quote!(unsafe { *q.get_unchecked(#e) })
-            }
-        }
-    };
+    let var_outer = |i: usize| outer_var(lay, outer_vars, i);
     let param_outer = |i: usize| param_expr(spec, outer_params[i]);
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j)).expect("every sum is read");
-    let h_of = |i: usize, j: usize| if i <= j { od.hess[i][j - i] } else { od.hess[j][i - j] };
+    let h_of = |i: usize, j: usize| od.h(i, j);
 
     // The weights, before the loop (they read fixed variables and parameters only).
     let weights: Vec<Id> = (0..prog.sums.len()).map(|j| od.grad[sum_var(j)]).collect();
@@ -655,30 +665,9 @@ fn fused(
     let value_code = oe.emit(&[prog.value]);
     let value = oe.get(prog.value);
     let grad_code = oe.emit(&od.grad);
-    let mut grad_store = TokenStream::new();
-    for &i in fixed_vars {
-        let gi = od.grad[i];
-        if g.constant(gi) == Some(0.0) {
-            continue;
-        }
-        let s = slot_expr(lay, outer_vars[i]);
-        let v = oe.get(gi);
-        grad_store.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#s) += #v; }));
-    }
     let hess_roots: Vec<Id> = od.hess.iter().flatten().copied().collect();
     let hess_code = oe.emit(&hess_roots);
-    let mut hess_store_code = TokenStream::new();
-    for (ai, &i) in fixed_vars.iter().enumerate() {
-        for &j in &fixed_vars[ai..] {
-            let h = h_of(i, j);
-            if g.constant(h) == Some(0.0) {
-                continue;
-            }
-            let (si, sj) = (slot_expr(lay, outer_vars[i]), slot_expr(lay, outer_vars[j]));
-            let hv = oe.get(h);
-            hess_store_code.extend(hess_store(&si, &sj, &hv, i == j, false));
-        }
-    }
+    let (grad_store, hess_store_code) = fixed_stores(&oe, lay, od, outer_vars, fixed_vars, false);
     let mut cross_code = TokenStream::new();
     if !cross.is_empty() {
         // Each (weight, slot, dS) triple: H[a][slot] and H[slot][a] += weight dS[a].
