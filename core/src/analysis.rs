@@ -19,7 +19,9 @@ pub struct AnalysisOptions {
     pub zero_tol: f64,
     /// A zero count's gap is clear when smallest nonzero / largest zero is at least this.
     pub clear_gap: f64,
-    /// max |f_a| below this: unstressed (case 1).
+    /// max |f_a| below this: unstressed (case 1). The default, 1e-12, lies far above the rounding
+    /// of a constraint value (~1e-16 times its terms) and far below any physical prestress,
+    /// including a jammed packing at p ~ 1e-8, whose overlaps are ~1e-10.
     pub unstressed_tol: f64,
     /// max |lambda(P)| / max lambda(R^T R) below this: prestress vanishing (case 2A).
     pub vanishing_prestress: f64,
@@ -46,7 +48,7 @@ impl Default for AnalysisOptions {
         Self {
             zero_tol: 1e-10,
             clear_gap: 1e3,
-            unstressed_tol: 1e-9,
+            unstressed_tol: 1e-12,
             vanishing_prestress: 1e-10,
             second_order: SecondOrderOptions::default(),
             lowest: 10,
@@ -76,6 +78,19 @@ impl Spectrum {
         let zeros = count_zeros(&values, tol, clear);
         let negative = values.iter().filter(|v| **v <= -tol).count();
         Self { values, zeros, negative }
+    }
+
+    /// Largest |lambda|.
+    pub fn scale(&self) -> f64 {
+        self.values.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// Zero eigenvalues counted against `rel` times the largest |lambda| instead of the absolute
+    /// tolerance. For a matrix whose scale vanishes at a transition (the prestress of a packing
+    /// at the jamming point, P ~ pressure), this is the count that does not depend on how close
+    /// to the transition the sample was taken.
+    pub fn zeros_relative(&self, rel: f64, clear: f64) -> ZeroCount {
+        count_zeros(&self.values, rel * self.scale(), clear)
     }
 
     /// The eigenvalues with |lambda| >= the tolerance (zero modes removed), ascending.

@@ -16,18 +16,51 @@ pub struct Eigen {
 
 /// Eigendecomposition of the symmetric matrix `a` (its lower triangle is read).
 pub fn eigh(a: MatRef<'_, f64>, vectors: bool, what: &str) -> Result<Eigen> {
-    let fail = |_| RigidityError::Numerical { what: format!("the eigendecomposition of {what}") };
     if a.nrows() == 0 {
         return Ok(Eigen { values: Vec::new(), vectors: vectors.then(|| Mat::zeros(0, 0)) });
     }
+    if let Some(e) = eigh_once(a, vectors) {
+        return Ok(e);
+    }
+    // The tridiagonal QR iteration occasionally fails to converge on strongly graded matrices
+    // (a jammed packing's Hessian mixes O(1) contact stiffnesses with O(1e-9) prestress terms).
+    // A symmetric permutation is an exact similarity that changes the reduction; try a few.
+    let n = a.nrows();
+    for k in 1..=3usize {
+        let perm: Vec<usize> = (0..n).map(|i| (i * (2 * k + 1) + k) % n).collect();
+        if gcd(2 * k + 1, n) != 1 {
+            continue;
+        }
+        let b = Mat::from_fn(n, n, |i, j| a[(perm[i], perm[j])]);
+        if let Some(e) = eigh_once(b.as_ref(), vectors) {
+            let vectors = e.vectors.map(|u| {
+                let mut out = Mat::zeros(n, n);
+                for i in 0..n {
+                    for j in 0..n {
+                        out[(perm[i], j)] = u[(i, j)];
+                    }
+                }
+                out
+            });
+            return Ok(Eigen { values: e.values, vectors });
+        }
+    }
+    Err(RigidityError::Numerical { what: format!("the eigendecomposition of {what}") })
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+fn eigh_once(a: MatRef<'_, f64>, vectors: bool) -> Option<Eigen> {
     if vectors {
-        let evd = a.self_adjoint_eigen(Side::Lower).map_err(fail)?;
+        let evd = a.self_adjoint_eigen(Side::Lower).ok()?;
         let s = evd.S().column_vector();
         let values = (0..a.nrows()).map(|i| s[i]).collect();
-        Ok(Eigen { values, vectors: Some(evd.U().to_owned()) })
+        Some(Eigen { values, vectors: Some(evd.U().to_owned()) })
     } else {
-        let values = a.self_adjoint_eigenvalues(Side::Lower).map_err(fail)?;
-        Ok(Eigen { values, vectors: None })
+        let values = a.self_adjoint_eigenvalues(Side::Lower).ok()?;
+        Some(Eigen { values, vectors: None })
     }
 }
 

@@ -48,6 +48,7 @@ pub mod fd;
 pub mod modes;
 pub mod motions;
 pub mod newton;
+pub mod one_sided;
 pub mod random;
 pub mod second_order;
 pub mod shear;

@@ -16,6 +16,8 @@ pub struct Model {
     pub dim: usize,
     /// The kind.
     pub kind: Kind,
+    /// Disks left out of the analysed system (kind `disks`: fewer than three contacts).
+    pub rattlers: Vec<usize>,
 }
 
 /// Build the system of any supported kind.
@@ -25,11 +27,9 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         Kind::Spring => crate::spring::spring_system(cfg)?,
         Kind::Vertex => crate::vertex::vertex_system(cfg)?,
         Kind::Disks => {
-            return Err(ModelError::Invalid(format!(
-                "kind \"{}\" is not supported by this version yet (spring, vertex and framework are)",
-                cfg.kind.as_str()
-            )))
+            let (system, rattlers) = crate::disks::disk_system(cfg)?;
+            return Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind, rattlers });
         }
     };
-    Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind })
+    Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind, rattlers: Vec::new() })
 }

@@ -79,11 +79,15 @@ pub fn stressed_floppy(a: &Analysis) -> Option<Vec<usize>> {
     if g.abs() >= 1e-10 || a.max_residual <= a.case_inputs.unstressed_tol {
         return None;
     }
-    Some(a.assembly.residuals.iter().enumerate().filter(|(_, f)| f.abs() > a.case_inputs.unstressed_tol).map(|(r, _)| r).collect())
+    // Stressed rows: above the unstressed tolerance and above 1e-6 of the largest residual (a
+    // minimiser stopped at a force cutoff leaves the other constraints at ~ cutoff, not zero).
+    let cut = a.case_inputs.unstressed_tol.max(1e-6 * a.max_residual);
+    Some(a.assembly.residuals.iter().enumerate().filter(|(_, f)| f.abs() > cut).map(|(r, _)| r).collect())
 }
 
 /// The `rigidity-report/1` object.
-pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions) -> Value {
+/// `rattlers`: disks left out of the analysed system (empty for other kinds).
+pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions, rattlers: &[usize]) -> Value {
     let so = &a.second_order;
     let d = &so.decision;
     let lowest: Vec<Value> = a.hessian.nonzero().into_iter().take(opts.lowest).map(num).collect();
@@ -97,7 +101,7 @@ pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions) -> Value {
         "kind": kind.as_str(),
         "n_dof": a.modes.n_dof,
         "n_constraints": a.modes.n_constraints,
-        "rattlers": [],
+        "rattlers": rattlers,
         "energy": num(a.energy),
         "max_force": num(a.max_force),
         "max_residual": num(a.max_residual),
@@ -108,6 +112,7 @@ pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions) -> Value {
             "hessian": a.hessian.zeros.count,
             "gram": a.gram.zeros.count,
             "prestress": a.prestress.zeros.count,
+            "prestress_relative": a.prestress.zeros_relative(opts.zero_tol, opts.clear_gap).count,
             "nontrivial": a.modes.nontrivial.ncols(),
         },
         "maxwell_calladine": {
@@ -171,7 +176,8 @@ pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions) -> Value {
 }
 
 /// A readable summary.
-pub fn summary(kind: Kind, a: &Analysis) -> String {
+/// `rattlers`: as for [`report_json`].
+pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     let m = &a.modes;
     let mut s = String::new();
     let gapstr = |z: &ZeroCount| match z.gap {
@@ -180,6 +186,9 @@ pub fn summary(kind: Kind, a: &Analysis) -> String {
         None => "no gap needed".to_string(),
     };
     s += &format!("{} with {} dofs and {} constraints\n", kind.as_str(), m.n_dof, m.n_constraints);
+    if !rattlers.is_empty() {
+        s += &format!("{} rattlers removed (disks {:?})\n", rattlers.len(), rattlers);
+    }
     s += &format!("energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n", a.energy, a.max_force, a.max_residual);
     s += &format!("linear zero modes N0 = {} ({}), trivial {}, nontrivial {}\n", m.rigidity.count, gapstr(&m.rigidity), m.trivial, m.nontrivial.ncols());
     s += &format!("states of self stress N_s = {} ({})\n", m.self_stress.count, gapstr(&m.self_stress));
@@ -190,8 +199,13 @@ pub fn summary(kind: Kind, a: &Analysis) -> String {
         if m.maxwell_calladine { "holds" } else { "FAILS" }
     );
     s += &format!(
-        "zero eigenvalues: Hessian {}, Gram {}, prestress {}; prestress negative eigenvalues {}\n",
-        a.hessian.zeros.count, a.gram.zeros.count, a.prestress.zeros.count, a.prestress.negative
+        "zero eigenvalues: Hessian {}, Gram {}, prestress {} ({} below 1e-10 of its largest |eigenvalue| {:.2e}); prestress negative eigenvalues {}\n",
+        a.hessian.zeros.count,
+        a.gram.zeros.count,
+        a.prestress.zeros.count,
+        a.prestress.zeros_relative(1e-10, 1e3).count,
+        a.prestress.scale(),
+        a.prestress.negative
     );
     if let Some(g) = a.shear {
         s += &format!("shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e})\n", g.g, g.affine, g.relaxation);
