@@ -120,9 +120,12 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
         let mut system = crate::vertex::vertex_system(cfg)?;
         let mut fire = Fire::new(&system, fire_opts)?;
         let mut skip: Vec<(usize, usize)> = Vec::new();
+        // FIRE steps over all restarts are bounded by four times the per-run limit, so that
+        // transitions that keep undoing each other end in an unconverged report, not a hang.
+        let budget = opts.fire_steps.min((4 * opts.fire_steps).saturating_sub(total_fire));
         loop {
             let target = fire.iterations + t1o.check_every;
-            fire.run(&mut system, target.min(opts.fire_steps))?;
+            fire.run(&mut system, target.min(budget))?;
             cfg.positions = system.coordinates().to_vec();
             // A cell folded over itself (a vertex carried across one of its edges): flip the
             // cell's shortest edge, which unfolds it, if the result is a valid tiling.
@@ -147,7 +150,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     }
                     *cfg = saved.clone();
                 }
-                if unfolded {
+                if unfolded && budget > fire.iterations {
                     transitions += 1;
                     total_fire += fire.iterations;
                     continue 'outer;
@@ -158,7 +161,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 .into_iter()
                 .filter(|e| e.2 < t1o.threshold && (e.2 < 0.1 * t1o.threshold || !skip.contains(&(e.0, e.1))))
                 .min_by(|x, y| x.2.total_cmp(&y.2));
-            if let Some((a, k, len)) = short {
+            if let Some((a, k, len)) = short.filter(|_| budget > fire.iterations) {
                 if transitions >= t1o.max_transitions {
                     return Err(ModelError::Invalid(format!("more than {} T1 transitions: the minimisation flip-flops", t1o.max_transitions)));
                 }
@@ -180,7 +183,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 *cfg = saved;
                 skip.push((a, k));
             }
-            if fire.converged() || fire.iterations >= opts.fire_steps {
+            if fire.converged() || fire.iterations >= budget {
                 break;
             }
         }
@@ -203,8 +206,11 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             if crate::vertex::validate(cfg).is_err() {
                 // Newton's step left the tiling (a cell not simple): keep FIRE's configuration.
                 cfg.positions = before_newton;
-            } else if let Some((a, k, _)) = shortest.filter(|e| e.2 < t1o.threshold) {
-                // Newton moved an edge below the threshold: flip it and minimise again.
+            } else if let Some((a, k, _)) = shortest.filter(|e| e.2 < 0.1 * t1o.threshold && total_fire < 4 * opts.fire_steps) {
+                // Newton moved an edge below a tenth of the threshold: flip it and minimise
+                // again. (A minimum with an edge between a tenth of the threshold and the
+                // threshold is kept: flipping it and minimising again can bring it back, the
+                // flip-flop a floppy tissue, where edge lengths cost nothing, falls into.)
                 let saved = cfg.clone();
                 if transitions < t1o.max_transitions && t1(cfg, a, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
                     transitions += 1;

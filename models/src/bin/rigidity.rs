@@ -65,6 +65,24 @@ enum Generate {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// A jammed disk packing at one state of self stress (the protocol is the generator).
+    Disks {
+        /// Number of disks.
+        #[arg(long)]
+        n: usize,
+        /// Seed of positions and radii.
+        #[arg(long)]
+        seed: u64,
+        /// Standard deviation of the radii over their mean.
+        #[arg(long, default_value_t = 0.2)]
+        polydispersity: f64,
+        /// Print every minimisation of the protocol.
+        #[arg(long)]
+        verbose: bool,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -82,6 +100,45 @@ enum Command {
         /// FIRE alone (no Newton polish).
         #[arg(long)]
         fire_only: bool,
+    },
+    /// Run a parameter sweep: every sample generated, minimised, analysed and written as its own
+    /// JSON file; a rerun skips finished samples.
+    Sweep {
+        /// spring, vertex, vertex-ka0 or disks.
+        kind: String,
+        /// name=start:stop:step (l0 for springs, p0 for vertex models; none for disks).
+        #[arg(long)]
+        param: Option<String>,
+        /// Seeds per value (1..=samples).
+        #[arg(long, default_value_t = 4)]
+        samples: usize,
+        /// N_cell (spring, vertex) or the number of disks.
+        #[arg(long, default_value_t = 100)]
+        cells: usize,
+        /// One of N disjoint slices, K/N.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Join folders of sweep results into one JSON file of per-sample summaries.
+    Merge {
+        /// Folders of sweep results.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Reproduce the paper: sweeps, figures (SVG, PNG, CSV) and the claims table.
+    Reproduce {
+        /// Output folder.
+        #[arg(short, long, default_value = "reproduction")]
+        output: PathBuf,
+        /// The paper's sizes and counts (hours) instead of the quick default (minutes).
+        #[arg(long)]
+        paper: bool,
     },
     /// Analyse a configuration (rigidity/1): zero modes, self stresses, spectra, shear modulus,
     /// the second-order test and the energetic case.
@@ -111,6 +168,25 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 }
                 Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
                     (vertex_model(&Preparation { cells, seed, lloyd: relax }, k_a, k_p, a0, p0)?, output)
+                }
+                Generate::Disks { n, seed, polydispersity, verbose, output } => {
+                    use rigidity_models::jamming::{jam, JammingOptions};
+                    let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
+                    let t = std::time::Instant::now();
+                    let j = jam(&opts, |s| {
+                        if verbose {
+                            eprintln!(
+                                "phi {:.12}  {}{}  contacts {:5}  N_s {:3}  rattlers {:3}  pressure {:.3e}  max force {:.1e}  steps {}+{}",
+                                s.phi, if s.jammed { "jammed  " } else { "unjammed" }, if s.converged { "" } else { " (unconverged)" }, s.contacts, s.self_stresses, s.rattlers.len(), s.pressure, s.max_force, s.steps.0, s.steps.1
+                            );
+                        }
+                    })?;
+                    let s = j.last();
+                    eprintln!(
+                        "jammed in {:.1} s after {} minimisations: phi {:.9}, pressure {:.3e}, {} contacts ({} over isostatic), {} rattlers",
+                        t.elapsed().as_secs_f64(), j.stages.len(), s.phi, s.pressure, s.contacts, s.contacts as i64 - s.isostatic(n) as i64, s.rattlers.len()
+                    );
+                    (j.config, output)
                 }
             };
             cfg.write(&out)?;
@@ -147,6 +223,46 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
+        Command::Sweep { kind, param, samples, cells, shard, output } => {
+            use rigidity_models::sweep::{check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind};
+            // Every argument is checked before any work starts.
+            let kind = SweepKind::parse(&kind)?;
+            let param = param.as_deref().map(ParamRange::parse).transpose()?;
+            let shard = shard.as_deref().map(Shard::parse).transpose()?;
+            check_output_dir(&output)?;
+            let sweep = Sweep::new(kind, param, samples, cells)?;
+            let t = std::time::Instant::now();
+            let s = run_sweep(&sweep, &output, shard, true)?;
+            eprintln!(
+                "{} samples: {} run, {} already done, {} failed, in {:.1} s",
+                s.total, s.ran, s.skipped, s.failed, t.elapsed().as_secs_f64()
+            );
+            if s.failed > 0 {
+                return Err(ModelError::Invalid(format!("{} samples failed; their error records are in {}", s.failed, output.display())));
+            }
+            Ok(())
+        }
+        Command::Merge { dirs, output } => {
+            let n = rigidity_models::sweep::merge(&dirs, &output)?;
+            eprintln!("merged {n} samples into {}", output.display());
+            Ok(())
+        }
+        Command::Reproduce { output, paper } => {
+            use rigidity_models::reproduce::{reproduce, Preset};
+            let preset = if paper { Preset::paper() } else { Preset::quick() };
+            let t = std::time::Instant::now();
+            let claims = reproduce(&preset, &output, true)?;
+            let agree = claims.iter().filter(|c| c.agree).count();
+            print!("{}", std::fs::read_to_string(output.join("table.md")).unwrap_or_default());
+            eprintln!(
+                "{} run in {:.1} s: {agree}/{} claims agree; figures in {}",
+                preset.name,
+                t.elapsed().as_secs_f64(),
+                claims.len(),
+                output.join("figures").display()
+            );
+            Ok(())
+        }
         Command::Analyze { config, json, zero_tol, npy } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
@@ -166,9 +282,9 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&report_json(cfg.kind, &a, &opts)).expect("JSON value"));
+                println!("{}", serde_json::to_string_pretty(&report_json(cfg.kind, &a, &opts, &model.rattlers)).expect("JSON value"));
             } else {
-                print!("{}", summary(cfg.kind, &a));
+                print!("{}", summary(cfg.kind, &a, &model.rattlers));
             }
             Ok(())
         }
