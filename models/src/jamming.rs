@@ -263,13 +263,19 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
     // The lowest-pressure jammed state with one self stress so far.
     let mut one: Option<usize> = (stages[0].self_stresses == 1 && stages[0].converged).then_some(0);
     let done = |one: Option<usize>, stages: &[Stage]| one.is_some_and(|i| stages[i].pressure <= opts.target_pressure);
+    // When a jammed basin ends above the target pressure (the smallest deflation unjams it), the
+    // search goes on from the unjammed side: the unjammed packing is compressed, by a step that
+    // doubles until it jams, into a new basin, and the bisection resumes there.
+    let (mut lo_pos, mut lo_radii) = (positions.clone(), radii.clone());
+    let mut reinflate: Option<f64> = None;
+    let mut restarts = 0;
     while !done(one, &stages) {
-        let phi = match lo_phi {
-            None => hi_phi - opts.deflation,
-            Some(lo) => 0.5 * (hi_phi + lo),
-        };
         let exhausted = lo_phi.is_some_and(|lo| hi_phi - lo <= 4.0 * f64::EPSILON * hi_phi);
-        if exhausted || stages.len() >= opts.max_stages {
+        if exhausted && reinflate.is_none() && restarts < 3 {
+            restarts += 1;
+            reinflate = Some(1e-6);
+        }
+        if (exhausted && reinflate.is_none()) || stages.len() >= opts.max_stages {
             if one.is_some() {
                 break;
             }
@@ -281,24 +287,33 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
                 stages[hi].pressure
             )));
         }
-        positions.copy_from_slice(&hi_pos);
-        let s = (phi / hi_phi).sqrt();
-        radii.iter_mut().zip(&hi_radii).for_each(|(r, h)| *r = h * s);
+        let (phi, base_pos, base_radii, base_phi) = match (reinflate, lo_phi) {
+            (Some(step), Some(lo)) => (lo + step, &lo_pos, &lo_radii, lo),
+            (_, None) => (hi_phi - opts.deflation, &hi_pos, &hi_radii, hi_phi),
+            (None, Some(lo)) => (0.5 * (hi_phi + lo), &hi_pos, &hi_radii, hi_phi),
+        };
+        positions.copy_from_slice(base_pos);
+        let s = (phi / base_phi).sqrt();
+        radii.iter_mut().zip(base_radii).for_each(|(r, h)| *r = h * s);
         let r = relax(&mut positions, &radii, bx, opts)?;
         let st = stage(&positions, &radii, bx, r);
         progress(&st);
         if st.jammed {
+            reinflate = None;
             hi_pos.copy_from_slice(&positions);
             hi_radii.copy_from_slice(&radii);
             hi_phi = st.phi;
             hi = stages.len();
-            if st.self_stresses == 1 && st.converged {
+            if st.self_stresses == 1 && st.converged && one.is_none_or(|i| st.pressure < stages[i].pressure) {
                 one = Some(hi);
                 best_pos.copy_from_slice(&positions);
                 best_radii.copy_from_slice(&radii);
             }
         } else {
+            reinflate = reinflate.map(|step| 2.0 * step);
             lo_phi = Some(st.phi);
+            lo_pos.copy_from_slice(&positions);
+            lo_radii.copy_from_slice(&radii);
         }
         stages.push(st);
     }

@@ -261,10 +261,11 @@ impl Figure for Networks {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
         area.fill(&WHITE).map_err(s)?;
         let cells = area.split_evenly((1, self.0.len().max(1)));
+        // One tension scale for all panels, so that an unstressed network shows grey.
+        let tmax = self.0.iter().flat_map(|n| &n.segments).fold(0.0f64, |m, g| m.max(g.tension.abs()));
         for (net, a) in self.0.iter().zip(&cells) {
             let [lx, ly] = net.size;
             let mut chart = ChartBuilder::on(a).caption(&net.title, ("sans-serif", 16)).margin(12).build_cartesian_2d(0.0..lx, 0.0..ly).map_err(s)?;
-            let tmax = net.segments.iter().fold(0.0f64, |m, g| m.max(g.tension.abs()));
             // Each bond is drawn from its first end and, when it crosses the box, once more from
             // its second end's side, so that both pieces show inside the box.
             let wrap = |v: f64, l: f64| (v / l).floor() * l;

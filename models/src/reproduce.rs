@@ -343,7 +343,24 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     let count_claim = |claims: &mut Vec<Claim>, claim: String, paper: String, pool: Vec<&Obs<'_>>, ok: &dyn Fn(&Obs<'_>) -> bool, what: &str| {
         let good = pool.iter().filter(|o| ok(o)).count();
         let agree = !pool.is_empty() && good == pool.len();
-        let bad: Vec<String> = pool.iter().filter(|o| !ok(o)).take(4).map(|o| format!("{}={} seed {}", what, o.value, o.seed)).collect();
+        let bad: Vec<String> = pool
+            .iter()
+            .filter(|o| !ok(o))
+            .take(4)
+            .map(|o| {
+                let r = &o.v["report"];
+                format!(
+                    "{what}={} seed {} (N0 = {}, N_s = {}, Hessian zeros {}, max force {:.1e}, minimisation {})",
+                    o.value,
+                    o.seed,
+                    o.count("rigidity"),
+                    o.count("self_stresses"),
+                    o.count("hessian"),
+                    r["max_force"].as_f64().unwrap_or(f64::NAN),
+                    if o.v["minimization"]["converged"].as_bool() == Some(true) { "converged" } else { "not converged" }
+                )
+            })
+            .collect();
         claims.push(Claim {
             claim,
             paper,
@@ -379,7 +396,12 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     let stressed_floppy: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.stressed && !o.rigid()).map(|o| format!("{} {}={} seed {}", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed)).collect();
     if let Some(c) = claims.iter_mut().find(|c| c.claim.starts_with("G = 0")) {
         if !stressed_floppy.is_empty() {
-            c.note = format!("{} stressed samples with G ~ 0 (locally stressed floppy states) are in neither phase: {}", stressed_floppy.len(), stressed_floppy.join("; "));
+            let shown: Vec<&str> = stressed_floppy.iter().take(6).map(String::as_str).collect();
+            c.note = format!(
+                "{} stressed samples with G ~ 0 (locally stressed floppy states: a cell that cannot reach its perimeter) are in neither phase, e.g. {}",
+                stressed_floppy.len(),
+                shown.join("; ")
+            );
         }
     }
     // Disks: phi_J, pressure, Gram against prestress.
@@ -402,7 +424,10 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         measured: format!("{pmin:.2e} to {pmax:.2e}"),
         spread: String::new(),
         agree: !ps.is_empty() && pmax <= 1e-6,
-        note: "double precision with the contact network exact; the aim is p <= 1e-6".into(),
+        note: format!(
+            "double precision, contact network exact, target p <= 5e-7; per packing: {}",
+            disks.iter().map(|o| format!("seed {} p = {:.2e} ({} minimisations)", o.seed, o.v["report"]["pressure"].as_f64().unwrap_or(f64::NAN), o.v["minimization"]["minimisations"])).collect::<Vec<_>>().join(", ")
+        ),
     });
     let ratios: Vec<f64> = disks
         .iter()
