@@ -6,7 +6,8 @@
 //! where it stopped. Phases: a sample is *rigid* when it is stressed (energetic case other than 1)
 //! with G > 1e-8, *floppy* when unstressed (case 1); a stressed sample with G ~ 0 is a locally
 //! stressed floppy state and is counted apart. A seed's critical point is the midpoint between
-//! its last rigid value and the first value where it is no longer rigid.
+//! its last rigid value and the first value where it is no longer rigid; samples whose
+//! minimisation did not converge are in no phase and are listed in the table.
 
 use std::path::{Path, PathBuf};
 
@@ -115,14 +116,15 @@ struct Obs<'a> {
     seed: u64,
     g: f64,
     stressed: bool,
+    converged: bool,
 }
 
 impl Obs<'_> {
     fn rigid(&self) -> bool {
-        self.stressed && self.g > 1e-8
+        self.converged && self.stressed && self.g > 1e-8
     }
     fn floppy(&self) -> bool {
-        !self.stressed
+        self.converged && !self.stressed
     }
     fn count(&self, key: &str) -> i64 {
         self.v["report"]["zero_modes"][key].as_i64().unwrap_or(-1)
@@ -145,6 +147,7 @@ fn observe(v: &Value) -> Obs<'_> {
         seed: v["seed"].as_u64().unwrap_or(0),
         g: v["report"]["shear_modulus"].as_f64().unwrap_or(f64::NAN),
         stressed: v["report"]["energetic_case"].as_str().is_some_and(|c| c != "1"),
+        converged: v["minimization"]["converged"].as_bool() == Some(true),
     }
 }
 
@@ -169,7 +172,8 @@ fn critical_points(obs: &[Obs<'_>]) -> Vec<f64> {
     seeds.dedup();
     let mut out = Vec::new();
     for s in seeds {
-        let mut mine: Vec<&Obs<'_>> = obs.iter().filter(|o| o.seed == s).collect();
+        // Unconverged samples are in no phase: left out.
+        let mut mine: Vec<&Obs<'_>> = obs.iter().filter(|o| o.seed == s && o.converged).collect();
         mine.sort_by(|a, b| a.value.total_cmp(&b.value));
         if let Some(k) = mine.iter().position(|o| !o.rigid()) {
             if k > 0 {
@@ -298,7 +302,7 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         let agree = xs.len() >= 2 && (m - paper).abs() <= tol;
         let note = if name == "vertex k_a = 0" {
             format!(
-                "N_cell = {cells}, {} seeds with a transition in range; preparation: {} Lloyd steps of the Voronoi start; the paper notes this critical point depends on the preparation",
+                "N_cell = {cells}, {} seeds with a transition in range; preparation: {} Lloyd steps of the Voronoi start; the paper measured N_cell = 500 (10 samples); without area terms the critical point depends on size and preparation, how much is not yet measured here",
                 xs.len(),
                 crate::generate::DEFAULT_LLOYD
             )
@@ -393,7 +397,17 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     count_claim(&mut claims, "disks: two zero modes each in H and Gram".into(), "2, 2".into(), disks.iter().collect(), &|o| o.count("hessian") == 2 && o.count("gram") == 2, "seed");
     count_claim(&mut claims, "disks: two zero modes in P (counted against P's own scale, P ~ pressure)".into(), "2".into(), disks.iter().collect(), &|o| o.count("prestress_relative") == 2, "seed");
     count_claim(&mut claims, "disks: energetic case 2C (compressive prestress)".into(), "2C".into(), disks.iter().collect(), &|o| o.case() == "2C", "seed");
-    let stressed_floppy: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.stressed && !o.rigid()).map(|o| format!("{} {}={} seed {}", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed)).collect();
+    let unconverged: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).chain(&disks).filter(|o| !o.converged).map(|o| format!("{} {}={} seed {} (max force {:.1e})", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed, o.v["minimization"]["max_force"].as_f64().unwrap_or(f64::NAN))).collect();
+    let n_all = spring.len() + vertex.len() + ka0.len() + disks.len();
+    claims.push(Claim {
+        claim: "samples minimised to the force tolerance (the others are in no phase)".into(),
+        paper: "FIRE to 1e-12".into(),
+        measured: format!("{}/{n_all} samples", n_all - unconverged.len()),
+        spread: String::new(),
+        agree: unconverged.is_empty(),
+        note: if unconverged.is_empty() { String::new() } else { format!("not converged (FIRE budget or Newton stalled near the transition): {}", unconverged.iter().take(8).cloned().collect::<Vec<_>>().join("; ")) },
+    });
+    let stressed_floppy: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.converged && o.stressed && !o.rigid()).map(|o| format!("{} {}={} seed {}", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed)).collect();
     if let Some(c) = claims.iter_mut().find(|c| c.claim.starts_with("G = 0")) {
         if !stressed_floppy.is_empty() {
             let shown: Vec<&str> = stressed_floppy.iter().take(6).map(String::as_str).collect();
