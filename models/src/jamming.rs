@@ -52,7 +52,7 @@ pub struct JammingOptions {
 
 impl Default for JammingOptions {
     fn default() -> Self {
-        Self { n: 128, seed: 0, polydispersity: 0.2, phi_start: 0.9, deflation: 0.02, target_pressure: 5e-7, k: 1.0, skin: 0.25, max_stages: 120, fire_steps: 200_000 }
+        Self { n: 128, seed: 0, polydispersity: 0.2, phi_start: 0.9, deflation: 0.02, target_pressure: 5e-7, k: 1.0, skin: 0.25, max_stages: 120, fire_steps: 1_000_000 }
     }
 }
 
@@ -152,8 +152,8 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         Ok((2.0 * energy / contacts as f64).sqrt() / mean_d)
     };
     let (mut fire_total, mut newton_total) = (0, 0);
-    // All FIRE steps of this minimisation, rebuilds included, are bounded by 1.5 fire_steps.
-    let fire_cap = 3 * opts.fire_steps / 2;
+    // All FIRE steps of this minimisation, rebuilds included, are bounded by 2 fire_steps.
+    let fire_cap = 2 * opts.fire_steps;
     let mut fire_fraction = 1e-3;
     // Rounds that ended unconverged (rebuilds of the list do not count).
     let mut unconverged = 0usize;
@@ -169,7 +169,7 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         let mut rebuild = false;
         // FIRE crawls near jamming (from either side); Newton gets its turn after a budget that
         // doubles with every round.
-        let budget = (2000usize << unconverged.min(20)).min(opts.fire_steps).min(fire_cap.saturating_sub(fire_total));
+        let budget = (20_000usize << unconverged.min(20)).min(opts.fire_steps).min(fire_cap.saturating_sub(fire_total));
         loop {
             let target = (fire.iterations + 10).min(budget);
             fire.run(&mut sys, target)?;

@@ -165,6 +165,12 @@ fn mean_std(x: &[f64]) -> (f64, f64) {
     (m, v.sqrt())
 }
 
+/// Per seed, from sample results (rigidity-sample/1): the midpoint between the last value at
+/// which the seed is rigid and the next converged value (the rules of this module's header).
+pub fn critical_points_of(results: &[Value]) -> Vec<f64> {
+    critical_points(&results.iter().map(observe).collect::<Vec<_>>())
+}
+
 /// Per seed: the midpoint between the last value at which the seed is rigid and the next value.
 fn critical_points(obs: &[Obs<'_>]) -> Vec<f64> {
     let mut seeds: Vec<u64> = obs.iter().map(|o| o.seed).collect();
