@@ -150,7 +150,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     }
                     *cfg = saved.clone();
                 }
-                if unfolded && budget > fire.iterations {
+                if unfolded {
                     transitions += 1;
                     total_fire += fire.iterations;
                     continue 'outer;

@@ -83,7 +83,23 @@ impl Preset {
             Sweep::new(SweepKind::Disks, None, self.disk_samples, self.disks)?,
         ])
     }
+
+    /// The k_a = 0 preparation study: the same sweep from Voronoi starts relaxed by
+    /// [`PREPARATION_LLOYD`] Lloyd steps (the main sweep uses the default, 5).
+    fn preparation_sweeps(&self) -> Result<Vec<Sweep>, ModelError> {
+        PREPARATION_LLOYD
+            .iter()
+            .map(|&k| {
+                let mut sw = Sweep::new(SweepKind::VertexKa0, Some(ParamRange::parse(&self.p0_ka0)?), self.samples.min(4), self.cells_vertex)?;
+                sw.lloyd = k;
+                Ok(sw)
+            })
+            .collect()
+    }
 }
+
+/// Lloyd steps of the k_a = 0 preparation study.
+pub const PREPARATION_LLOYD: [usize; 2] = [0, 20];
 
 /// One row of the claims table.
 #[derive(Debug, Clone, PartialEq)]
@@ -273,15 +289,23 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     let sweeps = preset.sweeps()?;
     let t0 = std::time::Instant::now();
     let mut timings = Vec::new();
-    for sw in &sweeps {
-        let dir = out.join("samples").join(sw.kind.as_str());
+    let prep_sweeps = preset.preparation_sweeps()?;
+    let sample_dir = |sw: &Sweep| {
+        if sw.lloyd == crate::generate::DEFAULT_LLOYD {
+            out.join("samples").join(sw.kind.as_str())
+        } else {
+            out.join("samples").join(format!("{}-lloyd{}", sw.kind.as_str(), sw.lloyd))
+        }
+    };
+    for sw in sweeps.iter().chain(&prep_sweeps) {
+        let dir = sample_dir(sw);
         let t = std::time::Instant::now();
         let s = run_sweep(sw, &dir, None, progress)?;
         let secs = t.elapsed().as_secs_f64();
         if progress {
             eprintln!("{}: {} samples ({} run now, {} already done, {} failed) in {:.1} s", sw.kind.as_str(), s.total, s.ran, s.skipped, s.failed, secs);
         }
-        timings.push(json!({ "sweep": sw.kind.as_str(), "samples": s.total, "ran": s.ran, "skipped": s.skipped, "failed": s.failed, "seconds": secs }));
+        timings.push(json!({ "sweep": sw.kind.as_str(), "lloyd_steps": sw.lloyd, "samples": s.total, "ran": s.ran, "skipped": s.skipped, "failed": s.failed, "seconds": secs }));
     }
     let figs = out.join("figures");
     std::fs::create_dir_all(&figs).map_err(|e| ModelError::Io { path: figs.display().to_string(), message: e.to_string() })?;
@@ -307,10 +331,18 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         let (m, sd) = mean_std(&xs);
         let agree = xs.len() >= 2 && (m - paper).abs() <= tol;
         let note = if name == "vertex k_a = 0" {
+            let mut moves = Vec::new();
+            for sw in &prep_sweeps {
+                let vs = collect(&[sample_dir(sw)])?;
+                let ys = critical_points_of(&vs);
+                let (pm, ps) = mean_std(&ys);
+                moves.push(format!("{} Lloyd steps: {pm:.4} +- {ps:.4} ({} seeds)", sw.lloyd, ys.len()));
+            }
             format!(
-                "N_cell = {cells}, {} seeds with a transition in range; preparation: {} Lloyd steps of the Voronoi start; the paper measured N_cell = 500 (10 samples); without area terms the critical point depends on size and preparation, how much is not yet measured here",
+                "N_cell = {cells}, {} seeds, {} Lloyd steps of the Voronoi start (the paper: N_cell = 500). The critical point moves with the preparation: {}",
                 xs.len(),
-                crate::generate::DEFAULT_LLOYD
+                crate::generate::DEFAULT_LLOYD,
+                moves.join("; ")
             )
         } else {
             format!("N_cell = {cells}; {} seeds with a transition in the swept range; per seed the midpoint between the last rigid value and the next", xs.len())

@@ -132,13 +132,17 @@ pub struct Sample {
     pub seed: u64,
     /// Size: N_cell, or the number of disks.
     pub size: usize,
+    /// Lloyd steps of the Voronoi start (spring and vertex kinds).
+    pub lloyd: usize,
 }
 
 impl Sample {
     /// The result's file name: kind, value, seed, size.
     pub fn file_name(&self) -> String {
+        // The preparation enters the name only when it is not the default.
+        let prep = if self.lloyd == DEFAULT_LLOYD || self.kind == SweepKind::Disks { String::new() } else { format!("_lloyd{}", self.lloyd) };
         match (self.kind.parameter(), self.value) {
-            (Some(p), Some(v)) => format!("{}_n{}_{p}{v:.6}_seed{}.json", self.kind.as_str(), self.size, self.seed),
+            (Some(p), Some(v)) => format!("{}_n{}{prep}_{p}{v:.6}_seed{}.json", self.kind.as_str(), self.size, self.seed),
             _ => format!("{}_n{}_seed{}.json", self.kind.as_str(), self.size, self.seed),
         }
     }
@@ -155,6 +159,8 @@ pub struct Sweep {
     pub samples: usize,
     /// N_cell or number of disks.
     pub size: usize,
+    /// Lloyd steps of the Voronoi start.
+    pub lloyd: usize,
 }
 
 impl Sweep {
@@ -170,18 +176,18 @@ impl Sweep {
             (None, Some(_)) => return Err(ModelError::Invalid("a disks sweep has no parameter; its samples are seeds".into())),
             (None, None) => Vec::new(),
         };
-        Ok(Self { kind, values, samples, size })
+        Ok(Self { kind, values, samples, size, lloyd: DEFAULT_LLOYD })
     }
 
     /// Every sample, in a fixed order (value-major).
     pub fn samples(&self) -> Vec<Sample> {
         let seeds = 1..=self.samples as u64;
         if self.values.is_empty() {
-            seeds.map(|seed| Sample { kind: self.kind, value: None, seed, size: self.size }).collect()
+            seeds.map(|seed| Sample { kind: self.kind, value: None, seed, size: self.size, lloyd: self.lloyd }).collect()
         } else {
             self.values
                 .iter()
-                .flat_map(|&v| seeds.clone().map(move |seed| Sample { kind: self.kind, value: Some(v), seed, size: self.size }))
+                .flat_map(|&v| seeds.clone().map(move |seed| Sample { kind: self.kind, value: Some(v), seed, size: self.size, lloyd: self.lloyd }))
                 .collect()
         }
     }
@@ -191,7 +197,7 @@ impl Sweep {
 /// minimised configuration, its full spectra, the minimisation and the configuration itself.
 pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
     let t = std::time::Instant::now();
-    let prep = Preparation { cells: s.size, seed: s.seed, lloyd: DEFAULT_LLOYD };
+    let prep = Preparation { cells: s.size, seed: s.seed, lloyd: s.lloyd };
     let opts = MinimizeOptions::default();
     let (cfg, minimization) = match s.kind {
         SweepKind::Spring => {
@@ -236,6 +242,7 @@ fn analyse_into(s: &Sample, cfg: &Configuration, minimization: Value, t: std::ti
         "value": s.value,
         "seed": s.seed,
         "size": s.size,
+        "lloyd_steps": s.lloyd,
         "minimization": minimization,
         "report": report,
         "spectra": {
@@ -332,7 +339,7 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Value>, ModelError> {
             if v["format"] != "rigidity-sample/1" {
                 continue;
             }
-            let key = (v["sweep"].to_string(), v["size"].to_string(), v["value"].to_string(), v["seed"].to_string());
+            let key = (v["sweep"].to_string(), v["size"].to_string(), v["value"].to_string(), v["seed"].to_string(), v["lloyd_steps"].to_string());
             if seen.insert(key) {
                 out.push(v);
             }

@@ -118,6 +118,9 @@ enum Command {
         /// One of N disjoint slices, K/N.
         #[arg(long)]
         shard: Option<String>,
+        /// Lloyd steps of the Voronoi start (spring and vertex kinds).
+        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
+        relax: usize,
         /// Output folder.
         #[arg(short, long)]
         output: PathBuf,
@@ -223,14 +226,15 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
-        Command::Sweep { kind, param, samples, cells, shard, output } => {
+        Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
             use rigidity_models::sweep::{check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind};
             // Every argument is checked before any work starts.
             let kind = SweepKind::parse(&kind)?;
             let param = param.as_deref().map(ParamRange::parse).transpose()?;
             let shard = shard.as_deref().map(Shard::parse).transpose()?;
             check_output_dir(&output)?;
-            let sweep = Sweep::new(kind, param, samples, cells)?;
+            let mut sweep = Sweep::new(kind, param, samples, cells)?;
+            sweep.lloyd = relax;
             let t = std::time::Instant::now();
             let s = run_sweep(&sweep, &output, shard, true)?;
             eprintln!(
