@@ -1,5 +1,6 @@
 //! The full analysis (three spectra, modes, G, the second-order test) of a 2000-dof system, with
-//! faer's dense symmetric eigendecomposition of its Hessian alone beside it.
+//! faer's dense symmetric eigendecomposition of its Hessian alone beside it, and the shear modulus
+//! by the dense and by the sparse path.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
@@ -33,6 +34,18 @@ fn analysis(c: &mut Criterion) {
     g.bench_function("faer eigh of H (values and vectors)", |b| b.iter(|| eigh(h.as_ref(), true, "H").unwrap()));
     g.bench_function("faer eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
     g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
+    // G by Eq. 1 from the eigenpairs against G by a sparse Cholesky solve with one point held.
+    let asm = sys.assemble().unwrap();
+    let gamma = sys.parameter_index("gamma").unwrap();
+    g.bench_function("shear modulus, dense (eigh with vectors + Eq. 1)", |b| {
+        b.iter(|| {
+            let e = eigh(asm.hessian.to_dense().as_ref(), true, "H").unwrap();
+            rigidity_core::shear::shear_modulus(&asm, &e, gamma, volume, 1e-10)
+        })
+    });
+    g.bench_function("shear modulus, sparse (Cholesky, one point held)", |b| {
+        b.iter(|| rigidity_core::shear::shear_modulus_sparse(&asm, gamma, volume, &[0, 1]).unwrap())
+    });
     g.finish();
 }
 

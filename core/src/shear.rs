@@ -43,3 +43,52 @@ pub fn shear_modulus(asm: &Assembly, h: &Eigen, gamma: usize, volume: f64, zero_
 pub fn pressure(asm: &Assembly, dilation: usize, volume: f64, dim: usize) -> f64 {
     -asm.parameters.de_dp[dilation] / (dim as f64 * volume)
 }
+
+/// G without a dense eigendecomposition: b^T H^+ b by a sparse Cholesky factorisation.
+///
+/// When the only zero modes of H are motions fixed by holding the dofs `ground` (the two
+/// translations of a periodic box are fixed by holding one point), H restricted to the other dofs
+/// is positive definite, and since b = d2E/dgamma dx is orthogonal to those motions,
+/// b^T H^+ b = b_r^T H_r^{-1} b_r: solve H x = b with x = 0 on `ground`, then b . x. A floppy or
+/// unstable system (more zero modes, or a negative one) has no such factorisation: the error says
+/// so, and the dense [`shear_modulus`] applies.
+pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize]) -> crate::Result<ShearModulus> {
+    use faer::linalg::solvers::Solve;
+    use faer::sparse::{SparseColMat, Triplet};
+    let h = &asm.hessian;
+    let n = h.nrows();
+    let mut index = vec![usize::MAX; n];
+    let mut next = 0;
+    for (d, slot) in index.iter_mut().enumerate() {
+        if !ground.contains(&d) {
+            *slot = next;
+            next += 1;
+        }
+    }
+    let (sym, vals) = h.parts();
+    let mut triplets = Vec::with_capacity(vals.len());
+    for j in 0..n {
+        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+            let i = sym.row_idx()[e];
+            if index[i] != usize::MAX && index[j] != usize::MAX && index[i] >= index[j] {
+                triplets.push(Triplet::new(index[i], index[j], vals[e]));
+            }
+        }
+    }
+    let numerical = |what: &str| crate::RigidityError::Numerical { what: what.into() };
+    let hr = SparseColMat::<usize, f64>::try_new_from_triplets(next, next, &triplets).map_err(|_| numerical("building the grounded Hessian"))?;
+    let llt = hr
+        .sp_cholesky(faer::Side::Lower)
+        .map_err(|_| numerical("the Cholesky factorisation of the grounded Hessian (not positive definite: the system is floppy or unstable; use the dense shear modulus)"))?;
+    let b = &asm.parameters.d2e_dp_dx[gamma];
+    let mut rhs = faer::Mat::zeros(next, 1);
+    for d in 0..n {
+        if index[d] != usize::MAX {
+            rhs[(index[d], 0)] = b[d];
+        }
+    }
+    let x = llt.solve(&rhs);
+    let relax: f64 = (0..next).map(|r| rhs[(r, 0)] * x[(r, 0)]).sum();
+    let affine = asm.parameters.second(gamma, gamma) / volume;
+    Ok(ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes: next })
+}
