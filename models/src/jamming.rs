@@ -77,7 +77,8 @@ pub struct Stage {
     pub self_stresses: i64,
     /// FIRE and Newton steps of this minimisation.
     pub steps: (usize, usize),
-    /// Whether the force reached 1e-9 of the contact-force scale (or Newton's floor below 1e-5).
+    /// Whether the force reached 1e-9 of the contact-force scale (or, at the floor of the
+    /// arithmetic where Newton stalls, 1e-3 of it).
     pub converged: bool,
 }
 
@@ -132,13 +133,23 @@ fn initial(opts: &JammingOptions) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
     Ok((positions, radii))
 }
 
-/// Minimise at fixed radii; positions updated in place. Returns (energy, max force, FIRE steps,
-/// Newton steps, pressure, converged).
+/// What one minimisation at fixed radii reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Relaxed {
+    energy: f64,
+    max_force: f64,
+    fire_steps: usize,
+    newton_steps: usize,
+    pressure: f64,
+    converged: bool,
+}
+
+/// Minimise at fixed radii; positions updated in place.
 ///
 /// Rounds of FIRE (down to a fraction of the contact-force scale, tighter each round) and Newton,
 /// until Newton brings the force to `1e-9` of that scale (or to the arithmetic's floor); the
 /// neighbour list is rebuilt whenever a disk has moved by half its skin.
-fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOptions) -> Result<(f64, f64, usize, usize, f64, bool), ModelError> {
+fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOptions) -> Result<Relaxed, ModelError> {
     let n = radii.len();
     let mean_d = 2.0 * radii.iter().sum::<f64>() / n as f64;
     let dmin = 2.0 * radii.iter().fold(f64::INFINITY, |a, &r| a.min(r));
@@ -200,7 +211,7 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         // Converged: the force at 1e-9 of the contact-force scale, or Newton at the arithmetic's
         // floor (it stalls: no step lowers energy or force) with the force below 1e-3 of it. At
         // p ~ 1e-8 in the unit box the floor, ~4e-14 in force, is 1e-5 of the scale: the limit
-        // of double precision that the p <= 1e-6 stays well above.
+        // of double precision, which the default target p <= 5e-7 stays well above.
         let scale = force_scale(&sys, newton.energy)?;
         let converged = newton.max_force <= 1e-9 * scale
             || (newton.status != NewtonStatus::Running && newton.max_force <= 1e-3 * scale)
@@ -216,31 +227,37 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         if disks.contacts().iter().all(|p| listed.contains(&(p.i, p.j, p.shift))) {
             let asm = sys.assemble()?;
             let d = sys.parameter_index("dilation").expect("the contact system has a dilation");
-            return Ok((newton.energy, newton.max_force, fire_total, newton_total, pressure(&asm, d, bx.volume(), 2), converged));
+            return Ok(Relaxed {
+                energy: newton.energy,
+                max_force: newton.max_force,
+                fire_steps: fire_total,
+                newton_steps: newton_total,
+                pressure: pressure(&asm, d, bx.volume(), 2),
+                converged,
+            });
         }
     }
     Err(ModelError::Invalid("the neighbour list kept missing contacts: the minimisation does not settle".into()))
 }
 
-fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: (f64, f64, usize, usize, f64, bool)) -> Stage {
+fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage {
     let disks = Disks { positions, radii, bx };
     let contacts = disks.contacts();
     let rattler = rattlers(radii.len(), &contacts);
     let kept: Vec<&Pair> = contacts.iter().filter(|p| !rattler[p.i] && !rattler[p.j]).collect();
     let non_rattlers = rattler.iter().filter(|r| !**r).count();
-    let (energy, max_force, fire, newton, p, converged) = r;
-    let jammed = energy > 1e-26 * radii.len() as f64 && non_rattlers > 0;
+    let jammed = r.energy > 1e-26 * radii.len() as f64 && non_rattlers > 0;
     Stage {
         phi: disks.packing_fraction(),
-        energy,
-        max_force,
-        pressure: p,
+        energy: r.energy,
+        max_force: r.max_force,
+        pressure: r.pressure,
         jammed,
         contacts: kept.len(),
         rattlers: (0..radii.len()).filter(|&i| rattler[i]).collect(),
         self_stresses: if non_rattlers > 0 { kept.len() as i64 - 2 * (non_rattlers as i64 - 1) } else { 0 },
-        steps: (fire, newton),
-        converged,
+        steps: (r.fire_steps, r.newton_steps),
+        converged: r.converged,
     }
 }
 
@@ -270,7 +287,9 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
     let mut reinflate: Option<f64> = None;
     let mut restarts = 0;
     while !done(one, &stages) {
-        let exhausted = lo_phi.is_some_and(|lo| hi_phi - lo <= 4.0 * f64::EPSILON * hi_phi);
+        // (Relative 1e-13, not a few ulps: phi is recomputed from the rescaled radii, and its rounding
+        // must not keep a closed bracket open.)
+        let exhausted = lo_phi.is_some_and(|lo| hi_phi - lo <= 1e-13 * hi_phi);
         if exhausted && reinflate.is_none() && restarts < 3 {
             restarts += 1;
             reinflate = Some(1e-6);
