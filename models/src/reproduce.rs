@@ -9,7 +9,7 @@
 //! its last rigid value and the first value where it is no longer rigid; samples whose
 //! minimisation did not converge are in no phase and are listed in the table.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use plotters::style::RGBColor;
 use serde_json::{json, Value};
@@ -510,6 +510,7 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         values.sort_by(f64::total_cmp);
         values.dedup();
         let (Some(&lo), Some(&hi)) = (values.first(), values.last()) else { continue };
+        let param = obs.first().and_then(|o| o.v["parameter"].as_str()).unwrap_or("x");
         let mut panels = Vec::new();
         let mut all = Vec::new();
         for (phase, x) in [("rigid", lo), ("floppy", hi)] {
@@ -518,7 +519,6 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             series.extend(dos_series(&pool, "gram", "Gram", YELLOW, true, zero));
             series.extend(dos_series(&pool, "prestress", "prestress", RED, true, zero));
             all.extend(series.clone());
-            let param = obs.first().and_then(|o| o.v["parameter"].as_str()).unwrap_or("x");
             panels.push(Panel { title: format!("{name}, {phase} ({param} = {x})"), x_label: "eigenvalue λ".into(), y_label: "D(λ)".into(), log_x: true, log_y: true, series, vlines: Vec::new() });
         }
         dos_csv(&figs.join(format!("{stem}.csv")), &all)?;
@@ -533,7 +533,6 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             let mut series = Vec::new();
             for (k, &x) in picks.iter().enumerate() {
                 let pool: Vec<&Obs<'_>> = obs.iter().filter(|o| o.value == x).collect();
-                let param = obs.first().and_then(|o| o.v["parameter"].as_str()).unwrap_or("x");
                 series.extend(dos_series(&pool, key, &format!("{param} = {x}"), PALETTE[k % PALETTE.len()], false, zero));
             }
             all.extend(series.clone());
@@ -584,9 +583,4 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     let summary = json!({ "preset": preset.name, "seconds": t0.elapsed().as_secs_f64(), "sweeps": timings, "threads": rayon::current_num_threads() });
     crate::io::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary).expect("JSON").as_bytes())?;
     Ok(claims)
-}
-
-/// Where a default reproduction goes.
-pub fn default_output() -> PathBuf {
-    PathBuf::from("reproduction")
 }
