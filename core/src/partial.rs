@@ -1,14 +1,26 @@
 //! The lowest eigenpairs of a large sparse symmetric matrix, without a dense eigendecomposition.
 //!
-//! Shift-invert block subspace iteration: with sigma below the lowest eigenvalue, A - sigma I is
-//! positive definite and is factorised once by a sparse Cholesky factorisation; a block of
-//! b = k + `extra` orthonormal vectors X is mapped to (A - sigma I)^-1 X and re-orthonormalised, and
-//! a Rayleigh-Ritz step (the eigendecomposition of the b x b matrix X^T A X) extracts the Ritz pairs.
-//! The component along the eigenvalue lambda_j shrinks relative to the (b+1)-th by
-//! (lambda_j - sigma) / (lambda_{b+1} - sigma) per iteration, so the lowest eigenvalues, and a
-//! cluster of exact zeros above all, converge in a few iterations. A block (rather than a single
-//! Krylov vector) finds every copy of a repeated eigenvalue, which is what zero-mode counting
-//! needs: the translations of a periodic system are an exactly degenerate pair.
+//! Both methods work with the shift-inverted operator T = (A - sigma I)^-1, sigma below the lowest
+//! eigenvalue, so that A - sigma I is positive definite and is factorised once by a sparse
+//! Cholesky factorisation; the lowest eigenvalues lambda of A are the largest nu = 1/(lambda -
+//! sigma) of T.
+//!
+//! * [`PartialMethod::Lanczos`]: block Lanczos on T with full reorthogonalisation
+//!   and locking. A block of p vectors generates the Krylov space span{X, T X, T^2 X, ...}; the
+//!   Ritz pairs of T on it converge to the largest nu at a rate set by the relative gaps of the
+//!   inverted spectrum, far faster than subspace iteration when the low spectrum of A is dense (a
+//!   network's phonons: lambda_j ~ j lambda_1). Converged pairs are locked (every later vector is
+//!   kept orthogonal to them) and the iteration restarts from the unconverged Ritz vectors; a pair
+//!   is locked only after its residual |A x - lambda x| is computed with A itself. A block of p
+//!   vectors sees at most p copies of a repeated eigenvalue per cycle, so the result is accepted
+//!   only when a cycle started orthogonal to the locked pairs finds nothing below the k-th of them:
+//!   the remaining copies of a repeated eigenvalue (a floppy network's ~N/2 zero modes) are found
+//!   cycle by cycle.
+//! * [`PartialMethod::SubspaceIteration`]: a block of b = k + `extra` orthonormal vectors X is
+//!   mapped to T X and re-orthonormalised, and a Rayleigh-Ritz step with A extracts the Ritz pairs.
+//!   The component along lambda_j shrinks relative to the (b+1)-th by (lambda_j - sigma) /
+//!   (lambda_{b+1} - sigma) per iteration: a few iterations for a cluster of exact zeros of any
+//!   multiplicity up to b, many when the spectrum is dense.
 //!
 //! Each returned pair carries its residual |A x - lambda x|, so the eigenvalues are certified to
 //! that accuracy (for a symmetric A some eigenvalue lies within the residual of each Ritz value).
@@ -22,9 +34,34 @@ use crate::error::{Result, RigidityError};
 use crate::modes::{count_zeros, ZeroCount};
 use crate::random::SplitMix64;
 
+/// Which iteration computes the lowest eigenpairs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PartialMethod {
+    /// Block Lanczos, handing over to subspace iteration as soon as a block's Ritz pairs all
+    /// converge onto one eigenvalue: Lanczos wins on a dense low spectrum, subspace iteration on
+    /// a cluster of (numerically) equal eigenvalues larger than the block, such as the thousands
+    /// of zeros of a network's prestress matrix or of a floppy network's Hessian. If a few
+    /// subspace steps do not converge (the cluster is smaller than k), Lanczos again, with its
+    /// block doubled on each saturation; if that gives up, subspace iteration in full. The
+    /// default.
+    Auto,
+    /// Block Lanczos on the shift-inverted operator, with locking (see the module docs).
+    Lanczos,
+    /// Block subspace iteration on the shift-inverted operator.
+    SubspaceIteration,
+}
+
 /// Settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PartialOptions {
+    /// The iteration.
+    pub method: PartialMethod,
+    /// Lanczos: vectors per block (the largest multiplicity resolved in one cycle).
+    pub block: usize,
+    /// Lanczos: the largest Krylov basis of a cycle; 0: max(4 (k + extra), 96).
+    pub max_basis: usize,
+    /// Lanczos: most restart cycles.
+    pub max_cycles: usize,
     /// Block vectors beyond the k wanted (more: faster convergence of the k-th pair).
     pub extra: usize,
     /// Most iterations.
@@ -41,7 +78,7 @@ pub struct PartialOptions {
 
 impl Default for PartialOptions {
     fn default() -> Self {
-        Self { extra: 8, max_iterations: 300, tolerance: 1e-10, shift: None, seed: 0x1a2c }
+        Self { method: PartialMethod::Auto, block: 4, max_basis: 0, max_cycles: 60, extra: 8, max_iterations: 300, tolerance: 1e-10, shift: None, seed: 0x1a2c }
     }
 }
 
@@ -58,11 +95,20 @@ pub struct PartialSpectrum {
     pub scale: f64,
     /// The shift used.
     pub shift: f64,
-    /// Iterations taken.
+    /// Iterations taken: applications of T to a block (subspace iteration), or Krylov blocks
+    /// generated over all cycles (Lanczos).
     pub iterations: usize,
+    /// Vectors T was applied to (solves with the factorisation).
+    pub solves: usize,
     /// Whether every residual reached the tolerance.
     pub converged: bool,
 }
+
+/// Subspace-iteration steps [`PartialMethod::Auto`] gives a cluster before it returns to Lanczos.
+const AUTO_SUBSPACE_STEPS: usize = 4;
+
+/// Lanczos cycles in a row that lock no pair before the iteration gives up, unconverged.
+const IDLE_CYCLES: usize = 3;
 
 /// Bisections of the shift of an indefinite matrix (each one factorisation): sigma ends within
 /// 2^-12 of the bracket below the lowest eigenvalue.
@@ -109,9 +155,8 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
     if n == 0 || k == 0 {
-        return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, converged: true });
+        return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true });
     }
-    let b = (k + opts.extra).min(n);
     // Factorise A - sigma I, moving sigma down until it is positive definite.
     let factor = |sigma: f64| -> Result<Option<_>> { Ok(shifted_lower(a, sigma)?.sp_cholesky(faer::Side::Lower).ok()) };
     let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
@@ -143,7 +188,51 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         }
     }
     let llt = llt.ok_or_else(|| numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
+    match opts.method {
+        PartialMethod::Auto => {
+            let mut spent = 0;
+            match block_lanczos(a, &llt, sigma, k, scale, opts, true)? {
+                Ok(s) if s.converged => return Ok(s),
+                Ok(s) => spent += s.solves,
+                Err(solves) => {
+                    // A cluster at least as large as the block: if it holds all k wanted, a few
+                    // subspace steps settle it; if not (a few zero modes below a dense spectrum),
+                    // Lanczos again, its block doubled on every saturation.
+                    spent += solves;
+                    let quick = PartialOptions { max_iterations: opts.max_iterations.min(AUTO_SUBSPACE_STEPS), ..*opts };
+                    let mut s = subspace_iteration(a, &llt, sigma, k, scale, &quick)?;
+                    spent += s.solves;
+                    if s.converged {
+                        s.solves = spent;
+                        return Ok(s);
+                    }
+                    let mut s = block_lanczos(a, &llt, sigma, k, scale, opts, false)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
+                    spent += s.solves;
+                    if s.converged {
+                        s.solves = spent;
+                        return Ok(s);
+                    }
+                }
+            }
+            // Lanczos gave up (a cluster it cannot resolve from this shift): subspace iteration
+            // in full, which converges wherever the shift separates the k-th eigenvalue from the
+            // (k + extra)-th.
+            let mut s = subspace_iteration(a, &llt, sigma, k, scale, opts)?;
+            s.solves += spent;
+            Ok(s)
+        }
+        PartialMethod::Lanczos => block_lanczos(a, &llt, sigma, k, scale, opts, false)?.map_err(|_| numerical("Lanczos handed over without being asked to")),
+        PartialMethod::SubspaceIteration => subspace_iteration(a, &llt, sigma, k, scale, opts),
+    }
+}
 
+/// The Cholesky factor of A - sigma I.
+type Factor = faer::sparse::linalg::solvers::Llt<usize, f64>;
+
+/// Block subspace iteration (see the module docs).
+fn subspace_iteration(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
+    let n = a.nrows();
+    let b = (k + opts.extra).min(n);
     let mut rng = SplitMix64::new(opts.seed);
     let mut x = orthonormalize(&Mat::from_fn(n, b, |_, _| rng.normal()));
     let mut values = vec![0.0; b];
@@ -155,7 +244,7 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         let y = llt.solve(&x);
         x = orthonormalize(&y);
         let axr = sparse_times_dense(a, x.as_ref());
-        let mut t = x.transpose() * &axr;
+        let mut t = tmul(x.as_ref(), axr.as_ref());
         for i in 0..b {
             for j in i + 1..b {
                 let v = 0.5 * (t[(i, j)] + t[(j, i)]);
@@ -165,8 +254,8 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         }
         let e = eigh(t.as_ref(), true, "the Rayleigh-Ritz matrix")?;
         let w = e.vectors.as_ref().expect("vectors were asked for");
-        x = &x * w;
-        let ax = &axr * w;
+        x = mul(x.as_ref(), w.as_ref());
+        let ax = mul(axr.as_ref(), w.as_ref());
         values = e.values.clone();
         for j in 0..b {
             residuals[j] = (0..n).map(|i| (ax[(i, j)] - values[j] * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
@@ -183,8 +272,280 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         scale,
         shift: sigma,
         iterations,
+        solves: iterations * b,
         converged,
     })
+}
+
+/// Below this many multiply-adds a product runs on one thread: the products of a tall basis with
+/// a thin block are too small for the synchronisation of a parallel product to pay (measured: the
+/// Lanczos iteration on 8 x 10^4 dofs ran 3x faster sequentially).
+const PARALLEL_FLOPS: usize = 500_000_000;
+
+fn par_for(flops: usize) -> faer::Par {
+    if flops >= PARALLEL_FLOPS { faer::Par::rayon(0) } else { faer::Par::Seq }
+}
+
+/// a b.
+fn mul(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let mut out = Mat::zeros(a.nrows(), b.ncols());
+    faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Replace, a, b, 1.0, par_for(a.nrows() * a.ncols() * b.ncols()));
+    out
+}
+
+/// a^T b.
+fn tmul(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
+    mul(a.transpose(), b)
+}
+
+/// x minus its projection on the orthonormal columns of q, twice (classical Gram-Schmidt with
+/// reorthogonalisation): the coefficients of the two passes, summed.
+fn project_out(x: &mut Mat<f64>, q: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let mut total = Mat::<f64>::zeros(q.ncols(), x.ncols());
+    if q.ncols() == 0 {
+        return total;
+    }
+    for _ in 0..2 {
+        let c = tmul(q, x.as_ref());
+        let par = par_for(q.nrows() * q.ncols() * c.ncols());
+        faer::linalg::matmul::matmul(x.as_mut(), faer::Accum::Add, q, c.as_ref(), -1.0, par);
+        total += &c;
+    }
+    total
+}
+
+/// Orthonormalise a block that has been made orthogonal to `against` (and to `locked`): thin QR;
+/// a column that has lost (nearly) all of its norm to the projections, so that the Krylov space
+/// has become invariant, is replaced by a random vector orthogonal to everything, so that the
+/// basis keeps growing. Returns Q and the p x p R (with the replaced columns' rows zero).
+fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef<'_, f64>, against: faer::MatRef<'_, f64>, rng: &mut SplitMix64) -> (Mat<f64>, Mat<f64>) {
+    let (n, p) = (w.nrows(), w.ncols());
+    let qr = w.qr();
+    let mut q = qr.compute_thin_Q();
+    let mut r = Mat::from_fn(p, p, |i, j| if i <= j { qr.thin_R()[(i, j)] } else { 0.0 });
+    let mut replaced = false;
+    for j in 0..p {
+        if !(r[(j, j)].abs() > 1e-10 * norms_before[j].max(f64::MIN_POSITIVE)) {
+            replaced = true;
+            for c in 0..p {
+                r[(j, c)] = 0.0;
+            }
+        }
+    }
+    if replaced {
+        // Replace the lost directions by random ones, orthogonal to everything so far.
+        for j in 0..p {
+            if r[(j, j)] == 0.0 {
+                for i in 0..n {
+                    q[(i, j)] = rng.normal();
+                }
+            }
+        }
+        w = q;
+        project_out(&mut w, locked);
+        project_out(&mut w, against);
+        // Keep the good columns, orthonormalise the new ones against them (Gram-Schmidt, twice).
+        for j in 0..p {
+            for _ in 0..2 {
+                for c in 0..j {
+                    let d: f64 = (0..n).map(|i| w[(i, j)] * w[(i, c)]).sum();
+                    for i in 0..n {
+                        let v = w[(i, c)];
+                        w[(i, j)] -= d * v;
+                    }
+                }
+            }
+            let nrm = (0..n).map(|i| w[(i, j)].powi(2)).sum::<f64>().sqrt();
+            for i in 0..n {
+                w[(i, j)] /= nrm;
+            }
+        }
+        q = w;
+    }
+    (q, r)
+}
+
+/// Block Lanczos on T = (A - sigma I)^-1 with full reorthogonalisation, locking and restarts (see
+/// the module docs).
+///
+/// With `hand_over`, returns `Err(solves so far)` as soon as a block's Ritz pairs all converge onto one
+/// eigenvalue (a cluster at least as large as the block), which subspace iteration settles in a
+/// few steps whatever its size.
+fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, hand_over: bool) -> Result<std::result::Result<PartialSpectrum, usize>> {
+    let n = a.nrows();
+    let mut p = opts.block.max(1);
+    let p_max = (k + opts.extra).max(p);
+    let d_max = if opts.max_basis > 0 { opts.max_basis } else { (4 * (k + opts.extra)).max(96) }.max(2 * p_max);
+    if n <= d_max + 2 * p_max {
+        // Small enough that the Krylov space would be most of the space: subspace iteration.
+        return subspace_iteration(a, llt, sigma, k, scale, opts).map(Ok);
+    }
+    let tol = opts.tolerance * scale;
+    let mut rng = SplitMix64::new(opts.seed);
+    let mut locked = Mat::<f64>::zeros(n, 0);
+    let mut locked_values: Vec<f64> = Vec::new();
+    let mut locked_residuals: Vec<f64> = Vec::new();
+    let mut start = Mat::from_fn(n, p, |_, _| rng.normal());
+    let (mut iterations, mut solves) = (0usize, 0usize);
+    let mut verified = false;
+    let mut idle_cycles = 0;
+    for _cycle in 0..opts.max_cycles {
+        // The cycle's target: the k lowest while fewer are locked; then one pair, to check that
+        // nothing lies below the k-th locked one.
+        let want = if locked_values.len() < k { k - locked_values.len() } else { 1 };
+        let kth = if locked_values.len() >= k {
+            let mut v = locked_values.clone();
+            v.sort_by(f64::total_cmp);
+            v[k - 1]
+        } else {
+            f64::INFINITY
+        };
+        // Basis size: whole blocks.
+        let d_cap = (d_max / p) * p;
+        let mut saturated;
+        let mut w = start.clone();
+        project_out(&mut w, locked.as_ref());
+        let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
+        let (q0, _) = orthonormal_block(w, &norms, locked.as_ref(), Mat::<f64>::zeros(n, 0).as_ref(), &mut rng);
+        let mut v = Mat::<f64>::zeros(n, d_max);
+        v.as_mut().subcols_mut(0, p).copy_from(&q0);
+        let mut t = Mat::<f64>::zeros(d_max, d_max);
+        let mut d = p;
+        let (ritz, ritz_vecs, last_r) = loop {
+            iterations += 1;
+            solves += p;
+            let vj = v.as_ref().subcols(d - p, p).to_owned();
+            let mut w = llt.solve(&vj);
+            let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
+            project_out(&mut w, locked.as_ref());
+            let c = project_out(&mut w, v.as_ref().subcols(0, d));
+            t.as_mut().submatrix_mut(0, d - p, d, p).copy_from(&c);
+            let (q, r) = orthonormal_block(w, &norms, locked.as_ref(), v.as_ref().subcols(0, d), &mut rng);
+            // Ritz pairs of T on the basis so far.
+            let mut td = t.as_ref().submatrix(0, 0, d, d).to_owned();
+            for i in 0..d {
+                for j in i + 1..d {
+                    let s = 0.5 * (td[(i, j)] + td[(j, i)]);
+                    td[(i, j)] = s;
+                    td[(j, i)] = s;
+                }
+            }
+            let e = eigh(td.as_ref(), true, "the Lanczos projection")?;
+            let y = e.vectors.expect("vectors were asked for");
+            // Descending nu: column d - 1 - i of y is the i-th largest.
+            // The block Arnoldi relation T V = V T_d + Q R E^T gives, for a Ritz pair (nu, x = V y),
+            // T x - nu x = Q c with c = R y_last, and so, with lambda = sigma + 1/nu,
+            // A x - lambda x = -(A - sigma I) Q c / nu: its norm is sqrt(c^T Z c) / nu with
+            // Z = Q^T (A - sigma I)^2 Q (p x p), exact rather than a bound, so that a cluster of
+            // nearly equal eigenvalues (a prestress's thousands of zeros) is not judged
+            // unconverged for being unresolved.
+            let aq = sparse_times_dense(a, q.as_ref()) - sigma * &q;
+            let z = tmul(aq.as_ref(), aq.as_ref());
+            let est = |i: usize| -> f64 {
+                let col = d - 1 - i;
+                let nu = e.values[col];
+                let c = &r * y.as_ref().submatrix(d - p, col, p, 1);
+                let res2 = (c.transpose() * &z * &c)[(0, 0)].max(0.0);
+                if nu > 0.0 { res2.sqrt() / nu } else { f64::INFINITY }
+            };
+            let top = want.min(d);
+            let done = (0..top).all(|i| est(i) <= 0.5 * tol);
+            // The block's p top Ritz pairs converged onto one eigenvalue: this cycle cannot resolve
+            // more copies of it; end the cycle and double the block.
+            let lambda = |i: usize| sigma + 1.0 / e.values[d - 1 - i];
+            saturated = p < p_max && (0..p).all(|i| est(i) <= 0.5 * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol;
+            if saturated && hand_over {
+                return Ok(Err(solves));
+            }
+            if done || saturated || d + p > d_cap {
+                break (e.values, y, r);
+            }
+            v.as_mut().subcols_mut(d, p).copy_from(&q);
+            t.as_mut().submatrix_mut(d, d - p, p, p).copy_from(&r);
+            d += p;
+        };
+        let _ = last_r;
+        // Ritz vectors of the top candidates, their eigenvalues of A and residuals with A.
+        let cand = (want + opts.extra).min(d);
+        let cols: Vec<usize> = (0..cand).map(|i| d - 1 - i).collect();
+        let yc = Mat::from_fn(d, cand, |i, j| ritz_vecs[(i, cols[j])]);
+        let x = mul(v.as_ref().subcols(0, d), yc.as_ref());
+        let ax = sparse_times_dense(a, x.as_ref());
+        let mut newly = Vec::new();
+        let mut unconverged = Vec::new();
+        let mut best_converged_below = false;
+        let mut top_converged = false;
+        for (j, &col) in cols.iter().enumerate() {
+            let nu = ritz[col];
+            if nu <= 0.0 {
+                continue;
+            }
+            // The Rayleigh quotient with A (more accurate than sigma + 1/nu).
+            let lambda: f64 = (0..n).map(|i| x[(i, j)] * ax[(i, j)]).sum();
+            let res = (0..n).map(|i| (ax[(i, j)] - lambda * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
+            if res <= tol {
+                if j == 0 {
+                    top_converged = true;
+                }
+                if lambda < kth - tol {
+                    best_converged_below = true;
+                }
+                newly.push((lambda, res, j));
+            } else {
+                unconverged.push(j);
+            }
+        }
+        if locked_values.len() >= k && top_converged && !best_converged_below {
+            verified = true;
+        }
+        // Cycles that lock nothing: the wanted pairs lie in a cluster this shift cannot resolve
+        // (eigenvalues near zero seen from a shift below a far negative one, where every
+        // eigenvalue of the cluster maps to nearly the same nu). Stop, unconverged, rather than
+        // spend every remaining cycle.
+        idle_cycles = if newly.is_empty() && !saturated { idle_cycles + 1 } else { 0 };
+        if idle_cycles >= IDLE_CYCLES {
+            break;
+        }
+        if !newly.is_empty() {
+            let l = locked.ncols();
+            let mut grown = Mat::<f64>::zeros(n, l + newly.len());
+            grown.as_mut().subcols_mut(0, l).copy_from(&locked);
+            for (c, &(lambda, res, j)) in newly.iter().enumerate() {
+                grown.as_mut().col_mut(l + c).copy_from(x.col(j));
+                locked_values.push(lambda);
+                locked_residuals.push(res);
+            }
+            // Re-orthonormalise the new columns against the locked ones (they are Ritz vectors of
+            // one basis, orthonormal to rounding, and orthogonal to the earlier locked ones).
+            locked = grown;
+        }
+        if verified {
+            break;
+        }
+        if saturated {
+            p = (2 * p).min(p_max);
+        }
+        // Restart from the unconverged candidates, padded with random vectors.
+        start = Mat::from_fn(n, p, |_, _| rng.normal());
+        for (c, &j) in unconverged.iter().take(p).enumerate() {
+            start.as_mut().col_mut(c).copy_from(x.col(j));
+        }
+    }
+    // The k lowest locked pairs, ascending.
+    let mut order: Vec<usize> = (0..locked_values.len()).collect();
+    order.sort_by(|&i, &j| locked_values[i].total_cmp(&locked_values[j]));
+    order.truncate(k);
+    let converged = verified && order.len() == k;
+    Ok(Ok(PartialSpectrum {
+        values: order.iter().map(|&i| locked_values[i]).collect(),
+        vectors: Mat::from_fn(n, order.len(), |i, j| locked[(i, order[j])]),
+        residuals: order.iter().map(|&i| locked_residuals[i]).collect(),
+        scale,
+        shift: sigma,
+        iterations,
+        solves,
+        converged,
+    }))
 }
 
 /// Count the zero eigenvalues (|lambda| < `tolerance`) of a positive semi-definite sparse matrix

@@ -51,6 +51,8 @@ pub struct SparseAnalysisOptions {
     pub shear_parameter: String,
     /// Name of the dilation parameter.
     pub dilation_parameter: String,
+    /// Print each stage's time and solver statistics to stderr as it finishes.
+    pub verbose: bool,
 }
 
 impl Default for SparseAnalysisOptions {
@@ -68,6 +70,7 @@ impl Default for SparseAnalysisOptions {
             dim: dense.dim,
             shear_parameter: dense.shear_parameter,
             dilation_parameter: dense.dilation_parameter,
+            verbose: false,
         }
     }
 }
@@ -114,6 +117,25 @@ pub struct SparseAnalysis {
     pub exact: bool,
     /// How it was reached.
     pub note: String,
+    /// Wall-clock seconds of each stage.
+    pub timings: SparseTimings,
+}
+
+/// Wall-clock seconds of the stages of [`analyze_sparse`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SparseTimings {
+    /// Evaluating the constraints and assembling R, R^T R, P, H.
+    pub assembly: f64,
+    /// R R^T and the count of its zero eigenvalues (N_s).
+    pub self_stress: f64,
+    /// The lowest eigenpairs of H.
+    pub hessian: f64,
+    /// The lowest eigenpairs of P.
+    pub prestress: f64,
+    /// G (and the pressure).
+    pub shear: f64,
+    /// The spectral scales of P and R^T R (power iteration).
+    pub scales: f64,
 }
 
 /// Dofs to hold so that the trivial motions are removed: for each trivial motion, the dof where
@@ -145,14 +167,27 @@ pub fn ground_dofs(trivial: &[Vec<f64>]) -> Vec<usize> {
 
 /// Analyse `system` at its current configuration with sparse factorisations only.
 pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<SparseAnalysis> {
+    let mut timings = SparseTimings::default();
+    let mut clock = std::time::Instant::now();
+    let verbose = opts.verbose;
+    let mut lap = move |stage: &str| {
+        let t = clock.elapsed().as_secs_f64();
+        clock = std::time::Instant::now();
+        if verbose {
+            eprintln!("sparse analysis: {stage} in {t:.2} s");
+        }
+        t
+    };
     let ev = system.evaluate(Order::Hessian)?;
     let asm = ev.assemble(system);
+    timings.assembly = lap("assembly");
     let (n, m) = (asm.gradient.len(), asm.residuals.len());
     let tol = opts.zero_tol;
     let trivial = system.trivial_motions();
 
     let rrt = sparse_outer_gram(&asm.rigidity)?;
     let (self_stress, stresses) = count_lowest_zeros(&rrt, 4, tol, opts.clear_gap, &opts.partial)?;
+    timings.self_stress = lap(&format!("N_s = {} (R R^T, {} solves)", self_stress.count, stresses.solves));
     let n_s = self_stress.count;
     let n0 = (n + n_s).saturating_sub(m);
     let ground = ground_dofs(trivial);
@@ -161,7 +196,9 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let hessian = lowest_eigenpairs(&asm.hessian, opts.lowest.max(n_trivial + 1), &opts.partial)?;
     let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
     let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
+    timings.hessian = lap(&format!("lowest {} Hessian eigenvalues ({} solves)", hessian.values.len(), hessian.solves));
     let prestress = lowest_eigenpairs(&asm.prestress, opts.lowest, &opts.partial)?;
+    timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
         (Some(g), Some(v)) => match shear_modulus_sparse(&asm, g, v, &ground) {
@@ -175,9 +212,11 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         _ => None,
     };
 
+    timings.shear = lap("G");
     let max_residual = norm_inf(&asm.residuals);
     let gram_max = largest_magnitude(&asm.gram, 60, opts.partial.seed);
     let p_max = largest_magnitude(&asm.prestress, 60, opts.partial.seed);
+    timings.scales = lap("spectral scales");
     let case = energetic_case(&CaseInputs {
         max_residual,
         unstressed_tol: opts.unstressed_tol,
@@ -237,6 +276,7 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         verdict,
         exact,
         note,
+        timings,
     })
 }
 

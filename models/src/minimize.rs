@@ -269,9 +269,11 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     continue 'outer;
                 }
             }
-        } else if opts.newton_steps > 0 && report.converged {
-            // FIRE took over from Newton and reached its cutoff: a last Newton polish from there,
-            // kept if it leaves the tiling valid and lowers the force.
+        } else if opts.newton_steps > 0 {
+            // FIRE took over from Newton and reached its cutoff or its step budget: a last Newton
+            // polish from there, kept if it leaves the tiling valid and lowers the force. (FIRE
+            // can end its budget near a minimum that Newton, which stalled farther away, now
+            // reaches in a step or two.)
             let before = cfg.positions.clone();
             let mut newton = Newton::new(&system, opts.newton)?;
             newton.run(&mut system, opts.newton_steps)?;
@@ -281,6 +283,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             if newton.max_force < report.max_force && crate::vertex::validate(cfg).is_ok() {
                 report.energy = newton.energy;
                 report.max_force = newton.max_force;
+                report.converged = newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
             } else {
                 cfg.positions = before;
             }

@@ -280,6 +280,7 @@ pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::Sparse
             "clear_gap_ratio": opts.clear_gap,
             "unstressed": opts.unstressed_tol,
             "eigensolver_residual": opts.partial.tolerance,
+            "eigensolver": match opts.partial.method { rigidity_core::partial::PartialMethod::Auto => "auto", rigidity_core::partial::PartialMethod::Lanczos => "lanczos", rigidity_core::partial::PartialMethod::SubspaceIteration => "subspace" },
             "self_stresses": gap(&s.self_stress),
         },
         "shear_modulus": s.shear.map(|g| num(g.g)).unwrap_or(Value::Null),
@@ -322,7 +323,7 @@ pub fn sparse_summary(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnal
     out += &format!("states of self stress N_s = {} ({gap}); N0 = N_dof - M + N_s = {}, trivial {}\n", s.self_stress.count, s.n0, s.trivial);
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(" ");
     let solver = |p: &rigidity_core::partial::PartialSpectrum| {
-        format!("{} iterations, largest residual {:.1e}{}", p.iterations, p.residuals.iter().fold(0.0f64, |a, r| a.max(*r)), if p.converged { "" } else { ", NOT CONVERGED" })
+        format!("{} blocks, {} solves, largest residual {:.1e}{}", p.iterations, p.solves, p.residuals.iter().fold(0.0f64, |a, r| a.max(*r)), if p.converged { "" } else { ", NOT CONVERGED" })
     };
     out += &format!("lowest {} Hessian eigenvalues ({}): {}\n", s.hessian.values.len(), solver(&s.hessian), fmt(&s.hessian.values));
     out += &format!("lowest {} prestress eigenvalues ({}): {}\n", s.prestress.values.len(), solver(&s.prestress), fmt(&s.prestress.values));
@@ -334,5 +335,10 @@ pub fn sparse_summary(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnal
     }
     out += &format!("second order: {}{} - {}\n", s.verdict.as_str(), if s.exact { " (exact)" } else { "" }, s.note);
     out += &format!("energetic case {}\n", s.case.as_str());
+    let t = &s.timings;
+    out += &format!(
+        "seconds: assembly {:.2}, N_s {:.2}, Hessian {:.2}, prestress {:.2}, G {:.2}, scales {:.2}\n",
+        t.assembly, t.self_stress, t.hessian, t.prestress, t.shear, t.scales
+    );
     out
 }

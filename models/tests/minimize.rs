@@ -49,3 +49,21 @@ fn floppy_vertex_model_with_a_frustrated_cell_reaches_double_precision() {
     let exact = energy(0.5 * (lo + hi));
     assert!((e - exact).abs() < 1e-12, "energy {e}, one frustrated square {exact}");
 }
+
+#[test]
+fn newton_polishes_after_fire_runs_out_of_steps() {
+    // One Newton step cannot finish from a handover at 1e-3, and 100 FIRE steps cannot reach
+    // the cutoff from there either: the minimiser must still end with a Newton polish from FIRE's
+    // last point (it used to return FIRE's point unpolished whenever FIRE ran out of steps), and
+    // its report must describe the configuration it returns.
+    let mut cfg = vertex_model(&Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.70).unwrap();
+    let opts = MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
+    let r = minimize_vertex(&mut cfg, &opts, &T1Options::default()).unwrap().minimize;
+    validate(&cfg).unwrap();
+    let model = rigidity_models::build_system(&cfg).unwrap();
+    let (_, g) = model.system.energy_gradient().unwrap();
+    let f = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert_eq!(f, r.max_force, "report and configuration disagree");
+    assert!(r.newton_steps >= 2, "{} Newton steps: no polish after FIRE ran out", r.newton_steps);
+    assert!(r.max_force < r.fire_force, "the polish did not lower FIRE's force {:.3e} (now {:.3e})", r.fire_force, r.max_force);
+}

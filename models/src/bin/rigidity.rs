@@ -100,6 +100,10 @@ enum Command {
         /// FIRE alone (no Newton polish).
         #[arg(long)]
         fire_only: bool,
+        /// FIRE hands over to Newton once max |F| is below this (large systems converge fastest
+        /// with an early handover; Newton's damping keeps the steps safe far from the minimum).
+        #[arg(long, default_value_t = rigidity_models::minimize::MinimizeOptions::default().handover)]
+        handover: f64,
     },
     /// Run a parameter sweep: every sample generated, minimised, analysed and written as its own
     /// JSON file; a rerun skips finished samples.
@@ -166,7 +170,20 @@ enum Command {
         /// How many of the lowest eigenvalues the sparse analysis computes.
         #[arg(long, default_value_t = 20)]
         lowest: usize,
+        /// The sparse analysis's eigensolver (all shift-invert): lanczos (block Lanczos with
+        /// locking), subspace (block subspace iteration), or auto (three subspace steps, then
+        /// Lanczos if they have not converged).
+        #[arg(long, value_enum, default_value_t = Eigensolver::Auto)]
+        eigensolver: Eigensolver,
     },
+}
+
+/// The sparse analysis's eigensolver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Eigensolver {
+    Auto,
+    Lanczos,
+    Subspace,
 }
 
 /// How `analyze` computes.
@@ -216,11 +233,14 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
             Ok(())
         }
-        Command::Minimize { config, output, fire_only } => {
+        Command::Minimize { config, output, fire_only, handover } => {
             use rigidity_models::minimize::{minimize, MinimizeOptions};
+            if !(handover > 0.0 && handover.is_finite()) {
+                return Err(ModelError::Invalid(format!("--handover must be a positive number, got {handover}")));
+            }
             let mut cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
-            let mut opts = MinimizeOptions::default();
+            let mut opts = MinimizeOptions { handover, ..Default::default() };
             if fire_only {
                 opts.newton_steps = 0;
             }
@@ -287,7 +307,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
-        Command::Analyze { config, json, zero_tol, npy, method, lowest } => {
+        Command::Analyze { config, json, zero_tol, npy, method, lowest, eigensolver } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
             let sparse = match method {
@@ -301,7 +321,14 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 }
                 use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
                 use rigidity_models::report::{sparse_report_json, sparse_summary};
-                let opts = SparseAnalysisOptions { zero_tol, lowest, volume: model.volume, dim: model.dim, ..Default::default() };
+                use rigidity_core::partial::{PartialMethod, PartialOptions};
+                let method = match eigensolver {
+                    Eigensolver::Auto => PartialMethod::Auto,
+                    Eigensolver::Lanczos => PartialMethod::Lanczos,
+                    Eigensolver::Subspace => PartialMethod::SubspaceIteration,
+                };
+                let partial = PartialOptions { method, ..Default::default() };
+                let opts = SparseAnalysisOptions { zero_tol, lowest, partial, volume: model.volume, dim: model.dim, verbose: true, ..Default::default() };
                 let s = analyze_sparse(&model.system, &opts)?;
                 if json {
                     println!("{}", serde_json::to_string_pretty(&sparse_report_json(cfg.kind, &s, &opts, &model.rattlers)).expect("JSON value"));
