@@ -1,0 +1,40 @@
+//! The lowest 20 eigenpairs of a large sparse Hessian by the three shift-invert eigensolvers: a
+//! stretched, disordered triangular spring network, whose low spectrum is dense (phonons,
+//! lambda_j ~ j lambda_1) above the two exact zeros of the translations.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use rigidity_core::partial::{lowest_eigenpairs, PartialMethod, PartialOptions};
+use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::System;
+
+fn hessian(n: usize) -> rigidity_core::faer::sparse::SparseColMat<usize, f64> {
+    let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
+    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let system = System::builder(coords, 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(springs, le, 2.0))
+        .build()
+        .unwrap();
+    system.assemble().unwrap().hessian
+}
+
+fn partial(c: &mut Criterion) {
+    let mut g = c.benchmark_group("lowest 20 Hessian eigenpairs");
+    g.sample_size(10);
+    // 2 n^2 dofs: n = 100 gives 2 x 10^4, n = 200 gives 8 x 10^4.
+    for n in [100usize, 200] {
+        let h = hessian(n);
+        for (name, method) in [("auto", PartialMethod::Auto), ("lanczos", PartialMethod::Lanczos), ("subspace", PartialMethod::SubspaceIteration)] {
+            let opts = PartialOptions { method, ..Default::default() };
+            let s = lowest_eigenpairs(&h, 20, &opts).unwrap();
+            assert!(s.converged, "{name}: not converged");
+            eprintln!("{name}, {} dofs: {} solves, lambda_20 = {:.6e}", h.nrows(), s.solves, s.values[19]);
+            g.bench_function(BenchmarkId::new(name, h.nrows()), |b| b.iter(|| lowest_eigenpairs(&h, 20, &opts).unwrap()));
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, partial);
+criterion_main!(benches);
