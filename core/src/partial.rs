@@ -411,7 +411,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
         v.as_mut().subcols_mut(0, p).copy_from(&q0);
         let mut t = Mat::<f64>::zeros(d_max, d_max);
         let mut d = p;
-        let (ritz, ritz_vecs, last_r) = loop {
+        let (ritz, ritz_vecs) = loop {
             iterations += 1;
             solves += p;
             let vj = v.as_ref().subcols(d - p, p).to_owned();
@@ -458,13 +458,12 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
                 return Ok(Err(solves));
             }
             if done || saturated || d + p > d_cap {
-                break (e.values, y, r);
+                break (e.values, y);
             }
             v.as_mut().subcols_mut(d, p).copy_from(&q);
             t.as_mut().submatrix_mut(d, d - p, p, p).copy_from(&r);
             d += p;
         };
-        let _ = last_r;
         // Ritz vectors of the top candidates, their eigenvalues of A and residuals with A.
         let cand = (want + opts.extra).min(d);
         let cols: Vec<usize> = (0..cand).map(|i| d - 1 - i).collect();
@@ -515,8 +514,8 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
                 locked_values.push(lambda);
                 locked_residuals.push(res);
             }
-            // Re-orthonormalise the new columns against the locked ones (they are Ritz vectors of
-            // one basis, orthonormal to rounding, and orthogonal to the earlier locked ones).
+            // No re-orthonormalisation needed: the new columns are Ritz vectors of one orthonormal
+            // basis, orthonormal to rounding, and that basis is orthogonal to the earlier locked ones.
             locked = grown;
         }
         if verified {
