@@ -140,6 +140,17 @@ pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<
     SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
 }
 
+/// Replace a square matrix that is symmetric up to rounding by its symmetric part.
+fn symmetrize(t: &mut Mat<f64>) {
+    for i in 0..t.nrows() {
+        for j in i + 1..t.ncols() {
+            let v = 0.5 * (t[(i, j)] + t[(j, i)]);
+            t[(i, j)] = v;
+            t[(j, i)] = v;
+        }
+    }
+}
+
 /// Orthonormalise the columns of `x` (thin QR).
 fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
     x.qr().compute_thin_Q()
@@ -245,13 +256,7 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k:
         x = orthonormalize(&y);
         let axr = sparse_times_dense(a, x.as_ref());
         let mut t = tmul(x.as_ref(), axr.as_ref());
-        for i in 0..b {
-            for j in i + 1..b {
-                let v = 0.5 * (t[(i, j)] + t[(j, i)]);
-                t[(i, j)] = v;
-                t[(j, i)] = v;
-            }
-        }
+        symmetrize(&mut t);
         let e = eigh(t.as_ref(), true, "the Rayleigh-Ritz matrix")?;
         let w = e.vectors.as_ref().expect("vectors were asked for");
         x = mul(x.as_ref(), w.as_ref());
@@ -423,13 +428,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
             let (q, r) = orthonormal_block(w, &norms, locked.as_ref(), v.as_ref().subcols(0, d), &mut rng);
             // Ritz pairs of T on the basis so far.
             let mut td = t.as_ref().submatrix(0, 0, d, d).to_owned();
-            for i in 0..d {
-                for j in i + 1..d {
-                    let s = 0.5 * (td[(i, j)] + td[(j, i)]);
-                    td[(i, j)] = s;
-                    td[(j, i)] = s;
-                }
-            }
+            symmetrize(&mut td);
             let e = eigh(td.as_ref(), true, "the Lanczos projection")?;
             let y = e.vectors.expect("vectors were asked for");
             // Descending nu: column d - 1 - i of y is the i-th largest.
