@@ -51,6 +51,17 @@ pub enum PartialMethod {
     SubspaceIteration,
 }
 
+impl PartialMethod {
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Lanczos => "lanczos",
+            Self::SubspaceIteration => "subspace",
+        }
+    }
+}
+
 /// Settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PartialOptions {

@@ -280,7 +280,7 @@ pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::Sparse
             "clear_gap_ratio": opts.clear_gap,
             "unstressed": opts.unstressed_tol,
             "eigensolver_residual": opts.partial.tolerance,
-            "eigensolver": match opts.partial.method { rigidity_core::partial::PartialMethod::Auto => "auto", rigidity_core::partial::PartialMethod::Lanczos => "lanczos", rigidity_core::partial::PartialMethod::SubspaceIteration => "subspace" },
+            "eigensolver": opts.partial.method.as_str(),
             "self_stresses": gap(&s.self_stress),
         },
         "shear_modulus": s.shear.map(|g| num(g.g)).unwrap_or(Value::Null),

@@ -171,8 +171,8 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         lowest: usize,
         /// The sparse analysis's eigensolver (all shift-invert): lanczos (block Lanczos with
-        /// locking), subspace (block subspace iteration), or auto (three subspace steps, then
-        /// Lanczos if they have not converged).
+        /// locking), subspace (block subspace iteration), or auto (Lanczos, handing clusters of
+        /// equal eigenvalues to subspace iteration, and falling back to it if Lanczos gives up).
         #[arg(long, value_enum, default_value_t = Eigensolver::Auto)]
         eigensolver: Eigensolver,
     },
