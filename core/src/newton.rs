@@ -11,6 +11,11 @@
 //! `dense_limit` dofs); above it, H + mu I is factorised by a sparse Cholesky factorisation, with mu
 //! raised until H + mu I is positive definite.
 //!
+//! Where H has a negative eigenvalue, a second trial step goes along its eigenvector, downhill,
+//! with a doubling line search, and the step that lowers E more is kept. On a flat, slightly
+//! concave stretch (a marginal vertex model near its transition) the damped step is the gradient
+//! divided by mu and only crawls; the curvature step leaves the stretch in a few steps.
+//!
 //! A step is accepted when it lowers E. Near the minimum a Newton step changes E by
 //! ~ g^T H^-1 g / 2, far below the rounding of E; when the decrease a step promises is below that
 //! rounding, E cannot judge it and the force does: the step is accepted if E stays within its
@@ -48,11 +53,17 @@ pub struct NewtonOptions {
     pub dense_limit: usize,
     /// The sparse path's smallest mu, relative to the largest diagonal entry of H.
     pub shift: f64,
+    /// Where H has a negative eigenvalue (below -zero_tol, or -shift on the sparse path), also
+    /// try a step along its eigenvector and keep whichever step lowers E more: the damped step
+    /// alone crawls across a flat, slightly concave region.
+    pub negative_curvature: bool,
+    /// The largest displacement of any dof in one curvature step (units of the coordinates).
+    pub curvature_step: f64,
 }
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        Self { force_tol: 1e-13, zero_tol: 1e-10, max_rejections: 30, dense_limit: 800, shift: 1e-12 }
+        Self { force_tol: 1e-13, zero_tol: 1e-10, max_rejections: 30, dense_limit: 800, shift: 1e-12, negative_curvature: true, curvature_step: 1e-2 }
     }
 }
 
@@ -91,6 +102,17 @@ enum Factor {
     Sparse,
 }
 
+/// A trial step: its displacement, the energy and max force after it, and the damping it was
+/// solved with (0 for a curvature step).
+struct Candidate {
+    dx: Vec<f64>,
+    energy: f64,
+    max_force: f64,
+    mu: f64,
+    /// Whether mu had to be raised above its starting value to make H + mu I positive definite.
+    raised: bool,
+}
+
 impl Newton {
     /// Start at the system's current configuration.
     pub fn new(system: &System, options: NewtonOptions) -> Result<Self> {
@@ -113,51 +135,127 @@ impl Newton {
             (Factor::Sparse, self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
         };
         let x0 = system.dofs();
+        let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
+        self.iterations += 1;
+        let damped = self.damped_step(system, &asm, &factor, floor, &x0, rounding)?;
+        let curved = if self.options.negative_curvature {
+            let pair = match &factor {
+                Factor::Dense(e) => dense_negative_pair(e, floor),
+                Factor::Sparse => {
+                    let crawling = damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
+                    sparse_negative_pair(&asm, floor, damped.as_ref().map(|d| (d.mu, d.raised)), crawling)?
+                }
+            };
+            match pair {
+                Some((lambda, v)) => self.curvature_step(system, &asm.gradient, &x0, lambda, v, rounding)?,
+                None => None,
+            }
+        } else {
+            None
+        };
+        let best = match (damped, curved) {
+            (Some(d), Some(c)) => Some(if c.energy < d.energy { c } else { d }),
+            (d, c) => d.or(c),
+        };
+        let Some(best) = best else {
+            system.set_dofs(&x0)?;
+            self.status = NewtonStatus::Stalled;
+            return Ok(self.status);
+        };
+        system.set_dofs(&x0)?;
+        system.displace(&best.dx, 1.0);
+        // Newton near a minimum cuts the force by orders of magnitude per step; three steps in a
+        // row that neither halve it nor lower E measurably mean the arithmetic's limit is
+        // reached. (A damped step along a soft valley may lower E while the force grows: that is
+        // progress.)
+        let progress = best.max_force <= 0.5 * self.max_force || best.energy < self.energy - rounding;
+        self.slow = if progress { 0 } else { self.slow + 1 };
+        self.energy = best.energy;
+        self.max_force = best.max_force;
+        if best.mu > 0.0 {
+            self.damping = (best.mu / 10.0).max(floor);
+        }
+        self.status = if best.max_force <= self.options.force_tol {
+            NewtonStatus::Converged
+        } else if self.slow >= 3 {
+            NewtonStatus::Stalled
+        } else {
+            NewtonStatus::Running
+        };
+        Ok(self.status)
+    }
+
+    /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
+    /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
+    /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
+    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &Factor, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
-        let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         let mut mu = self.damping.max(floor);
-        self.iterations += 1;
+        let mut raised = false;
         for _ in 0..=self.options.max_rejections {
-            let Some(dx) = (match &factor {
+            let Some(dx) = (match factor {
                 Factor::Dense(e) => Some(dense_step(e, g0, mu)),
-                Factor::Sparse => sparse_step(&asm, mu)?,
+                Factor::Sparse => sparse_step(asm, mu)?,
             }) else {
                 // H + mu I is not positive definite: more damping.
                 mu *= 10.0;
+                raised = true;
                 continue;
             };
             // First-order decrease of the step, -g . dx (> 0: dx is a descent direction).
             let slope = -g0.iter().zip(&dx).map(|(g, d)| g * d).sum::<f64>();
-            system.set_dofs(&x0)?;
+            system.set_dofs(x0)?;
             system.displace(&dx, 1.0);
             let (energy, grad) = system.energy_gradient()?;
-            let max_force = norm_inf(&grad);
             let unmeasurable = slope <= rounding;
             if energy < self.energy || (unmeasurable && energy <= self.energy + rounding && norm2(&grad) < force0) {
-                // Newton near a minimum cuts the force by orders of magnitude per step; three steps
-                // in a row that neither halve it nor lower E measurably mean the arithmetic's
-                // limit is reached. (A damped step along a soft valley may lower E while the force
-                // grows: that is progress.)
-                let progress = max_force <= 0.5 * self.max_force || energy < self.energy - rounding;
-                self.slow = if progress { 0 } else { self.slow + 1 };
-                self.energy = energy;
-                self.max_force = max_force;
-                self.damping = (mu / 10.0).max(floor);
-                self.status = if max_force <= self.options.force_tol {
-                    NewtonStatus::Converged
-                } else if self.slow >= 3 {
-                    NewtonStatus::Stalled
-                } else {
-                    NewtonStatus::Running
-                };
-                return Ok(self.status);
+                return Ok(Some(Candidate { dx, energy, max_force: norm_inf(&grad), mu, raised }));
             }
             mu *= 10.0;
         }
-        system.set_dofs(&x0)?;
-        self.status = NewtonStatus::Stalled;
-        Ok(self.status)
+        Ok(None)
+    }
+
+    /// A step along the eigenvector `v` of H's lowest eigenvalue `lambda < 0`, signed downhill:
+    /// along it E falls at least quadratically, ~ lambda alpha^2 / 2, however flat the gradient,
+    /// which is where the damped step (the gradient divided by the damping) only crawls. The
+    /// length alpha starts where that decrease exceeds the rounding of E and doubles while E
+    /// falls, up to a largest displacement of any dof of `curvature_step`. None unless E falls
+    /// measurably.
+    fn curvature_step(&self, system: &mut System, g0: &[f64], x0: &[f64], lambda: f64, mut v: Vec<f64>, rounding: f64) -> Result<Option<Candidate>> {
+        if g0.iter().zip(&v).map(|(g, d)| g * d).sum::<f64>() > 0.0 {
+            v.iter_mut().for_each(|d| *d = -*d);
+        }
+        let vmax = norm_inf(&v);
+        if !(vmax > 0.0) || !(lambda < 0.0) {
+            return Ok(None);
+        }
+        let alpha_max = self.options.curvature_step / vmax;
+        let mut alpha = (4.0 * (2.0 * rounding).max(f64::MIN_POSITIVE) / -lambda).sqrt().min(alpha_max);
+        let mut best: Option<(f64, f64)> = None;
+        loop {
+            system.set_dofs(x0)?;
+            system.displace(&v, alpha);
+            let e = system.energy()?;
+            if e < best.map_or(self.energy - rounding, |b| b.1) {
+                best = Some((alpha, e));
+            } else if best.is_some() {
+                break;
+            }
+            if alpha >= alpha_max {
+                break;
+            }
+            alpha = (2.0 * alpha).min(alpha_max);
+        }
+        let Some((alpha, _)) = best else {
+            return Ok(None);
+        };
+        v.iter_mut().for_each(|d| *d *= alpha);
+        system.set_dofs(x0)?;
+        system.displace(&v, 1.0);
+        let (energy, grad) = system.energy_gradient()?;
+        Ok(Some(Candidate { dx: v, energy, max_force: norm_inf(&grad), mu: 0.0, raised: false }))
     }
 
     /// Step until converged or stalled, at most `max_steps` steps.
@@ -182,6 +280,36 @@ fn dense_step(e: &Eigen, g: &[f64], mu: f64) -> Vec<f64> {
         }
     }
     dx
+}
+
+/// The lowest eigenpair of H if its eigenvalue is below -floor.
+fn dense_negative_pair(e: &Eigen, floor: f64) -> Option<(f64, Vec<f64>)> {
+    let u = e.vectors.as_ref().expect("vectors were asked for");
+    let lambda = *e.values.first()?;
+    (lambda < -floor).then(|| (lambda, (0..u.nrows()).map(|i| u[(i, 0)]).collect()))
+}
+
+/// The lowest eigenpair of H by shift-invert Lanczos, if H + floor I is not positive definite.
+/// `damped` is the damping the damped step was accepted at and whether it had to be raised (then
+/// H + mu I / 10 is known indefinite and H + mu I definite, which brackets the lowest eigenvalue);
+/// otherwise definiteness at the floor is tested with one factorisation, and only when the
+/// damped step is `crawling` (it failed, or cut the force less than tenfold): a sparse
+/// eigensolve per step is paid for only where it can help.
+fn sparse_negative_pair(asm: &Assembly, floor: f64, damped: Option<(f64, bool)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+    let shift = match damped {
+        Some((mu, true)) => Some(-mu),
+        _ if !crawling => return Ok(None),
+        _ => {
+            if crate::partial::shifted_lower(&asm.hessian, -floor)?.sp_cholesky(faer::Side::Lower).is_ok() {
+                return Ok(None);
+            }
+            None
+        }
+    };
+    let opts = crate::partial::PartialOptions { shift, tolerance: 1e-8, ..Default::default() };
+    let p = crate::partial::lowest_eigenpairs(&asm.hessian, 1, &opts)?;
+    let lambda = p.values[0];
+    Ok((lambda < -floor).then(|| (lambda, p.vectors.col(0).iter().copied().collect())))
 }
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation; None if H + mu I is not positive

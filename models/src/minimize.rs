@@ -97,6 +97,19 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
     Ok(report)
 }
 
+/// A fingerprint of a tiling: every cell's corners and their image shifts, in order.
+fn tiling_hash(cfg: &crate::config::Configuration) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for cell in &cfg.cells {
+        cell.len().hash(&mut h);
+        for c in cell {
+            (c.v, c.shift).hash(&mut h);
+        }
+    }
+    h.finish()
+}
+
 /// T1 settings of the vertex-model minimisation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct T1Options {
@@ -125,16 +138,21 @@ pub struct VertexReport {
     pub transitions: usize,
     /// T1 transitions refused because they raised the energy.
     pub refused: usize,
+    /// Restarts at a tiling met before (each refuses the T1s taken from that tiling last time).
+    pub revisits: usize,
 }
 
 /// Minimise a vertex model with T1 transitions: FIRE, checking edges every few steps; a short edge
 /// is flipped when the flip lowers the energy (or when it has shrunk below a tenth of the
-/// threshold, so that no zero-length edge is ever left); then Newton, and again if Newton made an
-/// edge short. The configuration is updated in place.
+/// threshold, so that no zero-length edge is ever left); a tiling met again refuses the
+/// transitions taken from it before, so that a tissue cannot cycle between tilings (a flip, a cell
+/// folding, the unfolding flip leading back); then Newton, and again if Newton made an edge
+/// short. The configuration is updated in place.
 pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOptions, t1o: &T1Options) -> Result<VertexReport, ModelError> {
     use crate::t1::{edge_lengths, t1};
     let mut transitions = 0;
     let mut refused = 0;
+    let mut revisits = 0;
     let mut total_fire = 0;
     let mut total_newton = 0;
     let mut fire_opts = opts.fire;
@@ -144,10 +162,22 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
     if use_newton {
         fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
     }
+    // Every tiling a restart began from, with the voluntary T1s (those that lowered E) taken from
+    // it. A restart at a tiling met before refuses those T1s (until their edges are short enough
+    // to be forced): taking them again would repeat the cycle that led back here.
+    let mut visited: std::collections::HashMap<u64, Vec<(usize, usize)>> = std::collections::HashMap::new();
     'outer: loop {
         let mut system = crate::vertex::vertex_system(cfg)?;
         let mut fire = Fire::new(&system, fire_opts)?;
-        let mut skip: Vec<(usize, usize)> = Vec::new();
+        let tiling = tiling_hash(cfg);
+        let mut skip: Vec<(usize, usize)> = match visited.get(&tiling) {
+            Some(taken) => {
+                revisits += 1;
+                taken.clone()
+            }
+            None => Vec::new(),
+        };
+        visited.entry(tiling).or_default();
         // FIRE steps over all restarts are bounded by four times the per-run limit, so that
         // transitions that keep undoing each other end in an unconverged report, not a hang.
         let budget = opts.fire_steps.min((4 * opts.fire_steps).saturating_sub(total_fire));
@@ -203,6 +233,9 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                         if after < before || forced {
                             transitions += 1;
                             total_fire += fire.iterations;
+                            if !forced {
+                                visited.entry(tiling).or_default().push((a, k));
+                            }
                             continue 'outer;
                         }
                     }
@@ -288,6 +321,6 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 cfg.positions = before;
             }
         }
-        return Ok(VertexReport { minimize: report, transitions, refused });
+        return Ok(VertexReport { minimize: report, transitions, refused, revisits });
     }
 }

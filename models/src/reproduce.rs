@@ -391,13 +391,20 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             .take(4)
             .map(|o| {
                 let r = &o.v["report"];
+                let sign = match r["self_stress_positive"].as_bool() {
+                    Some(true) => ", self stress of one sign",
+                    Some(false) => ", self stress of both signs",
+                    None => "",
+                };
                 format!(
-                    "{what}={} seed {} (N0 = {}, N_s = {}, Hessian zeros {}, max force {:.1e}, minimisation {})",
+                    "{what}={} seed {} (N0 = {}, N_s = {}, Hessian zeros {}, case {}, {}{sign}, max force {:.1e}, minimisation {})",
                     o.value,
                     o.seed,
                     o.count("rigidity"),
                     o.count("self_stresses"),
                     o.count("hessian"),
+                    o.case(),
+                    o.verdict(),
                     r["max_force"].as_f64().unwrap_or(f64::NAN),
                     if o.v["minimization"]["converged"].as_bool() == Some(true) { "converged" } else { "not converged" }
                 )
@@ -454,6 +461,21 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
                 stressed_floppy.len(),
                 shown.join("; ")
             );
+        }
+    }
+    // A k_a = 1 cell with four sides cannot reach P = p0 < 4 at A = 1 (the unit square's perimeter,
+    // 4, is the quadrilaterals' bound), so it stays stressed and adds a state of self stress of its
+    // own: past the transition N_s = 1 + (four-sided cells).
+    let quads = |o: &Obs<'_>| o.v["configuration"]["cells"].as_array().map_or(0, |cs| cs.iter().filter(|c| c.as_array().is_some_and(|c| c.len() == 4)).count()) as i64;
+    let vertex_stressed: Vec<&Obs<'_>> = vertex.iter().filter(|o| o.converged && o.stressed && !o.rigid()).collect();
+    if !vertex_stressed.is_empty() {
+        if let Some(c) = claims.iter_mut().find(|c| c.claim.starts_with("vertex k_a = 1 floppy")) {
+            let explained = vertex_stressed.iter().filter(|o| quads(o) > 0 && o.count("self_stresses") == 1 + quads(o)).count();
+            let extra = format!(
+                "{} samples are stressed with G ~ 0 instead (in neither phase); in {explained} of them N_s = 1 + the number of four-sided cells, which cannot reach P = p0 < 4 at A = 1 (a unit square's perimeter is 4)",
+                vertex_stressed.len()
+            );
+            c.note = if c.note.is_empty() { extra } else { format!("{}; {extra}", c.note) };
         }
     }
     // Disks: phi_J, pressure, Gram against prestress.

@@ -67,3 +67,18 @@ fn newton_polishes_after_fire_runs_out_of_steps() {
     assert!(r.newton_steps >= 2, "{} Newton steps: no polish after FIRE ran out", r.newton_steps);
     assert!(r.max_force < r.fire_force, "the polish did not lower FIRE's force {:.3e} (now {:.3e})", r.fire_force, r.max_force);
 }
+
+#[test]
+fn a_tiling_met_again_refuses_the_transitions_that_cycled() {
+    // At N_cell = 500, p0 = 3.87, seed 6, four neighbouring cells used to cycle forever: a T1 that
+    // lowered E, a neighbour folding, the unfolding flip, the next T1, and back to the same tiling
+    // and the same energy (8 x 10^5 FIRE steps, 207 T1s, max force 2.5e-5, unconverged). A
+    // restart at a tiling met before now refuses the T1s taken from it last time, and the
+    // minimisation reaches double precision.
+    let mut cfg = vertex_model(&Preparation { cells: 500, seed: 6, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.87).unwrap();
+    let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
+    validate(&cfg).unwrap();
+    assert!(r.minimize.converged, "{r:?}");
+    assert!(r.minimize.max_force < 1e-12, "{r:?}");
+    assert!(r.revisits > 0, "no tiling was met twice: the case no longer exercises the rule ({r:?})");
+}

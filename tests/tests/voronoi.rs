@@ -92,7 +92,12 @@ fn vertex_models_rigid_and_floppy() {
         // The area self stress gives a vanishing form and is dropped.
         assert_eq!(rigid.second_order.decision.n_forms, 1);
 
-        let floppy = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 4.0).unwrap()));
+        // p0 = 4.1, not 4.0: a four-sided cell with A = 1 and P = 4 is a unit square, the
+        // isoperimetric bound of quadrilaterals, where the area and perimeter gradients are
+        // parallel and the cell adds a state of self stress of its own (seen at seed 3, whose
+        // minimum has two such squares: N_s = 3). Above 4 a quadrilateral meets both targets
+        // without that degeneracy.
+        let floppy = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 4.1).unwrap()));
         assert_eq!(floppy.modes.rigidity.count, 2 * CELLS + 1, "seed {seed}");
         assert_eq!(floppy.modes.self_stress.count, 1);
         // The one self stress is the area stress (1, 0, ..., 1, 0): equal on every area row.

@@ -246,14 +246,14 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             }
             let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
                 let v = rigidity_models::minimize::minimize_vertex(&mut cfg, &opts, &Default::default())?;
-                (v.minimize, Some(v.transitions))
+                (v.minimize, Some((v.transitions, v.refused, v.revisits)))
             } else {
                 let r = minimize(&mut model.system, &opts)?;
                 cfg.positions = model.system.coordinates().to_vec();
                 (r, None)
             };
-            if let Some(t) = t1s {
-                eprintln!("{t} T1 transitions");
+            if let Some((t, refused, revisits)) = t1s {
+                eprintln!("{t} T1 transitions ({refused} refused as raising the energy, {revisits} restarts at a tiling met before)");
             }
             cfg.metadata.insert(
                 "minimization".into(),
