@@ -25,6 +25,7 @@
 use crate::assembly::Assembly;
 use crate::constraint::Order;
 use crate::eigen::{eigh, max_abs_diagonal, norm_inf, Eigen};
+use crate::partial::ShiftedCholesky;
 use crate::error::Result;
 use crate::system::System;
 
@@ -94,12 +95,15 @@ pub struct Newton {
     /// The damping the next step starts from (0 until the first step sets its floor).
     pub damping: f64,
     slow: usize,
+    /// The sparse path's symbolic Cholesky analysis, kept across steps (the Hessian's pattern is
+    /// the same while the constraints are).
+    cholesky: Option<ShiftedCholesky>,
 }
 
 /// How a step's dx is computed from the factorised Hessian.
 enum Factor {
     Dense(Eigen),
-    Sparse,
+    Sparse(ShiftedCholesky),
 }
 
 /// A trial step: its displacement, the energy and max force after it, and the damping it was
@@ -119,7 +123,7 @@ impl Newton {
         let (energy, g) = system.energy_gradient()?;
         let max_force = norm_inf(&g);
         let status = if max_force <= options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
-        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0 })
+        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, cholesky: None })
     }
 
     /// One damped Newton step; updates the system's dofs.
@@ -129,21 +133,21 @@ impl Newton {
         }
         let asm = system.evaluate(Order::Hessian)?.assemble(system);
         let n = asm.gradient.len();
-        let (factor, floor) = if n <= self.options.dense_limit {
+        let (mut factor, floor) = if n <= self.options.dense_limit {
             (Factor::Dense(eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?), self.options.zero_tol)
         } else {
-            (Factor::Sparse, self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
+            (Factor::Sparse(ShiftedCholesky::new(&asm.hessian, self.cholesky.take())?), self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
         };
         let x0 = system.dofs();
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         self.iterations += 1;
-        let damped = self.damped_step(system, &asm, &factor, floor, &x0, rounding)?;
+        let damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
         let curved = if self.options.negative_curvature {
-            let pair = match &factor {
+            let pair = match &mut factor {
                 Factor::Dense(e) => dense_negative_pair(e, floor),
-                Factor::Sparse => {
+                Factor::Sparse(chol) => {
                     let crawling = damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    sparse_negative_pair(&asm, floor, damped.as_ref().map(|d| (d.mu, d.raised)), crawling)?
+                    sparse_negative_pair(&asm, chol, floor, damped.as_ref().map(|d| (d.mu, d.raised)), crawling)?
                 }
             };
             match pair {
@@ -153,6 +157,9 @@ impl Newton {
         } else {
             None
         };
+        if let Factor::Sparse(chol) = factor {
+            self.cholesky = Some(chol);
+        }
         let best = match (damped, curved) {
             (Some(d), Some(c)) => Some(if c.energy < d.energy { c } else { d }),
             (d, c) => d.or(c),
@@ -188,7 +195,7 @@ impl Newton {
     /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
     /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
     /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
-    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &Factor, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
+    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factor, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
@@ -196,7 +203,7 @@ impl Newton {
         for _ in 0..=self.options.max_rejections {
             let Some(dx) = (match factor {
                 Factor::Dense(e) => Some(dense_step(e, g0, mu)),
-                Factor::Sparse => sparse_step(asm, mu)?,
+                Factor::Sparse(chol) => sparse_step(asm, chol, mu),
             }) else {
                 // H + mu I is not positive definite: more damping.
                 mu *= 10.0;
@@ -295,12 +302,12 @@ fn dense_negative_pair(e: &Eigen, floor: f64) -> Option<(f64, Vec<f64>)> {
 /// otherwise definiteness at the floor is tested with one factorisation, and only when the
 /// damped step is `crawling` (it failed, or cut the force less than tenfold): a sparse
 /// eigensolve per step is paid for only where it can help.
-fn sparse_negative_pair(asm: &Assembly, floor: f64, damped: Option<(f64, bool)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
     let shift = match damped {
         Some((mu, true)) => Some(-mu),
         _ if !crawling => return Ok(None),
         _ => {
-            if crate::partial::shifted_lower(&asm.hessian, -floor)?.sp_cholesky(faer::Side::Lower).is_ok() {
+            if chol.factor(-floor).is_some() {
                 return Ok(None);
             }
             None
@@ -314,13 +321,12 @@ fn sparse_negative_pair(asm: &Assembly, floor: f64, damped: Option<(f64, bool)>,
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation; None if H + mu I is not positive
 /// definite.
-fn sparse_step(asm: &Assembly, mu: f64) -> Result<Option<Vec<f64>>> {
+fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<Vec<f64>> {
     use faer::linalg::solvers::Solve;
     let n = asm.hessian.nrows();
-    let m = crate::partial::shifted_lower(&asm.hessian, -mu)?;
-    Ok(m.sp_cholesky(faer::Side::Lower).ok().map(|llt| {
+    chol.factor(-mu).map(|llt| {
         let rhs = faer::Mat::from_fn(n, 1, |i, _| -asm.gradient[i]);
         let x = llt.solve(&rhs);
         (0..n).map(|i| x[(i, 0)]).collect()
-    }))
+    })
 }

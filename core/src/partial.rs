@@ -151,6 +151,48 @@ pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<
     SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
 }
 
+/// Cholesky factorisations of A - sigma I for any number of shifts sigma, sharing one symbolic
+/// analysis (fill-reducing ordering, elimination tree, supernodes): the pattern of the lower
+/// triangle with every diagonal entry present does not depend on sigma, so a shift search or a
+/// damping loop pays for the symbolic part once (15-20% of a factorisation of a 2D network's
+/// Hessian here).
+#[derive(Debug, Clone)]
+pub(crate) struct ShiftedCholesky {
+    lower: SparseColMat<usize, f64>,
+    diagonal: Vec<(usize, f64)>,
+    symbolic: faer::sparse::linalg::solvers::SymbolicLlt<usize>,
+}
+
+impl ShiftedCholesky {
+    /// The symbolic analysis of A's pattern; `reuse` is taken when it was made for the same
+    /// pattern (a previous factorisation of a matrix with the same sparsity, such as the Hessian
+    /// of the previous Newton step).
+    pub(crate) fn new(a: &SparseColMat<usize, f64>, reuse: Option<ShiftedCholesky>) -> Result<Self> {
+        let lower = shifted_lower(a, 0.0)?;
+        let (sym, vals) = lower.parts();
+        let diagonal = (0..lower.ncols())
+            .map(|j| {
+                let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
+                (e, vals[e])
+            })
+            .collect();
+        let symbolic = match reuse {
+            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => r.symbolic,
+            _ => faer::sparse::linalg::solvers::SymbolicLlt::try_new(lower.symbolic(), faer::Side::Lower).map_err(|_| numerical("the symbolic Cholesky analysis"))?,
+        };
+        Ok(Self { lower, diagonal, symbolic })
+    }
+
+    /// The factorisation of A - sigma I; None if it is not positive definite.
+    pub(crate) fn factor(&mut self, sigma: f64) -> Option<Factor> {
+        let vals = self.lower.val_mut();
+        for &(e, d) in &self.diagonal {
+            vals[e] = d - sigma;
+        }
+        faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(self.symbolic.clone(), self.lower.as_ref(), faer::Side::Lower).ok()
+    }
+}
+
 /// Replace a square matrix that is symmetric up to rounding by its symmetric part.
 fn symmetrize(t: &mut Mat<f64>) {
     for i in 0..t.nrows() {
@@ -180,7 +222,8 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true });
     }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
-    let factor = |sigma: f64| -> Result<Option<_>> { Ok(shifted_lower(a, sigma)?.sp_cholesky(faer::Side::Lower).ok()) };
+    let mut chol = ShiftedCholesky::new(a, None)?;
+    let mut factor = |sigma: f64| -> Result<Option<Factor>> { Ok(chol.factor(sigma)) };
     let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
     let mut llt = factor(sigma)?;
     if llt.is_none() && opts.shift.is_none() {
@@ -249,7 +292,7 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
 }
 
 /// The Cholesky factor of A - sigma I.
-type Factor = faer::sparse::linalg::solvers::Llt<usize, f64>;
+pub(crate) type Factor = faer::sparse::linalg::solvers::Llt<usize, f64>;
 
 /// Block subspace iteration (see the module docs).
 fn subspace_iteration(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
