@@ -320,6 +320,13 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             } else {
                 cfg.positions = before;
             }
+            if !report.converged && total_fire < 4 * opts.fire_steps {
+                // Still short (a marginal state near the transition, where both methods crawl):
+                // another round of FIRE alone and a polish, while the budget lasts. A fresh FIRE
+                // from the polished point gets on where the long run had stalled (p0 = 3.86 seed
+                // 5 at N_cell = 500: 3.4e-9 after the first round, 1.4e-13 after the second).
+                continue 'outer;
+            }
         }
         return Ok(VertexReport { minimize: report, transitions, refused, revisits });
     }

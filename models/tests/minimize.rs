@@ -82,3 +82,23 @@ fn a_tiling_met_again_refuses_the_transitions_that_cycled() {
     assert!(r.minimize.max_force < 1e-12, "{r:?}");
     assert!(r.revisits > 0, "no tiling was met twice: the case no longer exercises the rule ({r:?})");
 }
+
+#[test]
+fn rounds_of_fire_and_newton_go_on_while_the_budget_lasts() {
+    // Budgets far too small for one pass: 100 FIRE steps per run, 1 Newton step per polish. The
+    // minimiser used to return after the first fallback (FIRE to the handover, one Newton step,
+    // FIRE alone, one polish: 2 Newton steps, unconverged). Now it goes on with rounds of FIRE
+    // alone and a polish while the total FIRE budget (four runs, 400 steps) lasts, and here that
+    // reaches the tolerance.
+    let mut cfg = vertex_model(&Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.70).unwrap();
+    let opts = MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
+    let r = minimize_vertex(&mut cfg, &opts, &T1Options::default()).unwrap();
+    validate(&cfg).unwrap();
+    assert!(r.minimize.newton_steps >= 3, "{r:?}");
+    assert!(r.minimize.fire_steps <= 400, "{r:?}");
+    assert!(r.minimize.converged && r.minimize.max_force < 1e-12, "{r:?}");
+    let model = rigidity_models::build_system(&cfg).unwrap();
+    let (_, g) = model.system.energy_gradient().unwrap();
+    let f = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert_eq!(f, r.minimize.max_force, "report and configuration disagree");
+}
