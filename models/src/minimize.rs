@@ -97,6 +97,9 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
     Ok(report)
 }
 
+/// Restarts of FIRE from the last valid configuration after a fold no T1 undoes.
+pub const FOLD_RETRIES: usize = 3;
+
 /// A fingerprint of a tiling: every cell's corners and their image shifts, in order.
 fn tiling_hash(cfg: &crate::config::Configuration) -> u64 {
     use std::hash::{Hash, Hasher};
@@ -144,7 +147,9 @@ pub struct VertexReport {
 
 /// Minimise a vertex model with T1 transitions: FIRE, checking edges every few steps; a short edge
 /// is flipped when the flip lowers the energy (or when it has shrunk below a tenth of the
-/// threshold, so that no zero-length edge is ever left); a tiling met again refuses the
+/// threshold, so that no zero-length edge is ever left); a cell that folds is unfolded by a T1
+/// of its edges or, if none does, FIRE restarts at rest from the last valid configuration (at
+/// most [`FOLD_RETRIES`] times); a tiling met again refuses the
 /// transitions taken from it before, so that a tissue cannot cycle between tilings (a flip, a cell
 /// folding, the unfolding flip leading back); then Newton, and again if Newton made an edge
 /// short. The configuration is updated in place.
@@ -153,6 +158,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
     let mut transitions = 0;
     let mut refused = 0;
     let mut revisits = 0;
+    let mut fold_retries = 0;
     let mut total_fire = 0;
     let mut total_newton = 0;
     let mut fire_opts = opts.fire;
@@ -181,6 +187,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
         // FIRE steps over all restarts are bounded by four times the per-run limit, so that
         // transitions that keep undoing each other end in an unconverged report, not a hang.
         let budget = opts.fire_steps.min((4 * opts.fire_steps).saturating_sub(total_fire));
+        let mut last_valid = cfg.positions.clone();
         loop {
             let target = fire.iterations + t1o.check_every;
             fire.run(&mut system, target.min(budget))?;
@@ -213,6 +220,17 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     total_fire += fire.iterations;
                     continue 'outer;
                 }
+                if fold_retries < FOLD_RETRIES {
+                    // No T1 of its edges unfolds it: back to the last valid configuration and a
+                    // fresh FIRE from there (at rest, from its smallest time step), in case the
+                    // fold was FIRE's inertia carrying a vertex across an edge.
+                    fold_retries += 1;
+                    cfg.positions = last_valid;
+                    total_fire += fire.iterations;
+                    continue 'outer;
+                }
+            } else {
+                last_valid.copy_from_slice(&cfg.positions);
             }
             // A refused edge is looked at again once it is short enough to be forced.
             let short = edge_lengths(cfg)

@@ -102,3 +102,17 @@ fn rounds_of_fire_and_newton_go_on_while_the_budget_lasts() {
     let f = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     assert_eq!(f, r.minimize.max_force, "report and configuration disagree");
 }
+
+#[test]
+fn fold_no_transition_undoes_restarts_fire_from_the_last_valid_tiling() {
+    // k_a = 0, 20 Lloyd steps, N_cell = 100, p0 = 3.85, seed 4: FIRE's inertia carries a vertex
+    // of a four-sided cell across the opposite edge (a bow tie, which no area term resists) and
+    // no T1 of the cell's edges unfolds it. The minimisation used to end there with an error;
+    // now FIRE restarts at rest from the last valid configuration and reaches the floppy
+    // minimum (E = 0).
+    let mut cfg = vertex_model(&Preparation { cells: 100, seed: 4, lloyd: 20 }, 0.0, 1.0, 1.0, 3.85).unwrap();
+    let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
+    validate(&cfg).unwrap();
+    assert!(r.minimize.converged && r.minimize.max_force < 1e-12, "{r:?}");
+    assert!(r.minimize.energy < 1e-20, "{r:?}");
+}
