@@ -84,21 +84,22 @@ impl Preset {
         ])
     }
 
-    /// The k_a = 0 preparation study: the same sweep from Voronoi starts relaxed by
-    /// [`PREPARATION_LLOYD`] Lloyd steps (the main sweep uses the default, 5).
+    /// The preparation studies of both vertex models: the same sweeps from Voronoi starts relaxed
+    /// by [`PREPARATION_LLOYD`] Lloyd steps (the main sweeps use the default, 5), at most 4 seeds.
     fn preparation_sweeps(&self) -> Result<Vec<Sweep>, ModelError> {
-        PREPARATION_LLOYD
-            .iter()
-            .map(|&k| {
-                let mut sw = Sweep::new(SweepKind::VertexKa0, Some(ParamRange::parse(&self.p0_ka0)?), self.samples.min(4), self.cells_vertex)?;
+        let mut out = Vec::new();
+        for (kind, range) in [(SweepKind::VertexKa0, &self.p0_ka0), (SweepKind::Vertex, &self.p0)] {
+            for &k in &PREPARATION_LLOYD {
+                let mut sw = Sweep::new(kind, Some(ParamRange::parse(range)?), self.samples.min(4), self.cells_vertex)?;
                 sw.lloyd = k;
-                Ok(sw)
-            })
-            .collect()
+                out.push(sw);
+            }
+        }
+        Ok(out)
     }
 }
 
-/// Lloyd steps of the k_a = 0 preparation study.
+/// Lloyd steps of the preparation studies.
 pub const PREPARATION_LLOYD: [usize; 2] = [0, 20];
 
 /// One row of the claims table.
@@ -330,9 +331,14 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         let xs = critical_points(obs);
         let (m, sd) = mean_std(&xs);
         let agree = xs.len() >= 2 && (m - paper).abs() <= tol;
-        let note = if name == "vertex k_a = 0" {
+        let kind = match name {
+            "vertex k_a = 0" => Some(SweepKind::VertexKa0),
+            "vertex k_a = 1" => Some(SweepKind::Vertex),
+            _ => None,
+        };
+        let note = if let Some(kind) = kind {
             let mut moves = Vec::new();
-            for sw in &prep_sweeps {
+            for sw in prep_sweeps.iter().filter(|sw| sw.kind == kind) {
                 let vs = collect(&[sample_dir(sw)])?;
                 let ys = critical_points_of(&vs);
                 let (pm, ps) = mean_std(&ys);
