@@ -149,16 +149,17 @@ pub struct VertexReport {
 /// is flipped when the flip lowers the energy (or when it has shrunk below a tenth of the
 /// threshold, so that no zero-length edge is ever left); a cell that folds is unfolded by a T1
 /// of its edges or, if none does, FIRE restarts at rest from the last valid configuration (at
-/// most [`FOLD_RETRIES`] times); a tiling met again refuses the
-/// transitions taken from it before, so that a tissue cannot cycle between tilings (a flip, a cell
-/// folding, the unfolding flip leading back); then Newton, and again if Newton made an edge
-/// short. The configuration is updated in place.
+/// most [`FOLD_RETRIES`] times); a tiling met again refuses the transitions taken from it before,
+/// so that a tissue cannot cycle between tilings (a flip, a cell folding, the unfolding flip
+/// leading back); then Newton, and again if Newton made an edge short. The configuration is
+/// updated in place.
 pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOptions, t1o: &T1Options) -> Result<VertexReport, ModelError> {
     use crate::t1::{edge_lengths, t1};
     let mut transitions = 0;
     let mut refused = 0;
     let mut revisits = 0;
     let mut fold_retries = 0;
+    let mut fold_restart = false;
     let mut total_fire = 0;
     let mut total_newton = 0;
     let mut fire_opts = opts.fire;
@@ -178,7 +179,10 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
         let tiling = tiling_hash(cfg);
         let mut skip: Vec<(usize, usize)> = match visited.get(&tiling) {
             Some(taken) => {
-                revisits += 1;
+                // (A restart after a fold returns to the tiling it left: not a revisit.)
+                if !std::mem::take(&mut fold_restart) {
+                    revisits += 1;
+                }
                 taken.clone()
             }
             None => Vec::new(),
@@ -225,6 +229,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     // fresh FIRE from there (at rest, from its smallest time step), in case the
                     // fold was FIRE's inertia carrying a vertex across an edge.
                     fold_retries += 1;
+                    fold_restart = true;
                     cfg.positions = last_valid;
                     total_fire += fire.iterations;
                     continue 'outer;
@@ -342,7 +347,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 // Still short (a marginal state near the transition, where both methods crawl):
                 // another round of FIRE alone and a polish, while the budget lasts. A fresh FIRE
                 // from the polished point gets on where the long run had stalled (p0 = 3.86 seed
-                // 5 at N_cell = 500: 3.4e-9 after the first round, 1.4e-13 after the second).
+                // 5 at N_cell = 500: 3.4e-9 after the first round, 1.2e-13 after the second).
                 continue 'outer;
             }
         }
