@@ -223,9 +223,8 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
     }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
     let mut chol = ShiftedCholesky::new(a, None)?;
-    let mut factor = |sigma: f64| -> Result<Option<Factor>> { Ok(chol.factor(sigma)) };
     let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
-    let mut llt = factor(sigma)?;
+    let mut llt = chol.factor(sigma);
     if llt.is_none() && opts.shift.is_none() {
         // Indefinite: move sigma down tenfold until A - sigma I factorises, then bisect between the
         // last failure and it, so that sigma ends close below the lowest eigenvalue (the
@@ -233,7 +232,7 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         let mut fail = sigma;
         for _ in 0..40 {
             sigma *= 10.0;
-            llt = factor(sigma)?;
+            llt = chol.factor(sigma);
             if llt.is_some() {
                 break;
             }
@@ -242,7 +241,7 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         if llt.is_some() {
             for _ in 0..BISECTIONS {
                 let mid = 0.5 * (sigma + fail);
-                match factor(mid)? {
+                match chol.factor(mid) {
                     Some(f) => {
                         sigma = mid;
                         llt = Some(f);
