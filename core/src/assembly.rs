@@ -30,6 +30,17 @@ pub const MAX_STENCIL: usize = 256;
 /// Constraints per parallel task.
 const BLOCK: usize = 1024;
 
+/// Below this many items a loop runs on the calling thread. Handing a job to rayon's pool from
+/// outside it puts the caller to sleep until the pool is done, two context switches that cost
+/// more than a small system's whole evaluation: for a 1500-spring network, 3 such hand-overs per
+/// gradient made a FIRE step several times slower than its arithmetic.
+const SEQUENTIAL_BELOW: usize = 1 << 15;
+
+/// Whether a loop over `len` items is worth running on the pool.
+fn parallel(len: usize) -> bool {
+    len >= SEQUENTIAL_BELOW
+}
+
 /// Values, local gradients and local Hessians of every constraint at one configuration.
 #[derive(Debug, Clone)]
 pub struct Evaluation {
@@ -72,14 +83,11 @@ impl Evaluation {
                 a0 = a1;
             }
         }
-        let results: Vec<_> = tasks
-            .into_par_iter()
-            .map(|t| {
-                let set = &system.sets()[t.set];
-                set.evaluate_block(t.a0, &vars, order, t.values, t.gradients, t.hessians)
-                    .map_err(|(a, e)| (t.set, a, e))
-            })
-            .collect();
+        let run = |t: Task<'_>| {
+            let set = &system.sets()[t.set];
+            set.evaluate_block(t.a0, &vars, order, t.values, t.gradients, t.hessians).map_err(|(a, e)| (t.set, a, e))
+        };
+        let results: Vec<_> = if tasks.len() > 1 && parallel(m) { tasks.into_par_iter().map(run).collect() } else { tasks.into_iter().map(run).collect() };
         if let Some(Err((s, a, e))) = results.into_iter().find(|r| r.is_err()) {
             let set = &system.sets()[s];
             let name = set.name().to_string();
@@ -169,7 +177,7 @@ impl Evaluation {
         let gradient = pat.r_transpose_times(&r_vals, &self.values);
 
         let (gram, pre) = pat.gram_and_weighted(system, &self.gradients, &self.hessians, &self.values);
-        let hess: Vec<f64> = gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect();
+        let hess: Vec<f64> = if parallel(gram.len()) { gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect() } else { gram.iter().zip(&pre).map(|(g, p)| g + p).collect() };
 
         let symbolic_h = || {
             SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone())
@@ -409,7 +417,7 @@ impl Pattern {
         let mut gram = vec![0.0; nnz];
         let mut weighted = vec![0.0; nnz];
         let with_gram = !gradients.is_empty();
-        gram.par_iter_mut().zip(weighted.par_iter_mut()).enumerate().with_min_len(4096).for_each(|(e, (g, p))| {
+        let entry = |(e, (g, p)): (usize, (&mut f64, &mut f64))| {
             let (mut sg, mut sp) = (0.0, 0.0);
             for &c in &self.h_contrib[self.h_contrib_ptr[e]..self.h_contrib_ptr[e + 1]] {
                 let (r, k, l) = unpack(c);
@@ -422,27 +430,38 @@ impl Pattern {
             }
             *g = sg;
             *p = sp;
-        });
+        };
+        if parallel(nnz) {
+            gram.par_iter_mut().zip(weighted.par_iter_mut()).enumerate().with_min_len(4096).for_each(entry);
+        } else {
+            gram.iter_mut().zip(weighted.iter_mut()).enumerate().for_each(entry);
+        }
         (gram, weighted)
     }
 
     /// Values of R in its pattern, from the local gradients.
     pub(crate) fn rigidity_values(&self, gradients: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.r_row_idx.len()];
-        out.par_iter_mut().enumerate().with_min_len(4096).for_each(|(e, v)| {
+        let entry = |(e, v): (usize, &mut f64)| {
             *v = self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum();
-        });
+        };
+        if parallel(out.len()) {
+            out.par_iter_mut().enumerate().with_min_len(4096).for_each(entry);
+        } else {
+            out.iter_mut().enumerate().for_each(entry);
+        }
         out
     }
 
     /// R^T y, with R given by its values in this pattern.
     pub(crate) fn r_transpose_times(&self, r_vals: &[f64], y: &[f64]) -> Vec<f64> {
         let n = self.r_col_ptr.len() - 1;
-        (0..n)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|j| (self.r_col_ptr[j]..self.r_col_ptr[j + 1]).map(|e| r_vals[e] * y[self.r_row_idx[e]]).sum())
-            .collect()
+        let column = |j: usize| -> f64 { (self.r_col_ptr[j]..self.r_col_ptr[j + 1]).map(|e| r_vals[e] * y[self.r_row_idx[e]]).sum() };
+        if parallel(r_vals.len()) {
+            (0..n).into_par_iter().with_min_len(4096).map(column).collect()
+        } else {
+            (0..n).map(column).collect()
+        }
     }
 }
 

@@ -93,7 +93,15 @@ fn energy_derivatives_match_finite_differences() {
 
 #[test]
 fn assembly_is_bitwise_identical_for_any_thread_count() {
-    let l = common::lattice(40, 0.2, 0.9, 3);
+    // 40 x 40 points (4800 springs) run every loop on the calling thread; 120 x 120 (43200
+    // springs, above the assembly's 2^15 threshold) on the pool.
+    for side in [40, 120] {
+        check_thread_counts(side);
+    }
+}
+
+fn check_thread_counts(side: usize) {
+    let l = common::lattice(side, 0.2, 0.9, 3);
     let le = common::lees_edwards(&l);
     let system = System::builder(l.coords.clone(), 2)
         .parameter("gamma", 0.01)
