@@ -313,9 +313,14 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
             None
         }
     };
-    let opts = crate::partial::PartialOptions { shift, tolerance: 1e-8, ..Default::default() };
+    // A direction of negative curvature is all the step needs, not an accurate eigenvector: its
+    // Rayleigh quotient (the Ritz value) is below -floor or it is not used. A loose tolerance and
+    // few iterations keep this to tens of solves on a large system.
+    let opts = crate::partial::PartialOptions { shift, tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
     let p = crate::partial::lowest_eigenpairs(&asm.hessian, 1, &opts)?;
-    let lambda = p.values[0];
+    let Some(&lambda) = p.values.first() else {
+        return Ok(None);
+    };
     Ok((lambda < -floor).then(|| (lambda, p.vectors.col(0).iter().copied().collect())))
 }
 

@@ -30,6 +30,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
 use crate::eigen::{eigh, max_abs_diagonal, sparse_times_dense};
+use crate::ldlt::{Ldlt, ShiftedLdlt};
 use crate::error::{Result, RigidityError};
 use crate::modes::{count_zeros, ZeroCount};
 use crate::random::SplitMix64;
@@ -113,6 +114,47 @@ pub struct PartialSpectrum {
     pub solves: usize,
     /// Whether every residual reached the tolerance.
     pub converged: bool,
+    /// For an indefinite matrix whose eigenvalues below the first trial shift are fewer than k:
+    /// that shift and the number of eigenvalues below it, counted exactly by the inertia of an
+    /// LDL^T factorisation there (see [`crate::ldlt`]).
+    pub inertia: Option<Inertia>,
+}
+
+/// The number of eigenvalues below a shift, from the signs of the pivots of an LDL^T
+/// factorisation of A - sigma I (Sylvester's law of inertia).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// The shift sigma.
+    pub shift: f64,
+    /// Eigenvalues of A below sigma.
+    pub below: usize,
+}
+
+/// The shift-inverted operator T = (A - sigma I)^-1 on the orthogonal complement of `deflated`
+/// (eigenvectors found from an earlier shift): T x is computed for x with its components along
+/// `deflated` removed, and the result has them removed again. From a shift inside the spectrum
+/// the eigenvalues below it, once deflated, leave T positive definite on what remains.
+struct ShiftInvert<'a> {
+    solver: Solver<'a>,
+    deflated: faer::MatRef<'a, f64>,
+}
+
+enum Solver<'a> {
+    Llt(&'a Factor),
+    Ldlt(&'a Ldlt),
+}
+
+impl ShiftInvert<'_> {
+    fn apply(&self, x: &Mat<f64>) -> Mat<f64> {
+        let mut x = x.clone();
+        project_out(&mut x, self.deflated);
+        let mut y = match self.solver {
+            Solver::Llt(f) => f.solve(&x),
+            Solver::Ldlt(f) => f.solve(&x),
+        };
+        project_out(&mut y, self.deflated);
+        y
+    }
 }
 
 /// Subspace-iteration steps [`PartialMethod::Auto`] gives a cluster before it returns to Lanczos.
@@ -219,16 +261,25 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
     if n == 0 || k == 0 {
-        return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true });
+        return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true, inertia: None });
     }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
     let mut chol = ShiftedCholesky::new(a, None)?;
     let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
     let mut llt = chol.factor(sigma);
+    let mut second = None;
     if llt.is_none() && opts.shift.is_none() {
-        // Indefinite: move sigma down tenfold until A - sigma I factorises, then bisect between the
-        // last failure and it, so that sigma ends close below the lowest eigenvalue (the
-        // convergence ratios (lambda_j - sigma) / (lambda_{b+1} - sigma) depend on it).
+        // Indefinite. How many eigenvalues lie below this first trial shift? If fewer than k (a
+        // prestress matrix: a few negative eigenvalues below a null space of thousands), the
+        // lowest k are those and the lowest above the shift, which a shift-invert from below
+        // every eigenvalue cannot separate (the whole null space maps to nearly one value of T):
+        // they come from this shift itself, with an LDL^T factorisation.
+        if k > 1 {
+            second = inertia_shift(a, SECOND_SHIFT * scale, scale)?;
+        }
+        // Move sigma down tenfold until A - sigma I factorises, then bisect between the last
+        // failure and it, so that sigma ends close below the lowest eigenvalue (the convergence
+        // ratios (lambda_j - sigma) / (lambda_{b+1} - sigma) depend on it).
         let mut fail = sigma;
         for _ in 0..40 {
             sigma *= 10.0;
@@ -252,10 +303,96 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         }
     }
     let llt = llt.ok_or_else(|| numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
+    let from_below = ShiftInvert { solver: Solver::Llt(&llt), deflated: faer::MatRef::from_column_major_slice(&[], n, 0) };
+    let Some(ldlt) = second else {
+        return run(a, &from_below, sigma, k, scale, opts, Stage::default());
+    };
+    let inertia = Inertia { shift: ldlt.shift, below: ldlt.below };
+    if ldlt.below == 0 || ldlt.below >= k {
+        // The lowest k all lie below the first trial shift: seen from below them, they are the
+        // largest values of T.
+        let mut s = run(a, &from_below, sigma, k, scale, opts, Stage::default())?;
+        s.inertia = Some(inertia);
+        return Ok(s);
+    }
+    // Stage one: the eigenvalues below the second shift, exactly `below` of them (no check for
+    // more is needed), from sigma below them all.
+    let first = run(a, &from_below, sigma, ldlt.below, scale, opts, Stage { found: None, all_below: Some(ldlt.shift) })?;
+    if !first.converged || first.values.len() != ldlt.below || first.values.iter().any(|&v| v >= ldlt.shift) {
+        return Ok(PartialSpectrum { converged: false, inertia: Some(inertia), ..first });
+    }
+    // Stage two: from the second shift, with the first stage's pairs deflated, T is positive
+    // definite and its largest values are the lowest eigenvalues above the shift.
+    let op = ShiftInvert { solver: Solver::Ldlt(&ldlt), deflated: first.vectors.as_ref() };
+    let mut s = run(a, &op, ldlt.shift, k, scale, opts, Stage { found: Some(&first), all_below: None })?;
+    s.solves += first.solves;
+    s.iterations += first.iterations;
+    s.inertia = Some(inertia);
+    Ok(s)
+}
+
+/// The second shift of an indefinite matrix, times its scale: just below zero, so that the
+/// eigenvalues nearest zero (a prestress matrix's null space and the bottom of its positive
+/// spectrum) map to well separated values of T, and far enough from it that the pivots of the
+/// LDL^T factorisation there stay above [`crate::ldlt::PIVOT_FLOOR`].
+pub const SECOND_SHIFT: f64 = -1e-9;
+
+/// An LDL^T factorisation of A - sigma I at the second shift of an indefinite matrix, moved by a
+/// few factors of 2 if a pivot there is too small to trust its inertia; `None` if none works.
+fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64) -> Result<Option<Ldlt>> {
+    let mut ldlt = ShiftedLdlt::new(a, scale)?;
+    for factor in [1.0, 2.0, 0.5, 4.0] {
+        if let Some(f) = ldlt.factor(factor * sigma) {
+            return Ok(Some(f));
+        }
+    }
+    Ok(None)
+}
+
+/// Pairs found at an earlier shift, and what is known from an inertia count.
+#[derive(Debug, Clone, Copy, Default)]
+struct Stage<'a> {
+    /// Eigenpairs from an earlier shift, deflated from the operator; they count among the k.
+    found: Option<&'a PartialSpectrum>,
+    /// Exactly k eigenvalues lie below this value.
+    all_below: Option<f64>,
+}
+
+/// The `found` pairs and the new ones of `s`, the k lowest, ascending.
+fn merge(found: Option<&PartialSpectrum>, mut s: PartialSpectrum, k: usize) -> PartialSpectrum {
+    let Some(f) = found else {
+        return s;
+    };
+    let n = s.vectors.nrows();
+    let mut all: Vec<(f64, f64, usize, bool)> = Vec::new();
+    all.extend(f.values.iter().zip(&f.residuals).enumerate().map(|(j, (&v, &r))| (v, r, j, true)));
+    all.extend(s.values.iter().zip(&s.residuals).enumerate().map(|(j, (&v, &r))| (v, r, j, false)));
+    all.sort_by(|x, y| x.0.total_cmp(&y.0));
+    all.truncate(k);
+    let vectors = Mat::from_fn(n, all.len(), |i, c| {
+        let (_, _, j, old) = all[c];
+        if old { f.vectors[(i, j)] } else { s.vectors[(i, j)] }
+    });
+    s.values = all.iter().map(|x| x.0).collect();
+    s.residuals = all.iter().map(|x| x.1).collect();
+    s.vectors = vectors;
+    s.converged = s.converged && f.converged && all.len() == k;
+    s
+}
+
+/// Subspace iteration for the pairs not yet found, merged with those found.
+fn subspace(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, stage: Stage<'_>) -> Result<PartialSpectrum> {
+    let known = stage.found.map_or(0, |f| f.values.len());
+    let s = subspace_iteration(a, op, sigma, k.saturating_sub(known), scale, opts)?;
+    Ok(merge(stage.found, s, k))
+}
+
+/// The chosen method on one shift-inverted operator.
+fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, stage: Stage<'_>) -> Result<PartialSpectrum> {
     match opts.method {
         PartialMethod::Auto => {
             let mut spent = 0;
-            match block_lanczos(a, &llt, sigma, k, scale, opts, true)? {
+            match block_lanczos(a, op, sigma, k, scale, opts, true, stage)? {
                 Ok(s) if s.converged => return Ok(s),
                 Ok(s) => spent += s.solves,
                 Err(solves) => {
@@ -264,13 +401,13 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
                     // Lanczos again, its block doubled on every saturation.
                     spent += solves;
                     let quick = PartialOptions { max_iterations: opts.max_iterations.min(AUTO_SUBSPACE_STEPS), ..*opts };
-                    let mut s = subspace_iteration(a, &llt, sigma, k, scale, &quick)?;
+                    let mut s = subspace(a, op, sigma, k, scale, &quick, stage)?;
                     spent += s.solves;
                     if s.converged {
                         s.solves = spent;
                         return Ok(s);
                     }
-                    let mut s = block_lanczos(a, &llt, sigma, k, scale, opts, false)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
+                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, stage)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
                     spent += s.solves;
                     if s.converged {
                         s.solves = spent;
@@ -281,31 +418,32 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
             // Lanczos gave up (a cluster it cannot resolve from this shift): subspace iteration
             // in full, which converges wherever the shift separates the k-th eigenvalue from the
             // (k + extra)-th.
-            let mut s = subspace_iteration(a, &llt, sigma, k, scale, opts)?;
+            let mut s = subspace(a, op, sigma, k, scale, opts, stage)?;
             s.solves += spent;
             Ok(s)
         }
-        PartialMethod::Lanczos => block_lanczos(a, &llt, sigma, k, scale, opts, false)?.map_err(|_| numerical("Lanczos handed over without being asked to")),
-        PartialMethod::SubspaceIteration => subspace_iteration(a, &llt, sigma, k, scale, opts),
+        PartialMethod::Lanczos => block_lanczos(a, op, sigma, k, scale, opts, false, stage)?.map_err(|_| numerical("Lanczos handed over without being asked to")),
+        PartialMethod::SubspaceIteration => subspace(a, op, sigma, k, scale, opts, stage),
     }
 }
-
 /// The Cholesky factor of A - sigma I.
 pub(crate) type Factor = faer::sparse::linalg::solvers::Llt<usize, f64>;
 
 /// Block subspace iteration (see the module docs).
-fn subspace_iteration(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
+fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
     let n = a.nrows();
     let b = (k + opts.extra).min(n);
     let mut rng = SplitMix64::new(opts.seed);
-    let mut x = orthonormalize(&Mat::from_fn(n, b, |_, _| rng.normal()));
+    let mut start = Mat::from_fn(n, b, |_, _| rng.normal());
+    project_out(&mut start, op.deflated);
+    let mut x = orthonormalize(&start);
     let mut values = vec![0.0; b];
     let mut residuals = vec![f64::INFINITY; b];
     let mut iterations = 0;
     let mut converged = false;
     while iterations < opts.max_iterations {
         iterations += 1;
-        let y = llt.solve(&x);
+        let y = op.apply(&x);
         x = orthonormalize(&y);
         let axr = sparse_times_dense(a, x.as_ref());
         let mut t = tmul(x.as_ref(), axr.as_ref());
@@ -332,6 +470,7 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k:
         iterations,
         solves: iterations * b,
         converged,
+        inertia: None,
     })
 }
 
@@ -429,20 +568,23 @@ fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef
 /// With `hand_over`, returns `Err(solves so far)` as soon as a block's Ritz pairs all converge onto one
 /// eigenvalue (a cluster at least as large as the block), which subspace iteration settles in a
 /// few steps whatever its size.
-fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, hand_over: bool) -> Result<std::result::Result<PartialSpectrum, usize>> {
+fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, usize>> {
     let n = a.nrows();
     let mut p = opts.block.max(1);
     let p_max = (k + opts.extra).max(p);
     let d_max = if opts.max_basis > 0 { opts.max_basis } else { (4 * (k + opts.extra)).max(96) }.max(2 * p_max);
     if n <= d_max + 2 * p_max {
         // Small enough that the Krylov space would be most of the space: subspace iteration.
-        return subspace_iteration(a, llt, sigma, k, scale, opts).map(Ok);
+        return subspace(a, op, sigma, k, scale, opts, stage).map(Ok);
     }
     let tol = opts.tolerance * scale;
     let mut rng = SplitMix64::new(opts.seed);
-    let mut locked = Mat::<f64>::zeros(n, 0);
-    let mut locked_values: Vec<f64> = Vec::new();
-    let mut locked_residuals: Vec<f64> = Vec::new();
+    // Pairs found from an earlier shift start out locked: every vector is kept orthogonal to them
+    // and they count among the k lowest.
+    let (mut locked, mut locked_values, mut locked_residuals) = match stage.found {
+        Some(f) => (f.vectors.clone(), f.values.clone(), f.residuals.clone()),
+        None => (Mat::<f64>::zeros(n, 0), Vec::new(), Vec::new()),
+    };
     let mut start = Mat::from_fn(n, p, |_, _| rng.normal());
     let (mut iterations, mut solves) = (0usize, 0usize);
     let mut verified = false;
@@ -473,7 +615,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
             iterations += 1;
             solves += p;
             let vj = v.as_ref().subcols(d - p, p).to_owned();
-            let mut w = llt.solve(&vj);
+            let mut w = op.apply(&vj);
             let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
             project_out(&mut w, locked.as_ref());
             let c = project_out(&mut w, v.as_ref().subcols(0, d));
@@ -549,6 +691,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
         if locked_values.len() >= k && top_converged && !best_converged_below {
             verified = true;
         }
+
         // Cycles that lock nothing: the wanted pairs lie in a cluster this shift cannot resolve
         // (eigenvalues near zero seen from a shift below a far negative one, where every
         // eigenvalue of the cluster maps to nearly the same nu). Stop, unconverged, rather than
@@ -569,6 +712,13 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
             // No re-orthonormalisation needed: the new columns are Ritz vectors of one orthonormal
             // basis, orthonormal to rounding, and that basis is orthogonal to the earlier locked ones.
             locked = grown;
+        }
+        // Exactly k eigenvalues lie below `all_below` (an inertia count): k locked pairs below it
+        // are all of them, with no cycle needed to check that nothing lies lower.
+        if let Some(bound) = stage.all_below {
+            if locked_values.iter().filter(|&&l| l < bound).count() >= k {
+                verified = true;
+            }
         }
         if verified {
             break;
@@ -596,6 +746,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, llt: &Factor, sigma: f64, k: usiz
         iterations,
         solves,
         converged,
+        inertia: None,
     }))
 }
 

@@ -143,3 +143,110 @@ fn outer_gram_matches_the_dense_product() {
         }
     }
 }
+
+#[test]
+fn a_few_negative_eigenvalues_below_a_large_null_space() {
+    // A prestress matrix's shape: 5 negative eigenvalues (a 6-ring Laplacian minus 3.5: -3.5,
+    // -2.5 twice, -0.5 twice; its sixth is +0.5), 301 exact zeros (300 empty rows and the big
+    // ring's constant), and a dense positive spectrum starting just above zero (a ring of 4000
+    // points: 2 - 2 cos(2 pi j / 4000) ~ 2.5e-6 j^2). The 20 lowest are the 5 negatives and 15
+    // zeros. Seen from a shift below -3.5, every zero and the whole bottom of the ring map to
+    // nearly one value of T; the second shift, just below zero, separates them. Rows interleaved
+    // by a fixed permutation.
+    let (big, empty) = (4000, 300);
+    let n = 6 + empty + big;
+    let perm: Vec<usize> = (0..n).map(|i| (i * 2749) % n).collect();
+    assert_eq!({ let mut p = perm.clone(); p.sort(); p.dedup(); p.len() }, n);
+    let mut t = Vec::new();
+    let mut edge = |p: usize, q: usize| {
+        t.push(Triplet::new(perm[p], perm[p], 1.0));
+        t.push(Triplet::new(perm[q], perm[q], 1.0));
+        t.push(Triplet::new(perm[p], perm[q], -1.0));
+        t.push(Triplet::new(perm[q], perm[p], -1.0));
+    };
+    for i in 0..6 {
+        edge(i, (i + 1) % 6);
+    }
+    let base = 6 + empty;
+    for i in 0..big {
+        edge(base + i, base + (i + 1) % big);
+    }
+    for i in 0..6 {
+        t.push(Triplet::new(perm[i], perm[i], -3.5));
+    }
+    let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+    let mut exact: Vec<f64> = (0..6).map(|j| 2.0 - 2.0 * (std::f64::consts::TAU * j as f64 / 6.0).cos() - 3.5).collect();
+    exact.extend(std::iter::repeat(0.0).take(empty));
+    exact.extend(ring_spectrum(big));
+    exact.sort_by(f64::total_cmp);
+    for method in METHODS {
+        let s = lowest_eigenpairs(&a, 20, &with(method)).unwrap();
+        assert!(s.converged, "{method:?}: {} solves, {:?}", s.solves, s.values);
+        let inertia = s.inertia.expect("an indefinite matrix with fewer than k eigenvalues below the first shift");
+        assert_eq!(inertia.below, 5, "{method:?}: eigenvalues below {}", inertia.shift);
+        for (j, (got, want)) in s.values.iter().zip(&exact).enumerate() {
+            assert!((got - want).abs() < 1e-10, "{method:?}, eigenvalue {j}: {got} vs {want}");
+        }
+        let g = s.vectors.transpose() * &s.vectors;
+        for i in 0..20 {
+            for j in 0..20 {
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((g[(i, j)] - want).abs() < 1e-9, "{method:?}: V^T V ({i}, {j}) = {}", g[(i, j)]);
+            }
+            assert!(s.residuals[i] <= 1e-10 * s.scale, "{method:?}: residual {} of pair {i}", s.residuals[i]);
+        }
+    }
+}
+
+/// The Dirichlet Laplacian of an s x s grid: eigenvalues (2 - 2 cos(pi a / (s + 1))) + (2 - 2
+/// cos(pi b / (s + 1))), a, b = 1..s.
+fn grid(s: usize) -> (SparseColMat<usize, f64>, Vec<f64>) {
+    let idx = |i: usize, j: usize| i * s + j;
+    let mut t = Vec::new();
+    for i in 0..s {
+        for j in 0..s {
+            t.push(Triplet::new(idx(i, j), idx(i, j), 4.0));
+            if i + 1 < s {
+                t.push(Triplet::new(idx(i, j), idx(i + 1, j), -1.0));
+                t.push(Triplet::new(idx(i + 1, j), idx(i, j), -1.0));
+            }
+            if j + 1 < s {
+                t.push(Triplet::new(idx(i, j), idx(i, j + 1), -1.0));
+                t.push(Triplet::new(idx(i, j + 1), idx(i, j), -1.0));
+            }
+        }
+    }
+    let w = |a: usize| 2.0 - 2.0 * (std::f64::consts::PI * a as f64 / (s + 1) as f64).cos();
+    let mut exact: Vec<f64> = (1..=s).flat_map(|a| (1..=s).map(move |b| w(a) + w(b))).collect();
+    exact.sort_by(f64::total_cmp);
+    (SparseColMat::try_new_from_triplets(s * s, s * s, &t).unwrap(), exact)
+}
+
+#[test]
+fn ldlt_inertia_counts_the_eigenvalues_below_the_shift_and_solves() {
+    use rigidity_core::ldlt::ShiftedLdlt;
+    // A 1D ring (a simplicial factor) and a 200 x 200 grid (supernodal), at shifts between
+    // eigenvalues across the spectrum.
+    let mut cases = vec![(ring(500), ring_spectrum(500)), grid(200)];
+    for (a, exact) in cases.drain(..) {
+        let n = a.nrows();
+        let mut ldlt = ShiftedLdlt::new(&a, 8.0).unwrap();
+        for q in [0.003, 0.1, 0.37, 0.5, 0.81] {
+            // Midway between two neighbouring distinct eigenvalues near the q-th quantile.
+            let mut i = (q * n as f64) as usize;
+            while exact[i + 1] - exact[i] < 1e-6 {
+                i += 1;
+            }
+            let sigma = 0.5 * (exact[i] + exact[i + 1]);
+            let f = ldlt.factor(sigma).unwrap_or_else(|| panic!("n = {n}: no factorisation at {sigma}"));
+            assert_eq!(f.below, i + 1, "n = {n}, sigma = {sigma}");
+            // (A - sigma I) x = b.
+            let b = faer::Mat::from_fn(n, 2, |r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0);
+            let x = f.solve(&b);
+            let ax = &a * &x - sigma * &x;
+            let err = (&ax - &b).norm_l2() / b.norm_l2();
+            let gap = (exact[i + 1] - exact[i]).min(1.0);
+            assert!(err < 1e-9 / gap, "n = {n}, sigma = {sigma}: relative residual {err:e}");
+        }
+    }
+}

@@ -292,6 +292,7 @@ pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::Sparse
             "hessian_residuals": s.hessian.residuals.iter().map(|v| num(*v)).collect::<Vec<_>>(),
             "prestress": s.prestress.values.iter().map(|v| num(*v)).collect::<Vec<_>>(),
             "prestress_min": opt(p_min),
+            "prestress_below_shift": s.prestress.inertia.map(|i| json!({ "shift": num(i.shift), "count": i.below })).unwrap_or(Value::Null),
         },
         "self_stress_positive": Value::Null,
         "second_order": {
@@ -327,6 +328,10 @@ pub fn sparse_summary(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnal
     };
     out += &format!("lowest {} Hessian eigenvalues ({}): {}\n", s.hessian.values.len(), solver(&s.hessian), fmt(&s.hessian.values));
     out += &format!("lowest {} prestress eigenvalues ({}): {}\n", s.prestress.values.len(), solver(&s.prestress), fmt(&s.prestress.values));
+    if let Some(i) = s.prestress.inertia {
+        let second = if i.below < s.prestress.values.len() { "; the lowest above it by shift-invert from there" } else { "" };
+        out += &format!("prestress eigenvalues below {:.3e}: {} (the inertia of an LDL^T factorisation{second})\n", i.shift, i.below);
+    }
     if let Some(g) = s.shear {
         out += &format!("shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{})\n", g.g, g.affine, g.relaxation, if s.shear_regularised { ", floppy H regularised" } else { "" });
     }
