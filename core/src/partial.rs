@@ -277,9 +277,27 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         if k > 1 {
             second = inertia_shift(a, SECOND_SHIFT * scale, scale)?;
         }
-        // Move sigma down tenfold until A - sigma I factorises, then bisect between the last
-        // failure and it, so that sigma ends close below the lowest eigenvalue (the convergence
-        // ratios (lambda_j - sigma) / (lambda_{b+1} - sigma) depend on it).
+        // A shift close below the lowest eigenvalue (the convergence ratios (lambda_j - sigma) /
+        // (lambda_{b+1} - sigma) depend on it): the lowest eigenvalue is an end of the spectrum,
+        // where a short Lanczos on A itself converges first, one product with A per step and no
+        // factorisation; a Cholesky factorisation confirms the shift below it.
+        if let Some((theta, bound)) = lowest_estimate(a, ESTIMATE_STEPS, opts.seed) {
+            let mut margin = 2.0 * bound + 1e-3 * theta.abs();
+            for _ in 0..4 {
+                let s = theta - margin;
+                if s < sigma {
+                    if let Some(f) = chol.factor(s) {
+                        (sigma, llt) = (s, Some(f));
+                        break;
+                    }
+                }
+                margin *= 4.0;
+            }
+        }
+    }
+    if llt.is_none() && opts.shift.is_none() {
+        // Otherwise move sigma down tenfold until A - sigma I factorises, then bisect between the
+        // last failure and it.
         let mut fail = sigma;
         for _ in 0..40 {
             sigma *= 10.0;
@@ -347,6 +365,49 @@ fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64) -> Result
         }
     }
     Ok(None)
+}
+
+/// Lanczos steps of the estimate of an indefinite matrix's lowest eigenvalue.
+const ESTIMATE_STEPS: usize = 80;
+
+/// The lowest eigenvalue of the symmetric `a` estimated by `steps` steps of Lanczos on `a` itself
+/// (three-term recurrence, no reorthogonalisation, from a seeded random start): the lowest Ritz
+/// value theta and its residual bound |beta_m y_m| (an eigenvalue lies within it of theta; for a
+/// converged theta, the lowest one, which is at most theta). `None` if the recurrence breaks down.
+fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: usize, seed: u64) -> Option<(f64, f64)> {
+    let n = a.nrows();
+    let mut rng = SplitMix64::new(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut q: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+    let q0 = norm(&q);
+    q.iter_mut().for_each(|x| *x /= q0);
+    let mut q_prev = vec![0.0; n];
+    let (mut alpha, mut beta) = (Vec::new(), Vec::new());
+    let mut b_prev = 0.0;
+    for _ in 0..steps.min(n) {
+        let mut w = crate::eigen::sparse_times_vec(a, &q);
+        let al: f64 = w.iter().zip(&q).map(|(x, y)| x * y).sum();
+        for i in 0..n {
+            w[i] -= al * q[i] + b_prev * q_prev[i];
+        }
+        let b = norm(&w);
+        alpha.push(al);
+        beta.push(b);
+        if !(b > 1e-300) {
+            break;
+        }
+        w.iter_mut().for_each(|x| *x /= b);
+        q_prev = std::mem::replace(&mut q, w);
+        b_prev = b;
+    }
+    let m = alpha.len();
+    if m == 0 || alpha.iter().chain(&beta).any(|x| !x.is_finite()) {
+        return None;
+    }
+    let t = Mat::from_fn(m, m, |i, j| if i == j { alpha[i] } else if i == j + 1 { beta[j] } else if j == i + 1 { beta[i] } else { 0.0 });
+    let e = eigh(t.as_ref(), true, "the Lanczos tridiagonal").ok()?;
+    let y = e.vectors?;
+    Some((e.values[0], (beta[m - 1] * y[(m - 1, 0)]).abs()))
 }
 
 /// Pairs found at an earlier shift, and what is known from an inertia count.

@@ -16,7 +16,11 @@
 //!   stability (one-dimensional stress space), i.e. +-Q_S positive definite on ker R modulo the
 //!   trivial motions, which by Finsler's lemma holds iff +-Q_S + t R^T R is positive definite
 //!   there for some t > 0; at a stressed minimum f = c S and H = R^T R + c Q_S, so t = 1/c and
-//!   the lowest nontrivial Hessian eigenvalue decides. N_s >= 2 is left to the dense test.
+//!   the lowest nontrivial Hessian eigenvalue decides. Where H has zero eigenvalues beyond the
+//!   trivial motions, a nontrivial combination u of their eigenvectors with |R u|^2 below the zero
+//!   tolerance (a linear zero mode, as the dense count) and u^T P u = c u^T Q_S u vanishing
+//!   relative to P's scale is a mode no self stress detects: not second-order rigid, with u as
+//!   the witness. N_s >= 2 is left to the dense test.
 
 use crate::constraint::Order;
 use crate::eigen::norm_inf;
@@ -51,6 +55,9 @@ pub struct SparseAnalysisOptions {
     pub shear_parameter: String,
     /// Name of the dilation parameter.
     pub dilation_parameter: String,
+    /// A second-order form value below this, relative to the form's scale, is zero (as the dense
+    /// test's `form_tol`).
+    pub form_tol: f64,
     /// Print each stage's time and solver statistics to stderr as it finishes.
     pub verbose: bool,
 }
@@ -70,6 +77,7 @@ impl Default for SparseAnalysisOptions {
             dim: dense.dim,
             shear_parameter: dense.shear_parameter,
             dilation_parameter: dense.dilation_parameter,
+            form_tol: dense.second_order.form_tol,
             verbose: false,
         }
     }
@@ -117,6 +125,10 @@ pub struct SparseAnalysis {
     pub exact: bool,
     /// How it was reached.
     pub note: String,
+    /// For `not-second-order-rigid` found from the Hessian's zero eigenvectors: a unit nontrivial
+    /// linear zero mode over the dofs that no self stress detects, and |u^T Q_S u| relative to the
+    /// form's scale.
+    pub witness: Option<(Vec<f64>, f64)>,
     /// Wall-clock seconds of each stage.
     pub timings: SparseTimings,
 }
@@ -226,6 +238,7 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         zero_tol: tol,
     });
     let nontrivial = n0.saturating_sub(n_trivial);
+    let mut witness = None;
     let (verdict, exact, note) = if nontrivial == 0 {
         (Verdict::FirstOrderRigid, true, "no nontrivial linear zero mode".to_string())
     } else if n_s == 0 {
@@ -236,7 +249,17 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
         let parallel = asm.residuals.iter().zip(&s).map(|(f, x)| (f - c * x).abs()).fold(0.0f64, f64::max) <= 1e-6 * max_residual;
         let first_nontrivial = hessian.values.get(n_trivial).copied();
+        let undetected = if parallel && hessian_negative == 0 && hessian_zeros > n_trivial { undetected_mode(&asm, &hessian, trivial, tol, p_max, opts.form_tol)? } else { None };
         match first_nontrivial {
+            _ if undetected.is_some() => {
+                let (u, r2, q) = undetected.expect("checked");
+                witness = Some((u, q));
+                (
+                    Verdict::NotSecondOrderRigid,
+                    true,
+                    format!("one self stress; a nontrivial linear zero mode u from the Hessian's {hessian_zeros} zero eigenvalues (|R u|^2 = {r2:.1e}) has u^T Q_S u = 0 to {q:.1e} of the scale of P: no self stress detects it (witness)"),
+                )
+            }
             Some(l) if parallel && hessian_negative == 0 && hessian_zeros == n_trivial && l >= tol => (
                 Verdict::PrestressStable,
                 true,
@@ -276,8 +299,33 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         verdict,
         exact,
         note,
+        witness,
         timings,
     })
+}
+
+/// A unit nontrivial linear zero mode that the one self stress does not detect, among the
+/// Hessian's zero eigenvectors (|lambda| < `tol`) with the trivial motions projected out: |R u|^2 <
+/// `tol` and |u^T P u| <= `form_tol` times P's scale `p_max`. At a stressed minimum f = c S, so
+/// u^T Q_S u = u^T P u / c, and relative to Q_S's scale (p_max / |c|) it is |u^T P u| / p_max.
+/// Returns (u, |R u|^2, |u^T P u| / p_max) for the candidate with the smallest form value.
+fn undetected_mode(asm: &crate::assembly::Assembly, hessian: &PartialSpectrum, trivial: &[Vec<f64>], tol: f64, p_max: f64, form_tol: f64) -> Result<Option<(Vec<f64>, f64, f64)>> {
+    let n = asm.gradient.len();
+    let zeros: Vec<usize> = (0..hessian.values.len()).filter(|&j| hessian.values[j].abs() < tol).collect();
+    let hz = faer::Mat::from_fn(n, zeros.len(), |i, j| hessian.vectors[(i, zeros[j])]);
+    let t = crate::eigen::orthonormal_basis(crate::eigen::from_columns(n, trivial).as_ref(), 1e-8)?;
+    let u = crate::modes::project_out(hz.as_ref(), t.as_ref())?;
+    let ru = crate::eigen::sparse_times_dense(&asm.rigidity, u.as_ref());
+    let pu = crate::eigen::sparse_times_dense(&asm.prestress, u.as_ref());
+    let mut best: Option<(usize, f64, f64)> = None;
+    for j in 0..u.ncols() {
+        let r2: f64 = (0..ru.nrows()).map(|a| ru[(a, j)].powi(2)).sum();
+        let q = (0..n).map(|i| u[(i, j)] * pu[(i, j)]).sum::<f64>().abs() / p_max.max(f64::MIN_POSITIVE);
+        if r2 < tol && q <= form_tol && best.is_none_or(|(_, _, b)| q < b) {
+            best = Some((j, r2, q));
+        }
+    }
+    Ok(best.map(|(j, r2, q)| ((0..n).map(|i| u[(i, j)]).collect(), r2, q)))
 }
 
 /// G with H + mu I (mu = 1e-12 of the largest diagonal entry) in place of H, for a floppy H.

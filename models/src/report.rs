@@ -243,8 +243,8 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
 }
 
 /// The `rigidity-report/1` JSON of a sparse analysis. What the sparse path does not compute is
-/// `null`: the zero counts of P (and of H when every one of its lowest eigenvalues is zero) and
-/// the certificate and witness vectors. `method` is `"sparse"`; N0 is M - N_s subtracted from N_dof (rank R from the left null
+/// `null`: the zero counts of P (and of H when every one of its lowest eigenvalues is zero), the
+/// certificate, and the witness unless it came from the Hessian's zero eigenvectors. `method` is `"sparse"`; N0 is M - N_s subtracted from N_dof (rank R from the left null
 /// space), so `maxwell_calladine.counted` is false.
 pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnalysis, opts: &rigidity_core::sparse_analysis::SparseAnalysisOptions, rattlers: &[usize]) -> Value {
     let tol = opts.zero_tol;
@@ -301,7 +301,10 @@ pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::Sparse
             "zero_modes": s.n0.saturating_sub(s.trivial),
             "self_stresses": s.self_stress.count,
             "certificate": Value::Null,
-            "witness": Value::Null,
+            "witness": s.witness.as_ref().map(|(z, r)| json!({
+                "mode": z.iter().map(|x| num(*x)).collect::<Vec<_>>(),
+                "relative_residual": num(*r),
+            })).unwrap_or(Value::Null),
             "note": s.note,
         },
         "energetic_case": s.case.as_str(),

@@ -91,3 +91,28 @@ fn sparse_shear_modulus_with_one_point_held() {
     assert!(((s.g - d.g) / d.g).abs() < 1e-8);
     assert!(((s.relaxation - d.relaxation) / d.relaxation).abs() < 1e-10);
 }
+
+#[test]
+fn an_unstressed_dangling_bond_is_a_mode_no_self_stress_detects() {
+    // The prestress-stable network above with one more point, hung from point 0 by one spring at
+    // its rest length: that spring carries no stress, so the new point's motion across it is a
+    // nontrivial linear zero mode u with u^T Q_S u = 0 (a third zero of H): not second-order rigid.
+    // The sparse test finds u among H's zero eigenvectors; the dense test decides the same.
+    let mut cfg = spring(0.58);
+    let l0 = cfg.params["l0"].as_f64().unwrap();
+    let n = cfg.positions.len() / 2;
+    let (x0, y0) = (cfg.positions[0], cfg.positions[1]);
+    cfg.positions.extend([x0 + 0.6 * l0, y0 + 0.8 * l0]);
+    cfg.edges.push(rigidity_models::config::Edge { i: 0, j: n, shift: [0, 0] });
+    let (_, verdict) = compare(&cfg, 2002);
+    assert_eq!(verdict, Verdict::NotSecondOrderRigid);
+    let model = build_system(&cfg).unwrap();
+    let sparse = analyze_sparse(&model.system, &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() }).unwrap();
+    assert_eq!(sparse.hessian_zeros, 3);
+    let (u, q) = sparse.witness.expect("a witness");
+    assert!(q < 1e-12, "u^T Q_S u relative {q}");
+    // The witness is the new point moving across its bond, (-0.8, 0.6) up to sign and the
+    // component along the trivial motions already removed.
+    let (ux, uy) = (u[2 * n], u[2 * n + 1]);
+    assert!((ux * 0.6 + uy * 0.8).abs() < 1e-8 && (ux * ux + uy * uy).sqrt() > 0.9, "witness at the new point: ({ux}, {uy})");
+}
