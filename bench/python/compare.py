@@ -9,9 +9,11 @@ numpy, scipy and jax on this machine, and prints each pair with its ratio:
   hand-written springs;
 * one sample, stage by stage: generation (scipy.spatial.Voronoi of the 9 periodic images and the
   same 5 Lloyd steps), minimisation from the same Voronoi start (FIRE in numpy with the paper's
-  settings to max force 1e-12, the paper's method), and the dense analysis (R, R^T R, R R^T, P and
-  H built in numpy, then the same four eigendecompositions: H, R^T R and R R^T with vectors, P
-  values only).
+  settings to max force 1e-12, the paper's method), and two analyses of the minimum: dense (R,
+  R^T R, R R^T, P and H built in numpy, then the same four eigendecompositions: H, R^T R and R R^T
+  with vectors, P values only, and G by Eq. 1 from H's eigenpairs) and sparse (scipy.sparse
+  matrices, the lowest eigenvalues of R R^T, H and P by ARPACK's shift-invert eigsh on SuperLU, and
+  G by a sparse solve with one point held), each checked against the Rust G to 1e-8.
 """
 
 import json
@@ -19,6 +21,8 @@ import sys
 import time
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
 import scipy.spatial
 
 
@@ -97,11 +101,66 @@ def analysis(x, edges, box, k, l0):
             np.add.at(p, (2 * j + a, 2 * i + b), -block[:, a, b])
     gram = r.T @ r
     h = gram + p
-    np.linalg.eigh(h)
+    lam, vec = np.linalg.eigh(h)
     np.linalg.eigh(gram)
     np.linalg.eigh(r @ r.T)
     np.linalg.eigvalsh(p)
-    return h
+    # G by Eq. 1 over the nonzero modes of H.
+    b, d2 = shear_blocks(x, edges, box, k, l0)
+    keep = np.abs(lam) > 1e-10
+    proj = vec[:, keep].T @ b
+    return (d2 - np.sum(proj**2 / lam[keep])) / (box[0] * box[1])
+
+
+def shear_blocks(x, edges, box, k, l0):
+    # b = d2E/dgamma dx and d2E/dgamma2 for the Lees-Edwards shift: d(bond)/dgamma = (sy ly, 0).
+    i, j, d = bonds(x, edges, box)
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    uu = u[:, :, None] * u[:, None, :]
+    kb = 2 * k * (uu + (1 - l0 / length)[:, None, None] * (np.eye(2)[None] - uu))
+    e = np.stack([edges[:, 3] * box[1], np.zeros(len(edges))], axis=1)
+    ke = np.einsum("bij,bj->bi", kb, e)
+    n = len(x)
+    b = np.zeros((n, 2))
+    for c in range(2):
+        b[:, c] = np.bincount(j, ke[:, c], n) - np.bincount(i, ke[:, c], n)
+    return b.ravel(), np.sum(e * ke)
+
+
+def sparse_analysis(x, edges, box, k, l0, lowest=20):
+    i, j, d = bonds(x, edges, box)
+    m, n = len(edges), 2 * len(x)
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    c = np.sqrt(2 * k)
+    rows = np.repeat(np.arange(m), 4)
+    cols = np.stack([2 * i, 2 * i + 1, 2 * j, 2 * j + 1], axis=1).ravel()
+    vals = (c * np.concatenate([-u, u], axis=1)).ravel()
+    r = scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(m, n))
+    f = c * (length - l0)
+    block = (f * c / length)[:, None, None] * (np.eye(2)[None] - u[:, :, None] * u[:, None, :])
+    pr, pc, pv = [], [], []
+    for a in range(2):
+        for bb in range(2):
+            for (p, q, s) in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+                pr.append(2 * p + a)
+                pc.append(2 * q + bb)
+                pv.append(s * block[:, a, bb])
+    p = scipy.sparse.csr_matrix((np.concatenate(pv), (np.concatenate(pr), np.concatenate(pc))), shape=(n, n))
+    h = (r.T @ r + p).tocsc()
+    rrt = (r @ r.T).tocsc()
+    sigma = -1e-6 * abs(h.diagonal()).max()
+    w = scipy.sparse.linalg.eigsh(rrt, k=4, sigma=sigma, which="LM", return_eigenvectors=False)
+    n_s = int(np.sum(np.abs(w) < 1e-10))
+    scipy.sparse.linalg.eigsh(h, k=lowest, sigma=sigma, which="LM", return_eigenvectors=False)
+    scipy.sparse.linalg.eigsh(p.tocsc(), k=lowest, sigma=sigma, which="LM", return_eigenvectors=False)
+    # G with point 0 held (the two translations removed).
+    b, d2 = shear_blocks(x, edges, box, k, l0)
+    free = np.arange(2, n)
+    sol = scipy.sparse.linalg.spsolve(h[free][:, free].tocsc(), b[free])
+    g = (d2 - b[free] @ sol) / (box[0] * box[1])
+    return n_s, n - m + n_s, g
 
 
 def generate(cells, lloyd, seed):
@@ -164,13 +223,26 @@ def main():
     x_min, steps = fire(start.copy(), edges, box, k, l0)
     t = time.perf_counter() - t0
     rows.append((f"sample: minimisation (numpy FIRE {steps} steps to 1e-12)", t, "numpy FIRE", s["minimise"], f"FIRE {s['fire_steps']} + Newton {s['newton_steps']}"))
-    t = median_time(lambda: analysis(x_min, edges, box, k, l0), 1)
-    rows.append(("sample: dense analysis (4 eigendecompositions)", t, "numpy", s["analyse"], "rigidity analyze"))
-    py_total = sum(r[1] for r in rows[-3:])
-    rust_total = s["generate"] + s["minimise"] + s["analyse"]
-    rows.append(("sample: total", py_total, "numpy/scipy", rust_total, "rigidity"))
+    t_gen, t_min = rows[-2][1], rows[-1][1]
+    t0 = time.perf_counter()
+    g_dense = analysis(x_min, edges, box, k, l0)
+    t_dense = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    n_s, n0, g_sparse = sparse_analysis(x_min, edges, box, k, l0)
+    t_sparse = time.perf_counter() - t0
+    g_rust = s["shear_modulus"]
+    for name, g in (("dense numpy", g_dense), ("scipy.sparse", g_sparse)):
+        if abs(g - g_rust) > 1e-8 * abs(g_rust):
+            sys.exit(f"G from the {name} analysis {g} differs from the Rust G {g_rust}")
+    rows.append(("sample: dense analysis (4 eigendecompositions, G by Eq. 1)", t_dense, "numpy", s["analyse"], "rigidity analyze --method dense"))
+    rows.append((f"sample: sparse analysis (N_s = {n_s}, N0 = {n0}, G, lowest 20 of H and P)", t_sparse, "scipy.sparse eigsh + spsolve", s["analyse_sparse"], "rigidity analyze --method sparse"))
+    rust_gm = s["generate"] + s["minimise"]
+    rows.append(("sample total, dense analysis", t_gen + t_min + t_dense, "numpy/scipy", rust_gm + s["analyse"], "rigidity"))
+    rows.append(("sample total, sparse analysis", t_gen + t_min + t_sparse, "numpy/scipy", rust_gm + s["analyse_sparse"], "rigidity"))
+    rows.append(("sample total: numpy dense (the paper's method) against rigidity sparse", t_gen + t_min + t_dense, "numpy/scipy", rust_gm + s["analyse_sparse"], "rigidity"))
 
     print(f"jax.hessian agrees with the Rust Hessian to {err:.1e} of its scale")
+    print(f"G: Rust {g_rust:.10e}, numpy dense {g_dense:.10e}, scipy.sparse {g_sparse:.10e}")
     print()
     print("| task | Python | seconds | Rust | seconds | Python / Rust |")
     print("|---|---|---|---|---|---|")

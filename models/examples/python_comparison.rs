@@ -4,9 +4,12 @@
 //!
 //! * `start.npy` (the Voronoi start, 1000 x 2), `positions.npy` (minimised), `edges.npy`
 //!   (1500 x 4: i, j, sx, sy), `box.npy` (lx, ly, gamma, k_l, l0), `hessian.npy` (2000 x 2000);
-//! * on stdout, one JSON object of timings in seconds: the sample's generation, minimisation and
-//!   dense analysis; faer's dense eigh of H (with vectors); the assembled Hessian by the
-//!   hand-written, DSL and num-dual springs.
+//! * on stdout, one JSON object of timings in seconds: the sample's generation, minimisation,
+//!   dense analysis (the paper's method: every eigenvalue of H, R^T R, R R^T and P) and sparse
+//!   analysis (the same N0, N_s, G, energetic case and second-order verdict, with the lowest 20
+//!   eigenvalues of H and P instead of the whole spectra; the example stops if the two disagree);
+//!   faer's dense eigh of H (with vectors); the assembled Hessian by the hand-written, DSL and
+//!   num-dual springs.
 //!
 //! `cargo run --release -p rigidity-models --example python_comparison -- OUTDIR`
 
@@ -15,6 +18,7 @@ use std::time::Instant;
 
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::{ConstraintSet, Order};
+use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::dual::DualSet;
 use rigidity_core::spring::{dsl_spring_set, DualSpring, HandSpringSet, LeesEdwards, Spring};
 use rigidity_core::System;
@@ -53,6 +57,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
     let a = analyze(&mut model.system, &opts)?;
     let analyse = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let sparse_opts = SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
+    let sp = analyze_sparse(&model.system, &sparse_opts)?;
+    let analyse_sparse = t.elapsed().as_secs_f64();
+    let (g_dense, g_sparse) = (a.shear.map(|s| s.g).unwrap_or(f64::NAN), sp.shear.map(|s| s.g).unwrap_or(f64::NAN));
+    if sp.self_stress.count != a.modes.self_stress.count || sp.n0 != a.modes.rigidity.count || !((g_dense - g_sparse).abs() <= 1e-8 * g_dense.abs()) || sp.verdict != a.second_order.decision.verdict {
+        return Err(format!(
+            "the sparse and dense analyses disagree: N_s {} / {}, N0 {} / {}, G {g_sparse} / {g_dense}, verdict {:?} / {:?}",
+            sp.self_stress.count,
+            a.modes.self_stress.count,
+            sp.n0,
+            a.modes.rigidity.count,
+            sp.verdict,
+            a.second_order.decision.verdict
+        )
+        .into());
+    }
     cfg.positions = model.system.coordinates().to_vec();
 
     let n = cfg.n_points();
@@ -91,7 +112,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = serde_json::json!({
         "n_dof": nd,
         "n_springs": springs.len(),
-        "sample": { "generate": generate, "minimise": minimise, "analyse": analyse, "fire_steps": report.fire_steps, "newton_steps": report.newton_steps, "max_force": report.max_force, "shear_modulus": a.shear.map(|s| s.g) },
+        "sample": { "generate": generate, "minimise": minimise, "analyse": analyse, "analyse_sparse": analyse_sparse, "fire_steps": report.fire_steps, "newton_steps": report.newton_steps, "max_force": report.max_force, "shear_modulus": a.shear.map(|s| s.g) },
         "eigh_with_vectors": eigh,
         "hessian_assembly": { "hand-written": hand, "DSL": dsl, "num-dual": dual },
     });
