@@ -21,7 +21,7 @@ use faer::sparse::SparseColMat;
 use faer::{Conj, Mat, Par};
 
 use crate::error::{Result, RigidityError};
-use crate::partial::shifted_lower;
+use crate::partial::lower_with_diagonal;
 
 /// Pivots smaller than this times the matrix scale refuse the shift (the count of negative pivots
 /// is then not to be trusted, and a solve would amplify rounding by the inverse of the pivot).
@@ -54,14 +54,7 @@ impl ShiftedLdlt {
     /// The symbolic analysis of the symmetric sparse `a` (both triangles stored); `scale` is the
     /// matrix scale the pivot floor is relative to.
     pub fn new(a: &SparseColMat<usize, f64>, scale: f64) -> Result<Self> {
-        let lower = shifted_lower(a, 0.0)?;
-        let (sym, vals) = lower.parts();
-        let diagonal = (0..lower.ncols())
-            .map(|j| {
-                let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
-                (e, vals[e])
-            })
-            .collect();
+        let (lower, diagonal) = lower_with_diagonal(a)?;
         let symbolic = factorize_symbolic_cholesky(lower.symbolic(), faer::Side::Lower, Default::default(), Default::default())
             .map_err(|_| RigidityError::Numerical { what: "the symbolic LDL^T analysis".into() })?;
         Ok(Self { lower, diagonal, symbolic: Arc::new(symbolic), scale })

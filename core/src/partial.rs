@@ -193,6 +193,20 @@ pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<
     SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
 }
 
+/// The lower triangle of A with every diagonal entry present, and each diagonal entry's position
+/// in its values and its value: what a factorisation at any shift sigma rewrites.
+pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(SparseColMat<usize, f64>, Vec<(usize, f64)>)> {
+    let lower = shifted_lower(a, 0.0)?;
+    let (sym, vals) = lower.parts();
+    let diagonal = (0..lower.ncols())
+        .map(|j| {
+            let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
+            (e, vals[e])
+        })
+        .collect();
+    Ok((lower, diagonal))
+}
+
 /// Cholesky factorisations of A - sigma I for any number of shifts sigma, sharing one symbolic
 /// analysis (fill-reducing ordering, elimination tree, supernodes): the pattern of the lower
 /// triangle with every diagonal entry present does not depend on sigma, so a shift search or a
@@ -210,14 +224,8 @@ impl ShiftedCholesky {
     /// pattern (a previous factorisation of a matrix with the same sparsity, such as the Hessian
     /// of the previous Newton step).
     pub(crate) fn new(a: &SparseColMat<usize, f64>, reuse: Option<ShiftedCholesky>) -> Result<Self> {
-        let lower = shifted_lower(a, 0.0)?;
-        let (sym, vals) = lower.parts();
-        let diagonal = (0..lower.ncols())
-            .map(|j| {
-                let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
-                (e, vals[e])
-            })
-            .collect();
+        let (lower, diagonal) = lower_with_diagonal(a)?;
+        let sym = lower.symbolic();
         let symbolic = match reuse {
             Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => r.symbolic,
             _ => faer::sparse::linalg::solvers::SymbolicLlt::try_new(lower.symbolic(), faer::Side::Lower).map_err(|_| numerical("the symbolic Cholesky analysis"))?,
