@@ -24,6 +24,12 @@
 //!
 //! Each returned pair carries its residual |A x - lambda x|, so the eigenvalues are certified to
 //! that accuracy (for a symmetric A some eigenvalue lies within the residual of each Ritz value).
+//!
+//! An indefinite A with fewer than k eigenvalues below [`SECOND_SHIFT`] times its scale (a
+//! prestress matrix: a few negative eigenvalues under a null space of thousands) takes two shifts:
+//! the eigenvalues below the second shift, exactly as many as an LDL^T factorisation there has
+//! negative pivots, from a shift below them all; then the rest from the second shift, with the
+//! first ones deflated.
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
@@ -81,8 +87,9 @@ pub struct PartialOptions {
     /// Converged when every residual is at most this times the matrix scale (the largest
     /// |diagonal entry|).
     pub tolerance: f64,
-    /// The shift sigma; `None`: -1e-8 times the scale, moved down tenfold until A - sigma I
-    /// factorises (so for an indefinite matrix sigma ends just below its lowest eigenvalue).
+    /// The shift sigma; `None`: -1e-6 times the scale if A - sigma I factorises there; otherwise
+    /// (an indefinite matrix) just below a Lanczos estimate of the lowest eigenvalue, or, failing
+    /// that, moved down tenfold and bisected, so that sigma ends just below the lowest eigenvalue.
     pub shift: Option<f64>,
     /// Seed of the starting block.
     pub seed: u64,
@@ -114,9 +121,10 @@ pub struct PartialSpectrum {
     pub solves: usize,
     /// Whether every residual reached the tolerance.
     pub converged: bool,
-    /// For an indefinite matrix whose eigenvalues below the first trial shift are fewer than k:
-    /// that shift and the number of eigenvalues below it, counted exactly by the inertia of an
-    /// LDL^T factorisation there (see [`crate::ldlt`]).
+    /// For an indefinite matrix (and k > 1): the second shift, [`SECOND_SHIFT`] times the scale,
+    /// and the number of eigenvalues below it, counted exactly by the inertia of an LDL^T
+    /// factorisation there (see [`crate::ldlt`]); when fewer than k, the rest of the k came from
+    /// that shift.
     pub inertia: Option<Inertia>,
 }
 
