@@ -317,7 +317,7 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
     // Rayleigh quotient (the Ritz value) is below -floor or it is not used. A loose tolerance and
     // few iterations keep this to tens of solves on a large system.
     let opts = crate::partial::PartialOptions { shift, tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
-    let p = crate::partial::lowest_eigenpairs(&asm.hessian, 1, &opts)?;
+    let p = crate::partial::lowest_eigenpairs_with(&asm.hessian, 1, &opts, Some(chol))?;
     let Some(&lambda) = p.values.first() else {
         return Ok(None);
     };

@@ -270,6 +270,13 @@ fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
 /// The `k` lowest eigenpairs of the symmetric sparse matrix `a` (both triangles stored, as every
 /// matrix the assembly produces), by shift-invert block subspace iteration.
 pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialOptions) -> Result<PartialSpectrum> {
+    lowest_eigenpairs_with(a, k, opts, None)
+}
+
+/// [`lowest_eigenpairs`] with the shift factorisations taken from `chol` when given: it must have
+/// been made from `a` itself (as Newton's, for the Hessian of the same step), so that its symbolic
+/// analysis is not repeated.
+pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialOptions, chol: Option<&mut ShiftedCholesky>) -> Result<PartialSpectrum> {
     let n = a.nrows();
     if a.ncols() != n {
         return Err(numerical("lowest eigenpairs of a non-square matrix"));
@@ -280,7 +287,14 @@ pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialO
         return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true, inertia: None });
     }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
-    let mut chol = ShiftedCholesky::new(a, None)?;
+    let mut own;
+    let chol = match chol {
+        Some(c) => c,
+        None => {
+            own = ShiftedCholesky::new(a, None)?;
+            &mut own
+        }
+    };
     let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
     let mut llt = chol.factor(sigma);
     let mut second = None;
