@@ -11,8 +11,10 @@
 //! `dense_limit` dofs); above it, H + mu I is factorised by a sparse Cholesky factorisation, with mu
 //! raised until H + mu I is positive definite.
 //!
-//! Where H has a negative eigenvalue, a second trial step goes along its eigenvector, downhill,
-//! with a doubling line search, and the step that lowers E more is kept. On a flat, slightly
+//! Where H has a negative eigenvalue, a second trial step goes along its eigenvector (on the
+//! sparse path, a direction of negative curvature from a short shift-invert Krylov space of the
+//! damped step's factor), downhill, with a doubling line search, and the step that lowers E more
+//! is kept. On a flat, slightly
 //! concave stretch (a marginal vertex model near its transition) the damped step is the gradient
 //! divided by mu and only crawls; the curvature step leaves the stretch in a few steps.
 //!
@@ -25,7 +27,7 @@
 use crate::assembly::Assembly;
 use crate::constraint::Order;
 use crate::eigen::{eigh, max_abs_diagonal, norm_inf, Eigen};
-use crate::partial::ShiftedCholesky;
+use crate::partial::{Factor, ShiftedCholesky};
 use crate::error::Result;
 use crate::system::System;
 
@@ -101,7 +103,7 @@ pub struct Newton {
 }
 
 /// How a step's dx is computed from the factorised Hessian.
-enum Factor {
+enum Factorisation {
     Dense(Eigen),
     Sparse(ShiftedCholesky),
 }
@@ -115,6 +117,8 @@ struct Candidate {
     mu: f64,
     /// Whether mu had to be raised above its starting value to make H + mu I positive definite.
     raised: bool,
+    /// The sparse path's Cholesky factor of H + mu I the step was solved with.
+    factor: Option<Factor>,
 }
 
 impl Newton {
@@ -134,20 +138,20 @@ impl Newton {
         let asm = system.evaluate(Order::Hessian)?.assemble(system);
         let n = asm.gradient.len();
         let (mut factor, floor) = if n <= self.options.dense_limit {
-            (Factor::Dense(eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?), self.options.zero_tol)
+            (Factorisation::Dense(eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?), self.options.zero_tol)
         } else {
-            (Factor::Sparse(ShiftedCholesky::new(&asm.hessian, self.cholesky.take())?), self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
+            (Factorisation::Sparse(ShiftedCholesky::new(&asm.hessian, self.cholesky.take())?), self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
         };
         let x0 = system.dofs();
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         self.iterations += 1;
-        let damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
+        let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
         let curved = if self.options.negative_curvature {
             let pair = match &mut factor {
-                Factor::Dense(e) => dense_negative_pair(e, floor),
-                Factor::Sparse(chol) => {
+                Factorisation::Dense(e) => dense_negative_pair(e, floor),
+                Factorisation::Sparse(chol) => {
                     let crawling = damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    sparse_negative_pair(&asm, chol, floor, damped.as_ref().map(|d| (d.mu, d.raised)), crawling)?
+                    sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, d.factor.take())), crawling)?
                 }
             };
             match pair {
@@ -157,7 +161,7 @@ impl Newton {
         } else {
             None
         };
-        if let Factor::Sparse(chol) = factor {
+        if let Factorisation::Sparse(chol) = factor {
             self.cholesky = Some(chol);
         }
         let best = match (damped, curved) {
@@ -195,15 +199,15 @@ impl Newton {
     /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
     /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
     /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
-    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factor, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
+    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
         let mut raised = false;
         for _ in 0..=self.options.max_rejections {
-            let Some(dx) = (match factor {
-                Factor::Dense(e) => Some(dense_step(e, g0, mu)),
-                Factor::Sparse(chol) => sparse_step(asm, chol, mu),
+            let Some((dx, llt)) = (match factor {
+                Factorisation::Dense(e) => Some((dense_step(e, g0, mu), None)),
+                Factorisation::Sparse(chol) => sparse_step(asm, chol, mu).map(|(dx, llt)| (dx, Some(llt))),
             }) else {
                 // H + mu I is not positive definite: more damping.
                 mu *= 10.0;
@@ -217,7 +221,7 @@ impl Newton {
             let (energy, grad) = system.energy_gradient()?;
             let unmeasurable = slope <= rounding;
             if energy < self.energy || (unmeasurable && energy <= self.energy + rounding && norm2(&grad) < force0) {
-                return Ok(Some(Candidate { dx, energy, max_force: norm_inf(&grad), mu, raised }));
+                return Ok(Some(Candidate { dx, energy, max_force: norm_inf(&grad), mu, raised, factor: llt }));
             }
             mu *= 10.0;
         }
@@ -262,7 +266,7 @@ impl Newton {
         system.set_dofs(x0)?;
         system.displace(&v, 1.0);
         let (energy, grad) = system.energy_gradient()?;
-        Ok(Some(Candidate { dx: v, energy, max_force: norm_inf(&grad), mu: 0.0, raised: false }))
+        Ok(Some(Candidate { dx: v, energy, max_force: norm_inf(&grad), mu: 0.0, raised: false, factor: None }))
     }
 
     /// Step until converged or stalled, at most `max_steps` steps.
@@ -296,42 +300,50 @@ fn dense_negative_pair(e: &Eigen, floor: f64) -> Option<(f64, Vec<f64>)> {
     (lambda < -floor).then(|| (lambda, (0..u.nrows()).map(|i| u[(i, 0)]).collect()))
 }
 
-/// The lowest eigenpair of H by shift-invert Lanczos, if H + floor I is not positive definite.
-/// `damped` is the damping the damped step was accepted at and whether it had to be raised (then
-/// H + mu I / 10 is known indefinite and H + mu I definite, which brackets the lowest eigenvalue);
-/// otherwise definiteness at the floor is tested with one factorisation, and only when the
-/// damped step is `crawling` (it failed, or cut the force less than tenfold): a sparse
-/// eigensolve per step is paid for only where it can help.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
-    let shift = match damped {
-        Some((mu, true)) => Some(-mu),
+/// Blocks and block size of the Krylov space the sparse path's curvature direction is taken from
+/// (see [`crate::partial::negative_curvature`]): 6 x 4 = 24 solves with the damped step's factor.
+const CURVATURE_BLOCKS: usize = 6;
+const CURVATURE_BLOCK: usize = 4;
+
+/// A direction of negative curvature of H (Rayleigh quotient below -floor), if H + floor I is not
+/// positive definite. `damped` is the damping the damped step was accepted at, whether it had to
+/// be raised, and its factor of H + mu I. When mu was raised, H + mu I / 10 is known indefinite,
+/// so H has an eigenvalue in (-mu, -mu / 10); otherwise definiteness at the floor is tested with
+/// one factorisation, and only when the damped step is `crawling` (it failed, or cut the force
+/// less than tenfold). The direction is the lowest Ritz vector of H on a short shift-invert Krylov
+/// space of the damped step's factor, whose shift -mu lies below H's spectrum: a descent step
+/// needs negative curvature, not an accurate eigenvector. Without a damped step, a loose
+/// eigensolve gives it.
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Factor>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+    let factor = match damped {
+        Some((_, true, factor)) => factor,
         _ if !crawling => return Ok(None),
-        _ => {
+        damped => {
             if chol.factor(-floor).is_some() {
                 return Ok(None);
             }
-            None
+            damped.and_then(|(_, _, factor)| factor)
         }
     };
-    // A direction of negative curvature is all the step needs, not an accurate eigenvector: its
-    // Rayleigh quotient (the Ritz value) is below -floor or it is not used. A loose tolerance and
-    // few iterations keep this to tens of solves on a large system.
-    let opts = crate::partial::PartialOptions { shift, tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
-    let p = crate::partial::lowest_eigenpairs_with(&asm.hessian, 1, &opts, Some(chol))?;
-    let Some(&lambda) = p.values.first() else {
-        return Ok(None);
+    let pair = match factor {
+        Some(llt) => crate::partial::negative_curvature(&asm.hessian, &llt, CURVATURE_BLOCKS, CURVATURE_BLOCK, 0x5eed)?,
+        None => {
+            let opts = crate::partial::PartialOptions { tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
+            let p = crate::partial::lowest_eigenpairs_with(&asm.hessian, 1, &opts, Some(chol))?;
+            p.values.first().map(|&lambda| (lambda, p.vectors.col(0).iter().copied().collect()))
+        }
     };
-    Ok((lambda < -floor).then(|| (lambda, p.vectors.col(0).iter().copied().collect())))
+    Ok(pair.filter(|(lambda, _)| *lambda < -floor))
 }
 
-/// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation; None if H + mu I is not positive
-/// definite.
-fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<Vec<f64>> {
+/// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation, with the factor; None if H + mu I is
+/// not positive definite.
+fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<(Vec<f64>, Factor)> {
     use faer::linalg::solvers::Solve;
     let n = asm.hessian.nrows();
     chol.factor(-mu).map(|llt| {
         let rhs = faer::Mat::from_fn(n, 1, |i, _| -asm.gradient[i]);
         let x = llt.solve(&rhs);
-        (0..n).map(|i| x[(i, 0)]).collect()
+        ((0..n).map(|i| x[(i, 0)]).collect(), llt)
     })
 }

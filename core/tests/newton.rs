@@ -57,3 +57,55 @@ fn curvature_step_leaves_the_saddle_for_the_buckled_minimum() {
         assert!(newton.iterations < 60, "{} steps", newton.iterations);
     }
 }
+
+/// `units` independent copies of the buckling problem side by side (rest lengths 1.3 to 1.7, so
+/// that the saddles' negative curvatures differ), each free point started on its line.
+fn buckling_row(units: usize) -> (System, Vec<f64>) {
+    let mut x = Vec::new();
+    let mut stencils = Vec::new();
+    let mut rest = Vec::new();
+    for u in 0..units {
+        let base = 6 * u;
+        let offset = 3.0 * u as f64;
+        x.extend([offset - 1.0, 0.0, offset + 0.3 - 0.01 * (u % 7) as f64, 0.0, offset + 1.0, 0.0]);
+        let l0 = 1.3 + 0.4 * u as f64 / units as f64;
+        stencils.push([base, base + 1, base + 2, base + 3]);
+        stencils.push([base + 4, base + 5, base + 2, base + 3]);
+        rest.extend([l0, l0]);
+    }
+    let lengths = rest.clone();
+    let springs = FnSet::new("spring", stencils, move |a, [xi, yi, xj, yj]| {
+        let (dx, dy) = (xj - xi, yj - yi);
+        (dx * dx + dy * dy).sqrt() - lengths[a]
+    });
+    let mut builder = System::builder(x, 2);
+    for u in 0..units {
+        builder = builder.pin_point(3 * u).unwrap().pin_point(3 * u + 2).unwrap();
+    }
+    (builder.constraints(springs).build().unwrap(), rest)
+}
+
+#[test]
+fn sparse_curvature_steps_leave_many_saddles_from_a_short_krylov_space() {
+    // 40 saddles, 80 free dofs: the curvature direction comes from 24 shift-invert Krylov vectors,
+    // a fraction of the space, yet every free point must end buckled, with both springs at rest.
+    let units = 40;
+    let (mut sys, rest) = buckling_row(units);
+    let opts = NewtonOptions { force_tol: 1e-13, dense_limit: 0, ..Default::default() };
+    let mut newton = Newton::new(&sys, opts).unwrap();
+    newton.run(&mut sys, 400).unwrap();
+    assert_eq!(newton.status, NewtonStatus::Converged, "{newton:?}");
+    assert!(newton.energy < 1e-24, "{}", newton.energy);
+    let x = sys.dofs(); // the free dofs: unit u's point at 2u, 2u + 1
+    for u in 0..units {
+        let buckled = (rest[2 * u] * rest[2 * u] - 1.0).sqrt();
+        let (px, py) = (x[2 * u] - 3.0 * u as f64, x[2 * u + 1]);
+        assert!(px.abs() < 1e-10 && (py.abs() - buckled).abs() < 1e-10, "unit {u}: ({px}, {py}), buckled at +-{buckled}");
+    }
+    assert!(newton.iterations < 200, "{} steps", newton.iterations);
+    // Without the curvature step the same start stops at the saddles.
+    let (mut sys, _) = buckling_row(units);
+    let mut newton = Newton::new(&sys, NewtonOptions { negative_curvature: false, ..opts }).unwrap();
+    newton.run(&mut sys, 400).unwrap();
+    assert!(newton.energy > 1.0, "{}", newton.energy);
+}
