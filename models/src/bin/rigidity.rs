@@ -100,10 +100,11 @@ enum Command {
         /// FIRE alone (no Newton polish).
         #[arg(long)]
         fire_only: bool,
-        /// FIRE hands over to Newton once max |F| is below this (large systems converge fastest
-        /// with an early handover; Newton's damping keeps the steps safe far from the minimum).
-        #[arg(long, default_value_t = rigidity_models::minimize::MinimizeOptions::default().handover)]
-        handover: f64,
+        /// FIRE hands over to Newton once max |F| is below this [default: 1e-6, or 1e-3 above
+        /// 10^5 dofs: large systems converge fastest with an early handover, and Newton's damping
+        /// keeps the steps safe far from the minimum].
+        #[arg(long)]
+        handover: Option<f64>,
     },
     /// Run a parameter sweep: every sample generated, minimised, analysed and written as its own
     /// JSON file; a rerun skips finished samples.
@@ -235,11 +236,12 @@ fn run(cli: Cli) -> Result<(), ModelError> {
         }
         Command::Minimize { config, output, fire_only, handover } => {
             use rigidity_models::minimize::{minimize, MinimizeOptions};
-            if !(handover > 0.0 && handover.is_finite()) {
-                return Err(ModelError::Invalid(format!("--handover must be a positive number, got {handover}")));
+            if let Some(h) = handover.filter(|h| !(*h > 0.0 && h.is_finite())) {
+                return Err(ModelError::Invalid(format!("--handover must be a positive number, got {h}")));
             }
             let mut cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
+            let handover = handover.unwrap_or_else(|| rigidity_models::minimize::handover_for(model.system.n_dof()));
             let mut opts = MinimizeOptions { handover, ..Default::default() };
             if fire_only {
                 opts.newton_steps = 0;
