@@ -21,7 +21,7 @@ use faer::sparse::SparseColMat;
 use faer::{Conj, Mat, Par};
 
 use crate::error::{Result, RigidityError};
-use crate::partial::lower_with_diagonal;
+use crate::cholesky::lower_with_diagonal;
 
 /// Pivots smaller than this times the matrix scale refuse the shift (the count of negative pivots
 /// is then not to be trusted, and a solve would amplify rounding by the inverse of the pivot).

@@ -45,6 +45,7 @@ pub mod eigen;
 pub mod fire;
 pub mod error;
 pub mod fd;
+pub mod cholesky;
 pub mod ldlt;
 pub mod modes;
 pub mod motions;

@@ -27,7 +27,7 @@
 use crate::assembly::Assembly;
 use crate::constraint::Order;
 use crate::eigen::{eigh, max_abs_diagonal, norm_inf, Eigen};
-use crate::partial::{Factor, ShiftedCholesky};
+use crate::cholesky::{Cholesky, ShiftedCholesky};
 use crate::error::Result;
 use crate::system::System;
 
@@ -118,7 +118,7 @@ struct Candidate {
     /// Whether mu had to be raised above its starting value to make H + mu I positive definite.
     raised: bool,
     /// The sparse path's Cholesky factor of H + mu I the step was solved with.
-    factor: Option<Factor>,
+    factor: Option<Cholesky>,
 }
 
 impl Newton {
@@ -314,7 +314,7 @@ const CURVATURE_BLOCK: usize = 4;
 /// space of the damped step's factor, whose shift -mu lies below H's spectrum: a descent step
 /// needs negative curvature, not an accurate eigenvector. Without a damped step, a loose
 /// eigensolve gives it.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Factor>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Cholesky>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
     let factor = match damped {
         Some((_, true, factor)) => factor,
         _ if !crawling => return Ok(None),
@@ -338,8 +338,7 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation, with the factor; None if H + mu I is
 /// not positive definite.
-fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<(Vec<f64>, Factor)> {
-    use faer::linalg::solvers::Solve;
+fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<(Vec<f64>, Cholesky)> {
     let n = asm.hessian.nrows();
     chol.factor(-mu).map(|llt| {
         let rhs = faer::Mat::from_fn(n, 1, |i, _| -asm.gradient[i]);

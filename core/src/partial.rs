@@ -13,9 +13,12 @@
 //!   kept orthogonal to them) and the iteration restarts from the unconverged Ritz vectors; a pair
 //!   is locked only after its residual |A x - lambda x| is computed with A itself. A block of p
 //!   vectors sees at most p copies of a repeated eigenvalue per cycle, so the result is accepted
-//!   only when a cycle started orthogonal to the locked pairs finds nothing below the k-th of them:
-//!   the remaining copies of a repeated eigenvalue (a floppy network's ~N/2 zero modes) are found
-//!   cycle by cycle.
+//!   only when nothing was missed below the k-th locked pair: by an inertia count (the negative
+//!   pivots of an LDL^T factorisation of A - s I just above it, Sylvester's law) equal to the
+//!   number locked below s, or, where that count cannot be had, when a cycle started orthogonal
+//!   to the locked pairs finds nothing below the k-th of them. The count also says how many are
+//!   missing, which the next cycle then looks for: the remaining copies of a repeated eigenvalue
+//!   (a floppy network's ~N/2 zero modes) are found cycle by cycle.
 //! * [`PartialMethod::SubspaceIteration`]: a block of b = k + `extra` orthonormal vectors X is
 //!   mapped to T X and re-orthonormalised, and a Rayleigh-Ritz step with A extracts the Ritz pairs.
 //!   The component along lambda_j shrinks relative to the (b+1)-th by (lambda_j - sigma) /
@@ -31,11 +34,11 @@
 //! negative pivots, from a shift below them all; then the rest from the second shift, with the
 //! first ones deflated.
 
-use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
 use crate::eigen::{eigh, max_abs_diagonal, sparse_times_dense};
+use crate::cholesky::{Cholesky, ShiftedCholesky};
 use crate::ldlt::{Ldlt, ShiftedLdlt};
 use crate::error::{Result, RigidityError};
 use crate::modes::{count_zeros, ZeroCount};
@@ -148,7 +151,7 @@ struct ShiftInvert<'a> {
 }
 
 enum Solver<'a> {
-    Llt(&'a Factor),
+    Llt(&'a Cholesky),
     Ldlt(&'a Ldlt),
 }
 
@@ -168,6 +171,15 @@ impl ShiftInvert<'_> {
 /// Subspace-iteration steps [`PartialMethod::Auto`] gives a cluster before it returns to Lanczos.
 const AUTO_SUBSPACE_STEPS: usize = 4;
 
+/// Once k pairs are locked, the eigenvalues below lambda_k + this times the tolerance are counted
+/// by the inertia of an LDL^T factorisation there (Sylvester's law): as many as are locked below
+/// it means that none was missed, with no verification cycle. Any eigenvalue between lambda_k and
+/// that bound only makes the count disagree, and the cycle is run as before.
+const INERTIA_MARGIN: f64 = 1e3;
+
+/// At most this many inertia checks per Lanczos run (each one LDL^T factorisation).
+const INERTIA_CHECKS: usize = 4;
+
 /// Lanczos cycles in a row that lock no pair before the iteration gives up, unconverged.
 const IDLE_CYCLES: usize = 3;
 
@@ -177,78 +189,6 @@ const BISECTIONS: usize = 12;
 
 fn numerical(what: impl Into<String>) -> RigidityError {
     RigidityError::Numerical { what: what.into() }
-}
-
-/// The lower triangle of A - sigma I (every diagonal entry present), for a Cholesky factorisation.
-pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<SparseColMat<usize, f64>> {
-    let n = a.nrows();
-    let (sym, vals) = a.parts();
-    let mut t = Vec::with_capacity(vals.len() / 2 + n);
-    for j in 0..n {
-        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
-            let i = sym.row_idx()[e];
-            if i > j {
-                t.push(Triplet::new(i, j, vals[e]));
-            } else if i == j {
-                t.push(Triplet::new(i, j, vals[e] - sigma));
-            }
-        }
-        // Structural zeros on the diagonal still get the shift.
-        if !(sym.col_ptr()[j]..sym.col_ptr()[j + 1]).any(|e| sym.row_idx()[e] == j) {
-            t.push(Triplet::new(j, j, -sigma));
-        }
-    }
-    SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
-}
-
-/// The lower triangle of A with every diagonal entry present, and each diagonal entry's position
-/// in its values and its value: what a factorisation at any shift sigma rewrites.
-pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(SparseColMat<usize, f64>, Vec<(usize, f64)>)> {
-    let lower = shifted_lower(a, 0.0)?;
-    let (sym, vals) = lower.parts();
-    let diagonal = (0..lower.ncols())
-        .map(|j| {
-            let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
-            (e, vals[e])
-        })
-        .collect();
-    Ok((lower, diagonal))
-}
-
-/// Cholesky factorisations of A - sigma I for any number of shifts sigma, sharing one symbolic
-/// analysis (fill-reducing ordering, elimination tree, supernodes): the pattern of the lower
-/// triangle with every diagonal entry present does not depend on sigma, so a shift search or a
-/// damping loop pays for the symbolic part once (15-20% of a factorisation of a 2D network's
-/// Hessian here).
-#[derive(Debug, Clone)]
-pub(crate) struct ShiftedCholesky {
-    lower: SparseColMat<usize, f64>,
-    diagonal: Vec<(usize, f64)>,
-    symbolic: faer::sparse::linalg::solvers::SymbolicLlt<usize>,
-}
-
-impl ShiftedCholesky {
-    /// The symbolic analysis of A's pattern; `reuse` is taken when it was made for the same
-    /// pattern (a previous factorisation of a matrix with the same sparsity, such as the Hessian
-    /// of the previous Newton step).
-    pub(crate) fn new(a: &SparseColMat<usize, f64>, reuse: Option<ShiftedCholesky>) -> Result<Self> {
-        let (lower, diagonal) = lower_with_diagonal(a)?;
-        let sym = lower.symbolic();
-        let symbolic = match reuse {
-            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => r.symbolic,
-            _ => faer::sparse::linalg::solvers::SymbolicLlt::try_new(lower.symbolic(), faer::Side::Lower).map_err(|_| numerical("the symbolic Cholesky analysis"))?,
-        };
-        Ok(Self { lower, diagonal, symbolic })
-    }
-
-    /// The factorisation of A - sigma I; None if it is not positive definite.
-    pub(crate) fn factor(&mut self, sigma: f64) -> Option<Factor> {
-        let vals = self.lower.val_mut();
-        for &(e, d) in &self.diagonal {
-            vals[e] = d - sigma;
-        }
-        faer::sparse::linalg::solvers::Llt::try_new_with_symbolic(self.symbolic.clone(), self.lower.as_ref(), faer::Side::Lower).ok()
-    }
 }
 
 /// Replace a square matrix that is symmetric up to rounding by its symmetric part.
@@ -304,9 +244,9 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         // lowest k are those and the lowest above the shift, which a shift-invert from below
         // every eigenvalue cannot separate (the whole null space maps to nearly one value of T):
         // they come from this shift itself, with an LDL^T factorisation.
-        if k > 1 {
-            second = inertia_shift(a, SECOND_SHIFT * scale, scale)?;
-        }
+        // The count is worth its factorisation even for k = 1: it is the exact number of negative
+        // eigenvalues, which no eigensolve gives.
+        second = inertia_shift(a, SECOND_SHIFT * scale, scale)?;
         // A shift close below the lowest eigenvalue (the convergence ratios (lambda_j - sigma) /
         // (lambda_{b+1} - sigma) depend on it): the lowest eigenvalue is an end of the spectrum,
         // where a short Lanczos on A itself converges first, one product with A per step and no
@@ -517,8 +457,6 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
         PartialMethod::SubspaceIteration => subspace(a, op, sigma, k, scale, opts, stage),
     }
 }
-/// The Cholesky factor of A - sigma I.
-pub(crate) type Factor = faer::sparse::linalg::solvers::Llt<usize, f64>;
 
 /// Block subspace iteration (see the module docs).
 fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
@@ -657,9 +595,9 @@ fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef
 /// the module docs).
 ///
 /// With `hand_over`, returns `Err(solves so far)` as soon as a block's Ritz pairs all converge onto one
-/// eigenvalue (a cluster at least as large as the block), which subspace iteration settles in a
-/// few steps whatever its size.
-fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, usize>> {
+/// eigenvalue (a cluster at least as large as the block) that, by an inertia count, holds every
+/// pair still wanted: subspace iteration settles such a cluster in a few steps whatever its size.
+fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, mut hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, usize>> {
     let n = a.nrows();
     let mut p = opts.block.max(1);
     let p_max = (k + opts.extra).max(p);
@@ -679,11 +617,12 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
     let mut start = Mat::from_fn(n, p, |_, _| rng.normal());
     let (mut iterations, mut solves) = (0usize, 0usize);
     let mut verified = false;
+    let (mut inertia_checks, mut checked_below, mut ldlt, mut missing) = (0, None::<f64>, None::<ShiftedLdlt>, 1usize);
     let mut idle_cycles = 0;
     for _cycle in 0..opts.max_cycles {
-        // The cycle's target: the k lowest while fewer are locked; then one pair, to check that
-        // nothing lies below the k-th locked one.
-        let want = if locked_values.len() < k { k - locked_values.len() } else { 1 };
+        // The cycle's target: the k lowest while fewer are locked; then the pairs an inertia
+        // count found missing below the k-th locked one, or one, to check that none is.
+        let want = if locked_values.len() < k { k - locked_values.len() } else { missing.clamp(1, k) };
         let kth = if locked_values.len() >= k {
             let mut v = locked_values.clone();
             v.sort_by(f64::total_cmp);
@@ -740,7 +679,20 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             let lambda = |i: usize| sigma + 1.0 / e.values[d - 1 - i];
             saturated = p < p_max && (0..p).all(|i| est(i) <= 0.5 * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol;
             if saturated && hand_over {
-                return Ok(Err(solves));
+                // Subspace iteration settles a cluster that holds every pair still wanted (a
+                // prestress's null space); one smaller than that (the Hessian's few zero modes
+                // below its positive spectrum) Lanczos resolves itself, its block doubled. The
+                // inertia just above the cluster tells which.
+                let bound = lambda(0) + INERTIA_MARGIN * tol;
+                if ldlt.is_none() {
+                    ldlt = Some(ShiftedLdlt::new(a, scale)?);
+                }
+                let count = ldlt.as_mut().and_then(|l| l.factor(bound)).map(|f| f.below);
+                let locked_below = locked_values.iter().filter(|&&l| l < bound).count();
+                match count {
+                    Some(c) if c.saturating_sub(locked_below) < want => hand_over = false,
+                    _ => return Ok(Err(solves)),
+                }
             }
             if done || saturated || d + p > d_cap {
                 break (e.values, y);
@@ -811,6 +763,27 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 verified = true;
             }
         }
+        // k pairs locked: an inertia count just above the k-th checks that none was missed below
+        // it, in one factorisation instead of a verification cycle.
+        if !verified && inertia_checks < INERTIA_CHECKS && locked_values.len() >= k {
+            let mut sorted = locked_values.clone();
+            sorted.sort_by(f64::total_cmp);
+            let bound = sorted[k - 1] + INERTIA_MARGIN * tol;
+            // Again only once the k-th locked value has moved down (a pair found below it).
+            if checked_below.is_none_or(|b| bound < b) {
+                inertia_checks += 1;
+                checked_below = Some(bound);
+                if ldlt.is_none() {
+                    ldlt = Some(ShiftedLdlt::new(a, scale)?);
+                }
+                let count = ldlt.as_mut().and_then(|l| l.factor(bound)).map(|f| f.below);
+                let locked_below = sorted.iter().filter(|&&l| l < bound).count();
+                if count == Some(locked_below) {
+                    verified = true;
+                }
+                missing = count.map_or(1, |c| c.saturating_sub(locked_below));
+            }
+        }
         if verified {
             break;
         }
@@ -853,7 +826,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
 /// singles out dominates the space within a few blocks. Not an eigensolver: x is only as good as
 /// a steps * block dimensional space makes it, which is what a descent step along it needs (a
 /// full eigensolve there cost a large minimisation several times more than all its other steps).
-pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Factor, steps: usize, block: usize, seed: u64) -> Result<Option<(f64, Vec<f64>)>> {
+pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky, steps: usize, block: usize, seed: u64) -> Result<Option<(f64, Vec<f64>)>> {
     let n = a.nrows();
     let p = block.max(1).min(n);
     let d_max = (steps.max(1) * p).min(n);

@@ -45,6 +45,12 @@ pub struct SparseAnalysisOptions {
     pub vanishing_prestress: f64,
     /// How many of the lowest eigenpairs of H and P to compute.
     pub lowest: usize,
+    /// How many of P's lowest eigenpairs to compute instead, if given. The energetic case needs
+    /// only P's lowest eigenvalue, and the number of its negative eigenvalues comes exactly from
+    /// an LDL^T inertia count whatever this is; separating the next ones from P's null space of
+    /// ~N_dof / 4 dimensions is the costliest stage of a large analysis (1 keeps it to a few
+    /// dozen solves).
+    pub lowest_prestress: Option<usize>,
     /// The eigensolver's settings.
     pub partial: PartialOptions,
     /// Box volume V; `None` for a free boundary.
@@ -72,6 +78,7 @@ impl Default for SparseAnalysisOptions {
             unstressed_tol: dense.unstressed_tol,
             vanishing_prestress: dense.vanishing_prestress,
             lowest: 20,
+            lowest_prestress: None,
             partial: PartialOptions::default(),
             volume: dense.volume,
             dim: dense.dim,
@@ -209,7 +216,7 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
     let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
     timings.hessian = lap(&format!("lowest {} Hessian eigenvalues ({} solves)", hessian.values.len(), hessian.solves));
-    let prestress = lowest_eigenpairs(&asm.prestress, opts.lowest, &opts.partial)?;
+    let prestress = lowest_eigenpairs(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial)?;
     timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
@@ -333,6 +340,6 @@ fn regularised_shear(asm: &crate::assembly::Assembly, gamma: usize, volume: f64,
     let mu = 1e-12 * crate::eigen::max_abs_diagonal(&asm.hessian);
     let mut reg = asm.clone();
     // shear_modulus_sparse reads the lower triangle only.
-    reg.hessian = crate::partial::shifted_lower(&asm.hessian, -mu)?;
+    reg.hessian = crate::cholesky::shifted_lower(&asm.hessian, -mu)?;
     shear_modulus_sparse(&reg, gamma, volume, ground)
 }

@@ -250,3 +250,40 @@ fn ldlt_inertia_counts_the_eigenvalues_below_the_shift_and_solves() {
         }
     }
 }
+
+/// Disjoint rings of the given sizes (the Laplacian of each).
+fn rings_of(sizes: &[usize]) -> SparseColMat<usize, f64> {
+    let mut t = Vec::new();
+    let mut base = 0;
+    for &n in sizes {
+        for i in 0..n {
+            let (p, q) = (base + i, base + (i + 1) % n);
+            t.push(Triplet::new(p, p, 2.0));
+            t.push(Triplet::new(p, q, -1.0));
+            t.push(Triplet::new(q, p, -1.0));
+        }
+        base += n;
+    }
+    SparseColMat::try_new_from_triplets(base, base, &t).unwrap()
+}
+
+#[test]
+fn a_zero_cluster_larger_than_the_block_and_smaller_than_k() {
+    // 12 rings of 200 to 310 points: 12 exact zeros (three times the Lanczos block, fewer than
+    // the 20 wanted), then each ring's lowest phonon 2 - 2 cos(2 pi / n) twice, largest ring
+    // first. The Hessian of a large network looks like this: a few zero modes below a dense
+    // positive spectrum. Every method must return the 12 zeros and the 4 lowest phonon pairs.
+    let sizes: Vec<usize> = (0..12).map(|r| 200 + 10 * r).collect();
+    let a = rings_of(&sizes);
+    let mut exact = vec![0.0; 12];
+    let mut phonons: Vec<f64> = sizes.iter().flat_map(|&n| [2.0 - 2.0 * (std::f64::consts::TAU / n as f64).cos(); 2]).collect();
+    phonons.sort_by(f64::total_cmp);
+    exact.extend(&phonons[..8]);
+    for method in METHODS {
+        let s = lowest_eigenpairs(&a, 20, &with(method)).unwrap();
+        assert!(s.converged, "{method:?}");
+        for (j, (got, want)) in s.values.iter().zip(&exact).enumerate() {
+            assert!((got - want).abs() < 1e-11, "{method:?}, eigenvalue {j}: {got} vs {want}");
+        }
+    }
+}

@@ -171,6 +171,11 @@ enum Command {
         /// How many of the lowest eigenvalues the sparse analysis computes.
         #[arg(long, default_value_t = 20)]
         lowest: usize,
+        /// How many of P's lowest eigenvalues the sparse analysis computes [default: --lowest]. The
+        /// energetic case needs only the lowest, and the number of negative ones is counted
+        /// exactly (LDL^T inertia) whatever this is; 1 saves most of a large analysis's time.
+        #[arg(long)]
+        lowest_prestress: Option<usize>,
         /// The sparse analysis's eigensolver (all shift-invert): lanczos (block Lanczos with
         /// locking), subspace (block subspace iteration), or auto (Lanczos, handing clusters of
         /// equal eigenvalues to subspace iteration, and falling back to it if Lanczos gives up).
@@ -309,7 +314,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
-        Command::Analyze { config, json, zero_tol, npy, method, lowest, eigensolver } => {
+        Command::Analyze { config, json, zero_tol, npy, method, lowest, lowest_prestress, eigensolver } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
             let sparse = match method {
@@ -330,7 +335,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                     Eigensolver::Subspace => PartialMethod::SubspaceIteration,
                 };
                 let partial = PartialOptions { method, ..Default::default() };
-                let opts = SparseAnalysisOptions { zero_tol, lowest, partial, volume: model.volume, dim: model.dim, verbose: true, ..Default::default() };
+                let opts = SparseAnalysisOptions { zero_tol, lowest, lowest_prestress, partial, volume: model.volume, dim: model.dim, verbose: true, ..Default::default() };
                 let s = analyze_sparse(&model.system, &opts)?;
                 if json {
                     println!("{}", serde_json::to_string_pretty(&sparse_report_json(cfg.kind, &s, &opts, &model.rattlers)).expect("JSON value"));

@@ -1,0 +1,130 @@
+//! Sparse Cholesky factorisations of A - sigma I at any number of shifts sigma, sharing one
+//! symbolic analysis.
+//!
+//! For a symmetric A (both triangles stored, as the assembly produces them) and a fill-reducing
+//! permutation Q (approximate minimum degree), Q (A - sigma I) Q^T = L L^T exists exactly when
+//! A - sigma I is positive definite. The pattern of the lower triangle with every diagonal entry
+//! present does not depend on sigma, so a shift search, a damping loop or the steps of a Newton
+//! iteration pay for the ordering, elimination tree and supernodes once (15-20% of a
+//! factorisation of a 2D network's Hessian).
+//!
+//! The numeric factorisation runs on the rayon pool (its dense supernode updates are large enough
+//! to share); the solves run on the calling thread, which is faster for them: on the Hessian of a
+//! 2 x 10^5-vertex network (4 x 10^5 dofs, 3.1 x 10^7 entries in L) a solve with a block of 4
+//! right-hand sides took 33.5 ms per vector sequentially against 56.8 ms on the two-thread pool,
+//! and a factorisation 0.84 s on the pool against 1.53 s sequentially.
+
+use std::sync::Arc;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Conj, Mat, Par};
+
+use crate::error::{Result, RigidityError};
+
+fn numerical(what: &str) -> RigidityError {
+    RigidityError::Numerical { what: what.into() }
+}
+
+/// The lower triangle of A - sigma I (every diagonal entry present), for a Cholesky factorisation.
+pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<SparseColMat<usize, f64>> {
+    let n = a.nrows();
+    let (sym, vals) = a.parts();
+    let mut t = Vec::with_capacity(vals.len() / 2 + n);
+    for j in 0..n {
+        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
+            let i = sym.row_idx()[e];
+            if i > j {
+                t.push(Triplet::new(i, j, vals[e]));
+            } else if i == j {
+                t.push(Triplet::new(i, j, vals[e] - sigma));
+            }
+        }
+        // Structural zeros on the diagonal still get the shift.
+        if !(sym.col_ptr()[j]..sym.col_ptr()[j + 1]).any(|e| sym.row_idx()[e] == j) {
+            t.push(Triplet::new(j, j, -sigma));
+        }
+    }
+    SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
+}
+
+/// The lower triangle of A with every diagonal entry present, and each diagonal entry's position
+/// in its values and its value: what a factorisation at any shift sigma rewrites.
+pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(SparseColMat<usize, f64>, Vec<(usize, f64)>)> {
+    let lower = shifted_lower(a, 0.0)?;
+    let (sym, vals) = lower.parts();
+    let diagonal = (0..lower.ncols())
+        .map(|j| {
+            let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
+            (e, vals[e])
+        })
+        .collect();
+    Ok((lower, diagonal))
+}
+
+/// The symbolic analysis of A's lower triangle, reused for every shift.
+#[derive(Debug, Clone)]
+pub struct ShiftedCholesky {
+    lower: SparseColMat<usize, f64>,
+    diagonal: Vec<(usize, f64)>,
+    symbolic: Arc<SymbolicCholesky<usize>>,
+}
+
+/// The factor L of A - sigma I = L L^T (in the analysis's permuted order) at one shift.
+#[derive(Debug, Clone)]
+pub struct Cholesky {
+    symbolic: Arc<SymbolicCholesky<usize>>,
+    values: Vec<f64>,
+}
+
+impl ShiftedCholesky {
+    /// The symbolic analysis of the symmetric sparse `a` (both triangles stored); `reuse` is taken
+    /// when it was made for the same pattern (a previous factorisation of a matrix with the same
+    /// sparsity, such as the Hessian of the previous Newton step).
+    pub fn new(a: &SparseColMat<usize, f64>, reuse: Option<ShiftedCholesky>) -> Result<Self> {
+        let (lower, diagonal) = lower_with_diagonal(a)?;
+        let sym = lower.symbolic();
+        let symbolic = match reuse {
+            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => r.symbolic,
+            _ => Arc::new(factorize_symbolic_cholesky(sym, faer::Side::Lower, Default::default(), Default::default()).map_err(|_| numerical("the symbolic Cholesky analysis"))?),
+        };
+        Ok(Self { lower, diagonal, symbolic })
+    }
+
+    /// The factorisation of A - sigma I; `None` if it is not positive definite (or memory for the
+    /// factor cannot be had).
+    pub fn factor(&mut self, sigma: f64) -> Option<Cholesky> {
+        let vals = self.lower.val_mut();
+        for &(e, d) in &self.diagonal {
+            vals[e] = d - sigma;
+        }
+        let symbolic = &*self.symbolic;
+        let mut values = Vec::new();
+        values.try_reserve_exact(symbolic.len_val()).ok()?;
+        values.resize(symbolic.len_val(), 0.0);
+        let par = faer::get_global_parallelism();
+        let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).ok()?;
+        symbolic
+            .factorize_numeric_llt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default())
+            .ok()?;
+        Some(Cholesky { symbolic: self.symbolic.clone(), values })
+    }
+}
+
+impl Cholesky {
+    /// (A - sigma I)^-1 x, for every column of x at once (a block of right-hand sides streams the
+    /// factor once, so its cost per column falls with the block's width).
+    pub fn solve(&self, x: &Mat<f64>) -> Mat<f64> {
+        let mut out = x.clone();
+        let symbolic = &*self.symbolic;
+        let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq));
+        LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, out.as_mut(), Par::Seq, MemStack::new(&mut mem));
+        out
+    }
+
+    /// Entries stored in L.
+    pub fn factor_entries(&self) -> usize {
+        self.values.len()
+    }
+}
