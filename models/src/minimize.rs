@@ -71,25 +71,35 @@ pub const ROUNDS: usize = 3;
 /// How far each round's FIRE lowers the force Newton stopped at before Newton takes over again.
 pub const ROUND_REDUCTION: f64 = 1e-3;
 
-/// Newton steps over which a run must cut its best force tenfold to go on: damped Newton
-/// converges faster than that, while a crawl along a soft, strongly nonlinear valley (where the
-/// damping only cuts the force by some 10% a step) does not, and FIRE crosses such a valley in
-/// fewer evaluations than Newton's factorisations take.
+/// Newton steps over which a run must cut its best force tenfold, or lower E by
+/// [`CRAWL_ENERGY`] of |E|, to go on: damped Newton converges faster than that, and far from the
+/// minimum it lowers E by much more, while a crawl along a soft, strongly nonlinear valley (where
+/// the damping only cuts the force by some 10% a step and E hardly changes) does neither, and
+/// FIRE crosses such a valley in fewer evaluations than Newton's factorisations take.
 pub const NEWTON_WINDOW: usize = 8;
 
-/// Newton from the system's configuration for at most `steps` steps, stopped early once the best
-/// max |F| of the last [`NEWTON_WINDOW`] steps is not a tenth of the best before them.
+/// The relative fall of E over [`NEWTON_WINDOW`] steps below which a Newton run that does not
+/// cut its force tenfold is crawling (measured: 5e-9 on a crawl at 4 x 10^4 vertices; 4e-3 over
+/// the first, erratic but productive, steps at 2 x 10^5 vertices).
+pub const CRAWL_ENERGY: f64 = 1e-6;
+
+/// Newton from the system's configuration for at most `steps` steps, stopped early once, over
+/// the last [`NEWTON_WINDOW`] steps, the best max |F| is not a tenth of the best before them and
+/// E has fallen by less than [`CRAWL_ENERGY`] of |E|.
 fn newton_run(system: &mut System, options: NewtonOptions, steps: usize) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
+    let mut energies = vec![newton.energy];
     while newton.status == NewtonStatus::Running && newton.iterations < steps {
         newton.step(system)?;
         forces.push(newton.max_force);
+        energies.push(newton.energy);
         let w = forces.len();
-        if w > NEWTON_WINDOW {
+        if w > NEWTON_WINDOW && newton.status == NewtonStatus::Running {
             let before = forces[..w - NEWTON_WINDOW].iter().copied().fold(f64::INFINITY, f64::min);
             let recent = forces[w - NEWTON_WINDOW..].iter().copied().fold(f64::INFINITY, f64::min);
-            if recent > 0.1 * before && newton.status == NewtonStatus::Running {
+            let fall = energies[w - 1 - NEWTON_WINDOW] - newton.energy;
+            if recent > 0.1 * before && fall < CRAWL_ENERGY * newton.energy.abs() {
                 break;
             }
         }
