@@ -72,7 +72,7 @@ pub const ROUNDS: usize = 3;
 pub const ROUND_REDUCTION: f64 = 1e-3;
 
 /// Newton steps over which a run must cut its best force tenfold, or lower E by
-/// [`CRAWL_ENERGY`] of |E|, to go on: damped Newton converges faster than that, and far from the
+/// [`CRAWL_ENERGY`] of |E|, or have a step that does not lower the force steadily, to go on: damped Newton converges faster than that, and far from the
 /// minimum it lowers E by much more, while a crawl along a soft, strongly nonlinear valley (where
 /// the damping only cuts the force by some 10% a step and E hardly changes) does neither, and
 /// FIRE crosses such a valley in fewer evaluations than Newton's factorisations take.
@@ -84,8 +84,9 @@ pub const NEWTON_WINDOW: usize = 8;
 pub const CRAWL_ENERGY: f64 = 1e-6;
 
 /// Newton from the system's configuration for at most `steps` steps, stopped early once, over
-/// the last [`NEWTON_WINDOW`] steps, the best max |F| is not a tenth of the best before them and
-/// E has fallen by less than [`CRAWL_ENERGY`] of |E|.
+/// the last [`NEWTON_WINDOW`] steps, every step has lowered max |F| by less than half, the best
+/// max |F| is not a tenth of the best before them, and E has fallen by less than
+/// [`CRAWL_ENERGY`] of |E|.
 fn newton_run(system: &mut System, options: NewtonOptions, steps: usize) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
@@ -98,8 +99,11 @@ fn newton_run(system: &mut System, options: NewtonOptions, steps: usize) -> Resu
         if w > NEWTON_WINDOW && newton.status == NewtonStatus::Running {
             let before = forces[..w - NEWTON_WINDOW].iter().copied().fold(f64::INFINITY, f64::min);
             let recent = forces[w - NEWTON_WINDOW..].iter().copied().fold(f64::INFINITY, f64::min);
+            // A crawl converges linearly: every step lowers the force, none halves it. (Newton's
+            // first steps from far away, and its last ones near the minimum, are erratic.)
+            let steady = forces[w - 1 - NEWTON_WINDOW..].windows(2).all(|f| f[1] < f[0] && f[1] > 0.5 * f[0]);
             let fall = energies[w - 1 - NEWTON_WINDOW] - newton.energy;
-            if recent > 0.1 * before && fall < CRAWL_ENERGY * newton.energy.abs() {
+            if steady && recent > 0.1 * before && fall < CRAWL_ENERGY * newton.energy.abs() {
                 break;
             }
         }
