@@ -14,9 +14,9 @@
 //! Where H has a negative eigenvalue, a second trial step goes along its eigenvector (on the
 //! sparse path, a direction of negative curvature from a short shift-invert Krylov space of the
 //! damped step's factor), downhill, with a doubling line search, and the step that lowers E more
-//! is kept. On a flat, slightly
-//! concave stretch (a marginal vertex model near its transition) the damped step is the gradient
-//! divided by mu and only crawls; the curvature step leaves the stretch in a few steps.
+//! is kept. On a flat, slightly concave stretch (a marginal vertex model near its transition) the
+//! damped step is the gradient divided by mu and only crawls; the curvature step leaves the
+//! stretch in a few steps.
 //!
 //! A step is accepted when it lowers E. Near the minimum a Newton step changes E by
 //! ~ g^T H^-1 g / 2, far below the rounding of E; when the decrease a step promises is below that
