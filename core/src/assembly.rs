@@ -48,15 +48,31 @@ pub struct Evaluation {
     values: Vec<f64>,
     gradients: Vec<f64>,
     hessians: Vec<f64>,
+    /// The global variables read by the last evaluation (kept for reuse).
+    vars: Vec<f64>,
 }
 
 impl Evaluation {
     pub(crate) fn compute(system: &System, order: Order) -> Result<Self> {
-        let vars = system.variable_values()?;
+        let mut ev = Self { order, values: Vec::new(), gradients: Vec::new(), hessians: Vec::new(), vars: Vec::new() };
+        ev.recompute(system, order)?;
+        Ok(ev)
+    }
+
+    /// Evaluate again, at the system's current variables, to `order`, in this evaluation's own
+    /// buffers: an iteration that evaluates once per step (FIRE) allocates nothing after its
+    /// first step. The result is the same as [`System::evaluate`]'s.
+    pub fn recompute(&mut self, system: &System, order: Order) -> Result<()> {
+        system.variable_values_into(&mut self.vars)?;
         let m = system.n_constraints();
-        let mut values = vec![0.0; m];
-        let mut gradients = vec![0.0; if order >= Order::Gradient { system.grad_offset[m] } else { 0 }];
-        let mut hessians = vec![0.0; if order >= Order::Hessian { system.hess_offset[m] } else { 0 }];
+        // Every buffer is overwritten in full (each stencil's slices are zeroed before its
+        // constraint writes them), so a resize without clearing is enough.
+        self.values.resize(m, 0.0);
+        self.gradients.resize(if order >= Order::Gradient { system.grad_offset[m] } else { 0 }, 0.0);
+        self.hessians.resize(if order >= Order::Hessian { system.hess_offset[m] } else { 0 }, 0.0);
+        self.order = order;
+        let vars = &self.vars;
+        let (values, gradients, hessians) = (&mut self.values, &mut self.gradients, &mut self.hessians);
 
         // Cut the three buffers into blocks of BLOCK constraints (never crossing a set boundary).
         struct Task<'a> {
@@ -85,7 +101,7 @@ impl Evaluation {
         }
         let run = |t: Task<'_>| {
             let set = &system.sets()[t.set];
-            set.evaluate_block(t.a0, &vars, order, t.values, t.gradients, t.hessians).map_err(|(a, e)| (t.set, a, e))
+            set.evaluate_block(t.a0, vars, order, t.values, t.gradients, t.hessians).map_err(|(a, e)| (t.set, a, e))
         };
         let results: Vec<_> = if tasks.len() > 1 && parallel(m) { tasks.into_par_iter().map(run).collect() } else { tasks.into_iter().map(run).collect() };
         if let Some(Err((s, a, e))) = results.into_iter().find(|r| r.is_err()) {
@@ -115,7 +131,7 @@ impl Evaluation {
                 }
             });
         }
-        Ok(Self { order, values, gradients, hessians })
+        Ok(())
     }
 
     /// The order this evaluation was made to.
@@ -151,10 +167,19 @@ impl Evaluation {
 
     /// dE/dx = R^T f over the dofs. Needs [`Order::Gradient`].
     pub fn energy_gradient(&self, system: &System) -> Vec<f64> {
+        let mut out = vec![0.0; system.n_dof()];
+        self.energy_gradient_into(system, &mut out);
+        out
+    }
+
+    /// dE/dx = R^T f over the dofs, written into `out` (length N_dof), without assembling R:
+    /// each dof gathers f_a times its entries of R straight from the local gradients, in the
+    /// order R^T f would sum them, so the bits are those of [`Self::energy_gradient`]. Needs
+    /// [`Order::Gradient`].
+    pub fn energy_gradient_into(&self, system: &System, out: &mut [f64]) {
         assert!(self.order >= Order::Gradient, "energy_gradient needs an evaluation of order Gradient");
-        let p = system.pattern();
-        let r = p.rigidity_values(&self.gradients);
-        p.r_transpose_times(&r, &self.values)
+        assert_eq!(out.len(), system.n_dof(), "energy_gradient_into needs one entry per dof");
+        system.pattern().r_transpose_times_local(&self.gradients, &self.values, out);
     }
 
     /// dE/dp for every parameter p. Needs [`Order::Gradient`].
@@ -341,6 +366,43 @@ pub(crate) struct Pattern {
     h_contrib: Vec<u64>,
     /// (row, stencil slot, parameter) for every stencil entry that is a parameter, in row order.
     pub param_slots: Vec<(usize, usize, usize)>,
+    /// R's entries row by row, for R^T y as one streaming pass (None if an index does not fit
+    /// in 32 bits).
+    rows: Option<RowMajor>,
+}
+
+/// R's entries in row order (within a row, dofs in order of first appearance in the stencil):
+/// entry e of row a lies in `row_ptr[a]..row_ptr[a + 1]`, belongs to dof `dof[e]` and is the sum
+/// of the local gradient entries `contrib[contrib_ptr[e]..contrib_ptr[e + 1]]`, in the order the
+/// column-major pattern sums them.
+#[derive(Debug, Clone)]
+struct RowMajor {
+    row_ptr: Vec<u32>,
+    dof: Vec<u32>,
+    contrib_ptr: Vec<u32>,
+    contrib: Vec<u32>,
+}
+
+impl RowMajor {
+    fn build(m: usize, grad_offset: &[usize], dof_slots: impl Fn(usize) -> Vec<(usize, usize)>) -> Option<Self> {
+        if u32::try_from(*grad_offset.last()?).is_err() {
+            return None;
+        }
+        let mut out = Self { row_ptr: vec![0], dof: Vec::new(), contrib_ptr: vec![0], contrib: Vec::new() };
+        for (r, &g0) in grad_offset[..m].iter().enumerate() {
+            let slots = dof_slots(r);
+            for (i, &(_, d)) in slots.iter().enumerate() {
+                if slots[..i].iter().any(|&(_, e)| e == d) {
+                    continue;
+                }
+                out.dof.push(u32::try_from(d).ok()?);
+                out.contrib.extend(slots[i..].iter().filter(|&&(_, e)| e == d).map(|&(l, _)| (g0 + l) as u32));
+                out.contrib_ptr.push(u32::try_from(out.contrib.len()).ok()?);
+            }
+            out.row_ptr.push(u32::try_from(out.dof.len()).ok()?);
+        }
+        Some(out)
+    }
 }
 
 impl Pattern {
@@ -408,7 +470,8 @@ impl Pattern {
         }
         let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
         let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
-        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
+        let row_major = RowMajor::build(m, &system.grad_offset, |r| dof_slots(r).collect());
+        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots, rows: row_major }
     }
 
     /// Gram values sum g_k g_l, and weighted second derivatives sum w_r d2f_r, in the H pattern.
@@ -451,6 +514,41 @@ impl Pattern {
             out.iter_mut().enumerate().for_each(entry);
         }
         out
+    }
+
+    /// R^T y into `out`, with R given by the local gradients it is assembled from: entry e of R
+    /// is the sum of its contributions, exactly as [`Self::rigidity_values`] forms it.
+    ///
+    /// One pass over the rows in order, adding y_a R_aj into dof j: the gradients stream through
+    /// once, and each dof receives its terms in row order, as the column-by-column sum adds them
+    /// (the same bits). On one thread it is faster than the parallel gather of each column's
+    /// entries, whose reads jump across the local gradients.
+    pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
+        if let Some(rm) = &self.rows {
+            out.fill(0.0);
+            for (a, w) in rm.row_ptr.windows(2).enumerate() {
+                let ya = y[a];
+                for e in w[0] as usize..w[1] as usize {
+                    let cs = &rm.contrib[rm.contrib_ptr[e] as usize..rm.contrib_ptr[e + 1] as usize];
+                    let r: f64 = cs.iter().map(|&c| gradients[c as usize]).sum();
+                    out[rm.dof[e] as usize] += r * ya;
+                }
+            }
+            return;
+        }
+        let column = |(j, o): (usize, &mut f64)| {
+            *o = (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
+                .map(|e| {
+                    let r: f64 = self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum();
+                    r * y[self.r_row_idx[e]]
+                })
+                .sum();
+        };
+        if parallel(self.r_row_idx.len()) {
+            out.par_iter_mut().enumerate().with_min_len(4096).for_each(column);
+        } else {
+            out.iter_mut().enumerate().for_each(column);
+        }
     }
 
     /// R^T y, with R given by its values in this pattern.

@@ -256,6 +256,9 @@ impl<T: ConstraintSet> BatchEvaluate for T {
             let (h, h_rest) = core::mem::take(&mut hessians).split_at_mut(nh);
             gradients = g_rest;
             hessians = h_rest;
+            // Local::new promises zeroed buffers; the caller's may hold an earlier evaluation.
+            g.fill(0.0);
+            h.fill(0.0);
             let mut local = Local::new(order, g, h);
             self.evaluate(a, &q, &mut local).map_err(|e| (a, BlockError::Local(e)))?;
             let f = local.value;

@@ -7,6 +7,7 @@
 //! max_n |F_n| <= force_tol, with no additive floor on |F| (one that some codes add is fatal near
 //! jamming).
 
+use crate::assembly::Evaluation;
 use crate::constraint::Order;
 use crate::eigen::norm_inf;
 use crate::error::Result;
@@ -52,6 +53,8 @@ pub struct Fire {
     pub max_force: f64,
     v: Vec<f64>,
     f: Vec<f64>,
+    /// The constraints' values and local gradients, re-evaluated in place every step.
+    evaluation: Evaluation,
     dt: f64,
     alpha: f64,
     positive: usize,
@@ -60,15 +63,18 @@ pub struct Fire {
 impl Fire {
     /// Start at the system's configuration, at rest.
     pub fn new(system: &System, options: FireOptions) -> Result<Self> {
-        let (energy, g) = system.energy_gradient()?;
-        let f: Vec<f64> = g.iter().map(|x| -x).collect();
+        let evaluation = system.evaluate(Order::Gradient)?;
+        let mut f = vec![0.0; system.n_dof()];
+        evaluation.energy_gradient_into(system, &mut f);
+        f.iter_mut().for_each(|x| *x = -*x);
         Ok(Self {
             options,
             iterations: 0,
-            energy,
+            energy: evaluation.energy(),
             max_force: norm_inf(&f),
             v: vec![0.0; f.len()],
             f,
+            evaluation,
             dt: options.dt,
             alpha: options.alpha,
             positive: 0,
@@ -111,12 +117,10 @@ impl Fire {
             self.positive = 0;
         }
         system.displace(&self.v, self.dt);
-        let ev = system.evaluate(Order::Gradient)?;
-        self.energy = ev.energy();
-        let g = ev.energy_gradient(system);
-        for (f, g) in self.f.iter_mut().zip(&g) {
-            *f = -g;
-        }
+        self.evaluation.recompute(system, Order::Gradient)?;
+        self.energy = self.evaluation.energy();
+        self.evaluation.energy_gradient_into(system, &mut self.f);
+        self.f.iter_mut().for_each(|f| *f = -*f);
         self.max_force = norm_inf(&self.f);
         self.iterations += 1;
         Ok(self.converged())

@@ -335,12 +335,19 @@ impl System {
     /// are finite.
     pub(crate) fn variable_values(&self) -> Result<Vec<f64>> {
         let mut v = Vec::with_capacity(self.n_vars());
+        self.variable_values_into(&mut v)?;
+        Ok(v)
+    }
+
+    /// As [`Self::variable_values`], into `v` (cleared first).
+    pub(crate) fn variable_values_into(&self, v: &mut Vec<f64>) -> Result<()> {
+        v.clear();
         v.extend_from_slice(&self.coords);
         v.extend(self.params.iter().map(|p| p.value));
         if let Some((var, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             return Err(RigidityError::NonFiniteVariable { var, label: self.label(var), value });
         }
-        Ok(v)
+        Ok(())
     }
 
     /// Value, gradient and Hessian of constraint `a` of set `s` alone, at the current variables.

@@ -191,3 +191,53 @@ fn pinned_points_are_not_dofs() {
     let report = check_energy(&mut { sys }, &FdOptions::default()).unwrap();
     assert!(report.worst_error() < 1e-7, "{report}");
 }
+
+#[test]
+fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_nothing() {
+    use rigidity_core::dual::FnSet;
+    use rigidity_core::Order;
+    // Springs, plus a constraint whose stencil reads one dof twice (two contributions to one
+    // entry of R) and one that reads the parameter gamma.
+    for side in [6, 120] {
+        let l = common::lattice(side, 0.2, 0.9, 5);
+        let le = common::lees_edwards(&l);
+        let n = l.coords.len();
+        let twice = FnSet::new("twice", vec![[0, 3, 0], [7, 7, 2]], |_a, [x, y, z]| x * y + (z * 0.5).sin() - 0.3);
+        let with_gamma = FnSet::new("gamma", vec![[1, n]], |_a, [x, g]| x * g + g.powi(2));
+        let mut system = System::builder(l.coords.clone(), 2)
+            .parameter("gamma", 0.02)
+            .parameter("dilation", 0.01)
+            .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+            .constraints(twice)
+            .constraints(with_gamma)
+            .build()
+            .unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        // The evaluation kept and recomputed in place (after a Hessian evaluation filled its
+        // buffers) must give what a fresh one gives, at every point.
+        let mut kept = system.evaluate(Order::Hessian).unwrap();
+        for step in 0..3 {
+            let dx: Vec<f64> = (0..system.n_dof()).map(|d| 1e-3 * ((d * 7 + step) % 11) as f64 - 5e-3).collect();
+            system.displace(&dx, 1.0);
+            kept.recompute(&system, Order::Gradient).unwrap();
+            let fresh = system.evaluate(Order::Gradient).unwrap();
+            assert_eq!(bits(kept.values()), bits(fresh.values()));
+            let mut streamed = vec![f64::NAN; system.n_dof()];
+            kept.energy_gradient_into(&system, &mut streamed);
+            // Assembly forms R first, then R^T f column by column.
+            let asm = system.assemble().unwrap();
+            assert_eq!(bits(&streamed), bits(&asm.gradient), "side {side}, step {step}");
+            assert_eq!(kept.energy().to_bits(), asm.energy.to_bits());
+            // And R^T f is the gradient: the duplicated dof's entry sums both contributions.
+            let mut rtf = vec![0.0; system.n_dof()];
+            let r = &asm.rigidity;
+            for j in 0..r.ncols() {
+                for (i, v) in r.row_idx_of_col(j).zip(r.val_of_col(j)) {
+                    rtf[j] += v * asm.residuals[i];
+                }
+            }
+            let scale = rtf.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(streamed.iter().zip(&rtf).all(|(a, b)| (a - b).abs() <= 1e-14 * scale));
+        }
+    }
+}
