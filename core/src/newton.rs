@@ -151,7 +151,7 @@ impl Newton {
                 Factorisation::Dense(e) => dense_negative_pair(e, floor),
                 Factorisation::Sparse(chol) => {
                     let crawling = damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.raised, d.factor.take())), crawling)?
+                    sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, d.factor.take())), crawling)?
                 }
             };
             match pair {
@@ -306,23 +306,24 @@ const CURVATURE_BLOCKS: usize = 6;
 const CURVATURE_BLOCK: usize = 4;
 
 /// A direction of negative curvature of H (Rayleigh quotient below -floor), if H + floor I is not
-/// positive definite. `damped` says whether the damped step's damping mu had to be raised, with
-/// its factor of H + mu I. When mu was raised, H + mu I / 10 is known indefinite,
-/// so H has an eigenvalue in (-mu, -mu / 10); otherwise definiteness at the floor is tested with
-/// one factorisation, and only when the damped step is `crawling` (it failed, or cut the force
-/// less than tenfold). The direction is the lowest Ritz vector of H on a short shift-invert Krylov
-/// space of the damped step's factor, whose shift -mu lies below H's spectrum: a descent step
-/// needs negative curvature, not an accurate eigenvector. Without a damped step, a loose
-/// eigensolve gives it.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(bool, Option<Cholesky>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+/// positive definite. `damped` gives the damped step's damping mu, whether it had to be raised,
+/// and its factor of H + mu I. When mu was raised, H + mu I / 10 is known indefinite, so H has an
+/// eigenvalue in (-mu, -mu / 10); when mu is the floor, its factor shows H + floor I definite;
+/// otherwise definiteness at the floor is tested with one factorisation, and only when the damped
+/// step is `crawling` (it failed, or cut the force less than tenfold). The direction is the lowest
+/// Ritz vector of H on a short shift-invert Krylov space of the damped step's factor, whose shift
+/// -mu lies below H's spectrum: a descent step needs negative curvature, not an accurate
+/// eigenvector. Without a damped step, a loose eigensolve gives it.
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Cholesky>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
     let factor = match damped {
-        Some((true, factor)) => factor,
+        Some((_, true, factor)) => factor,
+        Some((mu, false, _)) if mu <= floor => return Ok(None),
         _ if !crawling => return Ok(None),
         damped => {
             if chol.factor(-floor).is_some() {
                 return Ok(None);
             }
-            damped.and_then(|(_, factor)| factor)
+            damped.and_then(|(_, _, factor)| factor)
         }
     };
     let pair = match factor {
