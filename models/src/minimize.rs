@@ -62,6 +62,22 @@ pub struct MinimizeReport {
     pub max_force: f64,
     /// Whether the force tolerance was reached.
     pub converged: bool,
+    /// Wall-clock seconds in FIRE (for a vertex model, with the T1 transitions between its steps).
+    pub fire_seconds: f64,
+    /// Wall-clock seconds in Newton.
+    pub newton_seconds: f64,
+    /// Rounds of FIRE and Newton after the first Newton run (at most [`ROUNDS`]).
+    pub rounds: usize,
+    /// Whether the last resort ran: FIRE alone to its cutoff and a Newton polish.
+    pub fallback: bool,
+}
+
+/// Run `f`, adding its wall-clock seconds to `total`.
+fn timed<T>(total: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = std::time::Instant::now();
+    let out = f();
+    *total += t.elapsed().as_secs_f64();
+    out
 }
 
 /// Rounds of FIRE and Newton after the first Newton run stops short: FIRE down to
@@ -83,11 +99,12 @@ pub const NEWTON_WINDOW: usize = 8;
 /// the first, erratic but productive, steps at 2 x 10^5 vertices).
 pub const CRAWL_ENERGY: f64 = 1e-6;
 
-/// Newton from the system's configuration for at most `steps` steps, stopped early once, over
+/// Newton from the system's configuration for at most `steps` steps, stopped once the force is
+/// below `cutoff` and a step no longer halves it, or early once, over
 /// the last [`NEWTON_WINDOW`] steps, every step has lowered max |F| by less than half, the best
 /// max |F| is not a tenth of the best before them, and E has fallen by less than
 /// [`CRAWL_ENERGY`] of |E|.
-fn newton_run(system: &mut System, options: NewtonOptions, steps: usize) -> Result<Newton, ModelError> {
+fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff: f64) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
     let mut energies = vec![newton.energy];
@@ -96,6 +113,11 @@ fn newton_run(system: &mut System, options: NewtonOptions, steps: usize) -> Resu
         forces.push(newton.max_force);
         energies.push(newton.energy);
         let w = forces.len();
+        // Below the minimisation's cutoff, a step that does not halve the force is at the limit
+        // of double precision: Newton's own stall test would take two more such steps to see it.
+        if newton.max_force <= cutoff && newton.max_force > 0.5 * forces[w - 2] {
+            break;
+        }
         if w > NEWTON_WINDOW && newton.status == NewtonStatus::Running {
             let before = forces[..w - NEWTON_WINDOW].iter().copied().fold(f64::INFINITY, f64::min);
             let recent = forces[w - NEWTON_WINDOW..].iter().copied().fold(f64::INFINITY, f64::min);
@@ -120,8 +142,12 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
     if opts.newton_steps > 0 {
         fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
     }
-    let mut fire = Fire::new(system, fire_opts)?;
-    fire.run(system, opts.fire_steps)?;
+    let mut fire_seconds = 0.0;
+    let fire = timed(&mut fire_seconds, || -> Result<Fire, ModelError> {
+        let mut fire = Fire::new(system, fire_opts)?;
+        fire.run(system, opts.fire_steps)?;
+        Ok(fire)
+    })?;
     let mut report = MinimizeReport {
         fire_steps: fire.iterations,
         fire_force: fire.max_force,
@@ -129,23 +155,32 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
         energy: fire.energy,
         max_force: fire.max_force,
         converged: fire.max_force <= opts.fire.force_tol,
+        fire_seconds,
+        newton_seconds: 0.0,
+        rounds: 0,
+        fallback: false,
     };
     if opts.newton_steps == 0 {
         return Ok(report);
     }
     let converged = |newton: &Newton| newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
-    let mut newton = newton_run(system, opts.newton, opts.newton_steps)?;
+    let mut newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol))?;
     report.newton_steps = newton.iterations;
     for _ in 0..ROUNDS {
         if converged(&newton) || report.fire_steps >= opts.fire_steps {
             break;
         }
         // Newton stopped short: FIRE across the stretch it crawled on, then Newton again.
+        report.rounds += 1;
         let target = opts.fire.force_tol.max(ROUND_REDUCTION * newton.max_force);
-        let mut fire = Fire::new(system, FireOptions { force_tol: target, ..opts.fire })?;
-        fire.run(system, opts.fire_steps - report.fire_steps)?;
+        let budget = opts.fire_steps - report.fire_steps;
+        let fire = timed(&mut report.fire_seconds, || -> Result<Fire, ModelError> {
+            let mut fire = Fire::new(system, FireOptions { force_tol: target, ..opts.fire })?;
+            fire.run(system, budget)?;
+            Ok(fire)
+        })?;
         report.fire_steps += fire.iterations;
-        newton = newton_run(system, opts.newton, opts.newton_steps)?;
+        newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol))?;
         report.newton_steps += newton.iterations;
     }
     report.energy = newton.energy;
@@ -155,15 +190,22 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
         // Newton stopped short (a soft valley it crawls along, or its precision limit above
         // FIRE's cutoff): FIRE alone from Newton's point to its own cutoff, as in the paper,
         // then a last Newton polish, kept if it lowers the force.
-        let mut fire = Fire::new(system, opts.fire)?;
-        fire.run(system, opts.fire_steps)?;
+        report.fallback = true;
+        let fire = timed(&mut report.fire_seconds, || -> Result<Fire, ModelError> {
+            let mut fire = Fire::new(system, opts.fire)?;
+            fire.run(system, opts.fire_steps)?;
+            Ok(fire)
+        })?;
         report.fire_steps += fire.iterations;
         report.energy = fire.energy;
         report.max_force = fire.max_force;
         report.converged = fire.max_force <= opts.fire.force_tol;
         let before = system.dofs();
-        let mut polish = Newton::new(system, opts.newton)?;
-        polish.run(system, opts.newton_steps)?;
+        let polish = timed(&mut report.newton_seconds, || -> Result<Newton, ModelError> {
+            let mut polish = Newton::new(system, opts.newton)?;
+            polish.run(system, opts.newton_steps)?;
+            Ok(polish)
+        })?;
         report.newton_steps += polish.iterations;
         if polish.max_force < report.max_force {
             report.energy = polish.energy;
@@ -241,6 +283,8 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
     let mut fold_restart = false;
     let mut total_fire = 0;
     let mut total_newton = 0;
+    let start = std::time::Instant::now();
+    let mut newton_seconds = 0.0;
     let mut fire_opts = opts.fire;
     // Newton is used until a step of it leaves the tiling invalid; from then on FIRE alone goes
     // to its own cutoff, as in the paper.
@@ -358,11 +402,18 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             energy: fire.energy,
             max_force: fire.max_force,
             converged: fire.max_force <= opts.fire.force_tol,
+            fire_seconds: 0.0,
+            newton_seconds: 0.0,
+            rounds: 0,
+            fallback: opts.newton_steps > 0 && !use_newton,
         };
         if use_newton {
             let before_newton = cfg.positions.clone();
-            let mut newton = Newton::new(&system, opts.newton)?;
-            newton.run(&mut system, opts.newton_steps)?;
+            let newton = timed(&mut newton_seconds, || -> Result<Newton, ModelError> {
+                let mut newton = Newton::new(&system, opts.newton)?;
+                newton.run(&mut system, opts.newton_steps)?;
+                Ok(newton)
+            })?;
             total_newton += newton.iterations;
             cfg.positions = system.coordinates().to_vec();
             let shortest = edge_lengths(cfg).into_iter().min_by(|x, y| x.2.total_cmp(&y.2));
@@ -410,8 +461,11 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             // can end its budget near a minimum that Newton, which stalled farther away, now
             // reaches in a step or two.)
             let before = cfg.positions.clone();
-            let mut newton = Newton::new(&system, opts.newton)?;
-            newton.run(&mut system, opts.newton_steps)?;
+            let newton = timed(&mut newton_seconds, || -> Result<Newton, ModelError> {
+                let mut newton = Newton::new(&system, opts.newton)?;
+                newton.run(&mut system, opts.newton_steps)?;
+                Ok(newton)
+            })?;
             total_newton += newton.iterations;
             report.newton_steps = total_newton;
             cfg.positions = system.coordinates().to_vec();
@@ -430,6 +484,8 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 continue 'outer;
             }
         }
+        report.newton_seconds = newton_seconds;
+        report.fire_seconds = start.elapsed().as_secs_f64() - newton_seconds;
         return Ok(VertexReport { minimize: report, transitions, refused, revisits });
     }
 }

@@ -268,8 +268,20 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             cfg.write(&output)?;
             eprintln!(
-                "FIRE {} steps (max force {:.3e}), Newton {} steps: energy {:.12e}, max force {:.3e}{}",
-                r.fire_steps, r.fire_force, r.newton_steps, r.energy, r.max_force, if r.converged { "" } else { " (NOT converged)" }
+                "FIRE {} steps in {:.1} s (max force {:.3e}), Newton {} steps in {:.1} s{}{}: energy {:.12e}, max force {:.3e}{}",
+                r.fire_steps,
+                r.fire_seconds,
+                r.fire_force,
+                r.newton_steps,
+                r.newton_seconds,
+                match r.rounds {
+                    0 => String::new(),
+                    n => format!(", {n} more round{} of FIRE and Newton", if n == 1 { "" } else { "s" }),
+                },
+                if r.fallback { ", then FIRE to its cutoff and a Newton polish" } else { "" },
+                r.energy,
+                r.max_force,
+                if r.converged { "" } else { " (NOT converged)" }
             );
             Ok(())
         }
