@@ -245,9 +245,9 @@ mod tests {
 
     #[test]
     fn the_hilbert_curve_visits_every_grid_cell_once_stepping_to_a_neighbour() {
-        for side in [1.0, 5.0, 8.0, 13.7] {
+        for side in [1.0f64, 5.0, 8.0, 13.7] {
             let n = (side.ceil() as u64).next_power_of_two();
-            let mut at = vec![None; (n * n) as usize];
+            let mut at: Vec<Option<(u64, u64)>> = vec![None; (n * n) as usize];
             for ix in 0..n {
                 for iy in 0..n {
                     // The centre of grid cell (ix, iy) in box units.
