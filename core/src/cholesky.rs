@@ -69,6 +69,23 @@ pub struct ShiftedCholesky {
     lower: SparseColMat<usize, f64>,
     diagonal: Vec<(usize, f64)>,
     symbolic: Arc<SymbolicCholesky<usize>>,
+    /// Storage for the next factor's values: a failed factorisation's, or a factor handed back
+    /// by [`Self::recycle`]. A fresh one costs a page fault per 4 KiB as the factorisation first
+    /// writes it (250 MB at 4 x 10^5 dofs; the kernel's page zeroing was 15% of a large
+    /// analysis's time).
+    spare: Vec<f64>,
+}
+
+/// `spare` resized to `len` entries, reusing its storage when it has the room; None if memory
+/// cannot be had. The values are left as they are: the numeric factorisations zero them first.
+pub(crate) fn factor_storage(mut spare: Vec<f64>, len: usize) -> Option<Vec<f64>> {
+    if spare.capacity() < len {
+        spare = Vec::new();
+        spare.try_reserve_exact(len).ok()?;
+    }
+    spare.resize(len, 0.0);
+    spare.truncate(len);
+    Some(spare)
 }
 
 /// The factor L of A - sigma I = L L^T (in the analysis's permuted order) at one shift.
@@ -85,11 +102,27 @@ impl ShiftedCholesky {
     pub fn new(a: &SparseColMat<usize, f64>, reuse: Option<ShiftedCholesky>) -> Result<Self> {
         let (lower, diagonal) = lower_with_diagonal(a)?;
         let sym = lower.symbolic();
-        let symbolic = match reuse {
-            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => r.symbolic,
-            _ => Arc::new(factorize_symbolic_cholesky(sym, faer::Side::Lower, Default::default(), Default::default()).map_err(|_| numerical("the symbolic Cholesky analysis"))?),
+        let (symbolic, spare) = match reuse {
+            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => (r.symbolic, r.spare),
+            r => (
+                Arc::new(factorize_symbolic_cholesky(sym, faer::Side::Lower, Default::default(), Default::default()).map_err(|_| numerical("the symbolic Cholesky analysis"))?),
+                r.map(|r| r.spare).unwrap_or_default(),
+            ),
         };
-        Ok(Self { lower, diagonal, symbolic })
+        Ok(Self { lower, diagonal, symbolic, spare })
+    }
+
+    /// Hand a factor back whose values are no longer needed: the next factorisation writes into
+    /// its storage.
+    pub fn recycle(&mut self, factor: Cholesky) {
+        if factor.values.capacity() > self.spare.capacity() {
+            self.spare = factor.values;
+        }
+    }
+
+    /// The symbolic analysis (ordering, elimination tree, supernodes) every shift shares.
+    pub(crate) fn symbolic(&self) -> &Arc<SymbolicCholesky<usize>> {
+        &self.symbolic
     }
 
     /// The factorisation of A - sigma I; `None` if it is not positive definite (or memory for the
@@ -100,14 +133,14 @@ impl ShiftedCholesky {
             vals[e] = d - sigma;
         }
         let symbolic = &*self.symbolic;
-        let mut values = Vec::new();
-        values.try_reserve_exact(symbolic.len_val()).ok()?;
-        values.resize(symbolic.len_val(), 0.0);
+        let mut values = factor_storage(std::mem::take(&mut self.spare), symbolic.len_val())?;
         let par = faer::get_global_parallelism();
         let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).ok()?;
-        symbolic
-            .factorize_numeric_llt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default())
-            .ok()?;
+        let factored = symbolic.factorize_numeric_llt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default());
+        if factored.is_err() {
+            self.spare = values;
+            return None;
+        }
         Some(Cholesky { symbolic: self.symbolic.clone(), values })
     }
 }
@@ -126,5 +159,10 @@ impl Cholesky {
     /// Entries stored in L.
     pub fn factor_entries(&self) -> usize {
         self.values.len()
+    }
+
+    /// The symbolic analysis the factor was computed with.
+    pub(crate) fn symbolic(&self) -> &Arc<SymbolicCholesky<usize>> {
+        &self.symbolic
     }
 }

@@ -34,6 +34,8 @@ pub struct ShiftedLdlt {
     diagonal: Vec<(usize, f64)>,
     symbolic: Arc<SymbolicCholesky<usize>>,
     scale: f64,
+    /// Storage for the next factor's values (see [`crate::cholesky::ShiftedCholesky`]).
+    spare: Vec<f64>,
 }
 
 /// The numeric factorisation of A - sigma I at one shift.
@@ -57,7 +59,35 @@ impl ShiftedLdlt {
         let (lower, diagonal) = lower_with_diagonal(a)?;
         let symbolic = factorize_symbolic_cholesky(lower.symbolic(), faer::Side::Lower, Default::default(), Default::default())
             .map_err(|_| RigidityError::Numerical { what: "the symbolic LDL^T analysis".into() })?;
-        Ok(Self { lower, diagonal, symbolic: Arc::new(symbolic), scale })
+        Ok(Self { lower, diagonal, symbolic: Arc::new(symbolic), scale, spare: Vec::new() })
+    }
+
+    /// As [`Self::new`], with the symbolic analysis of a Cholesky factorisation of the same `a`
+    /// (LL^T and LDL^T share the ordering, elimination tree and supernodes): no second
+    /// minimum-degree ordering.
+    pub(crate) fn with_symbolic(a: &SparseColMat<usize, f64>, scale: f64, symbolic: Arc<SymbolicCholesky<usize>>) -> Result<Self> {
+        let (lower, diagonal) = lower_with_diagonal(a)?;
+        if symbolic.nrows() != lower.nrows() {
+            return Self::new(a, scale);
+        }
+        Ok(Self { lower, diagonal, symbolic, scale, spare: Vec::new() })
+    }
+
+    /// The number of eigenvalues of A below `sigma` (the negative pivots of A - sigma I = L D L^T),
+    /// keeping no factor; None where [`Self::factor`] refuses the shift.
+    pub fn count_below(&mut self, sigma: f64) -> Option<usize> {
+        let f = self.factor(sigma)?;
+        let below = f.below;
+        self.recycle(f);
+        Some(below)
+    }
+
+    /// Hand a factor back whose values are no longer needed: the next factorisation writes into
+    /// its storage.
+    pub fn recycle(&mut self, factor: Ldlt) {
+        if factor.values.capacity() > self.spare.capacity() {
+            self.spare = factor.values;
+        }
     }
 
     /// The factorisation of A - sigma I; `None` if a pivot is zero, not finite, or smaller than
@@ -68,17 +98,20 @@ impl ShiftedLdlt {
             vals[e] = d - sigma;
         }
         let symbolic = &*self.symbolic;
-        let mut values = vec![0.0; symbolic.len_val()];
+        let mut values = crate::cholesky::factor_storage(std::mem::take(&mut self.spare), symbolic.len_val())?;
         let par = faer::get_global_parallelism();
         let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default())).ok()?;
-        symbolic
-            .factorize_numeric_ldlt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default())
-            .ok()?;
+        let factored = symbolic.factorize_numeric_ldlt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default());
+        if factored.is_err() {
+            self.spare = values;
+            return None;
+        }
         let pivots = pivots(symbolic, &values);
         let mut below = 0;
         let mut smallest = f64::INFINITY;
         for d in pivots {
             if !d.is_finite() {
+                self.spare = values;
                 return None;
             }
             if d < 0.0 {
@@ -88,6 +121,7 @@ impl ShiftedLdlt {
         }
         let smallest_pivot = smallest / self.scale;
         if !(smallest_pivot >= PIVOT_FLOOR) {
+            self.spare = values;
             return None;
         }
         Some(Ldlt { symbolic: self.symbolic.clone(), values, shift: sigma, below, smallest_pivot })
@@ -124,6 +158,11 @@ fn pivots(symbolic: &SymbolicCholesky<usize>, values: &[f64]) -> Vec<f64> {
 }
 
 impl Ldlt {
+    /// The symbolic analysis the factor was computed with.
+    pub(crate) fn symbolic(&self) -> &Arc<SymbolicCholesky<usize>> {
+        &self.symbolic
+    }
+
     /// (A - sigma I)^-1 x.
     pub fn solve(&self, x: &Mat<f64>) -> Mat<f64> {
         let mut out = x.clone();

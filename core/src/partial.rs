@@ -156,6 +156,15 @@ enum Solver<'a> {
 }
 
 impl ShiftInvert<'_> {
+    /// The symbolic analysis of the factorisation T solves with, for an LDL^T count of the same
+    /// matrix.
+    fn symbolic(&self) -> std::sync::Arc<faer::sparse::linalg::cholesky::SymbolicCholesky<usize>> {
+        match self.solver {
+            Solver::Llt(f) => f.symbolic().clone(),
+            Solver::Ldlt(f) => f.symbolic().clone(),
+        }
+    }
+
     fn apply(&self, x: &Mat<f64>) -> Mat<f64> {
         let mut x = x.clone();
         project_out(&mut x, self.deflated);
@@ -246,7 +255,7 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         // they come from this shift itself, with an LDL^T factorisation.
         // The count is worth its factorisation even for k = 1: it is the exact number of negative
         // eigenvalues, which no eigensolve gives.
-        second = inertia_shift(a, SECOND_SHIFT * scale, scale)?;
+        second = inertia_shift(a, SECOND_SHIFT * scale, scale, chol)?;
         // A shift close below the lowest eigenvalue (the convergence ratios (lambda_j - sigma) /
         // (lambda_{b+1} - sigma) depend on it): the lowest eigenvalue is an end of the spectrum,
         // where a short Lanczos on A itself converges first, one product with A per step and no
@@ -283,7 +292,9 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
                 match chol.factor(mid) {
                     Some(f) => {
                         sigma = mid;
-                        llt = Some(f);
+                        if let Some(old) = llt.replace(f) {
+                            chol.recycle(old);
+                        }
                     }
                     None => fail = mid,
                 }
@@ -327,8 +338,8 @@ pub const SECOND_SHIFT: f64 = -1e-9;
 
 /// An LDL^T factorisation of A - sigma I at the second shift of an indefinite matrix, moved by a
 /// few factors of 2 if a pivot there is too small to trust its inertia; `None` if none works.
-fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64) -> Result<Option<Ldlt>> {
-    let mut ldlt = ShiftedLdlt::new(a, scale)?;
+fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64, chol: &ShiftedCholesky) -> Result<Option<Ldlt>> {
+    let mut ldlt = ShiftedLdlt::with_symbolic(a, scale, chol.symbolic().clone())?;
     for factor in [1.0, 2.0, 0.5, 4.0] {
         if let Some(f) = ldlt.factor(factor * sigma) {
             return Ok(Some(f));
@@ -685,9 +696,9 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 // inertia just above the cluster tells which.
                 let bound = lambda(0) + INERTIA_MARGIN * tol;
                 if ldlt.is_none() {
-                    ldlt = Some(ShiftedLdlt::new(a, scale)?);
+                    ldlt = Some(ShiftedLdlt::with_symbolic(a, scale, op.symbolic())?);
                 }
-                let count = ldlt.as_mut().and_then(|l| l.factor(bound)).map(|f| f.below);
+                let count = ldlt.as_mut().and_then(|l| l.count_below(bound));
                 let locked_below = locked_values.iter().filter(|&&l| l < bound).count();
                 match count {
                     Some(c) if c.saturating_sub(locked_below) < want => hand_over = false,
@@ -774,9 +785,9 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 inertia_checks += 1;
                 checked_below = Some(bound);
                 if ldlt.is_none() {
-                    ldlt = Some(ShiftedLdlt::new(a, scale)?);
+                    ldlt = Some(ShiftedLdlt::with_symbolic(a, scale, op.symbolic())?);
                 }
-                let count = ldlt.as_mut().and_then(|l| l.factor(bound)).map(|f| f.below);
+                let count = ldlt.as_mut().and_then(|l| l.count_below(bound));
                 let locked_below = sorted.iter().filter(|&&l| l < bound).count();
                 if count == Some(locked_below) {
                     verified = true;
