@@ -97,6 +97,10 @@ pub struct Newton {
     /// The damping the next step starts from (0 until the first step sets its floor).
     pub damping: f64,
     slow: usize,
+    /// Whether H + floor I was shown positive definite at an earlier point and every damped step
+    /// since was accepted at the damping it started from: a step's definiteness test is then
+    /// skipped (the sparse path).
+    definite: bool,
     /// The sparse path's symbolic Cholesky analysis, kept across steps (the Hessian's pattern is
     /// the same while the constraints are).
     cholesky: Option<ShiftedCholesky>,
@@ -127,7 +131,7 @@ impl Newton {
         let (energy, g) = system.energy_gradient()?;
         let max_force = norm_inf(&g);
         let status = if max_force <= options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
-        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, cholesky: None })
+        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, definite: false, cholesky: None })
     }
 
     /// One damped Newton step; updates the system's dofs.
@@ -145,13 +149,19 @@ impl Newton {
         let x0 = system.dofs();
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         self.iterations += 1;
+        let start = self.damping.max(floor);
         let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
+        // A step that had to raise its damping (H + mu I indefinite, or E rising) may have left
+        // the region where H + floor I was shown definite.
+        self.definite &= damped.as_ref().is_some_and(|d| !d.raised && d.mu <= start);
         let curved = if self.options.negative_curvature {
             let pair = match &mut factor {
                 Factorisation::Dense(e) => dense_negative_pair(e, floor),
                 Factorisation::Sparse(chol) => {
-                    let crawling = damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, d.factor.take())), crawling)?
+                    let crawling = !self.definite && damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
+                    let (pair, definite) = sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, d.factor.take())), crawling)?;
+                    self.definite |= definite;
+                    pair
                 }
             };
             match pair {
@@ -161,7 +171,12 @@ impl Newton {
         } else {
             None
         };
-        if let Factorisation::Sparse(chol) = factor {
+        if let Factorisation::Sparse(mut chol) = factor {
+            // The damped step's factor, unless the curvature search took it: its storage serves
+            // the next step's factorisation.
+            if let Some(f) = damped.as_mut().and_then(|d| d.factor.take()) {
+                chol.recycle(f);
+            }
             self.cholesky = Some(chol);
         }
         let best = match (damped, curved) {
@@ -222,6 +237,9 @@ impl Newton {
             let unmeasurable = slope <= rounding;
             if energy < self.energy || (unmeasurable && energy <= self.energy + rounding && norm2(&grad) < force0) {
                 return Ok(Some(Candidate { dx, energy, max_force: norm_inf(&grad), mu, raised, factor: llt }));
+            }
+            if let (Factorisation::Sparse(chol), Some(f)) = (&mut *factor, llt) {
+                chol.recycle(f);
             }
             mu *= 10.0;
         }
@@ -310,31 +328,37 @@ const CURVATURE_BLOCK: usize = 4;
 /// and its factor of H + mu I. When mu was raised, H + mu I / 10 is known indefinite, so H has an
 /// eigenvalue in (-mu, -mu / 10); when mu is the floor, its factor shows H + floor I definite;
 /// otherwise definiteness at the floor is tested with one factorisation, and only when the damped
-/// step is `crawling` (it failed, or cut the force less than tenfold). The direction is the lowest
-/// Ritz vector of H on a short shift-invert Krylov space of the damped step's factor, whose shift
-/// -mu lies below H's spectrum: a descent step needs negative curvature, not an accurate
-/// eigenvector. Without a damped step, a loose eigensolve gives it.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Cholesky>)>, crawling: bool) -> Result<Option<(f64, Vec<f64>)>> {
+/// step is `crawling` (it failed, or cut the force less than tenfold, and no earlier test holds;
+/// see `Newton::definite`). Also returns whether H + floor I was shown positive definite. The
+/// direction is the lowest Ritz vector of H on a short shift-invert Krylov space of the damped
+/// step's factor, whose shift -mu lies below H's spectrum: a descent step needs negative
+/// curvature, not an accurate eigenvector. Without a damped step, a loose eigensolve gives it.
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Cholesky>)>, crawling: bool) -> Result<(Option<(f64, Vec<f64>)>, bool)> {
     let factor = match damped {
         Some((_, true, factor)) => factor,
-        Some((mu, false, _)) if mu <= floor => return Ok(None),
-        _ if !crawling => return Ok(None),
+        Some((mu, false, _)) if mu <= floor => return Ok((None, true)),
+        _ if !crawling => return Ok((None, false)),
         damped => {
-            if chol.factor(-floor).is_some() {
-                return Ok(None);
+            if let Some(f) = chol.factor(-floor) {
+                chol.recycle(f);
+                return Ok((None, true));
             }
             damped.and_then(|(_, _, factor)| factor)
         }
     };
     let pair = match factor {
-        Some(llt) => crate::partial::negative_curvature(&asm.hessian, &llt, CURVATURE_BLOCKS, CURVATURE_BLOCK, 0x5eed)?,
+        Some(llt) => {
+            let pair = crate::partial::negative_curvature(&asm.hessian, &llt, CURVATURE_BLOCKS, CURVATURE_BLOCK, 0x5eed)?;
+            chol.recycle(llt);
+            pair
+        }
         None => {
             let opts = crate::partial::PartialOptions { tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
             let p = crate::partial::lowest_eigenpairs_with(&asm.hessian, 1, &opts, Some(chol))?;
             p.values.first().map(|&lambda| (lambda, p.vectors.col(0).iter().copied().collect()))
         }
     };
-    Ok(pair.filter(|(lambda, _)| *lambda < -floor))
+    Ok((pair.filter(|(lambda, _)| *lambda < -floor), false))
 }
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation, with the factor; None if H + mu I is
