@@ -72,6 +72,30 @@ pub struct MinimizeReport {
     pub fallback: bool,
 }
 
+/// Where a minimisation is, reported after every FIRE and Newton step to the observer of
+/// [`minimize_observed`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Progress {
+    /// A FIRE step: steps so far (over every FIRE run), max |F| and the run's force target.
+    Fire { steps: usize, max_force: f64, target: f64 },
+    /// A Newton step: steps so far (over every Newton run), max |F|, E and the damping.
+    Newton { steps: usize, max_force: f64, energy: f64, damping: f64 },
+    /// A Newton run ended short of the cutoff: FIRE takes over (round `round`, or the last
+    /// resort when `round` is 0).
+    HandBack { round: usize, max_force: f64 },
+}
+
+/// FIRE from the system's configuration with `options`, for at most `steps` steps; `before` FIRE
+/// steps were taken earlier (for the report to the observer).
+fn fire_run(system: &mut System, options: FireOptions, steps: usize, before: usize, observe: &mut dyn FnMut(Progress)) -> Result<Fire, ModelError> {
+    let mut fire = Fire::new(system, options)?;
+    while !fire.converged() && fire.iterations < steps {
+        fire.step(system)?;
+        observe(Progress::Fire { steps: before + fire.iterations, max_force: fire.max_force, target: options.force_tol });
+    }
+    Ok(fire)
+}
+
 /// Run `f`, adding its wall-clock seconds to `total`.
 fn timed<T>(total: &mut f64, f: impl FnOnce() -> T) -> T {
     let t = std::time::Instant::now();
@@ -104,12 +128,13 @@ pub const CRAWL_ENERGY: f64 = 1e-6;
 /// the last [`NEWTON_WINDOW`] steps, every step has lowered max |F| by less than half, the best
 /// max |F| is not a tenth of the best before them, and E has fallen by less than
 /// [`CRAWL_ENERGY`] of |E|.
-fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff: f64) -> Result<Newton, ModelError> {
+fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff: f64, before: usize, observe: &mut dyn FnMut(Progress)) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
     let mut energies = vec![newton.energy];
     while newton.status == NewtonStatus::Running && newton.iterations < steps {
         newton.step(system)?;
+        observe(Progress::Newton { steps: before + newton.iterations, max_force: newton.max_force, energy: newton.energy, damping: newton.damping });
         forces.push(newton.max_force);
         energies.push(newton.energy);
         let w = forces.len();
@@ -138,16 +163,17 @@ fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff:
 /// force) and Newton follow; if they too stop short, FIRE goes on to its own cutoff, as in the
 /// paper, and a last Newton polish is kept if it lowers the force.
 pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeReport, ModelError> {
+    minimize_observed(system, opts, &mut |_| {})
+}
+
+/// [`minimize`], reporting every step to `observe` (a progress display).
+pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &mut dyn FnMut(Progress)) -> Result<MinimizeReport, ModelError> {
     let mut fire_opts = opts.fire;
     if opts.newton_steps > 0 {
         fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
     }
     let mut fire_seconds = 0.0;
-    let fire = timed(&mut fire_seconds, || -> Result<Fire, ModelError> {
-        let mut fire = Fire::new(system, fire_opts)?;
-        fire.run(system, opts.fire_steps)?;
-        Ok(fire)
-    })?;
+    let fire = timed(&mut fire_seconds, || fire_run(system, fire_opts, opts.fire_steps, 0, observe))?;
     let mut report = MinimizeReport {
         fire_steps: fire.iterations,
         fire_force: fire.max_force,
@@ -164,7 +190,7 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
         return Ok(report);
     }
     let converged = |newton: &Newton| newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
-    let mut newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol))?;
+    let mut newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, 0, observe))?;
     report.newton_steps = newton.iterations;
     for _ in 0..ROUNDS {
         if converged(&newton) || report.fire_steps >= opts.fire_steps {
@@ -172,15 +198,13 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
         }
         // Newton stopped short: FIRE across the stretch it crawled on, then Newton again.
         report.rounds += 1;
+        observe(Progress::HandBack { round: report.rounds, max_force: newton.max_force });
         let target = opts.fire.force_tol.max(ROUND_REDUCTION * newton.max_force);
-        let budget = opts.fire_steps - report.fire_steps;
-        let fire = timed(&mut report.fire_seconds, || -> Result<Fire, ModelError> {
-            let mut fire = Fire::new(system, FireOptions { force_tol: target, ..opts.fire })?;
-            fire.run(system, budget)?;
-            Ok(fire)
-        })?;
+        let (budget, before) = (opts.fire_steps - report.fire_steps, report.fire_steps);
+        let fire = timed(&mut report.fire_seconds, || fire_run(system, FireOptions { force_tol: target, ..opts.fire }, budget, before, observe))?;
         report.fire_steps += fire.iterations;
-        newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol))?;
+        let before = report.newton_steps;
+        newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, before, observe))?;
         report.newton_steps += newton.iterations;
     }
     report.energy = newton.energy;
@@ -191,11 +215,9 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
         // FIRE's cutoff): FIRE alone from Newton's point to its own cutoff, as in the paper,
         // then a last Newton polish, kept if it lowers the force.
         report.fallback = true;
-        let fire = timed(&mut report.fire_seconds, || -> Result<Fire, ModelError> {
-            let mut fire = Fire::new(system, opts.fire)?;
-            fire.run(system, opts.fire_steps)?;
-            Ok(fire)
-        })?;
+        observe(Progress::HandBack { round: 0, max_force: newton.max_force });
+        let before = report.fire_steps;
+        let fire = timed(&mut report.fire_seconds, || fire_run(system, opts.fire, opts.fire_steps, before, observe))?;
         report.fire_steps += fire.iterations;
         report.energy = fire.energy;
         report.max_force = fire.max_force;

@@ -240,7 +240,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             Ok(())
         }
         Command::Minimize { config, output, fire_only, handover } => {
-            use rigidity_models::minimize::{minimize, MinimizeOptions};
+            use rigidity_models::minimize::{minimize_observed, MinimizeOptions};
             if let Some(h) = handover.filter(|h| !(*h > 0.0 && h.is_finite())) {
                 return Err(ModelError::Invalid(format!("--handover must be a positive number, got {h}")));
             }
@@ -255,7 +255,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 let v = rigidity_models::minimize::minimize_vertex(&mut cfg, &opts, &Default::default())?;
                 (v.minimize, Some((v.transitions, v.refused, v.revisits)))
             } else {
-                let r = minimize(&mut model.system, &opts)?;
+                let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
                 cfg.positions = model.system.coordinates().to_vec();
                 (r, None)
             };
@@ -388,6 +388,44 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+/// The minimiser's progress on stderr: a spinner with the current step on a terminal, and a line
+/// for every Newton step and every hand-back to FIRE (on a terminal above the spinner; otherwise,
+/// with a line every 1000 FIRE steps, as a log).
+fn minimize_progress() -> impl FnMut(rigidity_models::minimize::Progress) {
+    use rigidity_models::minimize::Progress;
+    use std::io::IsTerminal;
+    let terminal = std::io::stderr().is_terminal();
+    let bar = if terminal { indicatif::ProgressBar::new_spinner() } else { indicatif::ProgressBar::hidden() };
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let start = std::time::Instant::now();
+    move |p: Progress| {
+        let line = |text: String| {
+            let text = format!("[{:7.1} s] {text}", start.elapsed().as_secs_f64());
+            if terminal {
+                bar.println(text);
+            } else {
+                eprintln!("{text}");
+            }
+        };
+        match p {
+            Progress::Fire { steps, max_force, target } => {
+                bar.set_message(format!("FIRE step {steps}: max |F| {max_force:.3e} (to {target:.1e})"));
+                if !terminal && steps % 1000 == 0 {
+                    line(format!("FIRE step {steps}: max |F| {max_force:.3e} (to {target:.1e})"));
+                }
+            }
+            Progress::Newton { steps, max_force, energy, damping } => {
+                bar.set_message(format!("Newton step {steps}: max |F| {max_force:.3e}"));
+                line(format!("Newton step {steps}: max |F| {max_force:.3e}, E {energy:.12e}, next damping {damping:.1e}"));
+            }
+            Progress::HandBack { round, max_force } => line(match round {
+                0 => format!("Newton stopped at max |F| {max_force:.3e}: FIRE to its cutoff, then a Newton polish"),
+                r => format!("Newton stopped at max |F| {max_force:.3e}: round {r} of FIRE and Newton"),
+            }),
         }
     }
 }
