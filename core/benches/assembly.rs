@@ -28,6 +28,16 @@ fn assembly(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("energy gradient", m), |b| {
             b.iter(|| system.evaluate(Order::Gradient).unwrap().energy_gradient(&system))
         });
+        // As a FIRE step does it: the evaluation's buffers and the gradient's kept.
+        let mut kept = system.evaluate(Order::Gradient).unwrap();
+        let mut grad = vec![0.0; system.n_dof()];
+        g.bench_function(BenchmarkId::new("energy gradient, buffers reused", m), |b| {
+            b.iter(|| {
+                kept.recompute(&system, Order::Gradient).unwrap();
+                kept.energy_gradient_into(&system, &mut grad);
+                kept.energy()
+            })
+        });
         g.bench_function(BenchmarkId::new("pattern (once per topology)", m), |b| {
             b.iter_with_large_drop(|| network(n).assemble().unwrap())
         });
