@@ -173,9 +173,9 @@ impl Evaluation {
     }
 
     /// dE/dx = R^T f over the dofs, written into `out` (length N_dof), without assembling R:
-    /// each dof gathers f_a times its entries of R straight from the local gradients, in the
-    /// order R^T f would sum them, so the bits are those of [`Self::energy_gradient`]. Needs
-    /// [`Order::Gradient`].
+    /// f_a times each entry of R, formed straight from the local gradients, is added into its
+    /// dof row by row, so each dof sums its terms in the order R^T f with R assembled does (the
+    /// same bits as [`Assembly::gradient`]). Needs [`Order::Gradient`].
     pub fn energy_gradient_into(&self, system: &System, out: &mut [f64]) {
         assert!(self.order >= Order::Gradient, "energy_gradient needs an evaluation of order Gradient");
         assert_eq!(out.len(), system.n_dof(), "energy_gradient_into needs one entry per dof");
