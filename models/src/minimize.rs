@@ -70,6 +70,11 @@ pub struct MinimizeReport {
     pub rounds: usize,
     /// Whether the last resort ran: FIRE alone to its cutoff and a Newton polish.
     pub fallback: bool,
+    /// Whether Newton stalled above the cutoff: three steps that neither halved the force nor
+    /// lowered E beyond its rounding, the limit of double precision at that point (the positions
+    /// themselves are stored to ulp(x): ~1e-13 in a box of side 700, whose forces cannot all
+    /// fall below ~1e-12).
+    pub precision_limited: bool,
 }
 
 /// Where a minimisation is, reported after every FIRE and Newton step to the observer of
@@ -159,9 +164,11 @@ fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff:
 }
 
 /// Minimise: FIRE down to `handover` (or its own cutoff when Newton is off), then Newton. Where
-/// Newton stops short, up to [`ROUNDS`] rounds of FIRE (to [`ROUND_REDUCTION`] of Newton's final
-/// force) and Newton follow; if they too stop short, FIRE goes on to its own cutoff, as in the
-/// paper, and a last Newton polish is kept if it lowers the force.
+/// Newton stops short on a crawl, up to [`ROUNDS`] rounds of FIRE (to [`ROUND_REDUCTION`] of
+/// Newton's final force) and Newton follow; if they too stop short, FIRE goes on to its own
+/// cutoff, as in the paper, and a last Newton polish is kept if it lowers the force. A Newton
+/// run that stalls above the cutoff (the limit of double precision there) ends the minimisation,
+/// reported as [`MinimizeReport::precision_limited`].
 pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeReport, ModelError> {
     minimize_observed(system, opts, &mut |_| {})
 }
@@ -185,6 +192,7 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
         newton_seconds: 0.0,
         rounds: 0,
         fallback: false,
+        precision_limited: false,
     };
     if opts.newton_steps == 0 {
         return Ok(report);
@@ -193,7 +201,10 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
     let mut newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, 0, observe))?;
     report.newton_steps = newton.iterations;
     for _ in 0..ROUNDS {
-        if converged(&newton) || report.fire_steps >= opts.fire_steps {
+        // Rounds follow a crawl, not a stall: FIRE goes no further below the limit of double
+        // precision than Newton (at 10^6 vertices FIRE from Newton's stall at 1.1e-12 ran for
+        // thousands of steps with the force between 3e-12 and 2e-11).
+        if converged(&newton) || newton.status == NewtonStatus::Stalled || report.fire_steps >= opts.fire_steps {
             break;
         }
         // Newton stopped short: FIRE across the stretch it crawled on, then Newton again.
@@ -210,7 +221,8 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
     report.energy = newton.energy;
     report.max_force = newton.max_force;
     report.converged = converged(&newton);
-    if !report.converged {
+    report.precision_limited = !report.converged && newton.status == NewtonStatus::Stalled;
+    if !report.converged && !report.precision_limited {
         // Newton stopped short (a soft valley it crawls along, or its precision limit above
         // FIRE's cutoff): FIRE alone from Newton's point to its own cutoff, as in the paper,
         // then a last Newton polish, kept if it lowers the force.
@@ -428,6 +440,7 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             newton_seconds: 0.0,
             rounds: 0,
             fallback: opts.newton_steps > 0 && !use_newton,
+            precision_limited: false,
         };
         if use_newton {
             let before_newton = cfg.positions.clone();

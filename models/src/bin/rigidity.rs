@@ -281,7 +281,13 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 if r.fallback { ", then FIRE to its cutoff and a Newton polish" } else { "" },
                 r.energy,
                 r.max_force,
-                if r.converged { "" } else { " (NOT converged)" }
+                if r.converged {
+                    ""
+                } else if r.precision_limited {
+                    " (NOT converged: Newton stalled at the limit of double precision, above the cutoff)"
+                } else {
+                    " (NOT converged)"
+                }
             );
             Ok(())
         }
