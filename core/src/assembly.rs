@@ -173,9 +173,9 @@ impl Evaluation {
     }
 
     /// dE/dx = R^T f over the dofs, written into `out` (length N_dof), without assembling R:
-    /// f_a times each entry of R, formed straight from the local gradients, is added into its
-    /// dof row by row, so each dof sums its terms in the order R^T f with R assembled does (the
-    /// same bits as [`Assembly::gradient`]). Needs [`Order::Gradient`].
+    /// each dof gathers f_a times its entries of R, formed straight from the local gradients, in
+    /// the order R^T f with R assembled sums them (the same bits as [`Assembly::gradient`]).
+    /// Needs [`Order::Gradient`].
     pub fn energy_gradient_into(&self, system: &System, out: &mut [f64]) {
         assert!(self.order >= Order::Gradient, "energy_gradient needs an evaluation of order Gradient");
         assert_eq!(out.len(), system.n_dof(), "energy_gradient_into needs one entry per dof");
@@ -366,43 +366,6 @@ pub(crate) struct Pattern {
     h_contrib: Vec<u64>,
     /// (row, stencil slot, parameter) for every stencil entry that is a parameter, in row order.
     pub param_slots: Vec<(usize, usize, usize)>,
-    /// R's entries row by row, for R^T y as one streaming pass (None if an index does not fit
-    /// in 32 bits).
-    rows: Option<RowMajor>,
-}
-
-/// R's entries in row order (within a row, dofs in order of first appearance in the stencil):
-/// entry e of row a lies in `row_ptr[a]..row_ptr[a + 1]`, belongs to dof `dof[e]` and is the sum
-/// of the local gradient entries `contrib[contrib_ptr[e]..contrib_ptr[e + 1]]`, in the order the
-/// column-major pattern sums them.
-#[derive(Debug, Clone)]
-struct RowMajor {
-    row_ptr: Vec<u32>,
-    dof: Vec<u32>,
-    contrib_ptr: Vec<u32>,
-    contrib: Vec<u32>,
-}
-
-impl RowMajor {
-    fn build(m: usize, grad_offset: &[usize], dof_slots: impl Fn(usize) -> Vec<(usize, usize)>) -> Option<Self> {
-        if u32::try_from(*grad_offset.last()?).is_err() {
-            return None;
-        }
-        let mut out = Self { row_ptr: vec![0], dof: Vec::new(), contrib_ptr: vec![0], contrib: Vec::new() };
-        for (r, &g0) in grad_offset[..m].iter().enumerate() {
-            let slots = dof_slots(r);
-            for (i, &(_, d)) in slots.iter().enumerate() {
-                if slots[..i].iter().any(|&(_, e)| e == d) {
-                    continue;
-                }
-                out.dof.push(u32::try_from(d).ok()?);
-                out.contrib.extend(slots[i..].iter().filter(|&&(_, e)| e == d).map(|&(l, _)| (g0 + l) as u32));
-                out.contrib_ptr.push(u32::try_from(out.contrib.len()).ok()?);
-            }
-            out.row_ptr.push(u32::try_from(out.dof.len()).ok()?);
-        }
-        Some(out)
-    }
 }
 
 impl Pattern {
@@ -470,8 +433,7 @@ impl Pattern {
         }
         let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
         let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
-        let row_major = RowMajor::build(m, &system.grad_offset, |r| dof_slots(r).collect());
-        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots, rows: row_major }
+        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
     }
 
     /// Gram values sum g_k g_l, and weighted second derivatives sum w_r d2f_r, in the H pattern.
@@ -518,24 +480,9 @@ impl Pattern {
 
     /// R^T y into `out`, with R given by the local gradients it is assembled from: entry e of R
     /// is the sum of its contributions, exactly as [`Self::rigidity_values`] forms it.
-    ///
-    /// One pass over the rows in order, adding y_a R_aj into dof j: the gradients stream through
-    /// once, and each dof receives its terms in row order, as the column-by-column sum adds them
-    /// (the same bits). On one thread it is faster than the parallel gather of each column's
-    /// entries, whose reads jump across the local gradients.
+    /// The same sums in the same order as forming R and then [`Self::r_transpose_times`] (the
+    /// same bits), in parallel over the columns, without R's values.
     pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
-        if let Some(rm) = &self.rows {
-            out.fill(0.0);
-            for (a, w) in rm.row_ptr.windows(2).enumerate() {
-                let ya = y[a];
-                for e in w[0] as usize..w[1] as usize {
-                    let cs = &rm.contrib[rm.contrib_ptr[e] as usize..rm.contrib_ptr[e + 1] as usize];
-                    let r: f64 = cs.iter().map(|&c| gradients[c as usize]).sum();
-                    out[rm.dof[e] as usize] += r * ya;
-                }
-            }
-            return;
-        }
         let column = |(j, o): (usize, &mut f64)| {
             *o = (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
                 .map(|e| {
