@@ -467,15 +467,19 @@ impl Pattern {
     /// Values of R in its pattern, from the local gradients.
     pub(crate) fn rigidity_values(&self, gradients: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.r_row_idx.len()];
-        let entry = |(e, v): (usize, &mut f64)| {
-            *v = self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum();
-        };
+        let entry = |(e, v): (usize, &mut f64)| *v = self.rigidity_entry(e, gradients);
         if parallel(out.len()) {
             out.par_iter_mut().enumerate().with_min_len(4096).for_each(entry);
         } else {
             out.iter_mut().enumerate().for_each(entry);
         }
         out
+    }
+
+    /// Entry e of R: the sum of its contributions from the local gradients, in stencil order.
+    #[inline]
+    fn rigidity_entry(&self, e: usize, gradients: &[f64]) -> f64 {
+        self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum()
     }
 
     /// R^T y into `out`, with R given by the local gradients it is assembled from: entry e of R
@@ -485,10 +489,7 @@ impl Pattern {
     pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
         let column = |(j, o): (usize, &mut f64)| {
             *o = (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
-                .map(|e| {
-                    let r: f64 = self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum();
-                    r * y[self.r_row_idx[e]]
-                })
+                .map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]])
                 .sum();
         };
         if parallel(self.r_row_idx.len()) {

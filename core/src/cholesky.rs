@@ -84,7 +84,6 @@ pub(crate) fn factor_storage(mut spare: Vec<f64>, len: usize) -> Option<Vec<f64>
         spare.try_reserve_exact(len).ok()?;
     }
     spare.resize(len, 0.0);
-    spare.truncate(len);
     Some(spare)
 }
 
