@@ -28,13 +28,42 @@ fn numerical(what: &str) -> RigidityError {
 }
 
 /// The lower triangle of A - sigma I (every diagonal entry present), for a Cholesky factorisation.
+/// Columns whose row indices ascend (as assembled) are copied in one pass; otherwise the triangle
+/// is built from triplets, which sorts them.
 pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<SparseColMat<usize, f64>> {
     let n = a.nrows();
     let (sym, vals) = a.parts();
+    let (col_ptr, row_idx) = (sym.col_ptr(), sym.row_idx());
+    let sorted = (0..a.ncols()).all(|j| row_idx[col_ptr[j]..col_ptr[j + 1]].windows(2).all(|w| w[0] < w[1]));
+    if sorted && a.ncols() == n {
+        let mut ptr = Vec::with_capacity(n + 1);
+        let mut rows = Vec::with_capacity(vals.len() / 2 + n);
+        let mut values = Vec::with_capacity(vals.len() / 2 + n);
+        ptr.push(0);
+        for j in 0..n {
+            let range = col_ptr[j]..col_ptr[j + 1];
+            let first = range.start + row_idx[range.clone()].partition_point(|&i| i < j);
+            if first < range.end && row_idx[first] == j {
+                rows.push(j);
+                values.push(vals[first] - sigma);
+                rows.extend_from_slice(&row_idx[first + 1..range.end]);
+                values.extend_from_slice(&vals[first + 1..range.end]);
+            } else {
+                // A structural zero on the diagonal still gets the shift.
+                rows.push(j);
+                values.push(-sigma);
+                rows.extend_from_slice(&row_idx[first..range.end]);
+                values.extend_from_slice(&vals[first..range.end]);
+            }
+            ptr.push(rows.len());
+        }
+        let symbolic = faer::sparse::SymbolicSparseColMat::new_checked(n, n, ptr, None, rows);
+        return Ok(SparseColMat::new(symbolic, values));
+    }
     let mut t = Vec::with_capacity(vals.len() / 2 + n);
     for j in 0..n {
-        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
-            let i = sym.row_idx()[e];
+        for e in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[e];
             if i > j {
                 t.push(Triplet::new(i, j, vals[e]));
             } else if i == j {
@@ -42,7 +71,7 @@ pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<
             }
         }
         // Structural zeros on the diagonal still get the shift.
-        if !(sym.col_ptr()[j]..sym.col_ptr()[j + 1]).any(|e| sym.row_idx()[e] == j) {
+        if !(col_ptr[j]..col_ptr[j + 1]).any(|e| row_idx[e] == j) {
             t.push(Triplet::new(j, j, -sigma));
         }
     }
@@ -111,6 +140,16 @@ impl ShiftedCholesky {
         Ok(Self { lower, diagonal, symbolic, spare })
     }
 
+    /// As [`Self::new`], with the symbolic analysis made for `a` by another factorisation of it
+    /// (an LDL^T or Cholesky of the same matrix at another shift): no second ordering.
+    pub(crate) fn with_symbolic(a: &SparseColMat<usize, f64>, symbolic: Arc<SymbolicCholesky<usize>>) -> Result<Self> {
+        let (lower, diagonal) = lower_with_diagonal(a)?;
+        if symbolic.nrows() != lower.nrows() {
+            return Self::new(a, None);
+        }
+        Ok(Self { lower, diagonal, symbolic, spare: Vec::new() })
+    }
+
     /// Hand a factor back whose values are no longer needed: the next factorisation writes into
     /// its storage.
     pub fn recycle(&mut self, factor: Cholesky) {
@@ -150,8 +189,18 @@ impl Cholesky {
     pub fn solve(&self, x: &Mat<f64>) -> Mat<f64> {
         let mut out = x.clone();
         let symbolic = &*self.symbolic;
-        let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq));
-        LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, out.as_mut(), Par::Seq, MemStack::new(&mut mem));
+        let solve = |b: faer::MatMut<'_, f64>| {
+            let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
+            LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+        };
+        // The columns' solves are independent: two halves on two threads, each a sequential
+        // solve (faer's own parallel solve was slower than a sequential one).
+        if x.ncols() >= 2 && rayon::current_num_threads() > 1 {
+            let (left, right) = out.as_mut().split_at_col_mut(x.ncols() / 2);
+            rayon::join(|| solve(left), || solve(right));
+        } else {
+            solve(out.as_mut());
+        }
         out
     }
 
@@ -163,5 +212,45 @@ impl Cholesky {
     /// The symbolic analysis the factor was computed with.
     pub(crate) fn symbolic(&self) -> &Arc<SymbolicCholesky<usize>> {
         &self.symbolic
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shifted_lower_triangle_is_the_dense_one_on_both_paths() {
+        // A symmetric 7 x 7 pattern with a structural zero on the diagonal (column 3), once with
+        // ascending rows (the one-pass copy) and once with a column's rows reversed (triplets).
+        let entries = [(0, 0, 4.0), (1, 0, -1.0), (5, 0, 0.5), (1, 1, 3.0), (3, 1, 2.0), (2, 2, 1.0), (6, 2, -0.25), (4, 4, 2.5), (5, 5, 1.5), (6, 5, 0.75), (6, 6, 5.0)];
+        let mut t = Vec::new();
+        for &(i, j, v) in &entries {
+            t.push(Triplet::new(i, j, v));
+            if i != j {
+                t.push(Triplet::new(j, i, v));
+            }
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(7, 7, &t).unwrap();
+        let (sym, vals) = a.parts();
+        let (mut ptr, mut rows, mut values) = (sym.col_ptr().to_vec(), sym.row_idx().to_vec(), vals.to_vec());
+        let (s, e) = (ptr[0], ptr[1]);
+        rows[s..e].reverse();
+        values[s..e].reverse();
+        let unsorted = SparseColMat::new(faer::sparse::SymbolicSparseColMat::new_unsorted_checked(7, 7, std::mem::take(&mut ptr), None, rows), values);
+        let sigma = 0.125;
+        for m in [&a, &unsorted] {
+            let lower = shifted_lower(m, sigma).unwrap().to_dense();
+            let dense = a.to_dense();
+            for i in 0..7 {
+                for j in 0..7 {
+                    let want = if i < j { 0.0 } else if i == j { dense[(i, j)] - sigma } else { dense[(i, j)] };
+                    assert_eq!(lower[(i, j)], want, "({i}, {j})");
+                }
+            }
+            let structure = shifted_lower(m, sigma).unwrap();
+            let col3 = structure.symbolic().row_idx_of_col_raw(3);
+            assert_eq!(col3[0], 3, "the diagonal entry is stored first in its column");
+        }
     }
 }

@@ -138,6 +138,102 @@ pub fn sparse_times_vec(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
     out
 }
 
+/// Rows per task of the symmetric products: enough work per task to pay for its scheduling.
+const ROWS_PER_TASK: usize = 8192;
+
+/// A B for a symmetric sparse A with both triangles stored (H, P, R^T R, R R^T): row j of A B is
+/// column j of A against B, so every row is a gather, formed on its own, in parallel over blocks
+/// of rows. Each row sums its terms in the order of column j's entries, whatever the thread
+/// count; for an exactly symmetric A this is the order, and so the bits, of
+/// [`sparse_times_dense`]. B's rows are copied once into a row-major buffer, so that a gather
+/// reads B's p entries of one row together.
+pub fn symmetric_times_dense(a: &SparseColMat<usize, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    use rayon::prelude::*;
+    let (n, p) = (a.ncols(), b.ncols());
+    assert_eq!(a.nrows(), n, "a symmetric matrix is square");
+    assert_eq!(b.nrows(), n, "the shapes of A and B agree");
+    if p == 0 || n == 0 {
+        return Mat::zeros(n, p);
+    }
+    let mut rows = vec![0.0; n * p];
+    for c in 0..p {
+        let col = b.col(c);
+        match col.try_as_col_major() {
+            Some(col) => {
+                for (i, &x) in col.as_slice().iter().enumerate() {
+                    rows[i * p + c] = x;
+                }
+            }
+            None => {
+                for i in 0..n {
+                    rows[i * p + c] = col[i];
+                }
+            }
+        }
+    }
+    let (sym, vals) = a.parts();
+    let (col_ptr, row_idx) = (sym.col_ptr(), sym.row_idx());
+    let mut out_rows = vec![0.0; n * p];
+    let gather = |t: usize, chunk: &mut [f64]| match p {
+        4 => gather_rows::<4>(col_ptr, row_idx, vals, &rows, t * ROWS_PER_TASK, chunk),
+        8 => gather_rows::<8>(col_ptr, row_idx, vals, &rows, t * ROWS_PER_TASK, chunk),
+        _ => {
+            for (r, acc) in chunk.chunks_mut(p).enumerate() {
+                let j = t * ROWS_PER_TASK + r;
+                for e in col_ptr[j]..col_ptr[j + 1] {
+                    let (i, v) = (row_idx[e], vals[e]);
+                    for (o, x) in acc.iter_mut().zip(&rows[i * p..(i + 1) * p]) {
+                        *o += v * x;
+                    }
+                }
+            }
+        }
+    };
+    out_rows.par_chunks_mut(ROWS_PER_TASK * p).enumerate().for_each(|(t, chunk)| gather(t, chunk));
+    let mut out = Mat::zeros(n, p);
+    for c in 0..p {
+        for (i, x) in out.col_mut(c).iter_mut().enumerate() {
+            *x = out_rows[i * p + c];
+        }
+    }
+    out
+}
+
+/// Rows `first..` of A B into `chunk` (row-major, P columns), for a fixed block width.
+fn gather_rows<const P: usize>(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[f64], first: usize, chunk: &mut [f64]) {
+    for (r, out) in chunk.chunks_exact_mut(P).enumerate() {
+        let j = first + r;
+        let mut acc = [0.0; P];
+        for e in col_ptr[j]..col_ptr[j + 1] {
+            let (i, v) = (row_idx[e], vals[e]);
+            let x: &[f64; P] = rows[i * P..(i + 1) * P].try_into().expect("a row of P entries");
+            for c in 0..P {
+                acc[c] += v * x[c];
+            }
+        }
+        out.copy_from_slice(&acc);
+    }
+}
+
+/// A x for a symmetric sparse A with both triangles stored, in parallel over rows (as
+/// [`symmetric_times_dense`]; the bits of [`sparse_times_vec`] for an exactly symmetric A).
+pub fn symmetric_times_vec(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    use rayon::prelude::*;
+    let n = a.ncols();
+    assert_eq!(a.nrows(), n, "a symmetric matrix is square");
+    assert_eq!(x.len(), n, "the shapes of A and x agree");
+    let (sym, vals) = a.parts();
+    let (col_ptr, row_idx) = (sym.col_ptr(), sym.row_idx());
+    let mut out = vec![0.0; n];
+    out.par_chunks_mut(ROWS_PER_TASK).enumerate().for_each(|(t, chunk)| {
+        for (r, o) in chunk.iter_mut().enumerate() {
+            let j = t * ROWS_PER_TASK + r;
+            *o = (col_ptr[j]..col_ptr[j + 1]).fold(0.0, |acc, e| acc + vals[e] * x[row_idx[e]]);
+        }
+    });
+    out
+}
+
 /// max_j |A_jj| of a sparse matrix (0 for an empty one): the scale shifts and tolerances are
 /// relative to.
 pub fn max_abs_diagonal(a: &SparseColMat<usize, f64>) -> f64 {

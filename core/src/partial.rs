@@ -37,7 +37,7 @@
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
-use crate::eigen::{eigh, max_abs_diagonal, sparse_times_dense};
+use crate::eigen::{eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec};
 use crate::cholesky::{Cholesky, ShiftedCholesky};
 use crate::ldlt::{Ldlt, ShiftedLdlt};
 use crate::error::{Result, RigidityError};
@@ -90,7 +90,7 @@ pub struct PartialOptions {
     /// Converged when every residual is at most this times the matrix scale (the largest
     /// |diagonal entry|).
     pub tolerance: f64,
-    /// The shift sigma; `None`: -1e-6 times the scale if A - sigma I factorises there; otherwise
+    /// The shift sigma; `None`: [`FIRST_SHIFT`] times the scale if A - sigma I factorises there; otherwise
     /// (an indefinite matrix) just below a Lanczos estimate of the lowest eigenvalue, or, failing
     /// that, moved down tenfold and bisected, so that sigma ends just below the lowest eigenvalue.
     pub shift: Option<f64>,
@@ -211,9 +211,19 @@ fn symmetrize(t: &mut Mat<f64>) {
     }
 }
 
-/// Orthonormalise the columns of `x` (thin QR).
+/// Orthonormalise the columns of `x`: Cholesky QR twice ([`cholesky_qr2`]), or a Householder QR
+/// where that is not safe.
 fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
-    x.qr().compute_thin_Q()
+    let norms: Vec<f64> = x.col_iter().map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).collect();
+    match cholesky_qr2(x, &norms) {
+        Some((q, _)) => q,
+        None => x.qr().compute_thin_Q(),
+    }
+}
+
+/// sqrt(sum_i (a_ij - s_j b_ij)^2) for each column j: the residual norms |A x_j - lambda_j x_j|.
+fn residual_norms(ax: faer::MatRef<'_, f64>, x: faer::MatRef<'_, f64>, values: &[f64]) -> Vec<f64> {
+    (0..x.ncols()).map(|j| ax.col(j).iter().zip(x.col(j).iter()).map(|(a, b)| (a - values[j] * b).powi(2)).sum::<f64>().sqrt()).collect()
 }
 
 /// The `k` lowest eigenpairs of the symmetric sparse matrix `a` (both triangles stored, as every
@@ -244,7 +254,7 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
             &mut own
         }
     };
-    let mut sigma = opts.shift.unwrap_or(-1e-6 * scale);
+    let mut sigma = opts.shift.unwrap_or(FIRST_SHIFT * scale);
     let mut llt = chol.factor(sigma);
     let mut second = None;
     if llt.is_none() && opts.shift.is_none() {
@@ -330,6 +340,16 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
     Ok(s)
 }
 
+/// The first trial shift, times the matrix scale. Seen from it, a null space of H (a floppy
+/// network's zero modes) and an eigenvalue mu above it converge in the ratio
+/// |sigma| / (mu + |sigma|) per Lanczos block: close to zero it singles the null space out within a
+/// few blocks. At -1e-6 (before) a 10^6-vertex network's Hessian, soft modes at 1.5e-6 of its scale
+/// above a cluster of 22 zeros, took 920 solves for its lowest 20 eigenpairs, the ratio 0.4 a
+/// step; a 2 x 10^5-vertex one took 136 solves at -1e-6 and 116 at -1e-8. A Cholesky
+/// factorisation stays safe there: it fails only for an eigenvalue below sigma, which sends the
+/// search down as for any indefinite matrix.
+pub const FIRST_SHIFT: f64 = -1e-8;
+
 /// The second shift of an indefinite matrix, times its scale: just below zero, so that the
 /// eigenvalues nearest zero (a prestress matrix's null space and the bottom of its positive
 /// spectrum) map to well separated values of T, and far enough from it that the pivots of the
@@ -366,7 +386,7 @@ fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: usize, seed: u64) -> Opt
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let mut b_prev = 0.0;
     for _ in 0..steps.min(n) {
-        let mut w = crate::eigen::sparse_times_vec(a, &q);
+        let mut w = symmetric_times_vec(a, &q);
         let al: f64 = w.iter().zip(&q).map(|(x, y)| x * y).sum();
         for i in 0..n {
             w[i] -= al * q[i] + b_prev * q_prev[i];
@@ -437,11 +457,12 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
             match block_lanczos(a, op, sigma, k, scale, opts, true, stage)? {
                 Ok(s) if s.converged => return Ok(s),
                 Ok(s) => spent += s.solves,
-                Err(solves) => {
+                Err(handed) => {
                     // A cluster at least as large as the block: if it holds all k wanted, a few
                     // subspace steps settle it; if not (a few zero modes below a dense spectrum),
-                    // Lanczos again, its block doubled on every saturation.
-                    spent += solves;
+                    // Lanczos again, its block doubled on every saturation, keeping the pairs the
+                    // first run locked.
+                    spent += handed.solves;
                     let quick = PartialOptions { max_iterations: opts.max_iterations.min(AUTO_SUBSPACE_STEPS), ..*opts };
                     let mut s = subspace(a, op, sigma, k, scale, &quick, stage)?;
                     spent += s.solves;
@@ -449,7 +470,8 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
                         s.solves = spent;
                         return Ok(s);
                     }
-                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, stage)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
+                    let kept = Stage { found: Some(&handed.locked), ..stage };
+                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, kept)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
                     spent += s.solves;
                     if s.converged {
                         s.solves = spent;
@@ -485,7 +507,7 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma:
         iterations += 1;
         let y = op.apply(&x);
         x = orthonormalize(&y);
-        let axr = sparse_times_dense(a, x.as_ref());
+        let axr = symmetric_times_dense(a, x.as_ref());
         let mut t = tmul(x.as_ref(), axr.as_ref());
         symmetrize(&mut t);
         let e = eigh(t.as_ref(), true, "the Rayleigh-Ritz matrix")?;
@@ -493,9 +515,7 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma:
         x = mul(x.as_ref(), w.as_ref());
         let ax = mul(axr.as_ref(), w.as_ref());
         values = e.values.clone();
-        for j in 0..b {
-            residuals[j] = (0..n).map(|i| (ax[(i, j)] - values[j] * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
-        }
+        residuals = residual_norms(ax.as_ref(), x.as_ref(), &values);
         if residuals[..k].iter().all(|r| *r <= opts.tolerance * scale) {
             converged = true;
             break;
@@ -516,8 +536,11 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma:
 
 /// Below this many multiply-adds a product runs on one thread: the products of a tall basis with
 /// a thin block are too small for the synchronisation of a parallel product to pay (measured: the
-/// Lanczos iteration on 8 x 10^4 dofs ran 3x faster sequentially).
-const PARALLEL_FLOPS: usize = 500_000_000;
+/// Lanczos iteration on 8 x 10^4 dofs, 3.6 x 10^7 multiply-adds a projection, ran 3x faster
+/// sequentially). Above it they are bound by memory, which two threads read faster than one: on
+/// 4 x 10^5 dofs a basis of 112 vectors times a block of 4 (1.8 x 10^8) took 38 ms on the
+/// two-thread pool against 113 ms on one.
+const PARALLEL_FLOPS: usize = 50_000_000;
 
 fn par_for(flops: usize) -> faer::Par {
     if flops >= PARALLEL_FLOPS { faer::Par::rayon(0) } else { faer::Par::Seq }
@@ -556,6 +579,9 @@ fn project_out(x: &mut Mat<f64>, q: faer::MatRef<'_, f64>) -> Mat<f64> {
 /// has become invariant, is replaced by a random vector orthogonal to everything, so that the
 /// basis keeps growing. Returns Q and the p x p R (with the replaced columns' rows zero).
 fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef<'_, f64>, against: faer::MatRef<'_, f64>, rng: &mut SplitMix64) -> (Mat<f64>, Mat<f64>) {
+    if let Some(qr) = cholesky_qr2(&w, norms_before) {
+        return qr;
+    }
     let (n, p) = (w.nrows(), w.ncols());
     let qr = w.qr();
     let mut q = qr.compute_thin_Q();
@@ -602,13 +628,76 @@ fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef
     (q, r)
 }
 
+/// The least r_jj / |w_j| (the sine of the angle between a column and the span of the columns
+/// before it) for which [`cholesky_qr2`] is used: its first pass loses orthogonality as
+/// kappa(W)^2 times the rounding error, which its second pass removes while that stays below 1.
+const CHOLESKY_QR_ANGLE: f64 = 1e-4;
+
+/// W = Q R by Cholesky QR, twice (CholQR2): the Gram matrix W^T W = R1^T R1 by Cholesky, Q1 = W
+/// R1^-1, and again from Q1, so Q = Q1 R2^-1 and R = R2 R1. Two products with W per pass, where
+/// a Householder QR of a tall block reads it column by column (a thin QR of 4 x 10^5 x 4 took 43
+/// ms, most of the orthonormalisation's time). `None` when some column is too close to the span
+/// of the ones before it ([`CHOLESKY_QR_ANGLE`]) or has lost its norm to the projections (as the
+/// Householder path judges it): that path then replaces it.
+fn cholesky_qr2(w: &Mat<f64>, norms_before: &[f64]) -> Option<(Mat<f64>, Mat<f64>)> {
+    let p = w.ncols();
+    let mut q: Option<Mat<f64>> = None;
+    let mut r_total = Mat::<f64>::identity(p, p);
+    for pass in 0..2 {
+        let current = q.as_ref().unwrap_or(w).as_ref();
+        let mut g = tmul(current, current);
+        symmetrize(&mut g);
+        // Upper-triangular R with R^T R = G, column by column.
+        let mut r = Mat::<f64>::zeros(p, p);
+        for j in 0..p {
+            for i in 0..=j {
+                let dot: f64 = (0..i).map(|k| r[(k, i)] * r[(k, j)]).sum();
+                if i < j {
+                    r[(i, j)] = (g[(i, j)] - dot) / r[(i, i)];
+                } else {
+                    let pivot = g[(j, j)] - dot;
+                    let norm = g[(j, j)].max(0.0).sqrt();
+                    // A NaN or infinite entry of W shows here too.
+                    if !(pivot > 0.0 && pivot.is_finite()) {
+                        return None;
+                    }
+                    let rjj = pivot.sqrt();
+                    if pass == 0 && !(rjj > CHOLESKY_QR_ANGLE * norm && rjj > 1e-10 * norms_before[j].max(f64::MIN_POSITIVE)) {
+                        return None;
+                    }
+                    r[(j, j)] = rjj;
+                }
+            }
+        }
+        // R^-1, upper triangular, by back substitution on the identity.
+        let mut inv = Mat::<f64>::zeros(p, p);
+        for c in 0..p {
+            for i in (0..=c).rev() {
+                let rhs = if i == c { 1.0 } else { 0.0 };
+                let s: f64 = (i + 1..=c).map(|k| r[(i, k)] * inv[(k, c)]).sum();
+                inv[(i, c)] = (rhs - s) / r[(i, i)];
+            }
+        }
+        q = Some(mul(current, inv.as_ref()));
+        r_total = &r * &r_total;
+    }
+    Some((q.expect("two passes ran"), r_total))
+}
+
+/// What a Lanczos run asked to hand a cluster over returns: the solves it spent and the pairs it
+/// had locked (those of its `stage.found` among them), which the next run starts from.
+struct HandOver {
+    solves: usize,
+    locked: PartialSpectrum,
+}
+
 /// Block Lanczos on T = (A - sigma I)^-1 with full reorthogonalisation, locking and restarts (see
 /// the module docs).
 ///
-/// With `hand_over`, returns `Err(solves so far)` as soon as a block's Ritz pairs all converge onto one
-/// eigenvalue (a cluster at least as large as the block) that, by an inertia count, holds every
+/// With `hand_over`, returns `Err` (the solves so far and the pairs locked) as soon as a block's
+/// Ritz pairs all converge onto one eigenvalue (a cluster at least as large as the block) that, by an inertia count, holds every
 /// pair still wanted: subspace iteration settles such a cluster in a few steps whatever its size.
-fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, mut hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, usize>> {
+fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, mut hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, HandOver>> {
     let n = a.nrows();
     let mut p = opts.block.max(1);
     let p_max = (k + opts.extra).max(p);
@@ -674,7 +763,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             // Z = Q^T (A - sigma I)^2 Q (p x p), exact rather than a bound, so that a cluster of
             // nearly equal eigenvalues (a prestress's thousands of zeros) is not judged
             // unconverged for being unresolved.
-            let aq = sparse_times_dense(a, q.as_ref()) - sigma * &q;
+            let aq = symmetric_times_dense(a, q.as_ref()) - sigma * &q;
             let z = tmul(aq.as_ref(), aq.as_ref());
             let est = |i: usize| -> f64 {
                 let col = d - 1 - i;
@@ -702,7 +791,10 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 let locked_below = locked_values.iter().filter(|&&l| l < bound).count();
                 match count {
                     Some(c) if c.saturating_sub(locked_below) < want => hand_over = false,
-                    _ => return Ok(Err(solves)),
+                    _ => {
+                        let locked = PartialSpectrum { values: locked_values, vectors: locked, residuals: locked_residuals, scale, shift: sigma, iterations, solves, converged: false, inertia: None };
+                        return Ok(Err(HandOver { solves, locked }));
+                    }
                 }
             }
             if done || saturated || d + p > d_cap {
@@ -716,8 +808,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
         let cand = (want + opts.extra).min(d);
         let cols: Vec<usize> = (0..cand).map(|i| d - 1 - i).collect();
         let yc = Mat::from_fn(d, cand, |i, j| ritz_vecs[(i, cols[j])]);
-        let x = mul(v.as_ref().subcols(0, d), yc.as_ref());
-        let ax = sparse_times_dense(a, x.as_ref());
+        let (x, ax) = { let x = mul(v.as_ref().subcols(0, d), yc.as_ref()); let ax = symmetric_times_dense(a, x.as_ref()); (x, ax) };
         let mut newly = Vec::new();
         let mut unconverged = Vec::new();
         let mut best_converged_below = false;
@@ -728,8 +819,8 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 continue;
             }
             // The Rayleigh quotient with A (more accurate than sigma + 1/nu).
-            let lambda: f64 = (0..n).map(|i| x[(i, j)] * ax[(i, j)]).sum();
-            let res = (0..n).map(|i| (ax[(i, j)] - lambda * x[(i, j)]).powi(2)).sum::<f64>().sqrt();
+            let lambda: f64 = x.col(j).iter().zip(ax.col(j).iter()).map(|(u, v)| u * v).sum();
+            let res = residual_norms(ax.as_ref().subcols(j, 1), x.as_ref().subcols(j, 1), &[lambda])[0];
             if res <= tol {
                 if j == 0 {
                     top_converged = true;
@@ -781,7 +872,19 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             sorted.sort_by(f64::total_cmp);
             let bound = sorted[k - 1] + INERTIA_MARGIN * tol;
             // Again only once the k-th locked value has moved down (a pair found below it).
-            if checked_below.is_none_or(|b| bound < b) {
+            // The lowest eigenvalue alone, from below every eigenvalue: a Cholesky factorisation
+            // of A - (lambda_1 - margin) I shows that none lies below lambda_1 - margin, and the
+            // Rayleigh quotient lambda_1 bounds it from above. Cheaper than the LDL^T count, and
+            // enough for k = 1 (P's lowest eigenvalue at 10^6 vertices: the count took 68 s, a
+            // Cholesky factorisation 15 s).
+            if k == 1 && stage.found.is_none() && op.deflated.ncols() == 0 && checked_below.is_none() {
+                let below = sorted[0] - INERTIA_MARGIN * tol;
+                let mut chol = ShiftedCholesky::with_symbolic(a, op.symbolic())?;
+                if chol.factor(below).is_some() {
+                    verified = true;
+                }
+            }
+            if !verified && checked_below.is_none_or(|b| bound < b) {
                 inertia_checks += 1;
                 checked_below = Some(bound);
                 if ldlt.is_none() {
@@ -861,7 +964,7 @@ pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky
         d += p;
     }
     let basis = v.as_ref().subcols(0, d);
-    let av = sparse_times_dense(a, basis);
+    let av = symmetric_times_dense(a, basis);
     let mut g = tmul(basis, av.as_ref());
     symmetrize(&mut g);
     let e = eigh(g.as_ref(), true, "the Rayleigh-Ritz matrix")?;
@@ -926,7 +1029,7 @@ pub fn largest_magnitude(a: &SparseColMat<usize, f64>, iterations: usize, seed: 
             return 0.0;
         }
         x.iter_mut().for_each(|v| *v /= norm);
-        let y = crate::eigen::sparse_times_vec(a, &x);
+        let y = symmetric_times_vec(a, &x);
         estimate = y.iter().map(|v| v * v).sum::<f64>().sqrt();
         x = y;
     }

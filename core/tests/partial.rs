@@ -2,6 +2,7 @@
 //! in closed form: every test runs each method.
 
 use faer::sparse::{SparseColMat, Triplet};
+use rigidity_core::eigen::{sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec};
 use rigidity_core::partial::{count_lowest_zeros, lowest_eigenpairs, sparse_outer_gram, PartialMethod, PartialOptions};
 
 const METHODS: [PartialMethod; 3] = [PartialMethod::Auto, PartialMethod::Lanczos, PartialMethod::SubspaceIteration];
@@ -286,4 +287,67 @@ fn a_zero_cluster_larger_than_the_block_and_smaller_than_k() {
             assert!((got - want).abs() < 1e-11, "{method:?}, eigenvalue {j}: {got} vs {want}");
         }
     }
+}
+
+#[test]
+fn a_null_space_larger_than_k_just_below_soft_modes() {
+    // 25 rings of 40 points and one of 2500: 26 exact zeros, then the large ring's phonon pair
+    // at 2 - 2 cos(2 pi / 2500) = 6.3e-6 (3.2e-6 of the scale 2), then 0.025. A floppy network's
+    // Hessian at 10^6 vertices looks like this: more zero modes than the 20 wanted, soft modes
+    // just above them. The lowest 20 are all zeros, and a shift close to zero separates them
+    // from the soft pair within a few blocks.
+    let mut sizes = vec![40; 25];
+    sizes.push(2500);
+    let a = rings_of(&sizes);
+    for method in METHODS {
+        let s = lowest_eigenpairs(&a, 20, &with(method)).unwrap();
+        assert!(s.converged, "{method:?}: {} solves, {:?}", s.solves, s.values);
+        assert!(s.values.iter().all(|v| v.abs() < 1e-12), "{method:?}: {:?}", s.values);
+        // From -1e-6 of the scale, the shift used before, the zeros separate from the soft pair
+        // in the ratio 0.24 a block, against 0.003 from the first shift (72 solves against 140
+        // with Auto, 56 against 112 by subspace iteration).
+        let far = lowest_eigenpairs(&a, 20, &PartialOptions { shift: Some(-2e-6), ..with(method) }).unwrap();
+        assert!(far.converged && far.values.iter().all(|v| v.abs() < 1e-12), "{method:?} from -2e-6: {:?}", far.values);
+        assert!(s.solves < far.solves, "{method:?}: {} solves from the first shift, {} from -2e-6", s.solves, far.solves);
+    }
+}
+
+#[test]
+fn symmetric_products_are_the_general_products_bit_for_bit() {
+    // An exactly symmetric matrix with irregular columns, over more rows than one parallel task
+    // takes, times blocks of the widths the eigensolvers use (and others): the row gathers sum in
+    // the order of the general product, so the bits agree.
+    let n = 20_011;
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut t = Vec::new();
+    for i in 0..n {
+        t.push(Triplet::new(i, i, 1.0 + (next() % 1000) as f64 / 7.0));
+        for _ in 0..(next() % 6) {
+            let j = (next() % n as u64) as usize;
+            let v = (next() % 2001) as f64 / 1000.0 - 1.0;
+            if j != i {
+                t.push(Triplet::new(i, j, v));
+                t.push(Triplet::new(j, i, v));
+            }
+        }
+    }
+    let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+    for p in [1, 3, 4, 8, 11] {
+        let b = faer::Mat::from_fn(n, p, |_, _| (next() % 100_003) as f64 / 100_003.0 - 0.5);
+        let (fast, plain) = (symmetric_times_dense(&a, b.as_ref()), sparse_times_dense(&a, b.as_ref()));
+        for c in 0..p {
+            for i in 0..n {
+                assert_eq!(fast[(i, c)].to_bits(), plain[(i, c)].to_bits(), "row {i}, column {c} of {p}");
+            }
+        }
+    }
+    let x: Vec<f64> = (0..n).map(|_| (next() % 1000) as f64 - 500.0).collect();
+    let (fast, plain) = (symmetric_times_vec(&a, &x), sparse_times_vec(&a, &x));
+    assert!(fast.iter().zip(&plain).all(|(u, v)| u.to_bits() == v.to_bits()));
 }
