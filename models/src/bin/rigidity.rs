@@ -388,6 +388,8 @@ fn run(cli: Cli) -> Result<(), ModelError> {
 }
 
 fn main() -> ExitCode {
+    // Nearly singular factorisations run several times faster without subnormal numbers.
+    rigidity_core::subnormal::flush_subnormals_to_zero();
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
