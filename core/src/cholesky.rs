@@ -92,6 +92,19 @@ pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(Spars
     Ok((lower, diagonal))
 }
 
+/// Run `solve` on the columns of `out` in place: its columns' solves are independent, so a block of
+/// two or more runs as two halves on two threads, each solved sequentially (faer's own parallel
+/// solve was slower than one sequential solve); the bits do not depend on the split.
+pub(crate) fn solve_split(out: faer::MatMut<'_, f64>, solve: impl Fn(faer::MatMut<'_, f64>) + Sync) {
+    if out.ncols() >= 2 && rayon::current_num_threads() > 1 {
+        let half = out.ncols() / 2;
+        let (left, right) = out.split_at_col_mut(half);
+        rayon::join(|| solve(left), || solve(right));
+    } else {
+        solve(out);
+    }
+}
+
 /// The symbolic analysis of A's lower triangle, reused for every shift.
 #[derive(Debug, Clone)]
 pub struct ShiftedCholesky {
@@ -189,18 +202,10 @@ impl Cholesky {
     pub fn solve(&self, x: &Mat<f64>) -> Mat<f64> {
         let mut out = x.clone();
         let symbolic = &*self.symbolic;
-        let solve = |b: faer::MatMut<'_, f64>| {
+        crate::cholesky::solve_split(out.as_mut(), |b| {
             let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
             LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(&mut mem));
-        };
-        // The columns' solves are independent: two halves on two threads, each a sequential
-        // solve (faer's own parallel solve was slower than a sequential one).
-        if x.ncols() >= 2 && rayon::current_num_threads() > 1 {
-            let (left, right) = out.as_mut().split_at_col_mut(x.ncols() / 2);
-            rayon::join(|| solve(left), || solve(right));
-        } else {
-            solve(out.as_mut());
-        }
+        });
         out
     }
 

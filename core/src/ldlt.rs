@@ -167,18 +167,10 @@ impl Ldlt {
     pub fn solve(&self, x: &Mat<f64>) -> Mat<f64> {
         let mut out = x.clone();
         let symbolic = &*self.symbolic;
-        let solve = |b: faer::MatMut<'_, f64>| {
+        crate::cholesky::solve_split(out.as_mut(), |b| {
             let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
             LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(&mut mem));
-        };
-        // The columns' solves are independent: two halves on two threads, each a sequential
-        // solve (faer's own parallel solve was slower than a sequential one).
-        if x.ncols() >= 2 && rayon::current_num_threads() > 1 {
-            let (left, right) = out.as_mut().split_at_col_mut(x.ncols() / 2);
-            rayon::join(|| solve(left), || solve(right));
-        } else {
-            solve(out.as_mut());
-        }
+        });
         out
     }
 }
