@@ -7,8 +7,6 @@
 //! translation), stored wrapped into the box; a cell's corners are its triangles in counterclockwise
 //! order with the shift that unwraps each next to the cell's point.
 
-use std::collections::HashMap;
-
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
@@ -50,32 +48,84 @@ fn wrap(x: f64, side: f64) -> (f64, i32) {
     (x - k * side, k as i32)
 }
 
+/// The images of the points taken into the triangulation first: those within this many mean
+/// spacings of the box (the spacing is 1). The largest empty disk among n uniform random points
+/// of unit density has a radius of about sqrt(ln n / pi), 2.0 at n = 5 x 10^5, so a triangle at
+/// the box's edge reaches at most some 4 spacings beyond it; the margin doubles if one reaches
+/// further.
+const MARGIN: f64 = 6.0;
+
 /// Tessellate the periodic point set `points` (flat) in a square of side `side`.
+///
+/// The points are triangulated with their images within a margin of the box, not all eight
+/// images: a triangle with a vertex in the box is a triangle of the periodic Delaunay
+/// triangulation when its circumdisk, empty of the triangulated points, lies inside the margin
+/// (every periodic image inside it was triangulated). Each is checked; where one is not, the
+/// margin doubles, up to the full eight images.
 pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError> {
+    tessellate_from(points, side, MARGIN)
+}
+
+/// [`tessellate`] with the first margin given.
+fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessellation, ModelError> {
     let n = points.len() / 2;
     if n < 4 {
         return Err(ModelError::Invalid(format!("a periodic tessellation needs at least 4 cells, got {n}")));
     }
-    let mut sites = Vec::with_capacity(9 * n);
+    let mut margin = margin.min(side);
+    loop {
+        if let Some(triangles) = periodic_triangles(points, side, margin)? {
+            return tessellation_of(points, side, triangles);
+        }
+        margin = (2.0 * margin).min(side);
+    }
+}
+
+/// A triangle of the periodic triangulation: its points and image shifts, the first point the one
+/// of smallest index (and of smallest shift among its images), in the central image, and the
+/// corners counterclockwise.
+type Triangle = [(usize, [i32; 2]); 3];
+
+/// The triangles of the periodic Delaunay triangulation, each once and sorted, from the points and
+/// their images within `margin` of the box; None if a triangle's circumdisk leaves the margin
+/// (unless the margin is the whole box, every image).
+fn periodic_triangles(points: &[f64], side: f64, margin: f64) -> Result<Option<Vec<Triangle>>, ModelError> {
+    let n = points.len() / 2;
+    let all = margin >= side;
+    let mut sites = Vec::with_capacity(if all { 9 * n } else { n + (4.0 * margin * (side + margin)) as usize + 64 });
     for iy in -1..=1 {
         for ix in -1..=1 {
             for i in 0..n {
                 let (x, y) = (points[2 * i] + ix as f64 * side, points[2 * i + 1] + iy as f64 * side);
-                sites.push(Site { pos: Point2::new(x, y), id: i, image: [ix, iy] });
+                if all || (x >= -margin && x < side + margin && y >= -margin && y < side + margin) {
+                    sites.push(Site { pos: Point2::new(x, y), id: i, image: [ix, iy] });
+                }
             }
         }
     }
     let tri: DelaunayTriangulation<Site> =
         DelaunayTriangulation::bulk_load(sites).map_err(|e| ModelError::Invalid(format!("Delaunay triangulation failed: {e:?}")))?;
-    // Unique triangles modulo the lattice: rotate so the smallest point index comes first, and
-    // translate so that point sits in the central image.
-    let mut tri_index: HashMap<(usize, usize, [i32; 2], usize, [i32; 2]), usize> = HashMap::new();
-    let mut triangles: Vec<[(usize, [i32; 2]); 3]> = Vec::new();
+    let mut triangles: Vec<Triangle> = Vec::with_capacity(2 * n);
     for face in tri.inner_faces() {
         let v = face.vertices();
         let mut s = [*v[0].data(), *v[1].data(), *v[2].data()];
-        if !s.iter().any(|x| x.image == [0, 0]) {
+        // Each periodic triangle once: the translate whose first vertex (smallest point index,
+        // then smallest shift; translation keeps that order) is in the central image.
+        let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
+        if s[r].image != [0, 0] {
             continue;
+        }
+        if !all {
+            let (a, b, c) = (s[0].pos, s[1].pos, s[2].pos);
+            let Some((ux, uy)) = circumcentre((a.x, a.y), (b.x, b.y), (c.x, c.y)) else {
+                return Err(ModelError::Invalid("a degenerate (collinear) Delaunay triangle".into()));
+            };
+            let radius = (ux - a.x).hypot(uy - a.y);
+            // A little slack for the rounding of the centre and radius.
+            let reach = radius * (1.0 + 1e-9) + 1e-9 * side;
+            if ux - reach < -margin || ux + reach > side + margin || uy - reach < -margin || uy + reach > side + margin {
+                return Ok(None);
+            }
         }
         // Counterclockwise.
         let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y) - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
@@ -85,32 +135,47 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
         let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
         let t = [s[r], s[(r + 1) % 3], s[(r + 2) % 3]];
         let rel = |x: &Site| [x.image[0] - t[0].image[0], x.image[1] - t[0].image[1]];
-        let key = (t[0].id, t[1].id, rel(&t[1]), t[2].id, rel(&t[2]));
-        if !tri_index.contains_key(&key) {
-            tri_index.insert(key, triangles.len());
-            triangles.push([(t[0].id, [0, 0]), (t[1].id, rel(&t[1])), (t[2].id, rel(&t[2]))]);
-        }
+        triangles.push([(t[0].id, [0, 0]), (t[1].id, rel(&t[1])), (t[2].id, rel(&t[2]))]);
     }
     if triangles.len() != 2 * n {
+        if !all {
+            return Ok(None);
+        }
         return Err(ModelError::Invalid(format!(
             "the periodic Delaunay triangulation has {} triangles, expected 2 N_cell = {} (points too few or degenerate)",
             triangles.len(),
             2 * n
         )));
     }
+    // An order that does not depend on the triangulation's internal one (the Hilbert numbering
+    // below breaks its ties by it).
+    triangles.sort_unstable();
+    Ok(Some(triangles))
+}
+
+/// The circumcentre of a triangle; None if it is degenerate (collinear).
+fn circumcentre(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
+    let d = 2.0 * (a.0 * (b.1 - c.1) + b.0 * (c.1 - a.1) + c.0 * (a.1 - b.1));
+    if d.abs() < 1e-14 {
+        return None;
+    }
+    let (a2, b2, c2) = (a.0 * a.0 + a.1 * a.1, b.0 * b.0 + b.1 * b.1, c.0 * c.0 + c.1 * c.1);
+    let ux = (a2 * (b.1 - c.1) + b2 * (c.1 - a.1) + c2 * (a.1 - b.1)) / d;
+    let uy = (a2 * (c.0 - b.0) + b2 * (a.0 - c.0) + c2 * (b.0 - a.0)) / d;
+    Some((ux, uy))
+}
+
+/// The tessellation dual to the periodic triangulation `triangles` of `points`.
+fn tessellation_of(points: &[f64], side: f64, triangles: Vec<Triangle>) -> Result<Tessellation, ModelError> {
+    let n = points.len() / 2;
     // Circumcentres, wrapped; remember the wrap.
     let p = |i: usize, s: [i32; 2]| (points[2 * i] + s[0] as f64 * side, points[2 * i + 1] + s[1] as f64 * side);
     let mut vertices = Vec::with_capacity(4 * n);
     let mut wraps = Vec::with_capacity(2 * n);
     for t in &triangles {
-        let (a, b, c) = (p(t[0].0, t[0].1), p(t[1].0, t[1].1), p(t[2].0, t[2].1));
-        let d = 2.0 * (a.0 * (b.1 - c.1) + b.0 * (c.1 - a.1) + c.0 * (a.1 - b.1));
-        if d.abs() < 1e-14 {
+        let Some((ux, uy)) = circumcentre(p(t[0].0, t[0].1), p(t[1].0, t[1].1), p(t[2].0, t[2].1)) else {
             return Err(ModelError::Invalid("a degenerate (collinear) Delaunay triangle".into()));
-        }
-        let (a2, b2, c2) = (a.0 * a.0 + a.1 * a.1, b.0 * b.0 + b.1 * b.1, c.0 * c.0 + c.1 * c.1);
-        let ux = (a2 * (b.1 - c.1) + b2 * (c.1 - a.1) + c2 * (a.1 - b.1)) / d;
-        let uy = (a2 * (c.0 - b.0) + b2 * (a.0 - c.0) + c2 * (b.0 - a.0)) / d;
+        };
         let (wx, kx) = wrap(ux, side);
         let (wy, ky) = wrap(uy, side);
         vertices.push(wx);
@@ -142,9 +207,7 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
         a.sort_by(|x, y| x.0.total_cmp(&y.0));
         cells.push(a.into_iter().map(|(_, c)| c).collect::<Vec<_>>());
     }
-    let mut edges = cell_edges(&cells);
-    // Edges by their ends, so that consecutive springs read neighbouring vertices.
-    edges.sort_by_key(|e| (e.i, e.j, e.shift));
+    let edges = cell_edges(&cells);
     if edges.len() != 3 * n {
         return Err(ModelError::Invalid(format!("the tessellation has {} edges, expected 3 N_cell = {}", edges.len(), 3 * n)));
     }
@@ -178,28 +241,26 @@ fn hilbert_index(x: f64, y: f64, side: f64) -> u64 {
 }
 
 /// The edges of a cell complex: every pair of consecutive corners, each edge once, as
-/// `[u, v, s_v - s_u]` with u <= v.
+/// `[u, v, s_v - s_u]` with u <= v, sorted by (u, v, shift) so that consecutive springs read
+/// neighbouring vertices.
 pub fn cell_edges(cells: &[Vec<Corner>]) -> Vec<Edge> {
-    let mut seen: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
-    let mut edges = Vec::new();
+    let mut keys: Vec<(usize, usize, [i32; 2])> = Vec::with_capacity(cells.iter().map(Vec::len).sum());
     for cell in cells {
         let m = cell.len();
         for k in 0..m {
             let (a, b) = (cell[k], cell[(k + 1) % m]);
             let d = [b.shift[0] - a.shift[0], b.shift[1] - a.shift[1]];
             let back = [-d[0], -d[1]];
-            let key = match a.v.cmp(&b.v) {
+            keys.push(match a.v.cmp(&b.v) {
                 std::cmp::Ordering::Less => (a.v, b.v, d),
                 std::cmp::Ordering::Greater => (b.v, a.v, back),
                 std::cmp::Ordering::Equal => (a.v, a.v, d.max(back)),
-            };
-            if let std::collections::hash_map::Entry::Vacant(e) = seen.entry(key) {
-                e.insert(edges.len());
-                edges.push(Edge { i: key.0, j: key.1, shift: key.2 });
-            }
+            });
         }
     }
-    edges
+    keys.sort_unstable();
+    keys.dedup();
+    keys.into_iter().map(|(i, j, shift)| Edge { i, j, shift }).collect()
 }
 
 /// Centroid of each cell (for Lloyd steps), unwrapped next to the cell's point, then wrapped.
@@ -261,6 +322,44 @@ mod tests {
                 assert_eq!(x0.abs_diff(x1) + y0.abs_diff(y1), 1, "side {side}: a jump from {:?} to {:?}", w[0], w[1]);
             }
         }
+    }
+
+    /// Every field of two tessellations, bit for bit.
+    fn assert_same(a: &Tessellation, b: &Tessellation, what: &str) {
+        assert_eq!(a.points, b.points, "{what}: points");
+        assert_eq!(a.vertices, b.vertices, "{what}: vertices");
+        assert_eq!(a.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(), b.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(), "{what}: edges");
+        let corners = |t: &Tessellation| t.cells.iter().map(|c| c.iter().map(|k| (k.v, k.shift)).collect::<Vec<_>>()).collect::<Vec<_>>();
+        assert_eq!(corners(a), corners(b), "{what}: cells");
+    }
+
+    #[test]
+    fn the_images_near_the_box_give_the_tessellation_of_all_eight_images() {
+        // Random points (the largest holes) and after Lloyd steps, from 4 cells (where the margin
+        // is the whole box) to 3000; and a first margin of a quarter spacing, which every
+        // triangle at the box's edge leaves, so that the margin has to grow.
+        for (cells, seed) in [(4usize, 1u64), (9, 2), (40, 3), (500, 4), (3000, 5)] {
+            let side = (cells as f64).sqrt();
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut points: Vec<f64> = (0..2 * cells).map(|_| rng.random_range(0.0..side)).collect();
+            for step in 0..3 {
+                let every = tessellate_from(&points, side, side).unwrap();
+                assert_same(&tessellate(&points, side).unwrap(), &every, &format!("{cells} cells, step {step}"));
+                assert_same(&tessellate_from(&points, side, 0.25).unwrap(), &every, &format!("{cells} cells, step {step}, margin 0.25"));
+                points = centroids(&every);
+            }
+        }
+    }
+
+    #[test]
+    fn a_too_narrow_margin_is_seen() {
+        // At a margin of a tenth of a spacing some triangle with a vertex in the box reaches out
+        // of it: the check refuses the triangulation instead of returning a wrong one.
+        let side = 20.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let points: Vec<f64> = (0..800).map(|_| rng.random_range(0.0..side)).collect();
+        assert!(periodic_triangles(&points, side, 0.1).unwrap().is_none());
+        assert_eq!(periodic_triangles(&points, side, 8.0).unwrap().unwrap(), periodic_triangles(&points, side, side).unwrap().unwrap());
     }
 
     #[test]
