@@ -360,6 +360,10 @@ pub(crate) struct Pattern {
     pub r_row_idx: Vec<usize>,
     r_contrib_ptr: Vec<usize>,
     r_contrib: Vec<usize>,
+    /// When every entry of R has exactly one contribution (no stencil names a dof twice) and the
+    /// indices fit in 32 bits: entry e's contribution slot and row, side by side. R^T y, once
+    /// per FIRE step, then reads 8 bytes of index per entry instead of 32.
+    r_single: Option<Vec<[u32; 2]>>,
     pub h_col_ptr: Vec<usize>,
     pub h_row_idx: Vec<usize>,
     h_contrib_ptr: Vec<usize>,
@@ -433,7 +437,10 @@ impl Pattern {
         }
         let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
         let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
-        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
+        let fits = |x: usize| u32::try_from(x).is_ok();
+        let single = r_contrib.len() == r_row_idx.len() && r_contrib.iter().all(|&c| fits(c)) && r_row_idx.iter().all(|&r| fits(r));
+        let r_single = single.then(|| r_contrib.iter().zip(&r_row_idx).map(|(&c, &r)| [c as u32, r as u32]).collect());
+        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, r_single, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
     }
 
     /// Gram values sum g_k g_l, and weighted second derivatives sum w_r d2f_r, in the H pattern.
@@ -487,12 +494,25 @@ impl Pattern {
     /// The same sums in the same order as forming R and then [`Self::r_transpose_times`] (the
     /// same bits), in parallel over the columns, without R's values.
     pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
+        let parallel = parallel(self.r_row_idx.len());
+        if let Some(single) = &self.r_single {
+            // An entry with one contribution is that contribution: the same sums.
+            let column = |(j, o): (usize, &mut f64)| {
+                *o = single[self.r_col_ptr[j]..self.r_col_ptr[j + 1]].iter().map(|&[c, r]| gradients[c as usize] * y[r as usize]).sum();
+            };
+            if parallel {
+                out.par_iter_mut().enumerate().with_min_len(4096).for_each(column);
+            } else {
+                out.iter_mut().enumerate().for_each(column);
+            }
+            return;
+        }
         let column = |(j, o): (usize, &mut f64)| {
             *o = (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
                 .map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]])
                 .sum();
         };
-        if parallel(self.r_row_idx.len()) {
+        if parallel {
             out.par_iter_mut().enumerate().with_min_len(4096).for_each(column);
         } else {
             out.iter_mut().enumerate().for_each(column);

@@ -93,13 +93,17 @@ impl Fire {
         }
         let o = self.options;
         // Velocity update, then position (semi-implicit Euler).
+        // One pass for the update and the three sums (each summed in index order, as three
+        // separate passes would).
+        let (mut power, mut vv, mut ff) = (-0.0, -0.0, -0.0);
         for (v, f) in self.v.iter_mut().zip(&self.f) {
             *v += self.dt * f;
+            power += *v * f;
+            vv += *v * *v;
+            ff += f * f;
         }
-        let power: f64 = self.v.iter().zip(&self.f).map(|(v, f)| v * f).sum();
         if power > 0.0 {
-            let vn = self.v.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let fnorm = self.f.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let (vn, fnorm) = (f64::sqrt(vv), f64::sqrt(ff));
             if fnorm > 0.0 {
                 for (v, f) in self.v.iter_mut().zip(&self.f) {
                     *v = (1.0 - self.alpha) * *v + self.alpha * vn * f / fnorm;
@@ -120,8 +124,12 @@ impl Fire {
         self.evaluation.recompute(system, Order::Gradient)?;
         self.energy = self.evaluation.energy();
         self.evaluation.energy_gradient_into(system, &mut self.f);
-        self.f.iter_mut().for_each(|f| *f = -*f);
-        self.max_force = norm_inf(&self.f);
+        let mut max_force = 0.0f64;
+        for f in self.f.iter_mut() {
+            *f = -*f;
+            max_force = max_force.max(f.abs());
+        }
+        self.max_force = max_force;
         self.iterations += 1;
         Ok(self.converged())
     }

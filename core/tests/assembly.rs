@@ -197,21 +197,19 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
     use rigidity_core::dual::FnSet;
     use rigidity_core::Order;
     // Springs, plus a constraint whose stencil reads one dof twice (two contributions to one
-    // entry of R) and one that reads the parameter gamma.
-    for side in [6, 120] {
+    // entry of R) and one that reads the parameter gamma; and without the first (every entry of
+    // R one contribution: the gather's short path).
+    for (side, twice_too) in [(6, true), (120, true), (6, false), (120, false)] {
         let l = common::lattice(side, 0.2, 0.9, 5);
         let le = common::lees_edwards(&l);
         let n = l.coords.len();
         let twice = FnSet::new("twice", vec![[0, 3, 0], [7, 7, 2]], |_a, [x, y, z]| x * y + (z * 0.5).sin() - 0.3);
         let with_gamma = FnSet::new("gamma", vec![[1, n]], |_a, [x, g]| x * g + g.powi(2));
-        let mut system = System::builder(l.coords.clone(), 2)
-            .parameter("gamma", 0.02)
-            .parameter("dilation", 0.01)
-            .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
-            .constraints(twice)
-            .constraints(with_gamma)
-            .build()
-            .unwrap();
+        let mut builder = System::builder(l.coords.clone(), 2).parameter("gamma", 0.02).parameter("dilation", 0.01).constraints(HandSpringSet::new(l.springs.clone(), le, 2.0));
+        if twice_too {
+            builder = builder.constraints(twice);
+        }
+        let mut system = builder.constraints(with_gamma).build().unwrap();
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         // The evaluation kept and recomputed in place (after a Hessian evaluation filled its
         // buffers) must give what a fresh one gives, at every point.
@@ -226,7 +224,7 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
             kept.energy_gradient_into(&system, &mut streamed);
             // Assembly forms R first, then R^T f column by column.
             let asm = system.assemble().unwrap();
-            assert_eq!(bits(&streamed), bits(&asm.gradient), "side {side}, step {step}");
+            assert_eq!(bits(&streamed), bits(&asm.gradient), "side {side}, step {step}, twice {twice_too}");
             assert_eq!(kept.energy().to_bits(), asm.energy.to_bits());
             // And R^T f is the gradient: the duplicated dof's entry sums both contributions.
             let mut rtf = vec![0.0; system.n_dof()];
