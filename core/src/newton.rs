@@ -23,6 +23,14 @@
 //! rounding, E cannot judge it and the force does: the step is accepted if E stays within its
 //! rounding and |grad E| falls. So the force goes to the limit of double precision in a few steps
 //! from a point FIRE has brought near the minimum.
+//!
+//! On the sparse path, a step accepted at the smallest damping keeps its factor of H + mu I, and
+//! the next step first tries it (a chord step: the Hessian of the last point, one solve instead of
+//! an assembly and a factorisation). Near the minimum H hardly changes from step to step, and the
+//! chord step is as good as a fresh one; it is kept under the same acceptance test, and is only
+//! tried again after it at least halved the force, so that a stall is never judged from chord
+//! steps alone (at 10^6 vertices the last steps at the limit of double precision cost 7 s each
+//! with a factorisation, against under a second).
 
 use crate::assembly::Assembly;
 use crate::constraint::Order;
@@ -104,6 +112,30 @@ pub struct Newton {
     /// The sparse path's symbolic Cholesky analysis, kept across steps (the Hessian's pattern is
     /// the same while the constraints are).
     cholesky: Option<ShiftedCholesky>,
+    /// The sparse path's factor of H + mu I from the last step, kept for a chord step when that
+    /// step was accepted at the floor damping mu (see the module's documentation).
+    kept: Option<Kept>,
+    /// Chord steps taken.
+    chords: usize,
+    /// Numeric factorisations of H + mu I tried on the sparse path (each damped step's and each
+    /// definiteness test's, failed ones included).
+    factorisations: std::cell::Cell<usize>,
+}
+
+/// A factor of H + mu I kept for the next step's chord step, and the damping mu it was formed
+/// with (the floor).
+#[derive(Debug, Clone)]
+struct Kept {
+    factor: Cholesky,
+    mu: f64,
+}
+
+/// What became of a chord step.
+enum Chord {
+    /// Accepted: the status after it.
+    Taken(NewtonStatus),
+    /// Refused; `unmeasurable` if the decrease it promised was below the rounding of E.
+    Refused { unmeasurable: bool },
 }
 
 /// How a step's dx is computed from the factorised Hessian.
@@ -131,13 +163,36 @@ impl Newton {
         let (energy, g) = system.energy_gradient()?;
         let max_force = norm_inf(&g);
         let status = if max_force <= options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
-        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, definite: false, cholesky: None })
+        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, definite: false, cholesky: None, kept: None, chords: 0, factorisations: std::cell::Cell::new(0) })
+    }
+
+    /// Chord steps taken (the sparse path's steps with the previous step's factor).
+    pub fn chord_steps(&self) -> usize {
+        self.chords
+    }
+
+    /// Numeric factorisations of H + mu I tried on the sparse path so far, failed ones included
+    /// (the damped steps' and the definiteness tests'; not those of a fallback eigensolve).
+    pub fn factorisations(&self) -> usize {
+        self.factorisations.get()
     }
 
     /// One damped Newton step; updates the system's dofs.
     pub fn step(&mut self, system: &mut System) -> Result<NewtonStatus> {
         if self.status != NewtonStatus::Running {
             return Ok(self.status);
+        }
+        // Whether a chord step was refused with a decrease below the rounding of E.
+        let mut unmeasurable = false;
+        if let Some(kept) = self.kept.take() {
+            if self.damping <= kept.mu {
+                match self.chord_step(system, kept)? {
+                    Chord::Taken(status) => return Ok(status),
+                    Chord::Refused { unmeasurable: u } => unmeasurable = u,
+                }
+            } else if let Some(chol) = &mut self.cholesky {
+                chol.recycle(kept.factor);
+            }
         }
         let asm = system.evaluate(Order::Hessian)?.assemble(system);
         let n = asm.gradient.len();
@@ -150,7 +205,7 @@ impl Newton {
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         self.iterations += 1;
         let start = self.damping.max(floor);
-        let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
+        let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding, unmeasurable)?;
         // A step that had to raise its damping (H + mu I indefinite, or E rising) may have left
         // the region where H + floor I was shown definite.
         self.definite &= damped.as_ref().is_some_and(|d| !d.raised && d.mu <= start);
@@ -159,7 +214,7 @@ impl Newton {
                 Factorisation::Dense(e) => dense_negative_pair(e, floor),
                 Factorisation::Sparse(chol) => {
                     let crawling = !self.definite && damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    let (pair, definite) = sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, d.factor.take())), crawling)?;
+                    let (pair, definite) = sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, &mut d.factor)), crawling, &self.factorisations)?;
                     self.definite |= definite;
                     pair
                 }
@@ -171,18 +226,25 @@ impl Newton {
         } else {
             None
         };
+        let damped_wins = match (&damped, &curved) {
+            (Some(d), Some(c)) => !(c.energy < d.energy),
+            (d, _) => d.is_some(),
+        };
         if let Factorisation::Sparse(mut chol) = factor {
-            // The damped step's factor, unless the curvature search took it: its storage serves
+            // The damped step's factor, unless the curvature search took it: kept for a chord
+            // step if the step is taken and was accepted at the floor, else its storage serves
             // the next step's factorisation.
-            if let Some(f) = damped.as_mut().and_then(|d| d.factor.take()) {
-                chol.recycle(f);
+            if let Some(d) = damped.as_mut() {
+                match d.factor.take() {
+                    // (The floor follows max |H_jj|, which moves a little from step to step.)
+                    Some(f) if damped_wins && d.mu <= floor * (1.0 + 1e-3) => self.kept = Some(Kept { factor: f, mu: d.mu }),
+                    Some(f) => chol.recycle(f),
+                    None => {}
+                }
             }
             self.cholesky = Some(chol);
         }
-        let best = match (damped, curved) {
-            (Some(d), Some(c)) => Some(if c.energy < d.energy { c } else { d }),
-            (d, c) => d.or(c),
-        };
+        let best = if damped_wins { damped } else { curved };
         let Some(best) = best else {
             system.set_dofs(&x0)?;
             self.status = NewtonStatus::Stalled;
@@ -190,39 +252,87 @@ impl Newton {
         };
         system.set_dofs(&x0)?;
         system.displace(&best.dx, 1.0);
+        Ok(self.advance(best.energy, best.max_force, best.mu, floor, rounding))
+    }
+
+    /// Book an accepted step that took E to `energy` and max |dE/dx| to `max_force`, solved
+    /// with damping `mu` (0 for a curvature step): the next damping, the stall count and the
+    /// status.
+    fn advance(&mut self, energy: f64, max_force: f64, mu: f64, floor: f64, rounding: f64) -> NewtonStatus {
         // Newton near a minimum cuts the force by orders of magnitude per step; three steps in a
         // row that neither halve it nor lower E measurably mean the arithmetic's limit is
         // reached. (A damped step along a soft valley may lower E while the force grows: that is
         // progress.)
-        let progress = best.max_force <= 0.5 * self.max_force || best.energy < self.energy - rounding;
+        let progress = max_force <= 0.5 * self.max_force || energy < self.energy - rounding;
         self.slow = if progress { 0 } else { self.slow + 1 };
-        self.energy = best.energy;
-        self.max_force = best.max_force;
-        if best.mu > 0.0 {
-            self.damping = (best.mu / 10.0).max(floor);
+        self.energy = energy;
+        self.max_force = max_force;
+        if mu > 0.0 {
+            self.damping = (mu / 10.0).max(floor);
         }
-        self.status = if best.max_force <= self.options.force_tol {
+        self.status = if max_force <= self.options.force_tol {
             NewtonStatus::Converged
         } else if self.slow >= 3 {
             NewtonStatus::Stalled
         } else {
             NewtonStatus::Running
         };
-        Ok(self.status)
+        self.status
+    }
+
+    /// A chord step with the factor `kept` of H + mu I at the previous point: dx = -(H + mu I)^-1 g,
+    /// accepted under the damped step's test. If accepted, the factor is kept again when the step
+    /// at least halved the force; if not, the configuration is unchanged and the factor's storage
+    /// returned.
+    fn chord_step(&mut self, system: &mut System, kept: Kept) -> Result<Chord> {
+        let (energy0, g0) = system.energy_gradient()?;
+        let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * energy0.abs();
+        let n = g0.len();
+        let x = kept.factor.solve(&faer::Mat::from_fn(n, 1, |i, _| -g0[i]));
+        let dx: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        let slope = -g0.iter().zip(&dx).map(|(g, d)| g * d).sum::<f64>();
+        let x0 = system.dofs();
+        system.displace(&dx, 1.0);
+        let (energy, grad) = system.energy_gradient()?;
+        let unmeasurable = slope <= rounding;
+        if energy < energy0 || (unmeasurable && energy <= energy0 + rounding && norm2(&grad) < norm2(&g0)) {
+            let max_force = norm_inf(&grad);
+            let halved = max_force <= 0.5 * self.max_force;
+            self.iterations += 1;
+            self.chords += 1;
+            let status = self.advance(energy, max_force, kept.mu, kept.mu, rounding);
+            if halved && status == NewtonStatus::Running {
+                self.kept = Some(kept);
+            } else if let Some(chol) = &mut self.cholesky {
+                chol.recycle(kept.factor);
+            }
+            return Ok(Chord::Taken(status));
+        }
+        system.set_dofs(&x0)?;
+        if let Some(chol) = &mut self.cholesky {
+            chol.recycle(kept.factor);
+        }
+        Ok(Chord::Refused { unmeasurable })
     }
 
     /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
     /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
-    /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
-    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
+    /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step, or, on the
+    /// sparse path, after two such unmeasurable steps in a row were refused (the first may be the
+    /// chord step, `unmeasurable_before`).
+    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64, unmeasurable_before: bool) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
         let mut raised = false;
+        let mut unmeasurable_before = unmeasurable_before;
         for _ in 0..=self.options.max_rejections {
             let Some((dx, llt)) = (match factor {
                 Factorisation::Dense(e) => Some((dense_step(e, g0, mu), None)),
-                Factorisation::Sparse(chol) => sparse_step(asm, chol, mu).map(|(dx, llt)| (dx, Some(llt))),
+                Factorisation::Sparse(chol) => {
+                    self.factorisations.set(self.factorisations.get() + 1);
+                    sparse_step(asm, chol, mu).map(|(dx, llt)| (dx, Some(llt)))
+                }
             }) else {
                 // H + mu I is not positive definite: more damping.
                 mu *= 10.0;
@@ -240,6 +350,15 @@ impl Newton {
             }
             if let (Factorisation::Sparse(chol), Some(f)) = (&mut *factor, llt) {
                 chol.recycle(f);
+                // Two steps in a row whose decrease is below the rounding of E, neither lowering
+                // |grad E|: the limit of the arithmetic, which more damping (a shorter step, and
+                // on this path another factorisation) does not pass.
+                if unmeasurable {
+                    if unmeasurable_before {
+                        return Ok(None);
+                    }
+                    unmeasurable_before = true;
+                }
             }
             mu *= 10.0;
         }
@@ -325,7 +444,7 @@ const CURVATURE_BLOCK: usize = 4;
 
 /// A direction of negative curvature of H (Rayleigh quotient below -floor), if H + floor I is not
 /// positive definite. `damped` gives the damped step's damping mu, whether it had to be raised,
-/// and its factor of H + mu I. When mu was raised, H + mu I / 10 is known indefinite, so H has an
+/// and its factor of H + mu I (taken only if the search uses it). When mu was raised, H + mu I / 10 is known indefinite, so H has an
 /// eigenvalue in (-mu, -mu / 10); when mu is the floor, its factor shows H + floor I definite;
 /// otherwise definiteness at the floor is tested with one factorisation, and only when the damped
 /// step is `crawling` (it failed, or cut the force less than tenfold, and no earlier test holds;
@@ -333,17 +452,18 @@ const CURVATURE_BLOCK: usize = 4;
 /// direction is the lowest Ritz vector of H on a short shift-invert Krylov space of the damped
 /// step's factor, whose shift -mu lies below H's spectrum: a descent step needs negative
 /// curvature, not an accurate eigenvector. Without a damped step, a loose eigensolve gives it.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, Option<Cholesky>)>, crawling: bool) -> Result<(Option<(f64, Vec<f64>)>, bool)> {
+fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, &mut Option<Cholesky>)>, crawling: bool, count: &std::cell::Cell<usize>) -> Result<(Option<(f64, Vec<f64>)>, bool)> {
     let factor = match damped {
-        Some((_, true, factor)) => factor,
+        Some((_, true, factor)) => factor.take(),
         Some((mu, false, _)) if mu <= floor => return Ok((None, true)),
         _ if !crawling => return Ok((None, false)),
         damped => {
+            count.set(count.get() + 1);
             if let Some(f) = chol.factor(-floor) {
                 chol.recycle(f);
                 return Ok((None, true));
             }
-            damped.and_then(|(_, _, factor)| factor)
+            damped.and_then(|(_, _, factor)| factor.take())
         }
     };
     let pair = match factor {

@@ -9,6 +9,8 @@ use rigidity_core::dual::FnSet;
 use rigidity_core::newton::{Newton, NewtonOptions, NewtonStatus};
 use rigidity_core::System;
 
+mod common;
+
 const L0: f64 = 1.5;
 
 /// Pins at (-1, 0) and (1, 0), the free point at (x, 0).
@@ -108,4 +110,60 @@ fn sparse_curvature_steps_leave_many_saddles_from_a_short_krylov_space() {
     let mut newton = Newton::new(&sys, NewtonOptions { negative_curvature: false, ..opts }).unwrap();
     newton.run(&mut sys, 400).unwrap();
     assert!(newton.energy > 1.0, "{}", newton.energy);
+}
+
+/// A jittered triangulated lattice of `side`^2 points with springs under tension (rest lengths
+/// 0.9 +- 10% against a spacing of 1), brought by FIRE to max |F| <= 1e-4.
+fn stretched_lattice(side: usize) -> System {
+    use rigidity_core::fire::{Fire, FireOptions};
+    use rigidity_core::spring::HandSpringSet;
+    let l = common::lattice(side, 0.2, 0.9, 11);
+    let le = common::lees_edwards(&l);
+    let mut sys = System::builder(l.coords.clone(), 2).parameter("gamma", 0.0).parameter("dilation", 0.0).constraints(HandSpringSet::new(l.springs.clone(), le, 2.0)).build().unwrap();
+    let mut fire = Fire::new(&sys, FireOptions { force_tol: 1e-4, ..Default::default() }).unwrap();
+    assert!(fire.run(&mut sys, 100_000).unwrap());
+    sys
+}
+
+#[test]
+fn chord_steps_reach_the_same_minimum_as_fresh_factorisations() {
+    // The sparse path (chord steps once a step is accepted at the smallest damping) against the
+    // dense path (an eigendecomposition every step) from the same point.
+    let mut sparse = stretched_lattice(14);
+    let mut dense = stretched_lattice(14);
+    let opts = NewtonOptions { force_tol: 1e-13, ..Default::default() };
+    let mut a = Newton::new(&sparse, NewtonOptions { dense_limit: 0, ..opts }).unwrap();
+    a.run(&mut sparse, 100).unwrap();
+    let mut b = Newton::new(&dense, NewtonOptions { dense_limit: usize::MAX, ..opts }).unwrap();
+    b.run(&mut dense, 100).unwrap();
+    assert!(a.chord_steps() >= 1, "no chord step: {a:?}");
+    assert!(a.max_force <= 1e-12 && b.max_force <= 1e-12, "sparse {}, dense {}", a.max_force, b.max_force);
+    assert!(common::rel(a.energy, b.energy, b.energy) <= 1e-13, "E {} against {}", a.energy, b.energy);
+    // The same point up to a translation (a zero mode neither path moves along but by rounding).
+    let (xa, xb) = (sparse.dofs(), dense.dofs());
+    let n = xa.len() / 2;
+    let shift = |c: usize| (0..n).map(|i| xa[2 * i + c] - xb[2 * i + c]).sum::<f64>() / n as f64;
+    let (sx, sy) = (shift(0), shift(1));
+    let worst = (0..n).map(|i| (xa[2 * i] - xb[2 * i] - sx).abs().max((xa[2 * i + 1] - xb[2 * i + 1] - sy).abs())).fold(0.0, f64::max);
+    assert!(worst <= 1e-9, "points differ by {worst:e}");
+}
+
+#[test]
+fn the_sparse_path_stops_at_the_precision_floor_in_a_few_factorisations() {
+    // A force target of 0 cannot be met: Newton runs to the limit of double precision and must
+    // see it. Once the force is there, chord steps and the stop after two unmeasurable refusals
+    // leave at most two factorisations (one step's assembly and its refusals).
+    let mut sys = stretched_lattice(14);
+    let mut newton = Newton::new(&sys, NewtonOptions { force_tol: 0.0, dense_limit: 0, ..Default::default() }).unwrap();
+    let mut at_floor = None;
+    while newton.status == NewtonStatus::Running && newton.iterations < 100 {
+        newton.step(&mut sys).unwrap();
+        if at_floor.is_none() && newton.max_force <= 1e-12 {
+            at_floor = Some(newton.factorisations());
+        }
+    }
+    assert_eq!(newton.status, NewtonStatus::Stalled, "{newton:?}");
+    let at_floor = at_floor.expect("the force reached 1e-12");
+    assert!(newton.factorisations() - at_floor <= 2, "{} factorisations after reaching the floor", newton.factorisations() - at_floor);
+    assert!(newton.max_force <= 1e-12, "{}", newton.max_force);
 }
