@@ -66,8 +66,9 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
     tessellate_from(points, side, MARGIN)
 }
 
-/// [`tessellate`] with the first margin given.
-fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessellation, ModelError> {
+/// [`tessellate`] with the first margin given (in units of the mean spacing; `side` or more: all
+/// eight images at once, with no check, as a baseline).
+pub fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessellation, ModelError> {
     let n = points.len() / 2;
     if n < 4 {
         return Err(ModelError::Invalid(format!("a periodic tessellation needs at least 4 cells, got {n}")));
