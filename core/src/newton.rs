@@ -130,14 +130,6 @@ struct Kept {
     mu: f64,
 }
 
-/// What became of a chord step.
-enum Chord {
-    /// Accepted: the status after it.
-    Taken(NewtonStatus),
-    /// Refused; `unmeasurable` if the decrease it promised was below the rounding of E.
-    Refused { unmeasurable: bool },
-}
-
 /// How a step's dx is computed from the factorised Hessian.
 enum Factorisation {
     Dense(Eigen),
@@ -182,13 +174,10 @@ impl Newton {
         if self.status != NewtonStatus::Running {
             return Ok(self.status);
         }
-        // Whether a chord step was refused with a decrease below the rounding of E.
-        let mut unmeasurable = false;
         if let Some(kept) = self.kept.take() {
             if self.damping <= kept.mu {
-                match self.chord_step(system, kept)? {
-                    Chord::Taken(status) => return Ok(status),
-                    Chord::Refused { unmeasurable: u } => unmeasurable = u,
+                if let Some(status) = self.chord_step(system, kept)? {
+                    return Ok(status);
                 }
             } else if let Some(chol) = &mut self.cholesky {
                 chol.recycle(kept.factor);
@@ -205,7 +194,7 @@ impl Newton {
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
         self.iterations += 1;
         let start = self.damping.max(floor);
-        let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding, unmeasurable)?;
+        let mut damped = self.damped_step(system, &asm, &mut factor, floor, &x0, rounding)?;
         // A step that had to raise its damping (H + mu I indefinite, or E rising) may have left
         // the region where H + floor I was shown definite.
         self.definite &= damped.as_ref().is_some_and(|d| !d.raised && d.mu <= start);
@@ -281,10 +270,10 @@ impl Newton {
     }
 
     /// A chord step with the factor `kept` of H + mu I at the previous point: dx = -(H + mu I)^-1 g,
-    /// accepted under the damped step's test. If accepted, the factor is kept again when the step
-    /// at least halved the force; if not, the configuration is unchanged and the factor's storage
-    /// returned.
-    fn chord_step(&mut self, system: &mut System, kept: Kept) -> Result<Chord> {
+    /// accepted under the damped step's test. Returns the status if accepted, having kept the
+    /// factor again when the step at least halved the force; None (the configuration unchanged,
+    /// the factor's storage returned) if it was not.
+    fn chord_step(&mut self, system: &mut System, kept: Kept) -> Result<Option<NewtonStatus>> {
         let (energy0, g0) = system.energy_gradient()?;
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * energy0.abs();
         let n = g0.len();
@@ -306,26 +295,23 @@ impl Newton {
             } else if let Some(chol) = &mut self.cholesky {
                 chol.recycle(kept.factor);
             }
-            return Ok(Chord::Taken(status));
+            return Ok(Some(status));
         }
         system.set_dofs(&x0)?;
         if let Some(chol) = &mut self.cholesky {
             chol.recycle(kept.factor);
         }
-        Ok(Chord::Refused { unmeasurable })
+        Ok(None)
     }
 
     /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
     /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
-    /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step, or, on the
-    /// sparse path, after two such unmeasurable steps in a row were refused (the first may be the
-    /// chord step, `unmeasurable_before`).
-    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64, unmeasurable_before: bool) -> Result<Option<Candidate>> {
+    /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
+    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
         let mut raised = false;
-        let mut unmeasurable_before = unmeasurable_before;
         for _ in 0..=self.options.max_rejections {
             let Some((dx, llt)) = (match factor {
                 Factorisation::Dense(e) => Some((dense_step(e, g0, mu), None)),
@@ -350,15 +336,6 @@ impl Newton {
             }
             if let (Factorisation::Sparse(chol), Some(f)) = (&mut *factor, llt) {
                 chol.recycle(f);
-                // Two steps in a row whose decrease is below the rounding of E, neither lowering
-                // |grad E|: the limit of the arithmetic, which more damping (a shorter step, and
-                // on this path another factorisation) does not pass.
-                if unmeasurable {
-                    if unmeasurable_before {
-                        return Ok(None);
-                    }
-                    unmeasurable_before = true;
-                }
             }
             mu *= 10.0;
         }

@@ -149,10 +149,11 @@ fn chord_steps_reach_the_same_minimum_as_fresh_factorisations() {
 }
 
 #[test]
-fn the_sparse_path_stops_at_the_precision_floor_in_a_few_factorisations() {
+fn chord_steps_save_the_factorisations_at_the_precision_floor() {
     // A force target of 0 cannot be met: Newton runs to the limit of double precision and must
-    // see it. Once the force is there, chord steps and the stop after two unmeasurable refusals
-    // leave at most two factorisations (one step's assembly and its refusals).
+    // see it, after three steps that neither halve the force nor lower E. Once the force is
+    // there, chord steps leave at most two factorisations (measured: 5 steps after reaching the
+    // floor, 3 of them chord steps; with a factorisation in every step there would be 5).
     let mut sys = stretched_lattice(14);
     let mut newton = Newton::new(&sys, NewtonOptions { force_tol: 0.0, dense_limit: 0, ..Default::default() }).unwrap();
     let mut at_floor = None;
