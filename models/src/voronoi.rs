@@ -66,14 +66,15 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
     tessellate_from(points, side, MARGIN)
 }
 
-/// [`tessellate`] with the first margin given (in units of the mean spacing; `side` or more: all
-/// eight images at once, with no check, as a baseline).
+/// [`tessellate`] with the first margin given (in units of the mean spacing; `side` or more, or
+/// not positive: all eight images at once, with no check, as a baseline).
 pub fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessellation, ModelError> {
     let n = points.len() / 2;
     if n < 4 {
         return Err(ModelError::Invalid(format!("a periodic tessellation needs at least 4 cells, got {n}")));
     }
-    let mut margin = margin.min(side);
+    // (A margin that is not positive could not grow: all eight images.)
+    let mut margin = if margin > 0.0 { margin.min(side) } else { side };
     loop {
         if let Some(triangles) = periodic_triangles(points, side, margin)? {
             return tessellation_of(points, side, triangles);
@@ -347,6 +348,7 @@ mod tests {
                 let every = tessellate_from(&points, side, side).unwrap();
                 assert_same(&tessellate(&points, side).unwrap(), &every, &format!("{cells} cells, step {step}"));
                 assert_same(&tessellate_from(&points, side, 0.25).unwrap(), &every, &format!("{cells} cells, step {step}, margin 0.25"));
+                assert_same(&tessellate_from(&points, side, 0.0).unwrap(), &every, &format!("{cells} cells, step {step}, margin 0"));
                 points = centroids(&every);
             }
         }
