@@ -111,6 +111,11 @@ fn periodic_triangles(points: &[f64], side: f64, margin: f64) -> Result<Option<V
     for face in tri.inner_faces() {
         let v = face.vertices();
         let mut s = [*v[0].data(), *v[1].data(), *v[2].data()];
+        // Counterclockwise.
+        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y) - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
+        if cross < 0.0 {
+            s.swap(1, 2);
+        }
         // Each periodic triangle once: the translate whose first vertex (smallest point index,
         // then smallest shift; translation keeps that order) is in the central image.
         let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
@@ -129,12 +134,6 @@ fn periodic_triangles(points: &[f64], side: f64, margin: f64) -> Result<Option<V
                 return Ok(None);
             }
         }
-        // Counterclockwise.
-        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y) - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
-        if cross < 0.0 {
-            s.swap(1, 2);
-        }
-        let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
         let t = [s[r], s[(r + 1) % 3], s[(r + 2) % 3]];
         let rel = |x: &Site| [x.image[0] - t[0].image[0], x.image[1] - t[0].image[1]];
         triangles.push([(t[0].id, [0, 0]), (t[1].id, rel(&t[1])), (t[2].id, rel(&t[2]))]);
