@@ -494,25 +494,15 @@ impl Pattern {
     /// The same sums in the same order as forming R and then [`Self::r_transpose_times`] (the
     /// same bits), in parallel over the columns, without R's values.
     pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
-        let parallel = parallel(self.r_row_idx.len());
-        if let Some(single) = &self.r_single {
-            // An entry with one contribution is that contribution: the same sums.
-            let column = |(j, o): (usize, &mut f64)| {
-                *o = single[self.r_col_ptr[j]..self.r_col_ptr[j + 1]].iter().map(|&[c, r]| gradients[c as usize] * y[r as usize]).sum();
-            };
-            if parallel {
-                out.par_iter_mut().enumerate().with_min_len(4096).for_each(column);
-            } else {
-                out.iter_mut().enumerate().for_each(column);
-            }
-            return;
-        }
         let column = |(j, o): (usize, &mut f64)| {
-            *o = (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
-                .map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]])
-                .sum();
+            let entries = self.r_col_ptr[j]..self.r_col_ptr[j + 1];
+            *o = match &self.r_single {
+                // An entry with one contribution is that contribution: the same sums.
+                Some(single) => single[entries].iter().map(|&[c, r]| gradients[c as usize] * y[r as usize]).sum(),
+                None => entries.map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]]).sum(),
+            };
         };
-        if parallel {
+        if parallel(self.r_row_idx.len()) {
             out.par_iter_mut().enumerate().with_min_len(4096).for_each(column);
         } else {
             out.iter_mut().enumerate().for_each(column);
