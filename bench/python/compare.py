@@ -3,7 +3,8 @@
 Reads the sample the Rust example wrote (NPY files) and its timings (JSON), does the same work with
 numpy, scipy and jax on this machine, and prints each pair with its ratio:
 
-* dense eigh of the same 2000 x 2000 Hessian: numpy.linalg.eigh (LAPACK) against faer;
+* dense eigh of the same 2000 x 2000 Hessian: numpy.linalg.eigh (LAPACK) against rigidity_core::eigen::eigh (a blocked
+  tridiagonal reduction of its own, faer's divide and conquer);
 * the Hessian of the same 1500-spring energy: jax.hessian (jit-compiled, compile time excluded),
   checked against the Rust Hessian to 1e-10 of its scale, against the DSL, num-dual and
   hand-written springs;
@@ -192,7 +193,7 @@ def main():
     rows = []
 
     t = median_time(lambda: np.linalg.eigh(h_rust), 3)
-    rows.append(("dense eigh of H, 2000 x 2000, with vectors", t, "numpy.linalg.eigh", rust["eigh_with_vectors"], "faer"))
+    rows.append(("dense eigh of H, 2000 x 2000, with vectors", t, "numpy.linalg.eigh", rust["eigh_with_vectors"], "rigidity_core eigh"))
 
     import jax
     jax.config.update("jax_enable_x64", True)

@@ -1,6 +1,7 @@
 //! The full analysis (three spectra, modes, G, the second-order test) of a 2000-dof system, with
-//! faer's dense symmetric eigendecomposition of its Hessian alone beside it, and the shear modulus
-//! by the dense and by the sparse path.
+//! the dense symmetric eigendecomposition of its Hessian alone beside it (ours: the blocked
+//! tridiagonal reduction of `tridiagonal.rs`; faer's own `self_adjoint_eigen` as the baseline), and
+//! the shear modulus by the dense and by the sparse path.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
@@ -31,8 +32,12 @@ fn analysis(c: &mut Criterion) {
     let h = sys.assemble().unwrap().hessian.to_dense();
     let mut g = c.benchmark_group("analysis-2048-dof");
     g.sample_size(10);
-    g.bench_function("faer eigh of H (values and vectors)", |b| b.iter(|| eigh(h.as_ref(), true, "H").unwrap()));
-    g.bench_function("faer eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
+    g.bench_function("eigh of H (values and vectors)", |b| b.iter(|| eigh(h.as_ref(), true, "H").unwrap()));
+    g.bench_function("faer self_adjoint_eigen of H (values and vectors)", |b| {
+        b.iter(|| h.self_adjoint_eigen(faer::Side::Lower).unwrap())
+    });
+    g.bench_function("eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
+    g.bench_function("faer self_adjoint_eigenvalues of H", |b| b.iter(|| h.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()));
     g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
     // G by Eq. 1 from the eigenpairs against G by a sparse Cholesky solve with one point held.
     let asm = sys.assemble().unwrap();

@@ -1,7 +1,11 @@
 //! Dense symmetric eigendecompositions and orthonormal bases, on faer.
 
 use faer::sparse::SparseColMat;
-use faer::{Mat, MatRef, Side};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
+use faer::{Col, Mat, MatRef, Spec};
+
+use crate::tridiagonal::tridiagonalize;
 
 use crate::error::{RigidityError, Result};
 
@@ -52,16 +56,41 @@ fn gcd(a: usize, b: usize) -> usize {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
+/// One decomposition: [`tridiagonalize`] (blocked Householder), faer's tridiagonal solver
+/// (divide and conquer with vectors, QR iteration without), and T's eigenvectors carried back by
+/// the reflectors. `None` if the tridiagonal iteration did not converge.
 fn eigh_once(a: MatRef<'_, f64>, vectors: bool) -> Option<Eigen> {
-    if vectors {
-        let evd = a.self_adjoint_eigen(Side::Lower).ok()?;
-        let s = evd.S().column_vector();
-        let values = (0..a.nrows()).map(|i| s[i]).collect();
-        Some(Eigen { values, vectors: Some(evd.U().to_owned()) })
-    } else {
-        let values = a.self_adjoint_eigenvalues(Side::Lower).ok()?;
-        Some(Eigen { values, vectors: None })
+    let n = a.nrows();
+    let par = faer::get_global_parallelism();
+    let t = tridiagonalize(a, par);
+    let diag = Col::<f64>::from_fn(n, |i| t.diagonal[i]);
+    let sub = Col::<f64>::from_fn(n, |i| t.subdiagonal.get(i).copied().unwrap_or(0.0));
+    let params: Spec<SelfAdjointEvdParams, f64> = Spec::default();
+    let want = if vectors { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No };
+    let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, want, par, params));
+    let mut s = Col::<f64>::zeros(n);
+    let mut u = vectors.then(|| Mat::<f64>::zeros(n, n));
+    evd::tridiagonal_self_adjoint_evd(
+        diag.as_diagonal(),
+        sub.as_diagonal(),
+        s.as_diagonal_mut(),
+        u.as_mut().map(|u| u.as_mut()),
+        par,
+        MemStack::new(&mut buf),
+        params,
+    )
+    .ok()?;
+    if let Some(u) = u.as_mut() {
+        t.apply_q(u.as_mut(), par);
     }
+    let mut values: Vec<f64> = (0..n).map(|i| s[i]).collect();
+    if !vectors {
+        values.sort_by(f64::total_cmp);
+    }
+    if values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some(Eigen { values, vectors: u })
 }
 
 /// An orthonormal basis of the column space of `a`, dropping directions whose singular value is
@@ -247,4 +276,59 @@ pub fn max_abs_diagonal(a: &SparseColMat<usize, f64>) -> f64 {
         }
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A symmetric matrix U diag(spectrum) U^T with a random orthogonal U (Householder products).
+    fn with_spectrum(spectrum: &[f64], seed: u64) -> Mat<f64> {
+        let n = spectrum.len();
+        let mut rng = crate::random::SplitMix64::new(seed);
+        let mut q = Mat::<f64>::identity(n, n);
+        for _ in 0..3 {
+            let v: Vec<f64> = (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let vv: f64 = v.iter().map(|x| x * x).sum();
+            let h = Mat::<f64>::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * v[i] * v[j] / vv);
+            q = &h * &q;
+        }
+        let d = Mat::<f64>::from_fn(n, n, |i, j| if i == j { spectrum[i] } else { 0.0 });
+        let a = &q * &d * q.transpose();
+        Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
+    }
+
+    /// Spectra a Hessian has: a large null space, clusters, a graded range, a negative tail;
+    /// on both sides of the sizes where the reduction goes parallel.
+    #[test]
+    fn eigh_recovers_hard_spectra() {
+        for &n in &[1usize, 2, 5, 64, 150, 401, 600] {
+            let spectra: Vec<Vec<f64>> = vec![
+                (0..n).map(|i| if i < n / 3 { 0.0 } else { 1.0 + i as f64 / n as f64 }).collect(),
+                (0..n).map(|i| if i % 2 == 0 { 1.0 } else { 1.0 + 1e-12 * i as f64 }).collect(),
+                (0..n).map(|i| 10f64.powf(-9.0 + 9.0 * i as f64 / n.max(2) as f64)).collect(),
+                (0..n).map(|i| -1e-3 + i as f64 * 2.0 / n as f64).collect(),
+            ];
+            for (k, spectrum) in spectra.iter().enumerate() {
+                let a = with_spectrum(spectrum, 11 + k as u64);
+                let e = eigh(a.as_ref(), true, "test").unwrap();
+                let u = e.vectors.as_ref().unwrap();
+                let scale = spectrum.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+                let mut sorted = spectrum.clone();
+                sorted.sort_by(f64::total_cmp);
+                let tol = 1e-13 * n.max(8) as f64 * scale;
+                for (i, (got, want)) in e.values.iter().zip(&sorted).enumerate() {
+                    assert!((got - want).abs() < tol, "n {n} spectrum {k}: eigenvalue {i} is {got:e}, not {want:e}");
+                }
+                let d = Mat::<f64>::from_fn(n, n, |i, j| if i == j { e.values[i] } else { 0.0 });
+                let residual = (&a * u - u * &d).norm_max();
+                let orth = (u.transpose() * u - Mat::<f64>::identity(n, n)).norm_max();
+                assert!(residual < tol && orth < 1e-13 * n.max(8) as f64, "n {n} spectrum {k}: |A U - U L| = {residual:e}, |U^T U - I| = {orth:e}");
+                let values = eigh(a.as_ref(), false, "test").unwrap().values;
+                for (i, (a, b)) in values.iter().zip(&e.values).enumerate() {
+                    assert!((a - b).abs() < tol, "n {n} spectrum {k}: values-only eigenvalue {i} is {a:e}, with vectors {b:e}");
+                }
+            }
+        }
+    }
 }

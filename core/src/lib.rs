@@ -58,6 +58,7 @@ pub mod shear;
 pub mod sparse_analysis;
 pub mod spectrum;
 pub mod spring;
+pub mod tridiagonal;
 pub mod subnormal;
 pub mod system;
 

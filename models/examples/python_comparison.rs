@@ -8,7 +8,7 @@
 //!   dense analysis (the paper's method: every eigenvalue of H, R^T R, R R^T and P) and sparse
 //!   analysis (the same N0, N_s, G, energetic case and second-order verdict, with the lowest 20
 //!   eigenvalues of H and P instead of the whole spectra; the example stops if the two disagree);
-//!   faer's dense eigh of H (with vectors); the assembled Hessian by the hand-written, DSL and
+//!   the dense eigh of H (with vectors; rigidity_core::eigen::eigh); the assembled Hessian by the hand-written, DSL and
 //!   num-dual springs.
 //!
 //! `cargo run --release -p rigidity-models --example python_comparison -- OUTDIR`
