@@ -5,7 +5,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::{Col, Mat, MatRef, Spec};
 
-use crate::tridiagonal::tridiagonalize;
+use crate::tridiagonal::{tridiagonal_eigenvalues, tridiagonalize};
 
 use crate::error::{RigidityError, Result};
 
@@ -65,6 +65,12 @@ fn eigh_once(a: MatRef<'_, f64>, vectors: bool) -> Option<Eigen> {
     let t = tridiagonalize(a, par);
     let diag = Col::<f64>::from_fn(n, |i| t.diagonal[i]);
     let sub = Col::<f64>::from_fn(n, |i| t.subdiagonal.get(i).copied().unwrap_or(0.0));
+    if !vectors {
+        // Eigenvalues alone: the root-free QL iteration, faer's QR iteration if it fails.
+        if let Some(values) = tridiagonal_eigenvalues(&t.diagonal, &t.subdiagonal) {
+            return Some(Eigen { values, vectors: None });
+        }
+    }
     let params: Spec<SelfAdjointEvdParams, f64> = Spec::default();
     let want = if vectors { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No };
     let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, want, par, params));

@@ -201,6 +201,110 @@ impl Tridiagonal {
     }
 }
 
+/// Eigenvalues of the symmetric tridiagonal matrix (diagonal d, subdiagonal e), ascending, by
+/// the root-free QL iteration of Pal, Walker and Kahan (Parlett, *The Symmetric Eigenvalue
+/// Problem*, section 8.15; LAPACK's `dsterf`): implicit Wilkinson-shifted QL sweeps on the squares
+/// of the off-diagonals, with no square root per rotation. O(n^2) in all, against O(n^3) for the
+/// reduction before it. An off-diagonal deflates when |e_i| <= eps sqrt(|d_i d_{i+1}|), a relative
+/// test that keeps tiny eigenvalues (a Hessian's null space) to their own precision. The matrix
+/// is scaled by a power of two towards unit norm first, so squares neither overflow nor underflow.
+/// `None` if some eigenvalue takes more than 30 sweeps on average, or the input is not finite.
+pub fn tridiagonal_eigenvalues(d: &[f64], e: &[f64]) -> Option<Vec<f64>> {
+    let n = d.len();
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    let norm = d.iter().chain(&e[..n - 1]).fold(0.0f64, |m, v| m.max(v.abs()));
+    if !norm.is_finite() {
+        return None;
+    }
+    if norm == 0.0 {
+        return Some(vec![0.0; n]);
+    }
+    let scale = 2f64.powi(-(norm.log2().round() as i32));
+    let mut d: Vec<f64> = d.iter().map(|v| v * scale).collect();
+    let mut e2: Vec<f64> = e[..n - 1].iter().map(|v| (v * scale).powi(2)).chain([0.0]).collect();
+    let eps = f64::EPSILON / 2.0;
+    let tiny = f64::MIN_POSITIVE;
+    let mut budget = 30 * n;
+    let mut l = 0;
+    while l < n {
+        // The unreduced block l..=m: e_m is the first negligible off-diagonal from l on.
+        let mut m = l;
+        while m + 1 < n && !(e2[m] <= eps * eps * (d[m] * d[m + 1]).abs() || e2[m] <= tiny) {
+            m += 1;
+        }
+        if m + 1 < n {
+            e2[m] = 0.0;
+        }
+        if m == l {
+            l += 1;
+            continue;
+        }
+        if m == l + 1 {
+            let (r1, r2) = symmetric_2x2_eigenvalues(d[l], e2[l].sqrt(), d[l + 1]);
+            d[l] = r1;
+            d[l + 1] = r2;
+            e2[l] = 0.0;
+            l += 2;
+            continue;
+        }
+        if budget == 0 {
+            return None;
+        }
+        budget -= 1;
+        // One QL sweep from m up to l, with the shift of the leading 2 x 2 nearer d_l.
+        let rte = e2[l].sqrt();
+        let mut sigma = (d[l + 1] - d[l]) / (2.0 * rte);
+        let r = sigma.hypot(1.0);
+        sigma = d[l] - rte / (sigma + r.copysign(sigma));
+        let (mut c, mut s) = (1.0f64, 0.0f64);
+        let mut gamma = d[m] - sigma;
+        let mut p = gamma * gamma;
+        for i in (l..m).rev() {
+            let bb = e2[i];
+            let r = p + bb;
+            if i + 1 != m {
+                e2[i + 1] = s * r;
+            }
+            let oldc = c;
+            c = p / r;
+            s = bb / r;
+            let oldgamma = gamma;
+            let alpha = d[i];
+            gamma = c * (alpha - sigma) - s * oldgamma;
+            d[i + 1] = oldgamma + (alpha - gamma);
+            p = if c != 0.0 { gamma * gamma / c } else { oldc * bb };
+        }
+        e2[l] = s * p;
+        d[l] = sigma + gamma;
+    }
+    let mut values: Vec<f64> = d.iter().map(|v| v / scale).collect();
+    if values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    Some(values)
+}
+
+/// Eigenvalues (larger, smaller) of [[a, b], [b, c]], the smaller from the determinant when the
+/// two would cancel.
+fn symmetric_2x2_eigenvalues(a: f64, b: f64, c: f64) -> (f64, f64) {
+    let sum = a + c;
+    let half_gap = 0.5 * (a - c);
+    let r = half_gap.hypot(b);
+    let (big, small) = if a.abs() > c.abs() { (a, c) } else { (c, a) };
+    if sum > 0.0 {
+        let r1 = 0.5 * sum + r;
+        (r1, (big / r1) * small - (b / r1) * b)
+    } else if sum < 0.0 {
+        let r2 = 0.5 * sum - r;
+        ((big / r2) * small - (b / r2) * b, r2)
+    } else {
+        (r, -r)
+    }
+}
+
 /// LAPACK's `dlarfg` on x = (alpha, x_rest): returns (tau, beta) with (I - tau v v^T) x =
 /// beta e_1 and leaves v's entries after its unit first one in x_rest (x[0] is left alone).
 fn householder(x: &mut [f64]) -> (f64, f64) {
@@ -456,6 +560,33 @@ mod tests {
             symmetric_columns(a.as_ref(), &v, 0..203, &mut wide, |a, x, y, s| unsafe { axpy_dot_columns_avx2::<COLUMNS>(a, x, y, s) });
             assert_eq!(y, wide);
         }
+    }
+
+    /// The root-free QL eigenvalues equal faer's QR iteration's on tridiagonals that deflate
+    /// early, late, and never: random, graded over 12 decades, a null space, repeated values.
+    #[test]
+    fn root_free_ql_matches_the_qr_iteration() {
+        let mut rng = crate::random::SplitMix64::new(5);
+        for &n in &[1usize, 2, 3, 4, 10, 100, 700] {
+            let cases: Vec<(Vec<f64>, Vec<f64>)> = vec![
+                ((0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect(), (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect()),
+                ((0..n).map(|i| 10f64.powf(-12.0 * i as f64 / n as f64)).collect(), (0..n).map(|i| 0.3 * 10f64.powf(-12.0 * (i as f64 + 0.5) / n as f64)).collect()),
+                ((0..n).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect(), (0..n).map(|i| if i % 3 == 1 { 0.0 } else { 1e-3 }).collect()),
+                (vec![2.0; n], vec![1.0; n]),
+                (vec![1e150; n], vec![3e149; n]),
+            ];
+            for (k, (d, e)) in cases.iter().enumerate() {
+                let got = tridiagonal_eigenvalues(d, e).unwrap();
+                let t = Mat::<f64>::from_fn(n, n, |i, j| if i == j { d[i] } else if i == j + 1 { e[j] } else if j == i + 1 { e[i] } else { 0.0 });
+                let want = t.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+                let scale = d.iter().chain(e).fold(0.0f64, |m, v| m.max(v.abs()));
+                for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!((g - w).abs() <= 1e-14 * n.max(4) as f64 * scale, "n {n} case {k}: eigenvalue {i} {g:e} against {w:e}");
+                }
+            }
+        }
+        assert_eq!(symmetric_2x2_eigenvalues(1.0, 0.0, -1.0), (1.0, -1.0));
+        assert!(tridiagonal_eigenvalues(&[1.0, f64::NAN], &[0.5, 0.0]).is_none());
     }
 
     /// The two-thread product gives the same bits as one thread.
