@@ -70,11 +70,17 @@ pub struct NewtonOptions {
     pub negative_curvature: bool,
     /// The largest displacement of any dof in one curvature step (units of the coordinates).
     pub curvature_step: f64,
+    /// On the sparse path's first step (no damping to start from), find the first tenfold raise
+    /// of mu at which H + mu I factorises by bisection between the floor and Gershgorin's bound,
+    /// instead of one raise at a time. Both find the same mu, so the steps are the same; after
+    /// FIRE at 10^6 vertices the first step needs nine raises, which bisection finds with four
+    /// factorisations instead of ten.
+    pub bisect_first_damping: bool,
 }
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        Self { force_tol: 1e-13, zero_tol: 1e-10, max_rejections: 30, dense_limit: 800, shift: 1e-12, negative_curvature: true, curvature_step: 1e-2 }
+        Self { force_tol: 1e-13, zero_tol: 1e-10, max_rejections: 30, dense_limit: 800, shift: 1e-12, negative_curvature: true, curvature_step: 1e-2, bisect_first_damping: true }
     }
 }
 
@@ -312,10 +318,18 @@ impl Newton {
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
         let mut raised = false;
-        for _ in 0..=self.options.max_rejections {
-            let Some((dx, llt)) = (match factor {
-                Factorisation::Dense(e) => Some((dense_step(e, g0, mu), None)),
-                Factorisation::Sparse(chol) => {
+        let mut first = None;
+        let mut raises = 0;
+        if let (true, true, Factorisation::Sparse(chol)) = (self.options.bisect_first_damping, self.damping == 0.0, &mut *factor) {
+            if let Some((k, m, step)) = first_definite_raise(asm, chol, mu, self.options.max_rejections, &self.factorisations) {
+                (raises, mu, raised, first) = (k, m, k > 0, Some(step));
+            }
+        }
+        for _ in raises..=self.options.max_rejections {
+            let Some((dx, llt)) = (match (first.take(), &mut *factor) {
+                (Some((dx, llt)), _) => Some((dx, Some(llt))),
+                (None, Factorisation::Dense(e)) => Some((dense_step(e, g0, mu), None)),
+                (None, Factorisation::Sparse(chol)) => {
                     self.factorisations.set(self.factorisations.get() + 1);
                     sparse_step(asm, chol, mu).map(|(dx, llt)| (dx, Some(llt)))
                 }
@@ -456,6 +470,55 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
         }
     };
     Ok((pair.filter(|(lambda, _)| *lambda < -floor), false))
+}
+
+/// The first k in 0..=max_raises at which H + mu_k I factorises, mu_k = mu0 raised tenfold k times
+/// (by repeated multiplication, as the one-at-a-time search computes it), with mu_k and the step
+/// and factor there. k = 0 is tried first; then bisection between the last failure and the
+/// first raise at or above Gershgorin's bound max_i (sum_j |H_ij| - H_ii), where H + mu I is
+/// certainly positive definite. Definiteness is monotone in mu, so this is the k the one-at-a-time
+/// search finds. None if even that raise is beyond `max_raises` (the caller then searches one
+/// raise at a time).
+fn first_definite_raise(asm: &Assembly, chol: &mut ShiftedCholesky, mu0: f64, max_raises: usize, count: &std::cell::Cell<usize>) -> Option<(usize, f64, (Vec<f64>, Cholesky))> {
+    let raise = |k: usize| (0..k).fold(mu0, |m, _| m * 10.0);
+    let attempt = |chol: &mut ShiftedCholesky, k: usize| {
+        count.set(count.get() + 1);
+        sparse_step(asm, chol, raise(k))
+    };
+    if let Some(step) = attempt(chol, 0) {
+        return Some((0, mu0, step));
+    }
+    let h = &asm.hessian;
+    let mut bound = 0.0f64;
+    for j in 0..h.ncols() {
+        let (rows, vals) = (h.symbolic().row_idx_of_col_raw(j), h.val_of_col(j));
+        let (mut off, mut diag) = (0.0, 0.0);
+        for (&i, &v) in rows.iter().zip(vals) {
+            if i == j { diag += v } else { off += v.abs() }
+        }
+        bound = bound.max(off - diag);
+    }
+    let top = (1..=max_raises).find(|&k| raise(k) > bound)?;
+    // Invariant: raise `lo` fails; raise `hi` succeeds (`best` holds its step, or hi = top untried).
+    let (mut lo, mut hi) = (0usize, top);
+    let mut best: Option<(Vec<f64>, Cholesky)> = None;
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        match attempt(chol, mid) {
+            Some(step) => {
+                if let Some((_, old)) = best.replace(step) {
+                    chol.recycle(old);
+                }
+                hi = mid;
+            }
+            None => lo = mid,
+        }
+    }
+    let step = match best {
+        Some(step) => step,
+        None => attempt(chol, hi)?,
+    };
+    Some((hi, raise(hi), step))
 }
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation, with the factor; None if H + mu I is

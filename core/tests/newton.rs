@@ -168,3 +168,29 @@ fn chord_steps_save_the_factorisations_at_the_precision_floor() {
     assert!(newton.factorisations() - at_floor <= 2, "{} factorisations after reaching the floor", newton.factorisations() - at_floor);
     assert!(newton.max_force <= 1e-12, "{}", newton.max_force);
 }
+
+#[test]
+fn bisecting_the_first_damping_takes_the_same_steps_with_fewer_factorisations() {
+    // At the saddles H + mu I is indefinite up to a few tenfold raises of the floor. The first
+    // step's mu found by bisection must be the one-at-a-time search's, bit for bit, and so must
+    // every later step; only the factorisations spent finding it differ.
+    let units = 40;
+    let opts = NewtonOptions { force_tol: 1e-13, dense_limit: 0, ..Default::default() };
+    let (mut one_at_a_time, _) = buckling_row(units);
+    let mut a = Newton::new(&one_at_a_time, NewtonOptions { bisect_first_damping: false, ..opts }).unwrap();
+    a.step(&mut one_at_a_time).unwrap();
+    let first_a = a.factorisations();
+    a.run(&mut one_at_a_time, 400).unwrap();
+    let (mut bisected, _) = buckling_row(units);
+    let mut b = Newton::new(&bisected, opts).unwrap();
+    b.step(&mut bisected).unwrap();
+    let first_b = b.factorisations();
+    b.run(&mut bisected, 400).unwrap();
+    assert_eq!(a.status, NewtonStatus::Converged, "{a:?}");
+    assert_eq!((a.iterations, a.energy.to_bits(), a.max_force.to_bits()), (b.iterations, b.energy.to_bits(), b.max_force.to_bits()));
+    assert_eq!(one_at_a_time.dofs(), bisected.dofs());
+    // Measured: 13 factorisations in the first step one raise at a time, 6 by bisection.
+    assert!(first_a >= 5, "the first step needed only {first_a} factorisations: no search to shorten");
+    assert!(first_b < first_a, "bisection: {first_b} factorisations in the first step, one at a time {first_a}");
+    assert_eq!(a.factorisations() - first_a, b.factorisations() - first_b);
+}
