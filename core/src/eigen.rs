@@ -1,4 +1,5 @@
-//! Dense symmetric eigendecompositions and orthonormal bases, on faer.
+//! Dense symmetric eigendecompositions (the tridiagonal reduction of [`crate::tridiagonal`], then
+//! faer's tridiagonal solvers) and orthonormal bases.
 
 use faer::sparse::SparseColMat;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -63,14 +64,14 @@ fn eigh_once(a: MatRef<'_, f64>, vectors: bool) -> Option<Eigen> {
     let n = a.nrows();
     let par = faer::get_global_parallelism();
     let t = tridiagonalize(a, par);
-    let diag = Col::<f64>::from_fn(n, |i| t.diagonal[i]);
-    let sub = Col::<f64>::from_fn(n, |i| t.subdiagonal.get(i).copied().unwrap_or(0.0));
     if !vectors {
         // Eigenvalues alone: the root-free QL iteration, faer's QR iteration if it fails.
         if let Some(values) = tridiagonal_eigenvalues(&t.diagonal, &t.subdiagonal) {
             return Some(Eigen { values, vectors: None });
         }
     }
+    let diag = Col::<f64>::from_fn(n, |i| t.diagonal[i]);
+    let sub = Col::<f64>::from_fn(n, |i| t.subdiagonal.get(i).copied().unwrap_or(0.0));
     let params: Spec<SelfAdjointEvdParams, f64> = Spec::default();
     let want = if vectors { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No };
     let mut buf = MemBuffer::new(evd::self_adjoint_evd_scratch::<f64>(n, want, par, params));

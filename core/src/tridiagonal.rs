@@ -1,4 +1,5 @@
-//! Householder reduction of a dense symmetric matrix to tridiagonal form, blocked.
+//! Householder reduction of a dense symmetric matrix to tridiagonal form, blocked; and the
+//! eigenvalues of a symmetric tridiagonal matrix alone ([`tridiagonal_eigenvalues`]).
 //!
 //! A = Q T Q^T with T symmetric tridiagonal and Q = H_0 H_1 ... H_{n-2}, each reflector
 //! H_j = I - tau_j v_j v_j^T acting on rows j+1..n (v_j has a unit entry at row j+1). This is the
@@ -17,7 +18,9 @@
 //!
 //! On a 2000 x 2000 spring-network Hessian the reduction takes 0.33-0.36 s against 0.37-0.41 s for
 //! faer's, and the whole eigendecomposition ([`crate::eigen::eigh`]) 0.71-0.75 s against numpy's
-//! LAPACK (OpenBLAS) 0.72-0.73 s in the same session (`bench/python/compare.sh`).
+//! LAPACK (OpenBLAS) 0.72-0.73 s in the same session (`bench/python/compare.sh`). For the
+//! eigenvalues alone the root-free QL iteration after the reduction makes eigh 1.21x faer's
+//! `self_adjoint_eigenvalues` on a 2048-dof Hessian (`core/benches/analysis.rs`).
 
 use faer::linalg::matmul::triangular;
 use faer::linalg::matmul::triangular::BlockStructure;
@@ -185,6 +188,8 @@ impl Tridiagonal {
                 let tau = self.taus[j + k];
                 f[(k, k)] = if tau == 0.0 { f64::INFINITY } else { 1.0 / tau };
             }
+            // Fills F's strictly upper part from V (faer's hidden but public helper, as its own
+            // tridiagonalisation uses it; Cargo.lock pins faer 0.24.4).
             upgrade_householder_factor(f, basis.submatrix(j, j, m - j, b), b, 1, par);
             j += b;
         }
