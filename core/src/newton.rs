@@ -73,8 +73,8 @@ pub struct NewtonOptions {
     /// On the sparse path's first step (no damping to start from), find the first tenfold raise
     /// of mu at which H + mu I factorises by bisection between the floor and Gershgorin's bound,
     /// instead of one raise at a time. Both find the same mu, so the steps are the same; after
-    /// FIRE at 10^6 vertices the first step needs nine raises, which bisection finds with four
-    /// factorisations instead of ten.
+    /// FIRE at 10^6 vertices the first step needs nine raises, which bisection finds with five
+    /// factorisations (the floor's and four probes) instead of ten.
     pub bisect_first_damping: bool,
 }
 
@@ -475,8 +475,8 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
 /// The first k in 0..=max_raises at which H + mu_k I factorises, mu_k = mu0 raised tenfold k times
 /// (by repeated multiplication, as the one-at-a-time search computes it), with mu_k and the step
 /// and factor there. k = 0 is tried first; then bisection between the last failure and the
-/// first raise at or above Gershgorin's bound max_i (sum_j |H_ij| - H_ii), where H + mu I is
-/// certainly positive definite. Definiteness is monotone in mu, so this is the k the one-at-a-time
+/// first raise above Gershgorin's bound max_i (sum_j |H_ij| - H_ii), where H + mu I is certainly
+/// positive definite. Definiteness is monotone in mu, so this is the k the one-at-a-time
 /// search finds. None if even that raise is beyond `max_raises` (the caller then searches one
 /// raise at a time).
 fn first_definite_raise(asm: &Assembly, chol: &mut ShiftedCholesky, mu0: f64, max_raises: usize, count: &std::cell::Cell<usize>) -> Option<(usize, f64, (Vec<f64>, Cholesky))> {
