@@ -53,7 +53,18 @@ pub fn pressure(asm: &Assembly, dilation: usize, volume: f64, dim: usize) -> f64
 /// unstable system (more zero modes, or a negative one) has no such factorisation: the error says
 /// so, and the dense [`shear_modulus`] applies.
 pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize]) -> crate::Result<ShearModulus> {
-    use faer::linalg::solvers::Solve;
+    shear_modulus_grounded(asm, gamma, volume, ground, None).map(|(g, _)| g)
+}
+
+/// As [`shear_modulus_sparse`], and where the held H is not positive definite (a floppy system),
+/// b^T (H + mu I)^{-1} b on the held dofs instead, mu = `regularisation` max_j |H_jj|: the
+/// regularised relaxation, which the floppy modes (orthogonal to b) do not enter at first order.
+/// Both factorisations share one symbolic analysis. Returns whether it regularised.
+pub fn shear_modulus_sparse_regularised(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize], regularisation: f64) -> crate::Result<(ShearModulus, bool)> {
+    shear_modulus_grounded(asm, gamma, volume, ground, Some(regularisation))
+}
+
+fn shear_modulus_grounded(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize], regularisation: Option<f64>) -> crate::Result<(ShearModulus, bool)> {
     use faer::sparse::{SparseColMat, Triplet};
     let h = &asm.hessian;
     let n = h.nrows();
@@ -65,8 +76,9 @@ pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &
             next += 1;
         }
     }
+    // The held H's lower triangle (all the factorisation reads).
     let (sym, vals) = h.parts();
-    let mut triplets = Vec::with_capacity(vals.len());
+    let mut triplets = Vec::with_capacity(vals.len() / 2 + n);
     for j in 0..n {
         for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
             let i = sym.row_idx()[e];
@@ -77,9 +89,17 @@ pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &
     }
     let numerical = |what: &str| crate::RigidityError::Numerical { what: what.into() };
     let hr = SparseColMat::<usize, f64>::try_new_from_triplets(next, next, &triplets).map_err(|_| numerical("building the grounded Hessian"))?;
-    let llt = hr
-        .sp_cholesky(faer::Side::Lower)
-        .map_err(|_| numerical("the Cholesky factorisation of the grounded Hessian (not positive definite: the system is floppy or unstable; use the dense shear modulus)"))?;
+    drop(triplets);
+    let mut chol = crate::cholesky::ShiftedCholesky::new(&hr, None)?;
+    drop(hr);
+    let (llt, regularised) = match (chol.factor(0.0), regularisation) {
+        (Some(llt), _) => (llt, false),
+        (None, Some(r)) => {
+            let mu = r * crate::eigen::max_abs_diagonal(h);
+            (chol.factor(-mu).ok_or_else(|| numerical("the Cholesky factorisation of the grounded, regularised Hessian (not positive definite: the system is unstable)"))?, true)
+        }
+        (None, None) => return Err(numerical("the Cholesky factorisation of the grounded Hessian (not positive definite: the system is floppy or unstable; use the dense shear modulus)")),
+    };
     let b = &asm.parameters.d2e_dp_dx[gamma];
     let mut rhs = faer::Mat::zeros(next, 1);
     for d in 0..n {
@@ -90,5 +110,5 @@ pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &
     let x = llt.solve(&rhs);
     let relax: f64 = (0..next).map(|r| rhs[(r, 0)] * x[(r, 0)]).sum();
     let affine = asm.parameters.second(gamma, gamma) / volume;
-    Ok(ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes: next })
+    Ok((ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes: next }, regularised))
 }

@@ -29,7 +29,7 @@ use crate::modes::ZeroCount;
 use crate::classify::{energetic_case, CaseInputs, EnergeticCase};
 use crate::partial::{count_lowest_zeros, largest_magnitude, lowest_eigenpairs, sparse_outer_gram, PartialOptions, PartialSpectrum};
 use crate::second_order::Verdict;
-use crate::shear::{pressure, shear_modulus_sparse, ShearModulus};
+use crate::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
 use crate::system::System;
 
 /// Settings.
@@ -220,10 +220,10 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
-        (Some(g), Some(v)) => match shear_modulus_sparse(&asm, g, v, &ground) {
-            Ok(s) => (Some(s), false),
-            Err(_) => (Some(regularised_shear(&asm, g, v, &ground)?), true),
-        },
+        (Some(g), Some(v)) => {
+            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION)?;
+            (Some(s), regularised)
+        }
         _ => (None, false),
     };
     let pressure = match (system.parameter_index(&opts.dilation_parameter), opts.volume) {
@@ -335,11 +335,5 @@ fn undetected_mode(asm: &crate::assembly::Assembly, hessian: &PartialSpectrum, t
     Ok(best.map(|(j, r2, q)| ((0..n).map(|i| u[(i, j)]).collect(), r2, q)))
 }
 
-/// G with H + mu I (mu = 1e-12 of the largest diagonal entry) in place of H, for a floppy H.
-fn regularised_shear(asm: &crate::assembly::Assembly, gamma: usize, volume: f64, ground: &[usize]) -> Result<ShearModulus> {
-    let mu = 1e-12 * crate::eigen::max_abs_diagonal(&asm.hessian);
-    let mut reg = asm.clone();
-    // shear_modulus_sparse reads the lower triangle only.
-    reg.hessian = crate::cholesky::shifted_lower(&asm.hessian, -mu)?;
-    shear_modulus_sparse(&reg, gamma, volume, ground)
-}
+/// The shift, relative to max_j |H_jj|, that makes a floppy H's held part factorisable for G.
+const SHEAR_REGULARISATION: f64 = 1e-12;
