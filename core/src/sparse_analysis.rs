@@ -27,7 +27,8 @@ use crate::eigen::norm_inf;
 use crate::error::Result;
 use crate::modes::ZeroCount;
 use crate::classify::{energetic_case, CaseInputs, EnergeticCase};
-use crate::partial::{count_lowest_zeros, largest_magnitude, lowest_eigenpairs, sparse_outer_gram, PartialOptions, PartialSpectrum};
+use crate::cholesky::ShiftedCholesky;
+use crate::partial::{count_lowest_zeros, largest_magnitude, lowest_eigenpairs_with, sparse_outer_gram, PartialOptions, PartialSpectrum};
 use crate::second_order::Verdict;
 use crate::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
 use crate::system::System;
@@ -212,11 +213,16 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let ground = ground_dofs(trivial);
     let n_trivial = ground.len();
 
-    let hessian = lowest_eigenpairs(&asm.hessian, opts.lowest.max(n_trivial + 1), &opts.partial)?;
+    let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
+    let hessian = lowest_eigenpairs_with(&asm.hessian, opts.lowest.max(n_trivial + 1), &opts.partial, Some(&mut hessian_chol))?;
     let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
     let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
     timings.hessian = lap(&format!("lowest {} Hessian eigenvalues ({} solves)", hessian.values.len(), hessian.solves));
-    let prestress = lowest_eigenpairs(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial)?;
+    // P = sum f d2f has the pattern of H (each constraint's d2f and grad f grad f^T fill the same
+    // stencil block), so H's ordering and symbolic analysis serve it: no second ordering.
+    let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
+    let prestress = lowest_eigenpairs_with(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial, Some(&mut prestress_chol))?;
+    drop(prestress_chol);
     timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
