@@ -218,8 +218,9 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
     let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
     timings.hessian = lap(&format!("lowest {} Hessian eigenvalues ({} solves)", hessian.values.len(), hessian.solves));
-    // P = sum f d2f has the pattern of H (each constraint's d2f and grad f grad f^T fill the same
-    // stencil block), so H's ordering and symbolic analysis serve it: no second ordering.
+    // P = sum f d2f is assembled on the pattern of H (each constraint's stencil block), so H's
+    // ordering and symbolic analysis serve it: no second ordering. (ShiftedCholesky::new compares
+    // the patterns and orders afresh where they differ.)
     let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
     let prestress = lowest_eigenpairs_with(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial, Some(&mut prestress_chol))?;
     drop(prestress_chol);
