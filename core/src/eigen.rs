@@ -191,48 +191,84 @@ pub fn symmetric_times_dense(a: &SparseColMat<usize, f64>, b: MatRef<'_, f64>) -
     if p == 0 || n == 0 {
         return Mat::zeros(n, p);
     }
+    // B row-major, in tiles of rows: a tile's p columns are read in turn and its rows (a few
+    // hundred kB) stay in cache while they are filled, rather than every cache line of the buffer
+    // being written once per column.
     let mut rows = vec![0.0; n * p];
-    for c in 0..p {
-        let col = b.col(c);
-        match col.try_as_col_major() {
-            Some(col) => {
-                for (i, &x) in col.as_slice().iter().enumerate() {
-                    rows[i * p + c] = x;
+    rows.par_chunks_mut(TRANSPOSE_TILE * p).enumerate().for_each(|(t, tile)| {
+        let first = t * TRANSPOSE_TILE;
+        let len = tile.len() / p;
+        for c in 0..p {
+            let col = b.col(c).subrows(first, len);
+            match col.try_as_col_major() {
+                Some(col) => {
+                    for (r, &x) in col.as_slice().iter().enumerate() {
+                        tile[r * p + c] = x;
+                    }
                 }
-            }
-            None => {
-                for i in 0..n {
-                    rows[i * p + c] = col[i];
+                None => {
+                    for r in 0..len {
+                        tile[r * p + c] = col[r];
+                    }
                 }
             }
         }
-    }
+    });
     let (sym, vals) = a.parts();
     let (col_ptr, row_idx) = (sym.col_ptr(), sym.row_idx());
     let mut out_rows = vec![0.0; n * p];
     let gather = |t: usize, chunk: &mut [f64]| match p {
         4 => gather_rows::<4>(col_ptr, row_idx, vals, &rows, t * ROWS_PER_TASK, chunk),
         8 => gather_rows::<8>(col_ptr, row_idx, vals, &rows, t * ROWS_PER_TASK, chunk),
-        _ => {
-            for (r, acc) in chunk.chunks_mut(p).enumerate() {
-                let j = t * ROWS_PER_TASK + r;
-                for e in col_ptr[j]..col_ptr[j + 1] {
-                    let (i, v) = (row_idx[e], vals[e]);
-                    for (o, x) in acc.iter_mut().zip(&rows[i * p..(i + 1) * p]) {
-                        *o += v * x;
-                    }
-                }
-            }
-        }
+        _ => gather_rows_wide(col_ptr, row_idx, vals, &rows, p, t * ROWS_PER_TASK, chunk),
     };
     out_rows.par_chunks_mut(ROWS_PER_TASK * p).enumerate().for_each(|(t, chunk)| gather(t, chunk));
+    // Back to column-major, a tile of rows at a time (as the copy in).
     let mut out = Mat::zeros(n, p);
-    for c in 0..p {
-        for (i, x) in out.col_mut(c).iter_mut().enumerate() {
-            *x = out_rows[i * p + c];
+    for first in (0..n).step_by(TRANSPOSE_TILE) {
+        let len = TRANSPOSE_TILE.min(n - first);
+        let tile = &out_rows[first * p..(first + len) * p];
+        for c in 0..p {
+            for (r, x) in out.col_mut(c).subrows_mut(first, len).iter_mut().enumerate() {
+                *x = tile[r * p + c];
+            }
         }
     }
     out
+}
+
+/// Rows per tile of the copies between column-major and row-major in [`symmetric_times_dense`].
+const TRANSPOSE_TILE: usize = 512;
+
+/// Rows `first..` of A B into `chunk` (row-major, `p` columns), for any block width: each row's
+/// columns in groups of eight accumulated in registers (as [`gather_rows`]), the rest one at a
+/// time. Every entry sums its terms in the order of the column's entries, as the fixed widths do.
+fn gather_rows_wide(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[f64], p: usize, first: usize, chunk: &mut [f64]) {
+    const G: usize = 8;
+    for (r, out) in chunk.chunks_exact_mut(p).enumerate() {
+        let j = first + r;
+        let entries = col_ptr[j]..col_ptr[j + 1];
+        let mut c0 = 0;
+        while c0 + G <= p {
+            let mut acc = [0.0; G];
+            for e in entries.clone() {
+                let (i, v) = (row_idx[e], vals[e]);
+                let x: &[f64; G] = rows[i * p + c0..i * p + c0 + G].try_into().expect("a group of G entries");
+                for c in 0..G {
+                    acc[c] += v * x[c];
+                }
+            }
+            out[c0..c0 + G].copy_from_slice(&acc);
+            c0 += G;
+        }
+        for c in c0..p {
+            let mut acc = 0.0;
+            for e in entries.clone() {
+                acc += vals[e] * rows[row_idx[e] * p + c];
+            }
+            out[c] = acc;
+        }
+    }
 }
 
 /// Rows `first..` of A B into `chunk` (row-major, P columns), for a fixed block width.
