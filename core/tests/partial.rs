@@ -338,16 +338,65 @@ fn symmetric_products_are_the_general_products_bit_for_bit() {
         }
     }
     let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-    for p in [1, 3, 4, 8, 11] {
+    for p in [1, 3, 4, 8, 11, 16, 17, 28] {
         let b = faer::Mat::from_fn(n, p, |_, _| (next() % 100_003) as f64 / 100_003.0 - 0.5);
         let (fast, plain) = (symmetric_times_dense(&a, b.as_ref()), sparse_times_dense(&a, b.as_ref()));
+        // The same B read through a view whose columns are strided (a transposed row-major copy).
+        let row_major = faer::Mat::from_fn(p, n, |c, i| b[(i, c)]);
+        let strided = symmetric_times_dense(&a, row_major.transpose());
         for c in 0..p {
             for i in 0..n {
                 assert_eq!(fast[(i, c)].to_bits(), plain[(i, c)].to_bits(), "row {i}, column {c} of {p}");
+                assert_eq!(strided[(i, c)].to_bits(), plain[(i, c)].to_bits(), "row {i}, column {c} of {p}, strided");
             }
         }
     }
     let x: Vec<f64> = (0..n).map(|_| (next() % 1000) as f64 - 500.0).collect();
     let (fast, plain) = (symmetric_times_vec(&a, &x), sparse_times_vec(&a, &x));
     assert!(fast.iter().zip(&plain).all(|(u, v)| u.to_bits() == v.to_bits()));
+}
+
+#[test]
+fn the_lowest_eigenvalue_alone_of_an_indefinite_matrix() {
+    // k = 1 (the prestress matrix's lowest eigenvalue in a large analysis): the shift goes just
+    // below a converged Lanczos estimate, and the factorisation there proves that nothing lies
+    // lower. Rings Laplacians on 6 points minus 3.5 (eigenvalues -3.5 once, the lowest, then
+    // -2.5 twice, -0.5 twice, 0.5), once or twice (an exact double lowest eigenvalue), beside a
+    // ring on 3000 points minus 2.25 (from -2.25 up, in pairs 4.4e-6 apart at the bottom) and 200
+    // empty rows.
+    for copies in [1, 2] {
+        let (big, empty) = (3000, 200);
+        let n = 6 * copies + empty + big;
+        let perm: Vec<usize> = (0..n).map(|i| (i * 1553) % n).collect();
+        assert_eq!({ let mut p = perm.clone(); p.sort(); p.dedup(); p.len() }, n);
+        let mut t = Vec::new();
+        let mut edge = |t: &mut Vec<Triplet<usize, usize, f64>>, p: usize, q: usize| {
+            t.push(Triplet::new(perm[p], perm[p], 1.0));
+            t.push(Triplet::new(perm[q], perm[q], 1.0));
+            t.push(Triplet::new(perm[p], perm[q], -1.0));
+            t.push(Triplet::new(perm[q], perm[p], -1.0));
+        };
+        for c in 0..copies {
+            for i in 0..6 {
+                edge(&mut t, 6 * c + i, 6 * c + (i + 1) % 6);
+                t.push(Triplet::new(perm[6 * c + i], perm[6 * c + i], -3.5));
+            }
+        }
+        let base = 6 * copies + empty;
+        for i in 0..big {
+            edge(&mut t, base + i, base + (i + 1) % big);
+            t.push(Triplet::new(perm[base + i], perm[base + i], -2.25));
+        }
+        let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let want = -3.5;
+        for method in METHODS {
+            let s = lowest_eigenpairs(&a, 1, &with(method)).unwrap();
+            assert!(s.converged, "{method:?} ({copies} copies): {} solves, {:?}", s.solves, s.values);
+            assert!((s.values[0] - want).abs() < 1e-10, "{method:?} ({copies} copies): {} vs {want}", s.values[0]);
+            assert!(s.residuals[0] <= 1e-10 * s.scale, "{method:?} ({copies} copies): residual {}", s.residuals[0]);
+            let ax = sparse_times_dense(&a, s.vectors.as_ref());
+            let r = (0..n).map(|i| (ax[(i, 0)] - want * s.vectors[(i, 0)]).powi(2)).sum::<f64>().sqrt();
+            assert!(r < 1e-8, "{method:?} ({copies} copies): |A x - lambda x| = {r}");
+        }
+    }
 }
