@@ -11,6 +11,7 @@ pub mod disks;
 pub mod error;
 pub mod framework;
 pub mod generate;
+pub mod huge_pages;
 pub mod io;
 pub mod jamming;
 pub mod minimize;

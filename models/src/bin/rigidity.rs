@@ -8,6 +8,11 @@ use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_models::report::{report_json, summary};
 use rigidity_models::{build_system, Configuration, ModelError};
 
+/// Large blocks on transparent huge pages: fewer page faults in the analysis of large systems
+/// (see the module's docs).
+#[global_allocator]
+static ALLOCATOR: rigidity_models::huge_pages::HugePages = rigidity_models::huge_pages::HugePages;
+
 #[derive(Parser)]
 #[command(name = "rigidity", version, about = "Energetic rigidity of spring networks, vertex models, disk packings and frameworks")]
 struct Cli {
