@@ -177,6 +177,12 @@ impl ShiftInvert<'_> {
     }
 }
 
+/// A block's top Ritz pairs with values within the tolerance of one another and residuals
+/// below this times the tolerance are taken for a cluster (by [`PartialMethod::Auto`], to be
+/// handed to subspace iteration if it holds every pair still wanted). The values of Ritz pairs
+/// converge as the square of their vectors' residuals, so theirs are settled well before.
+const CLUSTER_RESIDUAL: f64 = 1e3;
+
 /// Subspace-iteration steps [`PartialMethod::Auto`] gives a cluster before it returns to Lanczos.
 const AUTO_SUBSPACE_STEPS: usize = 4;
 
@@ -270,8 +276,16 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         // (lambda_{b+1} - sigma) depend on it): the lowest eigenvalue is an end of the spectrum,
         // where a short Lanczos on A itself converges first, one product with A per step and no
         // factorisation; a Cholesky factorisation confirms the shift below it.
-        if let Some((theta, bound)) = lowest_estimate(a, ESTIMATE_STEPS, opts.seed) {
-            let mut margin = 2.0 * bound + 1e-3 * theta.abs();
+        // For k = 1, an estimate within a quarter of the inertia margin of an eigenvalue puts
+        // sigma half that margin below it: convergence in a block or two, and the factorisation at
+        // sigma is the proof that no eigenvalue lies further below lambda_1 than the margin. Not
+        // for k > 1: T's largest value 1 / (lambda_1 - sigma) would then be so large that the
+        // Rayleigh-Ritz rounding, eps |T|, keeps the other pairs from converging.
+        let tol = opts.tolerance * scale;
+        let target = if k == 1 { 0.25 * INERTIA_MARGIN * tol } else { 0.0 };
+        let est = lowest_estimate(a, ESTIMATE_STEPS, target, opts.seed);
+        if let Some((theta, bound)) = est {
+            let mut margin = if k == 1 && bound <= target { 0.5 * INERTIA_MARGIN * tol } else { 2.0 * bound + 1e-3 * theta.abs() };
             for _ in 0..4 {
                 let s = theta - margin;
                 if s < sigma {
@@ -368,14 +382,21 @@ fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64, chol: &Sh
     Ok(None)
 }
 
-/// Lanczos steps of the estimate of an indefinite matrix's lowest eigenvalue.
-const ESTIMATE_STEPS: usize = 80;
+/// Lanczos steps of the estimate of an indefinite matrix's lowest eigenvalue: at least the first,
+/// at most the second.
+const ESTIMATE_STEPS: (usize, usize) = (80, 160);
 
-/// The lowest eigenvalue of the symmetric `a` estimated by `steps` steps of Lanczos on `a` itself
-/// (three-term recurrence, no reorthogonalisation, from a seeded random start): the lowest Ritz
-/// value theta and its residual bound |beta_m y_m| (an eigenvalue lies within it of theta; for a
-/// converged theta, the lowest one, which is at most theta). `None` if the recurrence breaks down.
-fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: usize, seed: u64) -> Option<(f64, f64)> {
+/// Steps between the estimate's checks of its bound, once past the fewest.
+const ESTIMATE_CHECK: usize = 10;
+
+/// The lowest eigenvalue of the symmetric `a` estimated by Lanczos on `a` itself (three-term
+/// recurrence, no reorthogonalisation, from a seeded random start): the lowest Ritz value theta
+/// and its residual bound |beta_m y_m| (an eigenvalue lies within it of theta; for a converged
+/// theta, the lowest one, which is at most theta). `steps.0` steps, then more, `steps.1` in all
+/// at most, until the bound is at most `target`; the first estimate that meets it is returned,
+/// before the loss of orthogonality of a long recurrence (ghost copies of theta) can spoil it.
+/// `None` if the recurrence breaks down.
+fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: (usize, usize), target: f64, seed: u64) -> Option<(f64, f64)> {
     let n = a.nrows();
     let mut rng = SplitMix64::new(seed ^ 0x9e37_79b9_7f4a_7c15);
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -385,7 +406,17 @@ fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: usize, seed: u64) -> Opt
     let mut q_prev = vec![0.0; n];
     let (mut alpha, mut beta) = (Vec::new(), Vec::new());
     let mut b_prev = 0.0;
-    for _ in 0..steps.min(n) {
+    let ritz = |alpha: &[f64], beta: &[f64]| -> Option<(f64, f64)> {
+        let m = alpha.len();
+        if m == 0 || alpha.iter().chain(beta).any(|x| !x.is_finite()) {
+            return None;
+        }
+        let t = Mat::from_fn(m, m, |i, j| if i == j { alpha[i] } else if i == j + 1 { beta[j] } else if j == i + 1 { beta[i] } else { 0.0 });
+        let e = eigh(t.as_ref(), true, "the Lanczos tridiagonal").ok()?;
+        let y = e.vectors?;
+        Some((e.values[0], (beta[m - 1] * y[(m - 1, 0)]).abs()))
+    };
+    for step in 0..steps.1.min(n) {
         let mut w = symmetric_times_vec(a, &q);
         let al: f64 = w.iter().zip(&q).map(|(x, y)| x * y).sum();
         for i in 0..n {
@@ -397,18 +428,18 @@ fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: usize, seed: u64) -> Opt
         if !(b > 1e-300) {
             break;
         }
+        if step + 1 >= steps.0 && (step + 1 - steps.0) % ESTIMATE_CHECK == 0 {
+            if let Some((theta, bound)) = ritz(&alpha, &beta) {
+                if bound <= target {
+                    return Some((theta, bound));
+                }
+            }
+        }
         w.iter_mut().for_each(|x| *x /= b);
         q_prev = std::mem::replace(&mut q, w);
         b_prev = b;
     }
-    let m = alpha.len();
-    if m == 0 || alpha.iter().chain(&beta).any(|x| !x.is_finite()) {
-        return None;
-    }
-    let t = Mat::from_fn(m, m, |i, j| if i == j { alpha[i] } else if i == j + 1 { beta[j] } else if j == i + 1 { beta[i] } else { 0.0 });
-    let e = eigh(t.as_ref(), true, "the Lanczos tridiagonal").ok()?;
-    let y = e.vectors?;
-    Some((e.values[0], (beta[m - 1] * y[(m - 1, 0)]).abs()))
+    ritz(&alpha, &beta)
 }
 
 /// Pairs found at an earlier shift, and what is known from an inertia count.
@@ -737,8 +768,10 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
         project_out(&mut w, locked.as_ref());
         let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
         let (q0, _) = orthonormal_block(w, &norms, locked.as_ref(), Mat::<f64>::zeros(n, 0).as_ref(), &mut rng);
-        let mut v = Mat::<f64>::zeros(n, d_max);
-        v.as_mut().subcols_mut(0, p).copy_from(&q0);
+        // The basis, its storage reserved for d_max columns but touched only as blocks join it
+        // (at 10^6 dofs the whole reservation is 1-2 GB, of which a run often uses a fraction).
+        let mut v = Mat::<f64>::with_capacity(n, d_max);
+        v.resize_with(n, p, |i, j| q0[(i, j)]);
         let mut t = Mat::<f64>::zeros(d_max, d_max);
         let mut d = p;
         let (ritz, ritz_vecs) = loop {
@@ -777,12 +810,17 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             // The block's p top Ritz pairs converged onto one eigenvalue: this cycle cannot resolve
             // more copies of it; end the cycle and double the block.
             let lambda = |i: usize| sigma + 1.0 / e.values[d - 1 - i];
-            saturated = p < p_max && (0..p).all(|i| est(i) <= 0.5 * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol;
-            if saturated && hand_over {
+            let on_one_value = |residual: f64| (0..p).all(|i| est(i) <= residual * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol;
+            saturated = p < p_max && on_one_value(0.5);
+            if hand_over && p < p_max && on_one_value(CLUSTER_RESIDUAL) {
                 // Subspace iteration settles a cluster that holds every pair still wanted (a
                 // prestress's null space); one smaller than that (the Hessian's few zero modes
                 // below its positive spectrum) Lanczos resolves itself, its block doubled. The
-                // inertia just above the cluster tells which.
+                // inertia just above the cluster tells which. The question is asked as soon as the
+                // block's values agree, before its vectors have converged: new copies of a large
+                // cluster keep entering the Krylov space from rounding, each unsettling the top
+                // Ritz vectors for a few blocks (a 10^6-vertex Hessian's 22 zeros took 21 blocks
+                // to converge four of them, and were settled by subspace iteration in three steps).
                 let bound = lambda(0) + INERTIA_MARGIN * tol;
                 if ldlt.is_none() {
                     ldlt = Some(ShiftedLdlt::with_symbolic(a, scale, op.symbolic())?);
@@ -800,7 +838,7 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             if done || saturated || d + p > d_cap {
                 break (e.values, y);
             }
-            v.as_mut().subcols_mut(d, p).copy_from(&q);
+            v.resize_with(n, d + p, |i, j| q[(i, j - d)]);
             t.as_mut().submatrix_mut(d, d - p, p, p).copy_from(&r);
             d += p;
         };
@@ -877,11 +915,17 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             // Rayleigh quotient lambda_1 bounds it from above. Cheaper than the LDL^T count, and
             // enough for k = 1 (P's lowest eigenvalue at 10^6 vertices: the count took 68 s, a
             // Cholesky factorisation 15 s).
+            // The factorisation T solves with is that proof already where sigma lies within the
+            // margin below lambda_1 (a shift placed by a converged estimate).
             if k == 1 && stage.found.is_none() && op.deflated.ncols() == 0 && checked_below.is_none() {
                 let below = sorted[0] - INERTIA_MARGIN * tol;
-                let mut chol = ShiftedCholesky::with_symbolic(a, op.symbolic())?;
-                if chol.factor(below).is_some() {
+                if matches!(op.solver, Solver::Llt(_)) && sigma >= below {
                     verified = true;
+                } else {
+                    let mut chol = ShiftedCholesky::with_symbolic(a, op.symbolic())?;
+                    if chol.factor(below).is_some() {
+                        verified = true;
+                    }
                 }
             }
             if !verified && checked_below.is_none_or(|b| bound < b) {
@@ -948,19 +992,19 @@ pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky
         return Ok(None);
     }
     let mut rng = SplitMix64::new(seed);
-    let mut v = Mat::<f64>::zeros(n, d_max);
+    let mut v = Mat::<f64>::with_capacity(n, d_max);
     let start = Mat::from_fn(n, p, |_, _| rng.normal());
     let norms: Vec<f64> = (0..p).map(|j| start.col(j).norm_l2()).collect();
     let empty = Mat::<f64>::zeros(n, 0);
     let (q0, _) = orthonormal_block(start, &norms, empty.as_ref(), empty.as_ref(), &mut rng);
-    v.as_mut().subcols_mut(0, p).copy_from(&q0);
+    v.resize_with(n, p, |i, j| q0[(i, j)]);
     let mut d = p;
     while d + p <= d_max {
         let mut w = factor.solve(&v.as_ref().subcols(d - p, p).to_owned());
         let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
         project_out(&mut w, v.as_ref().subcols(0, d));
         let (q, _) = orthonormal_block(w, &norms, empty.as_ref(), v.as_ref().subcols(0, d), &mut rng);
-        v.as_mut().subcols_mut(d, p).copy_from(&q);
+        v.resize_with(n, d + p, |i, j| q[(i, j - d)]);
         d += p;
     }
     let basis = v.as_ref().subcols(0, d);
