@@ -53,62 +53,83 @@ pub fn pressure(asm: &Assembly, dilation: usize, volume: f64, dim: usize) -> f64
 /// unstable system (more zero modes, or a negative one) has no such factorisation: the error says
 /// so, and the dense [`shear_modulus`] applies.
 pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize]) -> crate::Result<ShearModulus> {
-    shear_modulus_grounded(asm, gamma, volume, ground, None).map(|(g, _)| g)
+    shear_modulus_grounded(asm, gamma, volume, ground, None, None, false).map(|(g, _)| g)
 }
 
 /// As [`shear_modulus_sparse`], and where the held H is not positive definite (a floppy system),
 /// b^T (H + mu I)^{-1} b on the held dofs instead, mu = `regularisation` max_j |H_jj|: the
 /// regularised relaxation, which the floppy modes (orthogonal to b) do not enter at first order.
-/// Both factorisations share one symbolic analysis. Returns whether it regularised.
-pub fn shear_modulus_sparse_regularised(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize], regularisation: f64) -> crate::Result<(ShearModulus, bool)> {
-    shear_modulus_grounded(asm, gamma, volume, ground, Some(regularisation))
+/// Both factorisations share one symbolic analysis, and `reuse` (a factorisation of a matrix on
+/// H's pattern, such as H's own or P's) lends its own. With `floppy` (H is known to have more zero
+/// eigenvalues than the held dofs remove) the plain factorisation, which would fail, is not tried.
+/// Returns whether it regularised.
+pub fn shear_modulus_sparse_regularised(
+    asm: &Assembly,
+    gamma: usize,
+    volume: f64,
+    ground: &[usize],
+    regularisation: f64,
+    reuse: Option<crate::cholesky::ShiftedCholesky>,
+    floppy: bool,
+) -> crate::Result<(ShearModulus, bool)> {
+    shear_modulus_grounded(asm, gamma, volume, ground, Some(regularisation), reuse, floppy)
 }
 
-fn shear_modulus_grounded(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize], regularisation: Option<f64>) -> crate::Result<(ShearModulus, bool)> {
-    use faer::sparse::{SparseColMat, Triplet};
-    let h = &asm.hessian;
-    let n = h.nrows();
-    let mut index = vec![usize::MAX; n];
-    let mut next = 0;
-    for (d, slot) in index.iter_mut().enumerate() {
-        if !ground.contains(&d) {
-            *slot = next;
-            next += 1;
-        }
-    }
-    // The held H's lower triangle (all the factorisation reads).
-    let (sym, vals) = h.parts();
-    let mut triplets = Vec::with_capacity(vals.len() / 2 + n);
-    for j in 0..n {
-        for e in sym.col_ptr()[j]..sym.col_ptr()[j + 1] {
-            let i = sym.row_idx()[e];
-            if index[i] != usize::MAX && index[j] != usize::MAX && index[i] >= index[j] {
-                triplets.push(Triplet::new(index[i], index[j], vals[e]));
+/// H with the `ground` dofs held, on H's own pattern: their rows and columns zero and their
+/// diagonal entries `scale`, so that the held matrix is the free block beside a multiple of the
+/// identity, and solving with it solves the free block while the held dofs stay zero.
+fn held_hessian(h: &faer::sparse::SparseColMat<usize, f64>, held: &[bool], scale: f64) -> faer::sparse::SparseColMat<usize, f64> {
+    let mut out = h.clone();
+    let (col_ptr, row_idx) = (h.symbolic().col_ptr(), h.symbolic().row_idx());
+    let values = out.val_mut();
+    for j in 0..h.ncols() {
+        for e in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[e];
+            if held[i] || held[j] {
+                values[e] = if i == j { scale } else { 0.0 };
             }
         }
     }
+    out
+}
+
+fn shear_modulus_grounded(
+    asm: &Assembly,
+    gamma: usize,
+    volume: f64,
+    ground: &[usize],
+    regularisation: Option<f64>,
+    reuse: Option<crate::cholesky::ShiftedCholesky>,
+    floppy: bool,
+) -> crate::Result<(ShearModulus, bool)> {
+    let h = &asm.hessian;
+    let n = h.nrows();
+    let mut held = vec![false; n];
+    for &d in ground {
+        if d < n {
+            held[d] = true;
+        }
+    }
     let numerical = |what: &str| crate::RigidityError::Numerical { what: what.into() };
-    let hr = SparseColMat::<usize, f64>::try_new_from_triplets(next, next, &triplets).map_err(|_| numerical("building the grounded Hessian"))?;
-    drop(triplets);
-    let mut chol = crate::cholesky::ShiftedCholesky::new(&hr, None)?;
-    drop(hr);
-    let (llt, regularised) = match (chol.factor(0.0), regularisation) {
+    let scale = crate::eigen::max_abs_diagonal(h);
+    // The held H keeps H's pattern, so a factorisation of a matrix on that pattern lends its
+    // ordering and symbolic analysis.
+    let mut chol = crate::cholesky::ShiftedCholesky::new(&held_hessian(h, &held, scale.max(f64::MIN_POSITIVE)), reuse)?;
+    let plain = if floppy && regularisation.is_some() { None } else { chol.factor(0.0) };
+    let (llt, regularised) = match (plain, regularisation) {
         (Some(llt), _) => (llt, false),
         (None, Some(r)) => {
-            let mu = r * crate::eigen::max_abs_diagonal(h);
+            let mu = r * scale;
             (chol.factor(-mu).ok_or_else(|| numerical("the Cholesky factorisation of the grounded, regularised Hessian (not positive definite: the system is unstable)"))?, true)
         }
         (None, None) => return Err(numerical("the Cholesky factorisation of the grounded Hessian (not positive definite: the system is floppy or unstable; use the dense shear modulus)")),
     };
+    drop(chol);
     let b = &asm.parameters.d2e_dp_dx[gamma];
-    let mut rhs = faer::Mat::zeros(next, 1);
-    for d in 0..n {
-        if index[d] != usize::MAX {
-            rhs[(index[d], 0)] = b[d];
-        }
-    }
+    let rhs = faer::Mat::from_fn(n, 1, |d, _| if held[d] { 0.0 } else { b[d] });
     let x = llt.solve(&rhs);
-    let relax: f64 = (0..next).map(|r| rhs[(r, 0)] * x[(r, 0)]).sum();
+    let relax: f64 = (0..n).filter(|&d| !held[d]).map(|d| rhs[(d, 0)] * x[(d, 0)]).sum();
     let affine = asm.parameters.second(gamma, gamma) / volume;
-    Ok((ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes: next }, regularised))
+    let modes = n - held.iter().filter(|&&h| h).count();
+    Ok((ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes }, regularised))
 }

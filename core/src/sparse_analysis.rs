@@ -223,12 +223,14 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     // the patterns and orders afresh where they differ.)
     let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
     let prestress = lowest_eigenpairs_with(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial, Some(&mut prestress_chol))?;
-    drop(prestress_chol);
     timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
         (Some(g), Some(v)) => {
-            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION)?;
+            // The held H is on H's pattern too (P's factorisation lends the symbolic analysis),
+            // and H's zero eigenvalues beyond the trivial motions say that it is floppy.
+            let floppy = hessian_zeros > n_trivial;
+            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION, Some(prestress_chol), floppy)?;
             (Some(s), regularised)
         }
         _ => (None, false),
