@@ -223,6 +223,9 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     // the patterns and orders afresh where they differ.)
     let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
     let prestress = lowest_eigenpairs_with(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial, Some(&mut prestress_chol))?;
+    // Kept for G's factorisations, and freed after them either way (its factor storage is the
+    // size of a factor).
+    let mut pattern_chol = Some(prestress_chol);
     timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
 
     let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
@@ -230,11 +233,12 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
             // The held H is on H's pattern too (P's factorisation lends the symbolic analysis),
             // and H's zero eigenvalues beyond the trivial motions say that it is floppy.
             let floppy = hessian_zeros > n_trivial;
-            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION, Some(prestress_chol), floppy)?;
+            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION, pattern_chol.take(), floppy)?;
             (Some(s), regularised)
         }
         _ => (None, false),
     };
+    drop(pattern_chol);
     let pressure = match (system.parameter_index(&opts.dilation_parameter), opts.volume) {
         (Some(d), Some(v)) => Some(pressure(&asm, d, v, opts.dim)),
         _ => None,
