@@ -282,8 +282,10 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         // for k > 1: T's largest value 1 / (lambda_1 - sigma) would then be so large that the
         // Rayleigh-Ritz rounding, eps |T|, keeps the other pairs from converging.
         let tol = opts.tolerance * scale;
-        let target = if k == 1 { 0.25 * INERTIA_MARGIN * tol } else { 0.0 };
-        let est = lowest_estimate(a, ESTIMATE_STEPS, target, opts.seed);
+        // For k > 1 the fewest steps only: nothing would stop it earlier, and a longer
+        // recurrence without reorthogonalisation grows ghost copies of theta.
+        let (steps, target) = if k == 1 { (ESTIMATE_STEPS, 0.25 * INERTIA_MARGIN * tol) } else { ((ESTIMATE_STEPS.0, ESTIMATE_STEPS.0), 0.0) };
+        let est = lowest_estimate(a, steps, target, opts.seed);
         if let Some((theta, bound)) = est {
             let mut margin = if k == 1 && bound <= target { 0.5 * INERTIA_MARGIN * tol } else { 2.0 * bound + 1e-3 * theta.abs() };
             for _ in 0..4 {
