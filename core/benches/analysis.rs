@@ -14,7 +14,8 @@ fn network() -> (System, f64) {
     // 32 x 32 points: 2048 dofs, 3072 springs.
     let (coords, springs, side) = triangulated_lattice(32, 0.2, 0.9, 1);
     let n = coords.len() / 2;
-    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le =
+        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
     let sys = System::builder(coords, 2)
         .parameter("gamma", 0.0)
@@ -32,12 +33,16 @@ fn analysis(c: &mut Criterion) {
     let h = sys.assemble().unwrap().hessian.to_dense();
     let mut g = c.benchmark_group("analysis-2048-dof");
     g.sample_size(10);
-    g.bench_function("eigh of H (values and vectors)", |b| b.iter(|| eigh(h.as_ref(), true, "H").unwrap()));
+    g.bench_function("eigh of H (values and vectors)", |b| {
+        b.iter(|| eigh(h.as_ref(), true, "H").unwrap())
+    });
     g.bench_function("faer self_adjoint_eigen of H (values and vectors)", |b| {
         b.iter(|| h.self_adjoint_eigen(faer::Side::Lower).unwrap())
     });
     g.bench_function("eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
-    g.bench_function("faer self_adjoint_eigenvalues of H", |b| b.iter(|| h.self_adjoint_eigenvalues(faer::Side::Lower).unwrap()));
+    g.bench_function("faer self_adjoint_eigenvalues of H", |b| {
+        b.iter(|| h.self_adjoint_eigenvalues(faer::Side::Lower).unwrap())
+    });
     g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
     // G by Eq. 1 from the eigenpairs against G by a sparse Cholesky solve with one point held.
     let asm = sys.assemble().unwrap();

@@ -6,7 +6,8 @@ use rigidity_core::{Order, System};
 
 fn network(n: usize) -> System {
     let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le =
+        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
     System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -24,7 +25,9 @@ fn assembly(c: &mut Criterion) {
         let m = system.n_constraints();
         g.throughput(Throughput::Elements(m as u64));
         system.assemble().unwrap(); // the pattern is built once per topology
-        g.bench_function(BenchmarkId::new("R, Gram, P, H", m), |b| b.iter(|| system.assemble().unwrap()));
+        g.bench_function(BenchmarkId::new("R, Gram, P, H", m), |b| {
+            b.iter(|| system.assemble().unwrap())
+        });
         g.bench_function(BenchmarkId::new("energy gradient", m), |b| {
             b.iter(|| system.evaluate(Order::Gradient).unwrap().energy_gradient(&system))
         });

@@ -12,8 +12,8 @@ fn bench_set(c: &mut Criterion, group: &str, sets: &[(&str, &dyn ConstraintSet)]
     for order in [Order::Gradient, Order::Hessian] {
         for (name, set) in sets {
             let id = BenchmarkId::new(*name, format!("{order:?}"));
-            let mut q = vec![0.0; 16];
-            let mut grad = vec![0.0; 16];
+            let mut q = [0.0; 16];
+            let mut grad = [0.0; 16];
             let mut hess = vec![0.0; 256];
             g.bench_function(id, |b| {
                 b.iter(|| {
@@ -27,7 +27,9 @@ fn bench_set(c: &mut Criterion, group: &str, sets: &[(&str, &dyn ConstraintSet)]
                         let nh = if order == Order::Hessian { k * k } else { 0 };
                         let mut out = Local::new(order, &mut grad[..k], &mut hess[..nh]);
                         set.evaluate(a, &q[..k], &mut out).unwrap();
-                        acc += out.value + out.gradient[0] + out.hessian.first().copied().unwrap_or(0.0);
+                        acc += out.value
+                            + out.gradient[0]
+                            + out.hessian.first().copied().unwrap_or(0.0);
                     }
                     std::hint::black_box(acc)
                 })
@@ -39,7 +41,8 @@ fn bench_set(c: &mut Criterion, group: &str, sets: &[(&str, &dyn ConstraintSet)]
 
 fn springs(c: &mut Criterion) {
     let (coords, springs, side) = triangulated_lattice(20, 0.2, 0.9, 1);
-    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le =
+        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
     let mut vars = coords.clone();
     vars.extend([0.01, 0.0]);
     let hand = HandSpringSet::new(springs.clone(), le, 2.0);

@@ -9,7 +9,8 @@ use rigidity_core::System;
 
 fn hessian(n: usize) -> rigidity_core::faer::sparse::SparseColMat<usize, f64> {
     let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le = LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le =
+        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
     let system = System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -25,12 +26,23 @@ fn partial(c: &mut Criterion) {
     // 2 n^2 dofs: n = 100 gives 2 x 10^4, n = 200 gives 8 x 10^4.
     for n in [100usize, 200] {
         let h = hessian(n);
-        for (name, method) in [("auto", PartialMethod::Auto), ("lanczos", PartialMethod::Lanczos), ("subspace", PartialMethod::SubspaceIteration)] {
+        for (name, method) in [
+            ("auto", PartialMethod::Auto),
+            ("lanczos", PartialMethod::Lanczos),
+            ("subspace", PartialMethod::SubspaceIteration),
+        ] {
             let opts = PartialOptions { method, ..Default::default() };
             let s = lowest_eigenpairs(&h, 20, &opts).unwrap();
             assert!(s.converged, "{name}: not converged");
-            eprintln!("{name}, {} dofs: {} solves, lambda_20 = {:.6e}", h.nrows(), s.solves, s.values[19]);
-            g.bench_function(BenchmarkId::new(name, h.nrows()), |b| b.iter(|| lowest_eigenpairs(&h, 20, &opts).unwrap()));
+            eprintln!(
+                "{name}, {} dofs: {} solves, lambda_20 = {:.6e}",
+                h.nrows(),
+                s.solves,
+                s.values[19]
+            );
+            g.bench_function(BenchmarkId::new(name, h.nrows()), |b| {
+                b.iter(|| lowest_eigenpairs(&h, 20, &opts).unwrap())
+            });
         }
     }
     g.finish();

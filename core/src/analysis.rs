@@ -3,7 +3,9 @@
 use faer::Mat;
 
 use crate::assembly::Assembly;
-use crate::classify::{energetic_case, log_log_slope, CaseInputs, EnergeticCase, EnergeticRigidity};
+use crate::classify::{
+    energetic_case, log_log_slope, CaseInputs, EnergeticCase, EnergeticRigidity,
+};
 use crate::constraint::Order;
 use crate::eigen::{column, eigh, norm_inf, sparse_times_dense};
 use crate::error::Result;
@@ -178,7 +180,8 @@ pub fn analyze(system: &mut System, opts: &AnalysisOptions) -> Result<Analysis> 
     let z = &modes.nontrivial;
     let s = &modes.self_stresses;
     let m = z.ncols();
-    let local_norms: Vec<f64> = (0..system.n_constraints()).map(|r| norm_inf(ev.local_hessian(system, r))).collect();
+    let local_norms: Vec<f64> =
+        (0..system.n_constraints()).map(|r| norm_inf(ev.local_hessian(system, r))).collect();
     let mut forms = Vec::new();
     let mut scales = Vec::new();
     if m > 0 {
@@ -187,16 +190,19 @@ pub fn analyze(system: &mut System, opts: &AnalysisOptions) -> Result<Analysis> 
             let omega = ev.weighted_hessian(system, &w)?;
             let q = z.transpose() * sparse_times_dense(&omega, z.as_ref());
             forms.push(q);
-            scales.push(w.iter().zip(&local_norms).fold(0.0f64, |acc, (a, b)| acc.max(a.abs() * b)));
+            scales
+                .push(w.iter().zip(&local_norms).fold(0.0f64, |acc, (a, b)| acc.max(a.abs() * b)));
         }
     }
     let decision = decide(&forms, &scales, m, &opts.second_order)?;
     let certificate = decision.certificate.as_ref().map(|(c, l)| {
-        let stress: Vec<f64> = (0..s.nrows()).map(|a| (0..s.ncols()).map(|i| c[i] * s[(a, i)]).sum()).collect();
+        let stress: Vec<f64> =
+            (0..s.nrows()).map(|a| (0..s.ncols()).map(|i| c[i] * s[(a, i)]).sum()).collect();
         (stress, *l)
     });
     let witness = decision.witness.as_ref().map(|(zc, r)| {
-        let mode: Vec<f64> = (0..z.nrows()).map(|d| (0..m).map(|j| z[(d, j)] * zc[j]).sum()).collect();
+        let mode: Vec<f64> =
+            (0..z.nrows()).map(|d| (0..m).map(|j| z[(d, j)] * zc[j]).sum()).collect();
         (mode, *r)
     });
 
@@ -216,7 +222,11 @@ pub fn analyze(system: &mut System, opts: &AnalysisOptions) -> Result<Analysis> 
     let prestress_inertia = if m > 0 {
         let zpz = z.transpose() * (&p_dense * z);
         let v = eigh(zpz.as_ref(), false, "P on the zero modes")?.values;
-        (v.iter().filter(|x| **x >= tol).count(), v.iter().filter(|x| x.abs() < tol).count(), v.iter().filter(|x| **x <= -tol).count())
+        (
+            v.iter().filter(|x| **x >= tol).count(),
+            v.iter().filter(|x| x.abs() < tol).count(),
+            v.iter().filter(|x| **x <= -tol).count(),
+        )
     } else {
         (0, 0, 0)
     };
@@ -233,11 +243,14 @@ pub fn analyze(system: &mut System, opts: &AnalysisOptions) -> Result<Analysis> 
     let energetic_rigidity = if hessian.negative == 0 && hessian.zeros.count == modes.trivial {
         EnergeticRigidity::Quadratic
     } else if hessian.negative > 0 {
-        EnergeticRigidity::NotEstablished { reason: format!("the Hessian has {} negative eigenvalues", hessian.negative) }
+        EnergeticRigidity::NotEstablished {
+            reason: format!("the Hessian has {} negative eigenvalues", hessian.negative),
+        }
     } else if case == EnergeticCase::One && decision.verdict.is_rigid() {
         // Hessian zero modes orthogonal to the trivial motions.
         let hv = h_eig.vectors.as_ref().unwrap();
-        let zc: Vec<usize> = (0..h_eig.values.len()).filter(|&i| h_eig.values[i].abs() < tol).collect();
+        let zc: Vec<usize> =
+            (0..h_eig.values.len()).filter(|&i| h_eig.values[i].abs() < tol).collect();
         let hz = Mat::from_fn(hv.nrows(), zc.len(), |i, j| hv[(i, zc[j])]);
         let u = crate::modes::project_out(hz.as_ref(), modes.trivial_basis.as_ref())?;
         let probe = u.ncols().min(8);
@@ -259,16 +272,22 @@ pub fn analyze(system: &mut System, opts: &AnalysisOptions) -> Result<Analysis> 
             EnergeticRigidity::Quartic { exponent, modes: probe }
         } else {
             EnergeticRigidity::NotEstablished {
-                reason: format!("energy along a Hessian zero mode grows with exponent {exponent:.2}, not 4"),
+                reason: format!(
+                    "energy along a Hessian zero mode grows with exponent {exponent:.2}, not 4"
+                ),
             }
         }
     } else if decision.verdict == Verdict::NotSecondOrderRigid {
         EnergeticRigidity::NotEstablished {
-            reason: format!("{nontrivial_h_zeros} nontrivial Hessian zero modes and not second-order rigid"),
+            reason: format!(
+                "{nontrivial_h_zeros} nontrivial Hessian zero modes and not second-order rigid"
+            ),
         }
     } else {
         EnergeticRigidity::NotEstablished {
-            reason: format!("{nontrivial_h_zeros} nontrivial Hessian zero modes in a prestressed system"),
+            reason: format!(
+                "{nontrivial_h_zeros} nontrivial Hessian zero modes in a prestressed system"
+            ),
         }
     };
 

@@ -21,7 +21,7 @@ use faer::Mat;
 use rayon::prelude::*;
 
 use crate::constraint::{BlockError, Order};
-use crate::error::{RigidityError, Result};
+use crate::error::{Result, RigidityError};
 use crate::system::System;
 
 /// Largest stencil the assembly supports (local indices are packed in 8 bits).
@@ -54,7 +54,13 @@ pub struct Evaluation {
 
 impl Evaluation {
     pub(crate) fn compute(system: &System, order: Order) -> Result<Self> {
-        let mut ev = Self { order, values: Vec::new(), gradients: Vec::new(), hessians: Vec::new(), vars: Vec::new() };
+        let mut ev = Self {
+            order,
+            values: Vec::new(),
+            gradients: Vec::new(),
+            hessians: Vec::new(),
+            vars: Vec::new(),
+        };
         ev.recompute(system, order)?;
         Ok(ev)
     }
@@ -68,11 +74,13 @@ impl Evaluation {
         // Every buffer is overwritten in full (each stencil's slices are zeroed before its
         // constraint writes them), so a resize without clearing is enough.
         self.values.resize(m, 0.0);
-        self.gradients.resize(if order >= Order::Gradient { system.grad_offset[m] } else { 0 }, 0.0);
+        self.gradients
+            .resize(if order >= Order::Gradient { system.grad_offset[m] } else { 0 }, 0.0);
         self.hessians.resize(if order >= Order::Hessian { system.hess_offset[m] } else { 0 }, 0.0);
         self.order = order;
         let vars = &self.vars;
-        let (values, gradients, hessians) = (&mut self.values, &mut self.gradients, &mut self.hessians);
+        let (values, gradients, hessians) =
+            (&mut self.values, &mut self.gradients, &mut self.hessians);
 
         // Cut the three buffers into blocks of BLOCK constraints (never crossing a set boundary).
         struct Task<'a> {
@@ -83,14 +91,23 @@ impl Evaluation {
             hessians: &'a mut [f64],
         }
         let mut tasks = Vec::new();
-        let (mut vrest, mut grest, mut hrest) = (&mut values[..], &mut gradients[..], &mut hessians[..]);
+        let (mut vrest, mut grest, mut hrest) =
+            (&mut values[..], &mut gradients[..], &mut hessians[..]);
         for (s, set) in system.sets().iter().enumerate() {
             let mut a0 = 0;
             while a0 < set.len() {
                 let a1 = (a0 + BLOCK).min(set.len());
                 let (r0, r1) = (system.row(s, a0), system.row(s, a1 - 1) + 1);
-                let ng = if order >= Order::Gradient { system.grad_offset[r1] - system.grad_offset[r0] } else { 0 };
-                let nh = if order >= Order::Hessian { system.hess_offset[r1] - system.hess_offset[r0] } else { 0 };
+                let ng = if order >= Order::Gradient {
+                    system.grad_offset[r1] - system.grad_offset[r0]
+                } else {
+                    0
+                };
+                let nh = if order >= Order::Hessian {
+                    system.hess_offset[r1] - system.hess_offset[r0]
+                } else {
+                    0
+                };
                 let (v, vr) = core::mem::take(&mut vrest).split_at_mut(a1 - a0);
                 let (g, gr) = core::mem::take(&mut grest).split_at_mut(ng);
                 let (h, hr) = core::mem::take(&mut hrest).split_at_mut(nh);
@@ -101,9 +118,14 @@ impl Evaluation {
         }
         let run = |t: Task<'_>| {
             let set = &system.sets()[t.set];
-            set.evaluate_block(t.a0, vars, order, t.values, t.gradients, t.hessians).map_err(|(a, e)| (t.set, a, e))
+            set.evaluate_block(t.a0, vars, order, t.values, t.gradients, t.hessians)
+                .map_err(|(a, e)| (t.set, a, e))
         };
-        let results: Vec<_> = if tasks.len() > 1 && parallel(m) { tasks.into_par_iter().map(run).collect() } else { tasks.into_iter().map(run).collect() };
+        let results: Vec<_> = if tasks.len() > 1 && parallel(m) {
+            tasks.into_par_iter().map(run).collect()
+        } else {
+            tasks.into_iter().map(run).collect()
+        };
         if let Some(Err((s, a, e))) = results.into_iter().find(|r| r.is_err()) {
             let set = &system.sets()[s];
             let name = set.name().to_string();
@@ -177,14 +199,20 @@ impl Evaluation {
     /// the order R^T f with R assembled sums them (the same bits as [`Assembly::gradient`]).
     /// Needs [`Order::Gradient`].
     pub fn energy_gradient_into(&self, system: &System, out: &mut [f64]) {
-        assert!(self.order >= Order::Gradient, "energy_gradient needs an evaluation of order Gradient");
+        assert!(
+            self.order >= Order::Gradient,
+            "energy_gradient needs an evaluation of order Gradient"
+        );
         assert_eq!(out.len(), system.n_dof(), "energy_gradient_into needs one entry per dof");
         system.pattern().r_transpose_times_local(&self.gradients, &self.values, out);
     }
 
     /// dE/dp for every parameter p. Needs [`Order::Gradient`].
     pub fn parameter_gradient(&self, system: &System) -> Vec<f64> {
-        assert!(self.order >= Order::Gradient, "parameter_gradient needs an evaluation of order Gradient");
+        assert!(
+            self.order >= Order::Gradient,
+            "parameter_gradient needs an evaluation of order Gradient"
+        );
         let mut out = vec![0.0; system.parameters().len()];
         for &(r, k, p) in &system.pattern().param_slots {
             out[p] += self.values[r] * self.gradients[system.grad_offset[r] + k];
@@ -201,13 +229,30 @@ impl Evaluation {
         let r_vals = pat.rigidity_values(&self.gradients);
         let gradient = pat.r_transpose_times(&r_vals, &self.values);
 
-        let (gram, pre) = pat.gram_and_weighted(system, &self.gradients, &self.hessians, &self.values);
-        let hess: Vec<f64> = if parallel(gram.len()) { gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect() } else { gram.iter().zip(&pre).map(|(g, p)| g + p).collect() };
+        let (gram, pre) =
+            pat.gram_and_weighted(system, &self.gradients, &self.hessians, &self.values);
+        let hess: Vec<f64> = if parallel(gram.len()) {
+            gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect()
+        } else {
+            gram.iter().zip(&pre).map(|(g, p)| g + p).collect()
+        };
 
         let symbolic_h = || {
-            SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone())
+            SymbolicSparseColMat::new_checked(
+                n,
+                n,
+                pat.h_col_ptr.clone(),
+                None,
+                pat.h_row_idx.clone(),
+            )
         };
-        let symbolic_r = SymbolicSparseColMat::new_checked(m, n, pat.r_col_ptr.clone(), None, pat.r_row_idx.clone());
+        let symbolic_r = SymbolicSparseColMat::new_checked(
+            m,
+            n,
+            pat.r_col_ptr.clone(),
+            None,
+            pat.r_row_idx.clone(),
+        );
 
         // Parameter blocks, sequential in row order.
         let np = system.parameters().len();
@@ -266,7 +311,10 @@ impl Evaluation {
     /// weights w over the rows: w = f gives P, w = a self stress gives the form of the
     /// second-order test. Needs [`Order::Hessian`].
     pub fn weighted_hessian(&self, system: &System, w: &[f64]) -> Result<SparseColMat<usize, f64>> {
-        assert!(self.order >= Order::Hessian, "weighted_hessian needs an evaluation of order Hessian");
+        assert!(
+            self.order >= Order::Hessian,
+            "weighted_hessian needs an evaluation of order Hessian"
+        );
         if w.len() != self.values.len() {
             return Err(RigidityError::Invalid(format!(
                 "{} weights given for {} constraints",
@@ -277,7 +325,13 @@ impl Evaluation {
         let pat = system.pattern();
         let n = system.n_dof();
         let (_, vals) = pat.gram_and_weighted(system, &[], &self.hessians, w);
-        let sym = SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone());
+        let sym = SymbolicSparseColMat::new_checked(
+            n,
+            n,
+            pat.h_col_ptr.clone(),
+            None,
+            pat.h_row_idx.clone(),
+        );
         Ok(SparseColMat::new(sym, vals))
     }
 }
@@ -384,7 +438,11 @@ impl Pattern {
             .collect();
         let dof_slots = |r: usize| {
             let (s, a) = rows[r];
-            system.sets()[s].stencil(a).iter().enumerate().filter_map(|(k, &v)| system.dof_of_var(v).map(|d| (k, d)))
+            system.sets()[s]
+                .stencil(a)
+                .iter()
+                .enumerate()
+                .filter_map(|(k, &v)| system.dof_of_var(v).map(|d| (k, d)))
         };
         let m = rows.len();
 
@@ -438,13 +496,34 @@ impl Pattern {
         let (r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib) = compress(n, &r_count, &r_entries);
         let (h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib) = compress(n, &h_count, &h_entries);
         let fits = |x: usize| u32::try_from(x).is_ok();
-        let single = r_contrib.len() == r_row_idx.len() && r_contrib.iter().all(|&c| fits(c)) && r_row_idx.iter().all(|&r| fits(r));
-        let r_single = single.then(|| r_contrib.iter().zip(&r_row_idx).map(|(&c, &r)| [c as u32, r as u32]).collect());
-        Self { r_col_ptr, r_row_idx, r_contrib_ptr, r_contrib, r_single, h_col_ptr, h_row_idx, h_contrib_ptr, h_contrib, param_slots }
+        let single = r_contrib.len() == r_row_idx.len()
+            && r_contrib.iter().all(|&c| fits(c))
+            && r_row_idx.iter().all(|&r| fits(r));
+        let r_single = single.then(|| {
+            r_contrib.iter().zip(&r_row_idx).map(|(&c, &r)| [c as u32, r as u32]).collect()
+        });
+        Self {
+            r_col_ptr,
+            r_row_idx,
+            r_contrib_ptr,
+            r_contrib,
+            r_single,
+            h_col_ptr,
+            h_row_idx,
+            h_contrib_ptr,
+            h_contrib,
+            param_slots,
+        }
     }
 
     /// Gram values sum g_k g_l, and weighted second derivatives sum w_r d2f_r, in the H pattern.
-    pub(crate) fn gram_and_weighted(&self, system: &System, gradients: &[f64], hessians: &[f64], w: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    pub(crate) fn gram_and_weighted(
+        &self,
+        system: &System,
+        gradients: &[f64],
+        hessians: &[f64],
+        w: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
         let nnz = self.h_row_idx.len();
         let mut gram = vec![0.0; nnz];
         let mut weighted = vec![0.0; nnz];
@@ -464,7 +543,11 @@ impl Pattern {
             *p = sp;
         };
         if parallel(nnz) {
-            gram.par_iter_mut().zip(weighted.par_iter_mut()).enumerate().with_min_len(4096).for_each(entry);
+            gram.par_iter_mut()
+                .zip(weighted.par_iter_mut())
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(entry);
         } else {
             gram.iter_mut().zip(weighted.iter_mut()).enumerate().for_each(entry);
         }
@@ -486,7 +569,10 @@ impl Pattern {
     /// Entry e of R: the sum of its contributions from the local gradients, in stencil order.
     #[inline]
     fn rigidity_entry(&self, e: usize, gradients: &[f64]) -> f64 {
-        self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]].iter().map(|&c| gradients[c]).sum()
+        self.r_contrib[self.r_contrib_ptr[e]..self.r_contrib_ptr[e + 1]]
+            .iter()
+            .map(|&c| gradients[c])
+            .sum()
     }
 
     /// R^T y into `out`, with R given by the local gradients it is assembled from: entry e of R
@@ -498,8 +584,13 @@ impl Pattern {
             let entries = self.r_col_ptr[j]..self.r_col_ptr[j + 1];
             *o = match &self.r_single {
                 // An entry with one contribution is that contribution: the same sums.
-                Some(single) => single[entries].iter().map(|&[c, r]| gradients[c as usize] * y[r as usize]).sum(),
-                None => entries.map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]]).sum(),
+                Some(single) => single[entries]
+                    .iter()
+                    .map(|&[c, r]| gradients[c as usize] * y[r as usize])
+                    .sum(),
+                None => {
+                    entries.map(|e| self.rigidity_entry(e, gradients) * y[self.r_row_idx[e]]).sum()
+                }
             };
         };
         if parallel(self.r_row_idx.len()) {
@@ -512,7 +603,11 @@ impl Pattern {
     /// R^T y, with R given by its values in this pattern.
     pub(crate) fn r_transpose_times(&self, r_vals: &[f64], y: &[f64]) -> Vec<f64> {
         let n = self.r_col_ptr.len() - 1;
-        let column = |j: usize| -> f64 { (self.r_col_ptr[j]..self.r_col_ptr[j + 1]).map(|e| r_vals[e] * y[self.r_row_idx[e]]).sum() };
+        let column = |j: usize| -> f64 {
+            (self.r_col_ptr[j]..self.r_col_ptr[j + 1])
+                .map(|e| r_vals[e] * y[self.r_row_idx[e]])
+                .sum()
+        };
         if parallel(r_vals.len()) {
             (0..n).into_par_iter().with_min_len(4096).map(column).collect()
         } else {
@@ -522,7 +617,11 @@ impl Pattern {
 }
 
 /// Merge entries with equal (column, row) into one pattern entry with a list of contributions.
-fn compress<C: Copy>(n: usize, count: &[usize], entries: &[(usize, C)]) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<C>) {
+fn compress<C: Copy>(
+    n: usize,
+    count: &[usize],
+    entries: &[(usize, C)],
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<C>) {
     let mut col_ptr = Vec::with_capacity(n + 1);
     let mut row_idx = Vec::with_capacity(entries.len());
     let mut contrib_ptr = Vec::with_capacity(entries.len() + 1);

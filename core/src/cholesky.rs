@@ -30,11 +30,15 @@ fn numerical(what: &str) -> RigidityError {
 /// The lower triangle of A - sigma I (every diagonal entry present), for a Cholesky factorisation.
 /// Columns whose row indices ascend (as assembled) are copied in one pass; otherwise the triangle
 /// is built from triplets, which sorts them.
-pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<SparseColMat<usize, f64>> {
+pub(crate) fn shifted_lower(
+    a: &SparseColMat<usize, f64>,
+    sigma: f64,
+) -> Result<SparseColMat<usize, f64>> {
     let n = a.nrows();
     let (sym, vals) = a.parts();
     let (col_ptr, row_idx) = (sym.col_ptr(), sym.row_idx());
-    let sorted = (0..a.ncols()).all(|j| row_idx[col_ptr[j]..col_ptr[j + 1]].windows(2).all(|w| w[0] < w[1]));
+    let sorted =
+        (0..a.ncols()).all(|j| row_idx[col_ptr[j]..col_ptr[j + 1]].windows(2).all(|w| w[0] < w[1]));
     if sorted && a.ncols() == n {
         let mut ptr = Vec::with_capacity(n + 1);
         let mut rows = Vec::with_capacity(vals.len() / 2 + n);
@@ -80,12 +84,16 @@ pub(crate) fn shifted_lower(a: &SparseColMat<usize, f64>, sigma: f64) -> Result<
 
 /// The lower triangle of A with every diagonal entry present, and each diagonal entry's position
 /// in its values and its value: what a factorisation at any shift sigma rewrites.
-pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(SparseColMat<usize, f64>, Vec<(usize, f64)>)> {
+pub(crate) fn lower_with_diagonal(
+    a: &SparseColMat<usize, f64>,
+) -> Result<(SparseColMat<usize, f64>, Vec<(usize, f64)>)> {
     let lower = shifted_lower(a, 0.0)?;
     let (sym, vals) = lower.parts();
     let diagonal = (0..lower.ncols())
         .map(|j| {
-            let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1]).find(|&e| sym.row_idx()[e] == j).expect("shifted_lower stores every diagonal entry");
+            let e = (sym.col_ptr()[j]..sym.col_ptr()[j + 1])
+                .find(|&e| sym.row_idx()[e] == j)
+                .expect("shifted_lower stores every diagonal entry");
             (e, vals[e])
         })
         .collect();
@@ -95,7 +103,10 @@ pub(crate) fn lower_with_diagonal(a: &SparseColMat<usize, f64>) -> Result<(Spars
 /// Run `solve` on the columns of `out` in place: its columns' solves are independent, so a block of
 /// two or more runs as two halves on two threads, each solved sequentially (faer's own parallel
 /// solve was slower than one sequential solve); the bits do not depend on the split.
-pub(crate) fn solve_split(out: faer::MatMut<'_, f64>, solve: impl Fn(faer::MatMut<'_, f64>) + Sync) {
+pub(crate) fn solve_split(
+    out: faer::MatMut<'_, f64>,
+    solve: impl Fn(faer::MatMut<'_, f64>) + Sync,
+) {
     if out.ncols() >= 2 && rayon::current_num_threads() > 1 {
         let half = out.ncols() / 2;
         let (left, right) = out.split_at_col_mut(half);
@@ -144,9 +155,22 @@ impl ShiftedCholesky {
         let (lower, diagonal) = lower_with_diagonal(a)?;
         let sym = lower.symbolic();
         let (symbolic, spare) = match reuse {
-            Some(r) if r.lower.symbolic().col_ptr() == sym.col_ptr() && r.lower.symbolic().row_idx() == sym.row_idx() => (r.symbolic, r.spare),
+            Some(r)
+                if r.lower.symbolic().col_ptr() == sym.col_ptr()
+                    && r.lower.symbolic().row_idx() == sym.row_idx() =>
+            {
+                (r.symbolic, r.spare)
+            }
             r => (
-                Arc::new(factorize_symbolic_cholesky(sym, faer::Side::Lower, Default::default(), Default::default()).map_err(|_| numerical("the symbolic Cholesky analysis"))?),
+                Arc::new(
+                    factorize_symbolic_cholesky(
+                        sym,
+                        faer::Side::Lower,
+                        Default::default(),
+                        Default::default(),
+                    )
+                    .map_err(|_| numerical("the symbolic Cholesky analysis"))?,
+                ),
                 r.map(|r| r.spare).unwrap_or_default(),
             ),
         };
@@ -155,7 +179,10 @@ impl ShiftedCholesky {
 
     /// As [`Self::new`], with the symbolic analysis made for `a` by another factorisation of it
     /// (an LDL^T or Cholesky of the same matrix at another shift): no second ordering.
-    pub(crate) fn with_symbolic(a: &SparseColMat<usize, f64>, symbolic: Arc<SymbolicCholesky<usize>>) -> Result<Self> {
+    pub(crate) fn with_symbolic(
+        a: &SparseColMat<usize, f64>,
+        symbolic: Arc<SymbolicCholesky<usize>>,
+    ) -> Result<Self> {
         let (lower, diagonal) = lower_with_diagonal(a)?;
         if symbolic.nrows() != lower.nrows() {
             return Self::new(a, None);
@@ -186,8 +213,19 @@ impl ShiftedCholesky {
         let symbolic = &*self.symbolic;
         let mut values = factor_storage(std::mem::take(&mut self.spare), symbolic.len_val())?;
         let par = faer::get_global_parallelism();
-        let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default())).ok()?;
-        let factored = symbolic.factorize_numeric_llt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default());
+        let mut mem = MemBuffer::try_new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        )
+        .ok()?;
+        let factored = symbolic.factorize_numeric_llt(
+            &mut values,
+            self.lower.as_ref(),
+            faer::Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
         if factored.is_err() {
             self.spare = values;
             return None;
@@ -203,8 +241,14 @@ impl Cholesky {
         let mut out = x.clone();
         let symbolic = &*self.symbolic;
         crate::cholesky::solve_split(out.as_mut(), |b| {
-            let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
-            LltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+            let mut mem =
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
+            LltRef::new(symbolic, &self.values).solve_in_place_with_conj(
+                Conj::No,
+                b,
+                Par::Seq,
+                MemStack::new(&mut mem),
+            );
         });
         out
     }
@@ -228,7 +272,19 @@ mod tests {
     fn the_shifted_lower_triangle_is_the_dense_one_on_both_paths() {
         // A symmetric 7 x 7 pattern with a structural zero on the diagonal (column 3), once with
         // ascending rows (the one-pass copy) and once with a column's rows reversed (triplets).
-        let entries = [(0, 0, 4.0), (1, 0, -1.0), (5, 0, 0.5), (1, 1, 3.0), (3, 1, 2.0), (2, 2, 1.0), (6, 2, -0.25), (4, 4, 2.5), (5, 5, 1.5), (6, 5, 0.75), (6, 6, 5.0)];
+        let entries = [
+            (0, 0, 4.0),
+            (1, 0, -1.0),
+            (5, 0, 0.5),
+            (1, 1, 3.0),
+            (3, 1, 2.0),
+            (2, 2, 1.0),
+            (6, 2, -0.25),
+            (4, 4, 2.5),
+            (5, 5, 1.5),
+            (6, 5, 0.75),
+            (6, 6, 5.0),
+        ];
         let mut t = Vec::new();
         for &(i, j, v) in &entries {
             t.push(Triplet::new(i, j, v));
@@ -238,18 +294,34 @@ mod tests {
         }
         let a = SparseColMat::<usize, f64>::try_new_from_triplets(7, 7, &t).unwrap();
         let (sym, vals) = a.parts();
-        let (mut ptr, mut rows, mut values) = (sym.col_ptr().to_vec(), sym.row_idx().to_vec(), vals.to_vec());
+        let (mut ptr, mut rows, mut values) =
+            (sym.col_ptr().to_vec(), sym.row_idx().to_vec(), vals.to_vec());
         let (s, e) = (ptr[0], ptr[1]);
         rows[s..e].reverse();
         values[s..e].reverse();
-        let unsorted = SparseColMat::new(faer::sparse::SymbolicSparseColMat::new_unsorted_checked(7, 7, std::mem::take(&mut ptr), None, rows), values);
+        let unsorted = SparseColMat::new(
+            faer::sparse::SymbolicSparseColMat::new_unsorted_checked(
+                7,
+                7,
+                std::mem::take(&mut ptr),
+                None,
+                rows,
+            ),
+            values,
+        );
         let sigma = 0.125;
         for m in [&a, &unsorted] {
             let lower = shifted_lower(m, sigma).unwrap().to_dense();
             let dense = a.to_dense();
             for i in 0..7 {
                 for j in 0..7 {
-                    let want = if i < j { 0.0 } else if i == j { dense[(i, j)] - sigma } else { dense[(i, j)] };
+                    let want = if i < j {
+                        0.0
+                    } else if i == j {
+                        dense[(i, j)] - sigma
+                    } else {
+                        dense[(i, j)]
+                    };
                     assert_eq!(lower[(i, j)], want, "({i}, {j})");
                 }
             }

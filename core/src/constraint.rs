@@ -265,11 +265,18 @@ impl<T: ConstraintSet> BatchEvaluate for T {
             if !f.is_finite() {
                 return Err((a, BlockError::NonFinite { what: "value", value: f, slot: None }));
             }
-            if let Some((k, &value)) = local.gradient.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            if let Some((k, &value)) =
+                local.gradient.iter().enumerate().find(|(_, x)| !x.is_finite())
+            {
                 return Err((a, BlockError::NonFinite { what: "gradient", value, slot: Some(k) }));
             }
-            if let Some((k, &value)) = local.hessian.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err((a, BlockError::NonFinite { what: "Hessian", value, slot: Some(k / n) }));
+            if let Some((k, &value)) =
+                local.hessian.iter().enumerate().find(|(_, x)| !x.is_finite())
+            {
+                return Err((
+                    a,
+                    BlockError::NonFinite { what: "Hessian", value, slot: Some(k / n) },
+                ));
             }
             *value = f;
         }

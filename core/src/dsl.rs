@@ -18,7 +18,11 @@ pub trait LocalKernel: Send + Sync + 'static {
     /// Stencil length when it is fixed; `None` for a kernel over a polygon of any size.
     const FIXED_SLOTS: Option<usize>;
     /// Value, and what `out` asks for, at stencil values `q`.
-    fn evaluate(params: &Self::Params, q: &[f64], out: &mut Local<'_>) -> core::result::Result<(), LocalError>;
+    fn evaluate(
+        params: &Self::Params,
+        q: &[f64],
+        out: &mut Local<'_>,
+    ) -> core::result::Result<(), LocalError>;
 }
 
 /// A set of constraints of one generated kind.
@@ -30,7 +34,10 @@ pub struct KernelSet<K: LocalKernel> {
 
 impl<K: LocalKernel> std::fmt::Debug for KernelSet<K> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("KernelSet").field("name", &self.name).field("len", &self.params.len()).finish()
+        f.debug_struct("KernelSet")
+            .field("name", &self.name)
+            .field("len", &self.params.len())
+            .finish()
     }
 }
 
@@ -88,7 +95,12 @@ impl<K: LocalKernel> ConstraintSet for KernelSet<K> {
         self.stencils.max_len()
     }
     #[inline]
-    fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> core::result::Result<(), LocalError> {
+    fn evaluate(
+        &self,
+        a: usize,
+        q: &[f64],
+        out: &mut Local<'_>,
+    ) -> core::result::Result<(), LocalError> {
         K::evaluate(&self.params[a], q, out)
     }
 }

@@ -5,8 +5,8 @@
 //! second-order vector duals (`Dual2SVec64<N>`): fixed sizes, so nothing is allocated per
 //! evaluation and every dual is `Copy`.
 
-use num_dual::{Derivative, Dual2SVec64, DualNum, DualSVec64};
 use nalgebra::{Const, U1};
+use num_dual::{Derivative, Dual2SVec64, DualNum, DualSVec64};
 
 use crate::constraint::{ConstraintSet, Local};
 use crate::error::LocalError;
@@ -38,6 +38,10 @@ pub trait DualConstraint<const N: usize>: Send + Sync {
     fn name(&self) -> &str;
     /// Number of constraints.
     fn len(&self) -> usize;
+    /// Whether there are none.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
     /// Global variables read by constraint `a`.
     fn stencil(&self, a: usize) -> &[usize; N];
     /// f_a at local values `q`.
@@ -57,7 +61,9 @@ impl<C: DualConstraint<N>, const N: usize> DualSet<C, N> {
 
 #[inline]
 fn lift<const N: usize>(q: &[f64]) -> Result<[f64; N], LocalError> {
-    q.try_into().map_err(|_| LocalError::singular(None, format!("stencil has {} values, expected {N}", q.len())))
+    q.try_into().map_err(|_| {
+        LocalError::singular(None, format!("stencil has {} values, expected {N}", q.len()))
+    })
 }
 
 /// Write a second-order dual's value, gradient and Hessian into `out`.
@@ -79,7 +85,11 @@ pub fn write_dual2<const N: usize>(r: &Dual2SVec64<N>, out: &mut Local<'_>) {
 #[inline]
 pub fn seed_dual2<const N: usize>(q: [f64; N]) -> [Dual2SVec64<N>; N] {
     core::array::from_fn(|k| {
-        Dual2SVec64::new(q[k], Derivative::derivative_generic(U1, Const::<N>, k), Derivative::none())
+        Dual2SVec64::new(
+            q[k],
+            Derivative::derivative_generic(U1, Const::<N>, k),
+            Derivative::none(),
+        )
     })
 }
 

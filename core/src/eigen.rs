@@ -1,14 +1,14 @@
 //! Dense symmetric eigendecompositions (the tridiagonal reduction of [`crate::tridiagonal`], then
 //! faer's tridiagonal solvers) and orthonormal bases.
 
-use faer::sparse::SparseColMat;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
+use faer::sparse::SparseColMat;
 use faer::{Col, Mat, MatRef, Spec};
 
 use crate::tridiagonal::{tridiagonal_eigenvalues, tridiagonalize};
 
-use crate::error::{RigidityError, Result};
+use crate::error::{Result, RigidityError};
 
 /// Eigenvalues in ascending order, with the eigenvectors as columns if asked for.
 #[derive(Debug, Clone)]
@@ -54,7 +54,11 @@ pub fn eigh(a: MatRef<'_, f64>, vectors: bool, what: &str) -> Result<Eigen> {
 }
 
 fn gcd(a: usize, b: usize) -> usize {
-    if b == 0 { a } else { gcd(b, a % b) }
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
+    }
 }
 
 /// One decomposition: [`tridiagonalize`] (blocked Householder), faer's tridiagonal solver
@@ -116,7 +120,9 @@ fn basis_above(a: MatRef<'_, f64>, threshold: impl Fn(f64) -> f64) -> Result<Mat
     if a.ncols() == 0 || a.nrows() == 0 {
         return Ok(Mat::zeros(a.nrows(), 0));
     }
-    let svd = a.thin_svd().map_err(|_| RigidityError::Numerical { what: "a singular value decomposition".into() })?;
+    let svd = a
+        .thin_svd()
+        .map_err(|_| RigidityError::Numerical { what: "a singular value decomposition".into() })?;
     let s = svd.S().column_vector();
     let smax = (0..s.nrows()).fold(0.0f64, |m, i| m.max(s[i]));
     let t = threshold(smax);
@@ -243,7 +249,15 @@ const TRANSPOSE_TILE: usize = 512;
 /// Rows `first..` of A B into `chunk` (row-major, `p` columns), for any block width: each row's
 /// columns in groups of eight accumulated in registers (as [`gather_rows`]), the rest one at a
 /// time. Every entry sums its terms in the order of the column's entries, as the fixed widths do.
-fn gather_rows_wide(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[f64], p: usize, first: usize, chunk: &mut [f64]) {
+fn gather_rows_wide(
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    vals: &[f64],
+    rows: &[f64],
+    p: usize,
+    first: usize,
+    chunk: &mut [f64],
+) {
     const G: usize = 8;
     for (r, out) in chunk.chunks_exact_mut(p).enumerate() {
         let j = first + r;
@@ -253,7 +267,8 @@ fn gather_rows_wide(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[
             let mut acc = [0.0; G];
             for e in entries.clone() {
                 let (i, v) = (row_idx[e], vals[e]);
-                let x: &[f64; G] = rows[i * p + c0..i * p + c0 + G].try_into().expect("a group of G entries");
+                let x: &[f64; G] =
+                    rows[i * p + c0..i * p + c0 + G].try_into().expect("a group of G entries");
                 for c in 0..G {
                     acc[c] += v * x[c];
                 }
@@ -272,7 +287,14 @@ fn gather_rows_wide(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[
 }
 
 /// Rows `first..` of A B into `chunk` (row-major, P columns), for a fixed block width.
-fn gather_rows<const P: usize>(col_ptr: &[usize], row_idx: &[usize], vals: &[f64], rows: &[f64], first: usize, chunk: &mut [f64]) {
+fn gather_rows<const P: usize>(
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    vals: &[f64],
+    rows: &[f64],
+    first: usize,
+    chunk: &mut [f64],
+) {
     for (r, out) in chunk.chunks_exact_mut(P).enumerate() {
         let j = first + r;
         let mut acc = [0.0; P];
@@ -333,7 +355,11 @@ mod tests {
         for _ in 0..3 {
             let v: Vec<f64> = (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect();
             let vv: f64 = v.iter().map(|x| x * x).sum();
-            let h = Mat::<f64>::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * v[i] * v[j] / vv);
+            let h = Mat::<f64>::from_fn(
+                n,
+                n,
+                |i, j| if i == j { 1.0 } else { 0.0 } - 2.0 * v[i] * v[j] / vv,
+            );
             q = &h * &q;
         }
         let d = Mat::<f64>::from_fn(n, n, |i, j| if i == j { spectrum[i] } else { 0.0 });
@@ -361,12 +387,18 @@ mod tests {
                 sorted.sort_by(f64::total_cmp);
                 let tol = 1e-13 * n.max(8) as f64 * scale;
                 for (i, (got, want)) in e.values.iter().zip(&sorted).enumerate() {
-                    assert!((got - want).abs() < tol, "n {n} spectrum {k}: eigenvalue {i} is {got:e}, not {want:e}");
+                    assert!(
+                        (got - want).abs() < tol,
+                        "n {n} spectrum {k}: eigenvalue {i} is {got:e}, not {want:e}"
+                    );
                 }
                 let d = Mat::<f64>::from_fn(n, n, |i, j| if i == j { e.values[i] } else { 0.0 });
                 let residual = (&a * u - u * &d).norm_max();
                 let orth = (u.transpose() * u - Mat::<f64>::identity(n, n)).norm_max();
-                assert!(residual < tol && orth < 1e-13 * n.max(8) as f64, "n {n} spectrum {k}: |A U - U L| = {residual:e}, |U^T U - I| = {orth:e}");
+                assert!(
+                    residual < tol && orth < 1e-13 * n.max(8) as f64,
+                    "n {n} spectrum {k}: |A U - U L| = {residual:e}, |U^T U - I| = {orth:e}"
+                );
                 let values = eigh(a.as_ref(), false, "test").unwrap().values;
                 for (i, (a, b)) in values.iter().zip(&e.values).enumerate() {
                     assert!((a - b).abs() < tol, "n {n} spectrum {k}: values-only eigenvalue {i} is {a:e}, with vectors {b:e}");

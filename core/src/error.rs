@@ -41,7 +41,14 @@ pub enum RigidityError {
 
     /// A constraint produced NaN or infinity.
     #[error("constraint {set}[{constraint}] produced a non-finite {what} ({value}){at}", at = at_var(*var, label))]
-    NonFiniteOutput { set: String, constraint: usize, what: &'static str, value: f64, var: Option<usize>, label: String },
+    NonFiniteOutput {
+        set: String,
+        constraint: usize,
+        what: &'static str,
+        value: f64,
+        var: Option<usize>,
+        label: String,
+    },
 
     /// A decomposition failed to converge.
     #[error("{what} did not converge")]

@@ -16,7 +16,7 @@
 //! differences of the whole energy (cost O(N_dof M): small systems).
 
 use crate::constraint::{LocalBuffers, Order};
-use crate::error::{RigidityError, Result};
+use crate::error::{Result, RigidityError};
 use crate::system::System;
 
 /// Settings of the finite-difference checker.
@@ -112,7 +112,11 @@ impl std::fmt::Display for FdReport {
 }
 
 /// d/dt of a vector function F at t = x, componentwise, by the Richardson step sweep.
-pub fn derivative(mut f: impl FnMut(f64) -> Result<Vec<f64>>, x: f64, opts: &FdOptions) -> Result<Vec<f64>> {
+pub fn derivative(
+    mut f: impl FnMut(f64) -> Result<Vec<f64>>,
+    x: f64,
+    opts: &FdOptions,
+) -> Result<Vec<f64>> {
     let h0 = opts.step * x.abs().max(1.0);
     let k_max = opts.halvings.max(2);
     let mut d = Vec::with_capacity(k_max + 1);
@@ -124,7 +128,8 @@ pub fn derivative(mut f: impl FnMut(f64) -> Result<Vec<f64>>, x: f64, opts: &FdO
         d.push(fp.iter().zip(&fm).map(|(a, b)| (a - b) / (xp - xm)).collect::<Vec<_>>());
     }
     let n = d[0].len();
-    let rich: Vec<Vec<f64>> = (0..k_max).map(|k| (0..n).map(|i| (4.0 * d[k + 1][i] - d[k][i]) / 3.0).collect()).collect();
+    let rich: Vec<Vec<f64>> =
+        (0..k_max).map(|k| (0..n).map(|i| (4.0 * d[k + 1][i] - d[k][i]) / 3.0).collect()).collect();
     Ok((0..n)
         .map(|i| {
             let mut best = (f64::INFINITY, rich[0][i]);
@@ -219,7 +224,10 @@ pub fn check_constraints(system: &System, opts: &FdOptions) -> Result<FdReport> 
                     approx: fd_hess.get(i).copied().unwrap_or(0.0),
                     object: format!("{name}[{a}] Hessian"),
                     vars: [k, l].iter().filter_map(|&s| st.get(s).copied()).collect(),
-                    labels: [k, l].iter().filter_map(|&s| st.get(s).map(|&v| system.label(v))).collect(),
+                    labels: [k, l]
+                        .iter()
+                        .filter_map(|&s| st.get(s).map(|&v| system.label(v)))
+                        .collect(),
                 },
             );
             report.checked += 1;
@@ -251,7 +259,8 @@ pub fn check_energy(system: &mut System, opts: &FdOptions) -> Result<FdReport> {
             col
         }
     };
-    let global_var = |c: usize, sys: &System| if c < n { sys.var_of_dof(c) } else { sys.n_coords() + (c - n) };
+    let global_var =
+        |c: usize, sys: &System| if c < n { sys.var_of_dof(c) } else { sys.n_coords() + (c - n) };
 
     let x0 = system.dofs();
     let p0: Vec<f64> = system.parameters().iter().map(|p| p.value).collect();

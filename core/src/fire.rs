@@ -36,7 +36,16 @@ pub struct FireOptions {
 
 impl Default for FireOptions {
     fn default() -> Self {
-        Self { dt: 1e-3, dt_max: 0.1, force_tol: 1e-12, alpha: 0.1, n_min: 5, f_inc: 1.1, f_dec: 0.5, f_alpha: 0.99 }
+        Self {
+            dt: 1e-3,
+            dt_max: 0.1,
+            force_tol: 1e-12,
+            alpha: 0.1,
+            n_min: 5,
+            f_inc: 1.1,
+            f_dec: 0.5,
+            f_alpha: 0.99,
+        }
     }
 }
 

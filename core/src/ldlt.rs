@@ -16,12 +16,14 @@
 use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, supernodal, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+};
 use faer::sparse::SparseColMat;
 use faer::{Conj, Mat, Par};
 
-use crate::error::{Result, RigidityError};
 use crate::cholesky::lower_with_diagonal;
+use crate::error::{Result, RigidityError};
 
 /// Pivots smaller than this times the matrix scale refuse the shift (the count of negative pivots
 /// is then not to be trusted, and a solve would amplify rounding by the inverse of the pivot).
@@ -57,15 +59,24 @@ impl ShiftedLdlt {
     /// matrix scale the pivot floor is relative to.
     pub fn new(a: &SparseColMat<usize, f64>, scale: f64) -> Result<Self> {
         let (lower, diagonal) = lower_with_diagonal(a)?;
-        let symbolic = factorize_symbolic_cholesky(lower.symbolic(), faer::Side::Lower, Default::default(), Default::default())
-            .map_err(|_| RigidityError::Numerical { what: "the symbolic LDL^T analysis".into() })?;
+        let symbolic = factorize_symbolic_cholesky(
+            lower.symbolic(),
+            faer::Side::Lower,
+            Default::default(),
+            Default::default(),
+        )
+        .map_err(|_| RigidityError::Numerical { what: "the symbolic LDL^T analysis".into() })?;
         Ok(Self { lower, diagonal, symbolic: Arc::new(symbolic), scale, spare: Vec::new() })
     }
 
     /// As [`Self::new`], with the symbolic analysis of a Cholesky factorisation of the same `a`
     /// (LL^T and LDL^T share the ordering, elimination tree and supernodes): no second
     /// minimum-degree ordering.
-    pub(crate) fn with_symbolic(a: &SparseColMat<usize, f64>, scale: f64, symbolic: Arc<SymbolicCholesky<usize>>) -> Result<Self> {
+    pub(crate) fn with_symbolic(
+        a: &SparseColMat<usize, f64>,
+        scale: f64,
+        symbolic: Arc<SymbolicCholesky<usize>>,
+    ) -> Result<Self> {
         let (lower, diagonal) = lower_with_diagonal(a)?;
         if symbolic.nrows() != lower.nrows() {
             return Self::new(a, scale);
@@ -98,10 +109,22 @@ impl ShiftedLdlt {
             vals[e] = d - sigma;
         }
         let symbolic = &*self.symbolic;
-        let mut values = crate::cholesky::factor_storage(std::mem::take(&mut self.spare), symbolic.len_val())?;
+        let mut values =
+            crate::cholesky::factor_storage(std::mem::take(&mut self.spare), symbolic.len_val())?;
         let par = faer::get_global_parallelism();
-        let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default())).ok()?;
-        let factored = symbolic.factorize_numeric_ldlt(&mut values, self.lower.as_ref(), faer::Side::Lower, Default::default(), par, MemStack::new(&mut mem), Default::default());
+        let mut mem = MemBuffer::try_new(
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+        )
+        .ok()?;
+        let factored = symbolic.factorize_numeric_ldlt(
+            &mut values,
+            self.lower.as_ref(),
+            faer::Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
         if factored.is_err() {
             self.spare = values;
             return None;
@@ -168,8 +191,14 @@ impl Ldlt {
         let mut out = x.clone();
         let symbolic = &*self.symbolic;
         crate::cholesky::solve_split(out.as_mut(), |b| {
-            let mut mem = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
-            LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+            let mut mem =
+                MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq));
+            LdltRef::new(symbolic, &self.values).solve_in_place_with_conj(
+                Conj::No,
+                b,
+                Par::Seq,
+                MemStack::new(&mut mem),
+            );
         });
         out
     }

@@ -37,30 +37,30 @@
 
 pub mod analysis;
 pub mod assembly;
+pub mod cholesky;
 pub mod classify;
 pub mod constraint;
 pub mod dsl;
 pub mod dual;
 pub mod eigen;
-pub mod fire;
 pub mod error;
 pub mod fd;
-pub mod cholesky;
+pub mod fire;
 pub mod ldlt;
 pub mod modes;
 pub mod motions;
 pub mod newton;
-pub mod partial;
 pub mod one_sided;
+pub mod partial;
 pub mod random;
 pub mod second_order;
 pub mod shear;
 pub mod sparse_analysis;
 pub mod spectrum;
 pub mod spring;
-pub mod tridiagonal;
 pub mod subnormal;
 pub mod system;
+pub mod tridiagonal;
 
 pub use analysis::{analyze, Analysis, AnalysisOptions};
 pub use assembly::{Assembly, Evaluation, ParameterBlocks};

@@ -47,7 +47,14 @@ pub fn count_zeros(values: &[f64], tolerance: f64, clear_ratio: f64) -> ZeroCoun
         (Some(z), Some(nz)) => Some(if z > 0.0 { nz / z } else { f64::INFINITY }),
         _ => None,
     };
-    ZeroCount { count, tolerance, largest_zero, smallest_nonzero, gap, clear: gap.is_none_or(|g| g >= clear_ratio) }
+    ZeroCount {
+        count,
+        tolerance,
+        largest_zero,
+        smallest_nonzero,
+        gap,
+        clear: gap.is_none_or(|g| g >= clear_ratio),
+    }
 }
 
 /// Linear zero modes and states of self stress.
@@ -80,7 +87,12 @@ pub struct Modes {
 
 /// Find the zero modes and self stresses of `asm`. Returns the Gram eigendecomposition too (its
 /// spectrum is one of the three the paper plots).
-pub fn modes(asm: &Assembly, trivial: &[Vec<f64>], tolerance: f64, clear_ratio: f64) -> Result<(Modes, Eigen)> {
+pub fn modes(
+    asm: &Assembly,
+    trivial: &[Vec<f64>],
+    tolerance: f64,
+    clear_ratio: f64,
+) -> Result<(Modes, Eigen)> {
     let r = asm.rigidity.to_dense();
     let (m, n) = (r.nrows(), r.ncols());
     let gram = eigh(asm.gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
@@ -88,7 +100,9 @@ pub fn modes(asm: &Assembly, trivial: &[Vec<f64>], tolerance: f64, clear_ratio: 
     let left = eigh(rrt.as_ref(), true, "R R^T")?;
     let rigidity = count_zeros(&gram.values, tolerance, clear_ratio);
     let self_stress = count_zeros(&left.values, tolerance, clear_ratio);
-    let zero_cols = |e: &Eigen| -> Vec<usize> { (0..e.values.len()).filter(|&i| e.values[i].abs() < tolerance).collect() };
+    let zero_cols = |e: &Eigen| -> Vec<usize> {
+        (0..e.values.len()).filter(|&i| e.values[i].abs() < tolerance).collect()
+    };
     let gv = gram.vectors.as_ref().unwrap();
     let zc = zero_cols(&gram);
     let zero_modes = Mat::from_fn(n, zc.len(), |i, j| gv[(i, zc[j])]);

@@ -6,7 +6,12 @@
 
 /// Uniform translations along each axis, over the dofs. `dof_of_coord[c]` is the dof of coordinate
 /// c, or `None` if it is pinned. A translation that moves no dof is omitted.
-pub fn translations(n_points: usize, dim: usize, dof_of_coord: &[Option<usize>], n_dof: usize) -> Vec<Vec<f64>> {
+pub fn translations(
+    n_points: usize,
+    dim: usize,
+    dof_of_coord: &[Option<usize>],
+    n_dof: usize,
+) -> Vec<Vec<f64>> {
     let mut out = Vec::new();
     for axis in 0..dim {
         let mut v = vec![0.0; n_dof];
@@ -60,11 +65,14 @@ pub fn rotations(coords: &[f64], dim: usize) -> Vec<Vec<f64>> {
 /// ones dropped (points on a line in 3D lose the rotation about the line).
 ///
 /// `pinned[c]` says whether coordinate c is pinned; the dofs are the unpinned coordinates in order.
-pub fn euclidean_motions(coords: &[f64], dim: usize, pinned: &[bool]) -> crate::Result<Vec<Vec<f64>>> {
+pub fn euclidean_motions(
+    coords: &[f64],
+    dim: usize,
+    pinned: &[bool],
+) -> crate::Result<Vec<Vec<f64>>> {
     let n = coords.len();
-    let mut gens: Vec<Vec<f64>> = (0..dim)
-        .map(|a| (0..n).map(|c| if c % dim == a { 1.0 } else { 0.0 }).collect())
-        .collect();
+    let mut gens: Vec<Vec<f64>> =
+        (0..dim).map(|a| (0..n).map(|c| if c % dim == a { 1.0 } else { 0.0 }).collect()).collect();
     gens.extend(rotations(coords, dim));
     let g = gens.len();
     // Combinations c with sum_k c_k gens_k vanishing on every pinned coordinate.
@@ -77,10 +85,15 @@ pub fn euclidean_motions(coords: &[f64], dim: usize, pinned: &[bool]) -> crate::
         let e = crate::eigen::eigh(ata.as_ref(), true, "the pinned Euclidean motions")?;
         let scale = e.values.last().copied().unwrap_or(0.0).max(1.0);
         let v = e.vectors.unwrap();
-        (0..g).filter(|&k| e.values[k] < 1e-12 * scale).map(|k| (0..g).map(|j| v[(j, k)]).collect()).collect()
+        (0..g)
+            .filter(|&k| e.values[k] < 1e-12 * scale)
+            .map(|k| (0..g).map(|j| v[(j, k)]).collect())
+            .collect()
     };
     let free: Vec<usize> = (0..n).filter(|&c| !pinned[c]).collect();
-    let m = faer::Mat::from_fn(free.len(), combos.len(), |i, j| (0..g).map(|k| combos[j][k] * gens[k][free[i]]).sum());
+    let m = faer::Mat::from_fn(free.len(), combos.len(), |i, j| {
+        (0..g).map(|k| combos[j][k] * gens[k][free[i]]).sum()
+    });
     let basis = crate::eigen::orthonormal_basis(m.as_ref(), 1e-10)?;
     Ok((0..basis.ncols()).map(|j| crate::eigen::column(basis.as_ref(), j)).collect())
 }

@@ -33,9 +33,9 @@
 //! with a factorisation, against under a second).
 
 use crate::assembly::Assembly;
+use crate::cholesky::{Cholesky, ShiftedCholesky};
 use crate::constraint::Order;
 use crate::eigen::{eigh, max_abs_diagonal, norm_inf, Eigen};
-use crate::cholesky::{Cholesky, ShiftedCholesky};
 use crate::error::Result;
 use crate::system::System;
 
@@ -80,7 +80,16 @@ pub struct NewtonOptions {
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        Self { force_tol: 1e-13, zero_tol: 1e-10, max_rejections: 30, dense_limit: 800, shift: 1e-12, negative_curvature: true, curvature_step: 1e-2, bisect_first_damping: true }
+        Self {
+            force_tol: 1e-13,
+            zero_tol: 1e-10,
+            max_rejections: 30,
+            dense_limit: 800,
+            shift: 1e-12,
+            negative_curvature: true,
+            curvature_step: 1e-2,
+            bisect_first_damping: true,
+        }
     }
 }
 
@@ -160,8 +169,25 @@ impl Newton {
     pub fn new(system: &System, options: NewtonOptions) -> Result<Self> {
         let (energy, g) = system.energy_gradient()?;
         let max_force = norm_inf(&g);
-        let status = if max_force <= options.force_tol { NewtonStatus::Converged } else { NewtonStatus::Running };
-        Ok(Self { options, iterations: 0, energy, max_force, status, damping: 0.0, slow: 0, definite: false, cholesky: None, kept: None, chords: 0, factorisations: std::cell::Cell::new(0) })
+        let status = if max_force <= options.force_tol {
+            NewtonStatus::Converged
+        } else {
+            NewtonStatus::Running
+        };
+        Ok(Self {
+            options,
+            iterations: 0,
+            energy,
+            max_force,
+            status,
+            damping: 0.0,
+            slow: 0,
+            definite: false,
+            cholesky: None,
+            kept: None,
+            chords: 0,
+            factorisations: std::cell::Cell::new(0),
+        })
     }
 
     /// Chord steps taken (the sparse path's steps with the previous step's factor).
@@ -192,9 +218,15 @@ impl Newton {
         let asm = system.evaluate(Order::Hessian)?.assemble(system);
         let n = asm.gradient.len();
         let (mut factor, floor) = if n <= self.options.dense_limit {
-            (Factorisation::Dense(eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?), self.options.zero_tol)
+            (
+                Factorisation::Dense(eigh(asm.hessian.to_dense().as_ref(), true, "the Hessian")?),
+                self.options.zero_tol,
+            )
         } else {
-            (Factorisation::Sparse(ShiftedCholesky::new(&asm.hessian, self.cholesky.take())?), self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE))
+            (
+                Factorisation::Sparse(ShiftedCholesky::new(&asm.hessian, self.cholesky.take())?),
+                self.options.shift * max_abs_diagonal(&asm.hessian).max(f64::MIN_POSITIVE),
+            )
         };
         let x0 = system.dofs();
         let rounding = ENERGY_ROUNDING_ULPS * f64::EPSILON * self.energy.abs();
@@ -208,14 +240,24 @@ impl Newton {
             let pair = match &mut factor {
                 Factorisation::Dense(e) => dense_negative_pair(e, floor),
                 Factorisation::Sparse(chol) => {
-                    let crawling = !self.definite && damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
-                    let (pair, definite) = sparse_negative_pair(&asm, chol, floor, damped.as_mut().map(|d| (d.mu, d.raised, &mut d.factor)), crawling, &self.factorisations)?;
+                    let crawling = !self.definite
+                        && damped.as_ref().is_none_or(|d| d.max_force > 0.1 * self.max_force);
+                    let (pair, definite) = sparse_negative_pair(
+                        &asm,
+                        chol,
+                        floor,
+                        damped.as_mut().map(|d| (d.mu, d.raised, &mut d.factor)),
+                        crawling,
+                        &self.factorisations,
+                    )?;
                     self.definite |= definite;
                     pair
                 }
             };
             match pair {
-                Some((lambda, v)) => self.curvature_step(system, &asm.gradient, &x0, lambda, v, rounding)?,
+                Some((lambda, v)) => {
+                    self.curvature_step(system, &asm.gradient, &x0, lambda, v, rounding)?
+                }
                 None => None,
             }
         } else {
@@ -232,7 +274,9 @@ impl Newton {
             if let Some(d) = damped.as_mut() {
                 match d.factor.take() {
                     // (The floor follows max |H_jj|, which moves a little from step to step.)
-                    Some(f) if damped_wins && d.mu <= floor * (1.0 + 1e-3) => self.kept = Some(Kept { factor: f, mu: d.mu }),
+                    Some(f) if damped_wins && d.mu <= floor * (1.0 + 1e-3) => {
+                        self.kept = Some(Kept { factor: f, mu: d.mu })
+                    }
                     Some(f) => chol.recycle(f),
                     None => {}
                 }
@@ -253,7 +297,14 @@ impl Newton {
     /// Book an accepted step that took E to `energy` and max |dE/dx| to `max_force`, solved
     /// with damping `mu` (0 for a curvature step): the next damping, the stall count and the
     /// status.
-    fn advance(&mut self, energy: f64, max_force: f64, mu: f64, floor: f64, rounding: f64) -> NewtonStatus {
+    fn advance(
+        &mut self,
+        energy: f64,
+        max_force: f64,
+        mu: f64,
+        floor: f64,
+        rounding: f64,
+    ) -> NewtonStatus {
         // Newton near a minimum cuts the force by orders of magnitude per step; three steps in a
         // row that neither halve it nor lower E measurably mean the arithmetic's limit is
         // reached. (A damped step along a soft valley may lower E while the force grows: that is
@@ -290,7 +341,9 @@ impl Newton {
         system.displace(&dx, 1.0);
         let (energy, grad) = system.energy_gradient()?;
         let unmeasurable = slope <= rounding;
-        if energy < energy0 || (unmeasurable && energy <= energy0 + rounding && norm2(&grad) < norm2(&g0)) {
+        if energy < energy0
+            || (unmeasurable && energy <= energy0 + rounding && norm2(&grad) < norm2(&g0))
+        {
             let max_force = norm_inf(&grad);
             let halved = max_force <= 0.5 * self.max_force;
             self.iterations += 1;
@@ -313,15 +366,31 @@ impl Newton {
     /// The damped step from `x0`: mu raised tenfold until the step is accepted (it lowers E, or,
     /// when the decrease it promises is below the rounding of E, keeps E within its rounding and
     /// lowers |grad E|). None if no mu within `max_rejections` raises gives such a step.
-    fn damped_step(&self, system: &mut System, asm: &Assembly, factor: &mut Factorisation, floor: f64, x0: &[f64], rounding: f64) -> Result<Option<Candidate>> {
+    fn damped_step(
+        &self,
+        system: &mut System,
+        asm: &Assembly,
+        factor: &mut Factorisation,
+        floor: f64,
+        x0: &[f64],
+        rounding: f64,
+    ) -> Result<Option<Candidate>> {
         let g0 = &asm.gradient;
         let force0 = norm2(g0);
         let mut mu = self.damping.max(floor);
         let mut raised = false;
         let mut first = None;
         let mut raises = 0;
-        if let (true, true, Factorisation::Sparse(chol)) = (self.options.bisect_first_damping, self.damping == 0.0, &mut *factor) {
-            if let Some((k, m, step)) = first_definite_raise(asm, chol, mu, self.options.max_rejections, &self.factorisations) {
+        if let (true, true, Factorisation::Sparse(chol)) =
+            (self.options.bisect_first_damping, self.damping == 0.0, &mut *factor)
+        {
+            if let Some((k, m, step)) = first_definite_raise(
+                asm,
+                chol,
+                mu,
+                self.options.max_rejections,
+                &self.factorisations,
+            ) {
                 (raises, mu, raised, first) = (k, m, k > 0, Some(step));
             }
         }
@@ -345,8 +414,17 @@ impl Newton {
             system.displace(&dx, 1.0);
             let (energy, grad) = system.energy_gradient()?;
             let unmeasurable = slope <= rounding;
-            if energy < self.energy || (unmeasurable && energy <= self.energy + rounding && norm2(&grad) < force0) {
-                return Ok(Some(Candidate { dx, energy, max_force: norm_inf(&grad), mu, raised, factor: llt }));
+            if energy < self.energy
+                || (unmeasurable && energy <= self.energy + rounding && norm2(&grad) < force0)
+            {
+                return Ok(Some(Candidate {
+                    dx,
+                    energy,
+                    max_force: norm_inf(&grad),
+                    mu,
+                    raised,
+                    factor: llt,
+                }));
             }
             if let (Factorisation::Sparse(chol), Some(f)) = (&mut *factor, llt) {
                 chol.recycle(f);
@@ -362,7 +440,15 @@ impl Newton {
     /// length alpha starts where that decrease exceeds the rounding of E and doubles while E
     /// falls, up to a largest displacement of any dof of `curvature_step`. None unless E falls
     /// measurably.
-    fn curvature_step(&self, system: &mut System, g0: &[f64], x0: &[f64], lambda: f64, mut v: Vec<f64>, rounding: f64) -> Result<Option<Candidate>> {
+    fn curvature_step(
+        &self,
+        system: &mut System,
+        g0: &[f64],
+        x0: &[f64],
+        lambda: f64,
+        mut v: Vec<f64>,
+        rounding: f64,
+    ) -> Result<Option<Candidate>> {
         if g0.iter().zip(&v).map(|(g, d)| g * d).sum::<f64>() > 0.0 {
             v.iter_mut().for_each(|d| *d = -*d);
         }
@@ -371,7 +457,8 @@ impl Newton {
             return Ok(None);
         }
         let alpha_max = self.options.curvature_step / vmax;
-        let mut alpha = (4.0 * (2.0 * rounding).max(f64::MIN_POSITIVE) / -lambda).sqrt().min(alpha_max);
+        let mut alpha =
+            (4.0 * (2.0 * rounding).max(f64::MIN_POSITIVE) / -lambda).sqrt().min(alpha_max);
         let mut best: Option<(f64, f64)> = None;
         loop {
             system.set_dofs(x0)?;
@@ -394,7 +481,14 @@ impl Newton {
         system.set_dofs(x0)?;
         system.displace(&v, 1.0);
         let (energy, grad) = system.energy_gradient()?;
-        Ok(Some(Candidate { dx: v, energy, max_force: norm_inf(&grad), mu: 0.0, raised: false, factor: None }))
+        Ok(Some(Candidate {
+            dx: v,
+            energy,
+            max_force: norm_inf(&grad),
+            mu: 0.0,
+            raised: false,
+            factor: None,
+        }))
     }
 
     /// Step until converged or stalled, at most `max_steps` steps.
@@ -443,7 +537,14 @@ const CURVATURE_BLOCK: usize = 4;
 /// direction is the lowest Ritz vector of H on a short shift-invert Krylov space of the damped
 /// step's factor, whose shift -mu lies below H's spectrum: a descent step needs negative
 /// curvature, not an accurate eigenvector. Without a damped step, a loose eigensolve gives it.
-fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, damped: Option<(f64, bool, &mut Option<Cholesky>)>, crawling: bool, count: &std::cell::Cell<usize>) -> Result<(Option<(f64, Vec<f64>)>, bool)> {
+fn sparse_negative_pair(
+    asm: &Assembly,
+    chol: &mut ShiftedCholesky,
+    floor: f64,
+    damped: Option<(f64, bool, &mut Option<Cholesky>)>,
+    crawling: bool,
+    count: &std::cell::Cell<usize>,
+) -> Result<(Option<(f64, Vec<f64>)>, bool)> {
     let factor = match damped {
         Some((_, true, factor)) => factor.take(),
         Some((mu, false, _)) if mu <= floor => return Ok((None, true)),
@@ -459,12 +560,23 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
     };
     let pair = match factor {
         Some(llt) => {
-            let pair = crate::partial::negative_curvature(&asm.hessian, &llt, CURVATURE_BLOCKS, CURVATURE_BLOCK, 0x5eed)?;
+            let pair = crate::partial::negative_curvature(
+                &asm.hessian,
+                &llt,
+                CURVATURE_BLOCKS,
+                CURVATURE_BLOCK,
+                0x5eed,
+            )?;
             chol.recycle(llt);
             pair
         }
         None => {
-            let opts = crate::partial::PartialOptions { tolerance: 1e-5, max_cycles: 6, max_iterations: 20, ..Default::default() };
+            let opts = crate::partial::PartialOptions {
+                tolerance: 1e-5,
+                max_cycles: 6,
+                max_iterations: 20,
+                ..Default::default()
+            };
             let p = crate::partial::lowest_eigenpairs_with(&asm.hessian, 1, &opts, Some(chol))?;
             p.values.first().map(|&lambda| (lambda, p.vectors.col(0).iter().copied().collect()))
         }
@@ -479,7 +591,13 @@ fn sparse_negative_pair(asm: &Assembly, chol: &mut ShiftedCholesky, floor: f64, 
 /// positive definite. Definiteness is monotone in mu, so this is the k the one-at-a-time
 /// search finds. None if even that raise is beyond `max_raises` (the caller then searches one
 /// raise at a time).
-fn first_definite_raise(asm: &Assembly, chol: &mut ShiftedCholesky, mu0: f64, max_raises: usize, count: &std::cell::Cell<usize>) -> Option<(usize, f64, (Vec<f64>, Cholesky))> {
+fn first_definite_raise(
+    asm: &Assembly,
+    chol: &mut ShiftedCholesky,
+    mu0: f64,
+    max_raises: usize,
+    count: &std::cell::Cell<usize>,
+) -> Option<(usize, f64, (Vec<f64>, Cholesky))> {
     let raise = |k: usize| (0..k).fold(mu0, |m, _| m * 10.0);
     let attempt = |chol: &mut ShiftedCholesky, k: usize| {
         count.set(count.get() + 1);
@@ -494,7 +612,11 @@ fn first_definite_raise(asm: &Assembly, chol: &mut ShiftedCholesky, mu0: f64, ma
         let (rows, vals) = (h.symbolic().row_idx_of_col_raw(j), h.val_of_col(j));
         let (mut off, mut diag) = (0.0, 0.0);
         for (&i, &v) in rows.iter().zip(vals) {
-            if i == j { diag += v } else { off += v.abs() }
+            if i == j {
+                diag += v
+            } else {
+                off += v.abs()
+            }
         }
         bound = bound.max(off - diag);
     }
@@ -523,7 +645,11 @@ fn first_definite_raise(asm: &Assembly, chol: &mut ShiftedCholesky, mu0: f64, ma
 
 /// dx = -(H + mu I)^{-1} g by a sparse Cholesky factorisation, with the factor; None if H + mu I is
 /// not positive definite.
-fn sparse_step(asm: &Assembly, chol: &mut ShiftedCholesky, mu: f64) -> Option<(Vec<f64>, Cholesky)> {
+fn sparse_step(
+    asm: &Assembly,
+    chol: &mut ShiftedCholesky,
+    mu: f64,
+) -> Option<(Vec<f64>, Cholesky)> {
     let n = asm.hessian.nrows();
     chol.factor(-mu).map(|llt| {
         let rhs = faer::Mat::from_fn(n, 1, |i, _| -asm.gradient[i]);

@@ -37,10 +37,10 @@
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
-use crate::eigen::{eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec};
 use crate::cholesky::{Cholesky, ShiftedCholesky};
-use crate::ldlt::{Ldlt, ShiftedLdlt};
+use crate::eigen::{eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec};
 use crate::error::{Result, RigidityError};
+use crate::ldlt::{Ldlt, ShiftedLdlt};
 use crate::modes::{count_zeros, ZeroCount};
 use crate::random::SplitMix64;
 
@@ -100,7 +100,17 @@ pub struct PartialOptions {
 
 impl Default for PartialOptions {
     fn default() -> Self {
-        Self { method: PartialMethod::Auto, block: 4, max_basis: 0, max_cycles: 60, extra: 8, max_iterations: 300, tolerance: 1e-10, shift: None, seed: 0x1a2c }
+        Self {
+            method: PartialMethod::Auto,
+            block: 4,
+            max_basis: 0,
+            max_cycles: 60,
+            extra: 8,
+            max_iterations: 300,
+            tolerance: 1e-10,
+            shift: None,
+            seed: 0x1a2c,
+        }
     }
 }
 
@@ -220,7 +230,8 @@ fn symmetrize(t: &mut Mat<f64>) {
 /// Orthonormalise the columns of `x`: Cholesky QR twice ([`cholesky_qr2`]), or a Householder QR
 /// where that is not safe.
 fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
-    let norms: Vec<f64> = x.col_iter().map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).collect();
+    let norms: Vec<f64> =
+        x.col_iter().map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).collect();
     match cholesky_qr2(x, &norms) {
         Some((q, _)) => q,
         None => x.qr().compute_thin_Q(),
@@ -229,19 +240,37 @@ fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
 
 /// sqrt(sum_i (a_ij - s_j b_ij)^2) for each column j: the residual norms |A x_j - lambda_j x_j|.
 fn residual_norms(ax: faer::MatRef<'_, f64>, x: faer::MatRef<'_, f64>, values: &[f64]) -> Vec<f64> {
-    (0..x.ncols()).map(|j| ax.col(j).iter().zip(x.col(j).iter()).map(|(a, b)| (a - values[j] * b).powi(2)).sum::<f64>().sqrt()).collect()
+    (0..x.ncols())
+        .map(|j| {
+            ax.col(j)
+                .iter()
+                .zip(x.col(j).iter())
+                .map(|(a, b)| (a - values[j] * b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect()
 }
 
 /// The `k` lowest eigenpairs of the symmetric sparse matrix `a` (both triangles stored, as every
 /// matrix the assembly produces), by shift-invert block subspace iteration.
-pub fn lowest_eigenpairs(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialOptions) -> Result<PartialSpectrum> {
+pub fn lowest_eigenpairs(
+    a: &SparseColMat<usize, f64>,
+    k: usize,
+    opts: &PartialOptions,
+) -> Result<PartialSpectrum> {
     lowest_eigenpairs_with(a, k, opts, None)
 }
 
 /// [`lowest_eigenpairs`] with the shift factorisations taken from `chol` when given: it must have
 /// been made from `a` itself (as Newton's, for the Hessian of the same step), so that its symbolic
 /// analysis is not repeated.
-pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opts: &PartialOptions, chol: Option<&mut ShiftedCholesky>) -> Result<PartialSpectrum> {
+pub(crate) fn lowest_eigenpairs_with(
+    a: &SparseColMat<usize, f64>,
+    k: usize,
+    opts: &PartialOptions,
+    chol: Option<&mut ShiftedCholesky>,
+) -> Result<PartialSpectrum> {
     let n = a.nrows();
     if a.ncols() != n {
         return Err(numerical("lowest eigenpairs of a non-square matrix"));
@@ -249,7 +278,17 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
     if n == 0 || k == 0 {
-        return Ok(PartialSpectrum { values: vec![], vectors: Mat::zeros(n, 0), residuals: vec![], scale, shift: 0.0, iterations: 0, solves: 0, converged: true, inertia: None });
+        return Ok(PartialSpectrum {
+            values: vec![],
+            vectors: Mat::zeros(n, 0),
+            residuals: vec![],
+            scale,
+            shift: 0.0,
+            iterations: 0,
+            solves: 0,
+            converged: true,
+            inertia: None,
+        });
     }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
     let mut own;
@@ -284,10 +323,18 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         let tol = opts.tolerance * scale;
         // For k > 1 the fewest steps only: nothing would stop it earlier, and a longer
         // recurrence without reorthogonalisation grows ghost copies of theta.
-        let (steps, target) = if k == 1 { (ESTIMATE_STEPS, 0.25 * INERTIA_MARGIN * tol) } else { ((ESTIMATE_STEPS.0, ESTIMATE_STEPS.0), 0.0) };
+        let (steps, target) = if k == 1 {
+            (ESTIMATE_STEPS, 0.25 * INERTIA_MARGIN * tol)
+        } else {
+            ((ESTIMATE_STEPS.0, ESTIMATE_STEPS.0), 0.0)
+        };
         let est = lowest_estimate(a, steps, target, opts.seed);
         if let Some((theta, bound)) = est {
-            let mut margin = if k == 1 && bound <= target { 0.5 * INERTIA_MARGIN * tol } else { 2.0 * bound + 1e-3 * theta.abs() };
+            let mut margin = if k == 1 && bound <= target {
+                0.5 * INERTIA_MARGIN * tol
+            } else {
+                2.0 * bound + 1e-3 * theta.abs()
+            };
             for _ in 0..4 {
                 let s = theta - margin;
                 if s < sigma {
@@ -328,7 +375,10 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
         }
     }
     let llt = llt.ok_or_else(|| numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
-    let from_below = ShiftInvert { solver: Solver::Llt(&llt), deflated: faer::MatRef::from_column_major_slice(&[], n, 0) };
+    let from_below = ShiftInvert {
+        solver: Solver::Llt(&llt),
+        deflated: faer::MatRef::from_column_major_slice(&[], n, 0),
+    };
     let Some(ldlt) = second else {
         return run(a, &from_below, sigma, k, scale, opts, Stage::default());
     };
@@ -342,14 +392,26 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
     }
     // Stage one: the eigenvalues below the second shift, exactly `below` of them (no check for
     // more is needed), from sigma below them all.
-    let first = run(a, &from_below, sigma, ldlt.below, scale, opts, Stage { found: None, all_below: Some(ldlt.shift) })?;
-    if !first.converged || first.values.len() != ldlt.below || first.values.iter().any(|&v| v >= ldlt.shift) {
+    let first = run(
+        a,
+        &from_below,
+        sigma,
+        ldlt.below,
+        scale,
+        opts,
+        Stage { found: None, all_below: Some(ldlt.shift) },
+    )?;
+    if !first.converged
+        || first.values.len() != ldlt.below
+        || first.values.iter().any(|&v| v >= ldlt.shift)
+    {
         return Ok(PartialSpectrum { converged: false, inertia: Some(inertia), ..first });
     }
     // Stage two: from the second shift, with the first stage's pairs deflated, T is positive
     // definite and its largest values are the lowest eigenvalues above the shift.
     let op = ShiftInvert { solver: Solver::Ldlt(&ldlt), deflated: first.vectors.as_ref() };
-    let mut s = run(a, &op, ldlt.shift, k, scale, opts, Stage { found: Some(&first), all_below: None })?;
+    let mut s =
+        run(a, &op, ldlt.shift, k, scale, opts, Stage { found: Some(&first), all_below: None })?;
     s.solves += first.solves;
     s.iterations += first.iterations;
     s.inertia = Some(inertia);
@@ -359,9 +421,8 @@ pub(crate) fn lowest_eigenpairs_with(a: &SparseColMat<usize, f64>, k: usize, opt
 /// The first trial shift, times the matrix scale. Seen from it, a null space of H (a floppy
 /// network's zero modes) and an eigenvalue mu above it converge in the ratio
 /// |sigma| / (mu + |sigma|) per Lanczos block: close to zero it singles the null space out within a
-/// few blocks. At -1e-6 (before) a 10^6-vertex network's Hessian, soft modes at 1.5e-6 of its scale
-/// above a cluster of 22 zeros, took 920 solves for its lowest 20 eigenpairs, the ratio 0.4 a
-/// step; a 2 x 10^5-vertex one took 136 solves at -1e-6 and 116 at -1e-8. A Cholesky
+/// few blocks. A 10^6-vertex network's Hessian has soft modes at 1.5e-6 of its scale above a
+/// cluster of 22 zeros: from -1e-6 the ratio is 0.4 a block, from -1e-8 it is 0.007. A Cholesky
 /// factorisation stays safe there: it fails only for an eigenvalue below sigma, which sends the
 /// search down as for any indefinite matrix.
 pub const FIRST_SHIFT: f64 = -1e-8;
@@ -374,7 +435,12 @@ pub const SECOND_SHIFT: f64 = -1e-9;
 
 /// An LDL^T factorisation of A - sigma I at the second shift of an indefinite matrix, moved by a
 /// few factors of 2 if a pivot there is too small to trust its inertia; `None` if none works.
-fn inertia_shift(a: &SparseColMat<usize, f64>, sigma: f64, scale: f64, chol: &ShiftedCholesky) -> Result<Option<Ldlt>> {
+fn inertia_shift(
+    a: &SparseColMat<usize, f64>,
+    sigma: f64,
+    scale: f64,
+    chol: &ShiftedCholesky,
+) -> Result<Option<Ldlt>> {
     let mut ldlt = ShiftedLdlt::with_symbolic(a, scale, chol.symbolic().clone())?;
     for factor in [1.0, 2.0, 0.5, 4.0] {
         if let Some(f) = ldlt.factor(factor * sigma) {
@@ -398,7 +464,12 @@ const ESTIMATE_CHECK: usize = 10;
 /// at most, until the bound is at most `target`; the first estimate that meets it is returned,
 /// before the loss of orthogonality of a long recurrence (ghost copies of theta) can spoil it.
 /// `None` if the recurrence breaks down.
-fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: (usize, usize), target: f64, seed: u64) -> Option<(f64, f64)> {
+fn lowest_estimate(
+    a: &SparseColMat<usize, f64>,
+    steps: (usize, usize),
+    target: f64,
+    seed: u64,
+) -> Option<(f64, f64)> {
     let n = a.nrows();
     let mut rng = SplitMix64::new(seed ^ 0x9e37_79b9_7f4a_7c15);
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -413,7 +484,17 @@ fn lowest_estimate(a: &SparseColMat<usize, f64>, steps: (usize, usize), target: 
         if m == 0 || alpha.iter().chain(beta).any(|x| !x.is_finite()) {
             return None;
         }
-        let t = Mat::from_fn(m, m, |i, j| if i == j { alpha[i] } else if i == j + 1 { beta[j] } else if j == i + 1 { beta[i] } else { 0.0 });
+        let t = Mat::from_fn(m, m, |i, j| {
+            if i == j {
+                alpha[i]
+            } else if i == j + 1 {
+                beta[j]
+            } else if j == i + 1 {
+                beta[i]
+            } else {
+                0.0
+            }
+        });
         let e = eigh(t.as_ref(), true, "the Lanczos tridiagonal").ok()?;
         let y = e.vectors?;
         Some((e.values[0], (beta[m - 1] * y[(m - 1, 0)]).abs()))
@@ -466,7 +547,11 @@ fn merge(found: Option<&PartialSpectrum>, mut s: PartialSpectrum, k: usize) -> P
     all.truncate(k);
     let vectors = Mat::from_fn(n, all.len(), |i, c| {
         let (_, _, j, old) = all[c];
-        if old { f.vectors[(i, j)] } else { s.vectors[(i, j)] }
+        if old {
+            f.vectors[(i, j)]
+        } else {
+            s.vectors[(i, j)]
+        }
     });
     s.values = all.iter().map(|x| x.0).collect();
     s.residuals = all.iter().map(|x| x.1).collect();
@@ -476,14 +561,30 @@ fn merge(found: Option<&PartialSpectrum>, mut s: PartialSpectrum, k: usize) -> P
 }
 
 /// Subspace iteration for the pairs not yet found, merged with those found.
-fn subspace(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, stage: Stage<'_>) -> Result<PartialSpectrum> {
+fn subspace(
+    a: &SparseColMat<usize, f64>,
+    op: &ShiftInvert<'_>,
+    sigma: f64,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    stage: Stage<'_>,
+) -> Result<PartialSpectrum> {
     let known = stage.found.map_or(0, |f| f.values.len());
     let s = subspace_iteration(a, op, sigma, k.saturating_sub(known), scale, opts)?;
     Ok(merge(stage.found, s, k))
 }
 
 /// The chosen method on one shift-inverted operator.
-fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, stage: Stage<'_>) -> Result<PartialSpectrum> {
+fn run(
+    a: &SparseColMat<usize, f64>,
+    op: &ShiftInvert<'_>,
+    sigma: f64,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    stage: Stage<'_>,
+) -> Result<PartialSpectrum> {
     match opts.method {
         PartialMethod::Auto => {
             let mut spent = 0;
@@ -496,7 +597,10 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
                     // Lanczos again, its block doubled on every saturation, keeping the pairs the
                     // first run locked.
                     spent += handed.solves;
-                    let quick = PartialOptions { max_iterations: opts.max_iterations.min(AUTO_SUBSPACE_STEPS), ..*opts };
+                    let quick = PartialOptions {
+                        max_iterations: opts.max_iterations.min(AUTO_SUBSPACE_STEPS),
+                        ..*opts
+                    };
                     let mut s = subspace(a, op, sigma, k, scale, &quick, stage)?;
                     spent += s.solves;
                     if s.converged {
@@ -504,7 +608,8 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
                         return Ok(s);
                     }
                     let kept = Stage { found: Some(&handed.locked), ..stage };
-                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, kept)?.map_err(|_| numerical("Lanczos handed over without being asked to"))?;
+                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, kept)?
+                        .map_err(|_| numerical("Lanczos handed over without being asked to"))?;
                     spent += s.solves;
                     if s.converged {
                         s.solves = spent;
@@ -519,13 +624,21 @@ fn run(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize,
             s.solves += spent;
             Ok(s)
         }
-        PartialMethod::Lanczos => block_lanczos(a, op, sigma, k, scale, opts, false, stage)?.map_err(|_| numerical("Lanczos handed over without being asked to")),
+        PartialMethod::Lanczos => block_lanczos(a, op, sigma, k, scale, opts, false, stage)?
+            .map_err(|_| numerical("Lanczos handed over without being asked to")),
         PartialMethod::SubspaceIteration => subspace(a, op, sigma, k, scale, opts, stage),
     }
 }
 
 /// Block subspace iteration (see the module docs).
-fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions) -> Result<PartialSpectrum> {
+fn subspace_iteration(
+    a: &SparseColMat<usize, f64>,
+    op: &ShiftInvert<'_>,
+    sigma: f64,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+) -> Result<PartialSpectrum> {
     let n = a.nrows();
     let b = (k + opts.extra).min(n);
     let mut rng = SplitMix64::new(opts.seed);
@@ -576,13 +689,24 @@ fn subspace_iteration(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma:
 const PARALLEL_FLOPS: usize = 50_000_000;
 
 fn par_for(flops: usize) -> faer::Par {
-    if flops >= PARALLEL_FLOPS { faer::Par::rayon(0) } else { faer::Par::Seq }
+    if flops >= PARALLEL_FLOPS {
+        faer::Par::rayon(0)
+    } else {
+        faer::Par::Seq
+    }
 }
 
 /// a b.
 fn mul(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
     let mut out = Mat::zeros(a.nrows(), b.ncols());
-    faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Replace, a, b, 1.0, par_for(a.nrows() * a.ncols() * b.ncols()));
+    faer::linalg::matmul::matmul(
+        out.as_mut(),
+        faer::Accum::Replace,
+        a,
+        b,
+        1.0,
+        par_for(a.nrows() * a.ncols() * b.ncols()),
+    );
     out
 }
 
@@ -611,7 +735,13 @@ fn project_out(x: &mut Mat<f64>, q: faer::MatRef<'_, f64>) -> Mat<f64> {
 /// a column that has lost (nearly) all of its norm to the projections, so that the Krylov space
 /// has become invariant, is replaced by a random vector orthogonal to everything, so that the
 /// basis keeps growing. Returns Q and the p x p R (with the replaced columns' rows zero).
-fn orthonormal_block(mut w: Mat<f64>, norms_before: &[f64], locked: faer::MatRef<'_, f64>, against: faer::MatRef<'_, f64>, rng: &mut SplitMix64) -> (Mat<f64>, Mat<f64>) {
+fn orthonormal_block(
+    mut w: Mat<f64>,
+    norms_before: &[f64],
+    locked: faer::MatRef<'_, f64>,
+    against: faer::MatRef<'_, f64>,
+    rng: &mut SplitMix64,
+) -> (Mat<f64>, Mat<f64>) {
     if let Some(qr) = cholesky_qr2(&w, norms_before) {
         return qr;
     }
@@ -695,7 +825,10 @@ fn cholesky_qr2(w: &Mat<f64>, norms_before: &[f64]) -> Option<(Mat<f64>, Mat<f64
                         return None;
                     }
                     let rjj = pivot.sqrt();
-                    if pass == 0 && !(rjj > CHOLESKY_QR_ANGLE * norm && rjj > 1e-10 * norms_before[j].max(f64::MIN_POSITIVE)) {
+                    if pass == 0
+                        && !(rjj > CHOLESKY_QR_ANGLE * norm
+                            && rjj > 1e-10 * norms_before[j].max(f64::MIN_POSITIVE))
+                    {
                         return None;
                     }
                     r[(j, j)] = rjj;
@@ -730,11 +863,21 @@ struct HandOver {
 /// With `hand_over`, returns `Err` (the solves so far and the pairs locked) as soon as a block's
 /// Ritz pairs all converge onto one eigenvalue (a cluster at least as large as the block) that, by an inertia count, holds every
 /// pair still wanted: subspace iteration settles such a cluster in a few steps whatever its size.
-fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64, k: usize, scale: f64, opts: &PartialOptions, mut hand_over: bool, stage: Stage<'_>) -> Result<std::result::Result<PartialSpectrum, HandOver>> {
+fn block_lanczos(
+    a: &SparseColMat<usize, f64>,
+    op: &ShiftInvert<'_>,
+    sigma: f64,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    mut hand_over: bool,
+    stage: Stage<'_>,
+) -> Result<std::result::Result<PartialSpectrum, HandOver>> {
     let n = a.nrows();
     let mut p = opts.block.max(1);
     let p_max = (k + opts.extra).max(p);
-    let d_max = if opts.max_basis > 0 { opts.max_basis } else { (4 * (k + opts.extra)).max(96) }.max(2 * p_max);
+    let d_max = if opts.max_basis > 0 { opts.max_basis } else { (4 * (k + opts.extra)).max(96) }
+        .max(2 * p_max);
     if n <= d_max + 2 * p_max {
         // Small enough that the Krylov space would be most of the space: subspace iteration.
         return subspace(a, op, sigma, k, scale, opts, stage).map(Ok);
@@ -750,12 +893,14 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
     let mut start = Mat::from_fn(n, p, |_, _| rng.normal());
     let (mut iterations, mut solves) = (0usize, 0usize);
     let mut verified = false;
-    let (mut inertia_checks, mut checked_below, mut ldlt, mut missing) = (0, None::<f64>, None::<ShiftedLdlt>, 1usize);
+    let (mut inertia_checks, mut checked_below, mut ldlt, mut missing) =
+        (0, None::<f64>, None::<ShiftedLdlt>, 1usize);
     let mut idle_cycles = 0;
     for _cycle in 0..opts.max_cycles {
         // The cycle's target: the k lowest while fewer are locked; then the pairs an inertia
         // count found missing below the k-th locked one, or one, to check that none is.
-        let want = if locked_values.len() < k { k - locked_values.len() } else { missing.clamp(1, k) };
+        let want =
+            if locked_values.len() < k { k - locked_values.len() } else { missing.clamp(1, k) };
         let kth = if locked_values.len() >= k {
             let mut v = locked_values.clone();
             v.sort_by(f64::total_cmp);
@@ -769,7 +914,13 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
         let mut w = start.clone();
         project_out(&mut w, locked.as_ref());
         let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
-        let (q0, _) = orthonormal_block(w, &norms, locked.as_ref(), Mat::<f64>::zeros(n, 0).as_ref(), &mut rng);
+        let (q0, _) = orthonormal_block(
+            w,
+            &norms,
+            locked.as_ref(),
+            Mat::<f64>::zeros(n, 0).as_ref(),
+            &mut rng,
+        );
         // The basis, its storage reserved for d_max columns but touched only as blocks join it
         // (at 10^6 dofs the whole reservation is 1-2 GB, of which a run often uses a fraction).
         let mut v = Mat::<f64>::with_capacity(n, d_max);
@@ -785,7 +936,8 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             project_out(&mut w, locked.as_ref());
             let c = project_out(&mut w, v.as_ref().subcols(0, d));
             t.as_mut().submatrix_mut(0, d - p, d, p).copy_from(&c);
-            let (q, r) = orthonormal_block(w, &norms, locked.as_ref(), v.as_ref().subcols(0, d), &mut rng);
+            let (q, r) =
+                orthonormal_block(w, &norms, locked.as_ref(), v.as_ref().subcols(0, d), &mut rng);
             // Ritz pairs of T on the basis so far.
             let mut td = t.as_ref().submatrix(0, 0, d, d).to_owned();
             symmetrize(&mut td);
@@ -805,14 +957,20 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 let nu = e.values[col];
                 let c = &r * y.as_ref().submatrix(d - p, col, p, 1);
                 let res2 = (c.transpose() * &z * &c)[(0, 0)].max(0.0);
-                if nu > 0.0 { res2.sqrt() / nu } else { f64::INFINITY }
+                if nu > 0.0 {
+                    res2.sqrt() / nu
+                } else {
+                    f64::INFINITY
+                }
             };
             let top = want.min(d);
             let done = (0..top).all(|i| est(i) <= 0.5 * tol);
             // The block's p top Ritz pairs converged onto one eigenvalue: this cycle cannot resolve
             // more copies of it; end the cycle and double the block.
             let lambda = |i: usize| sigma + 1.0 / e.values[d - 1 - i];
-            let on_one_value = |residual: f64| (0..p).all(|i| est(i) <= residual * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol;
+            let on_one_value = |residual: f64| {
+                (0..p).all(|i| est(i) <= residual * tol) && (lambda(p - 1) - lambda(0)).abs() <= tol
+            };
             saturated = p < p_max && on_one_value(0.5);
             if hand_over && p < p_max && on_one_value(CLUSTER_RESIDUAL) {
                 // Subspace iteration settles a cluster that holds every pair still wanted (a
@@ -832,7 +990,17 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
                 match count {
                     Some(c) if c.saturating_sub(locked_below) < want => hand_over = false,
                     _ => {
-                        let locked = PartialSpectrum { values: locked_values, vectors: locked, residuals: locked_residuals, scale, shift: sigma, iterations, solves, converged: false, inertia: None };
+                        let locked = PartialSpectrum {
+                            values: locked_values,
+                            vectors: locked,
+                            residuals: locked_residuals,
+                            scale,
+                            shift: sigma,
+                            iterations,
+                            solves,
+                            converged: false,
+                            inertia: None,
+                        };
                         return Ok(Err(HandOver { solves, locked }));
                     }
                 }
@@ -848,7 +1016,11 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
         let cand = (want + opts.extra).min(d);
         let cols: Vec<usize> = (0..cand).map(|i| d - 1 - i).collect();
         let yc = Mat::from_fn(d, cand, |i, j| ritz_vecs[(i, cols[j])]);
-        let (x, ax) = { let x = mul(v.as_ref().subcols(0, d), yc.as_ref()); let ax = symmetric_times_dense(a, x.as_ref()); (x, ax) };
+        let (x, ax) = {
+            let x = mul(v.as_ref().subcols(0, d), yc.as_ref());
+            let ax = symmetric_times_dense(a, x.as_ref());
+            (x, ax)
+        };
         let mut newly = Vec::new();
         let mut unconverged = Vec::new();
         let mut best_converged_below = false;
@@ -860,7 +1032,8 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             }
             // The Rayleigh quotient with A (more accurate than sigma + 1/nu).
             let lambda: f64 = x.col(j).iter().zip(ax.col(j).iter()).map(|(u, v)| u * v).sum();
-            let res = residual_norms(ax.as_ref().subcols(j, 1), x.as_ref().subcols(j, 1), &[lambda])[0];
+            let res =
+                residual_norms(ax.as_ref().subcols(j, 1), x.as_ref().subcols(j, 1), &[lambda])[0];
             if res <= tol {
                 if j == 0 {
                     top_converged = true;
@@ -915,11 +1088,15 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
             // The lowest eigenvalue alone, from below every eigenvalue: a Cholesky factorisation
             // of A - (lambda_1 - margin) I shows that none lies below lambda_1 - margin, and the
             // Rayleigh quotient lambda_1 bounds it from above. Cheaper than the LDL^T count, and
-            // enough for k = 1 (P's lowest eigenvalue at 10^6 vertices: the count took 68 s, a
-            // Cholesky factorisation 15 s).
+            // enough for k = 1 (at 10^6 vertices the LDL^T count of P costs 4.5 times a
+            // Cholesky factorisation).
             // The factorisation T solves with is that proof already where sigma lies within the
             // margin below lambda_1 (a shift placed by a converged estimate).
-            if k == 1 && stage.found.is_none() && op.deflated.ncols() == 0 && checked_below.is_none() {
+            if k == 1
+                && stage.found.is_none()
+                && op.deflated.ncols() == 0
+                && checked_below.is_none()
+            {
                 let below = sorted[0] - INERTIA_MARGIN * tol;
                 if matches!(op.solver, Solver::Llt(_)) && sigma >= below {
                     verified = true;
@@ -986,7 +1163,13 @@ fn block_lanczos(a: &SparseColMat<usize, f64>, op: &ShiftInvert<'_>, sigma: f64,
 /// singles out dominates the space within a few blocks. Not an eigensolver: x is only as good as
 /// a steps * block dimensional space makes it, which is what a descent step along it needs (a
 /// full eigensolve there cost a large minimisation several times more than all its other steps).
-pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky, steps: usize, block: usize, seed: u64) -> Result<Option<(f64, Vec<f64>)>> {
+pub(crate) fn negative_curvature(
+    a: &SparseColMat<usize, f64>,
+    factor: &Cholesky,
+    steps: usize,
+    block: usize,
+    seed: u64,
+) -> Result<Option<(f64, Vec<f64>)>> {
     let n = a.nrows();
     let p = block.max(1).min(n);
     let d_max = (steps.max(1) * p).min(n);
@@ -1005,7 +1188,8 @@ pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky
         let mut w = factor.solve(&v.as_ref().subcols(d - p, p).to_owned());
         let norms: Vec<f64> = (0..p).map(|j| w.col(j).norm_l2()).collect();
         project_out(&mut w, v.as_ref().subcols(0, d));
-        let (q, _) = orthonormal_block(w, &norms, empty.as_ref(), v.as_ref().subcols(0, d), &mut rng);
+        let (q, _) =
+            orthonormal_block(w, &norms, empty.as_ref(), v.as_ref().subcols(0, d), &mut rng);
         v.resize_with(n, d + p, |i, j| q[(i, j - d)]);
         d += p;
     }
@@ -1029,7 +1213,13 @@ pub(crate) fn negative_curvature(a: &SparseColMat<usize, f64>, factor: &Cholesky
 /// Count the zero eigenvalues (|lambda| < `tolerance`) of a positive semi-definite sparse matrix
 /// from its lowest eigenpairs, asking for more (doubling from `start`) until a nonzero one is
 /// among them, so the count comes with the gap to the first nonzero eigenvalue.
-pub fn count_lowest_zeros(a: &SparseColMat<usize, f64>, start: usize, tolerance: f64, clear_ratio: f64, opts: &PartialOptions) -> Result<(ZeroCount, PartialSpectrum)> {
+pub fn count_lowest_zeros(
+    a: &SparseColMat<usize, f64>,
+    start: usize,
+    tolerance: f64,
+    clear_ratio: f64,
+    opts: &PartialOptions,
+) -> Result<(ZeroCount, PartialSpectrum)> {
     let n = a.nrows();
     let mut k = start.max(1).min(n);
     loop {
@@ -1055,7 +1245,8 @@ pub fn sparse_outer_gram(r: &SparseColMat<usize, f64>) -> Result<SparseColMat<us
             }
         }
     }
-    SparseColMat::try_new_from_triplets(r.nrows(), r.nrows(), &t).map_err(|_| numerical("building R R^T"))
+    SparseColMat::try_new_from_triplets(r.nrows(), r.nrows(), &t)
+        .map_err(|_| numerical("building R R^T"))
 }
 
 /// The largest |eigenvalue| of the symmetric sparse matrix `a`, estimated by `iterations` steps of

@@ -28,8 +28,8 @@
 use faer::{Mat, MatRef};
 
 use crate::eigen::eigh;
-use crate::random::SplitMix64;
 use crate::error::Result;
+use crate::random::SplitMix64;
 
 /// The verdict of the second-order test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -60,7 +60,10 @@ impl Verdict {
 
     /// Whether the verdict says the system is second-order rigid (or better).
     pub fn is_rigid(self) -> bool {
-        matches!(self, Verdict::FirstOrderRigid | Verdict::PrestressStable | Verdict::SecondOrderRigid)
+        matches!(
+            self,
+            Verdict::FirstOrderRigid | Verdict::PrestressStable | Verdict::SecondOrderRigid
+        )
     }
 }
 
@@ -104,7 +107,12 @@ pub struct FormDecision {
 
 /// Decide second-order rigidity from the forms `q` (each m x m) and their no-cancellation norms
 /// `scales` (one per form; see the module documentation).
-pub fn decide(q: &[Mat<f64>], scales: &[f64], m: usize, opts: &SecondOrderOptions) -> Result<FormDecision> {
+pub fn decide(
+    q: &[Mat<f64>],
+    scales: &[f64],
+    m: usize,
+    opts: &SecondOrderOptions,
+) -> Result<FormDecision> {
     let mut out = FormDecision {
         verdict: Verdict::Undetermined,
         exact: false,
@@ -133,7 +141,8 @@ pub fn decide(q: &[Mat<f64>], scales: &[f64], m: usize, opts: &SecondOrderOption
         z[0] = 1.0;
         out.witness = Some((z, 0.0));
         out.note = if k == 0 {
-            "no state of self stress: every nontrivial linear zero mode extends to second order".into()
+            "no state of self stress: every nontrivial linear zero mode extends to second order"
+                .into()
         } else {
             format!("all {k} self-stress forms vanish on the zero modes")
         };
@@ -147,14 +156,17 @@ pub fn decide(q: &[Mat<f64>], scales: &[f64], m: usize, opts: &SecondOrderOption
     out.best_min_eigenvalue = Some(lmin / fscale);
     if lmin > tol {
         // Map the coefficients back to the input forms (sum_J c_J Q'_J = sum_I (V c)_I Q_I).
-        let ci: Vec<f64> = (0..k).map(|i| (0..forms.len()).map(|j| coeffs[(i, j)] * c_best[j]).sum()).collect();
+        let ci: Vec<f64> =
+            (0..k).map(|i| (0..forms.len()).map(|j| coeffs[(i, j)] * c_best[j]).sum()).collect();
         out.verdict = Verdict::PrestressStable;
         out.exact = true;
         out.certificate = Some((ci, lmin));
-        out.note = format!("combination of {} forms positive definite on {m} zero modes", forms.len());
+        out.note =
+            format!("combination of {} forms positive definite on {m} zero modes", forms.len());
         return Ok(out);
     }
-    let residual = |z: &[f64]| forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / fscale;
+    let residual =
+        |z: &[f64]| forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / fscale;
 
     if forms.len() == 1 {
         let z = null_direction(&forms[0], tol)?;
@@ -178,7 +190,10 @@ pub fn decide(q: &[Mat<f64>], scales: &[f64], m: usize, opts: &SecondOrderOption
         }
         out.verdict = Verdict::SecondOrderRigid;
         out.exact = true;
-        out.note = format!("two zero modes: the {} forms share no zero line, and no combination is definite", forms.len());
+        out.note = format!(
+            "two zero modes: the {} forms share no zero line, and no combination is definite",
+            forms.len()
+        );
         return Ok(out);
     }
     // m >= 3 with two or more forms: look for a common zero.
@@ -236,7 +251,9 @@ fn quad(a: &Mat<f64>, z: &[f64]) -> f64 {
 }
 
 fn spectral_radius(a: &Mat<f64>) -> f64 {
-    eigh(a.as_ref(), false, "a form").map(|e| e.values.iter().fold(0.0f64, |m, v| m.max(v.abs()))).unwrap_or(0.0)
+    eigh(a.as_ref(), false, "a form")
+        .map(|e| e.values.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .unwrap_or(0.0)
 }
 
 /// A basis of span{Q_I} (as matrices) and the coefficients V (k x k') with Q'_J = sum_I V_IJ Q_I.
@@ -245,7 +262,9 @@ fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>
     if k == 0 {
         return Ok((Vec::new(), Mat::zeros(0, 0)));
     }
-    let svd = kmat.thin_svd().map_err(|_| crate::RigidityError::Numerical { what: "the reduction of the self-stress forms".into() })?;
+    let svd = kmat.thin_svd().map_err(|_| crate::RigidityError::Numerical {
+        what: "the reduction of the self-stress forms".into(),
+    })?;
     let s = svd.S().column_vector();
     let v = svd.V();
     let keep: Vec<usize> = (0..s.nrows().min(k)).filter(|&i| s[i] > abs_tol).collect();
@@ -253,7 +272,8 @@ fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>
     let forms = keep
         .iter()
         .map(|&j| {
-            let col: Vec<f64> = (0..m * m).map(|r| (0..k).map(|i| kmat[(r, i)] * v[(i, j)]).sum()).collect();
+            let col: Vec<f64> =
+                (0..m * m).map(|r| (0..k).map(|i| kmat[(r, i)] * v[(i, j)]).sum()).collect();
             let mut f = Mat::from_fn(m, m, |a, b| col[b * m + a]);
             symmetrize(&mut f);
             f
@@ -290,7 +310,10 @@ fn lambda_min(forms: &[Mat<f64>], c: &[f64]) -> Result<(f64, Vec<f64>)> {
 fn max_min_eigenvalue(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(Vec<f64>, f64)> {
     let k = forms.len();
     if k > 1 && forms[0].nrows() > LARGE_ZERO_MODE_SPACE {
-        return cutting_planes(forms, opts.form_tol * forms.iter().map(spectral_radius).fold(0.0f64, f64::max));
+        return cutting_planes(
+            forms,
+            opts.form_tol * forms.iter().map(spectral_radius).fold(0.0f64, f64::max),
+        );
     }
     if k == 1 {
         let (a, _) = lambda_min(forms, &[1.0])?;
@@ -323,13 +346,19 @@ fn max_min_eigenvalue(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(
         }
         let t = 0.5 * (a + b);
         let v = eval(&[t.cos(), t.sin()])?;
-        return Ok(if v >= best.1 { (vec![t.cos(), t.sin()], v) } else { (vec![best.0.cos(), best.0.sin()], best.1) });
+        return Ok(if v >= best.1 {
+            (vec![t.cos(), t.sin()], v)
+        } else {
+            (vec![best.0.cos(), best.0.sin()], best.1)
+        });
     }
     let mut rng = SplitMix64::new(opts.seed);
     let mut best = (vec![0.0; k], f64::NEG_INFINITY);
-    let mut starts: Vec<Vec<f64>> = (0..k).flat_map(|j| [1.0, -1.0].map(|s| unit(k, j, s))).collect();
+    let mut starts: Vec<Vec<f64>> =
+        (0..k).flat_map(|j| [1.0, -1.0].map(|s| unit(k, j, s))).collect();
     starts.extend((0..opts.starts).map(|_| normalize((0..k).map(|_| rng.normal()).collect())));
-    let mut ranked: Vec<(f64, Vec<f64>)> = starts.into_iter().map(|c| (eval(&c).unwrap_or(f64::NEG_INFINITY), c)).collect();
+    let mut ranked: Vec<(f64, Vec<f64>)> =
+        starts.into_iter().map(|c| (eval(&c).unwrap_or(f64::NEG_INFINITY), c)).collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
     for (_, c0) in ranked.into_iter().take(8) {
         let mut c = c0;
@@ -381,14 +410,15 @@ fn cutting_planes(forms: &[Mat<f64>], tol: f64) -> Result<(Vec<f64>, f64)> {
     let k = forms.len();
     let mut atoms: Vec<Vec<f64>> = Vec::new();
     let mut best = (unit(k, 0, 1.0), f64::NEG_INFINITY);
-    let probe = |c: Vec<f64>, atoms: &mut Vec<Vec<f64>>, best: &mut (Vec<f64>, f64)| -> Result<f64> {
-        let (v, u) = lambda_min(forms, &c)?;
-        atoms.push(forms.iter().map(|f| quad(f, &u)).collect());
-        if v > best.1 {
-            *best = (c, v);
-        }
-        Ok(v)
-    };
+    let probe =
+        |c: Vec<f64>, atoms: &mut Vec<Vec<f64>>, best: &mut (Vec<f64>, f64)| -> Result<f64> {
+            let (v, u) = lambda_min(forms, &c)?;
+            atoms.push(forms.iter().map(|f| quad(f, &u)).collect());
+            if v > best.1 {
+                *best = (c, v);
+            }
+            Ok(v)
+        };
     for j in 0..k {
         for sgn in [1.0, -1.0] {
             probe(unit(k, j, sgn), &mut atoms, &mut best)?;
@@ -413,13 +443,18 @@ fn min_norm_point(atoms: &[Vec<f64>]) -> Vec<f64> {
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let scale = atoms.iter().map(|a| dot(a, a)).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
     let mut alpha = vec![0.0; n];
-    let first = (0..n).min_by(|&i, &j| dot(&atoms[i], &atoms[i]).total_cmp(&dot(&atoms[j], &atoms[j]))).unwrap_or(0);
+    let first = (0..n)
+        .min_by(|&i, &j| dot(&atoms[i], &atoms[i]).total_cmp(&dot(&atoms[j], &atoms[j])))
+        .unwrap_or(0);
     alpha[first] = 1.0;
     let mut w = atoms[first].clone();
     for _ in 0..20_000 {
         let scores: Vec<f64> = atoms.iter().map(|a| dot(a, &w)).collect();
         let toward = (0..n).min_by(|&i, &j| scores[i].total_cmp(&scores[j])).unwrap_or(0);
-        let away = (0..n).filter(|&i| alpha[i] > 0.0).max_by(|&i, &j| scores[i].total_cmp(&scores[j])).unwrap_or(toward);
+        let away = (0..n)
+            .filter(|&i| alpha[i] > 0.0)
+            .max_by(|&i, &j| scores[i].total_cmp(&scores[j]))
+            .unwrap_or(toward);
         let ww = dot(&w, &w);
         let gap_fw = ww - scores[toward];
         let gap_away = scores[away] - ww;
@@ -431,7 +466,12 @@ fn min_norm_point(atoms: &[Vec<f64>]) -> Vec<f64> {
             ((0..k).map(|i| atoms[toward][i] - w[i]).collect(), 1.0, toward, true)
         } else {
             let a = alpha[away];
-            ((0..k).map(|i| w[i] - atoms[away][i]).collect(), if a < 1.0 { a / (1.0 - a) } else { f64::INFINITY }, away, false)
+            (
+                (0..k).map(|i| w[i] - atoms[away][i]).collect(),
+                if a < 1.0 { a / (1.0 - a) } else { f64::INFINITY },
+                away,
+                false,
+            )
         };
         let ee = dot(&e, &e);
         if ee <= 0.0 {
@@ -495,7 +535,9 @@ fn zero_lines_2x2(a: &Mat<f64>, tol: f64) -> Result<Vec<Vec<f64>>> {
     }
     if out.is_empty() && l1 < 0.0 && l2 > 0.0 {
         for s in [1.0, -1.0] {
-            out.push(normalize((0..2).map(|i| l2.sqrt() * u1[i] + s * (-l1).sqrt() * u2[i]).collect()));
+            out.push(normalize(
+                (0..2).map(|i| l2.sqrt() * u1[i] + s * (-l1).sqrt() * u2[i]).collect(),
+            ));
         }
     }
     Ok(out)
@@ -534,17 +576,21 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
             let jrows: Vec<Vec<f64>> = forms
                 .iter()
                 .map(|f| {
-                    let g: Vec<f64> = (0..m).map(|i| 2.0 * (0..m).map(|j| f[(i, j)] * z[j]).sum::<f64>()).collect();
+                    let g: Vec<f64> = (0..m)
+                        .map(|i| 2.0 * (0..m).map(|j| f[(i, j)] * z[j]).sum::<f64>())
+                        .collect();
                     let gz: f64 = g.iter().zip(&z).map(|(a, b)| a * b).sum();
                     g.iter().zip(&z).map(|(a, b)| a - gz * b).collect()
                 })
                 .collect();
             // Minimum-norm step: dz = -J^T (J J^T + mu I)^{-1} r.
             let jjt = Mat::from_fn(k, k, |a, b| {
-                jrows[a].iter().zip(&jrows[b]).map(|(x, y)| x * y).sum::<f64>() + if a == b { mu } else { 0.0 }
+                jrows[a].iter().zip(&jrows[b]).map(|(x, y)| x * y).sum::<f64>()
+                    + if a == b { mu } else { 0.0 }
             });
             let Some(y) = solve_spd(&jjt, &r) else { break };
-            let dz: Vec<f64> = (0..m).map(|i| -(0..k).map(|a| jrows[a][i] * y[a]).sum::<f64>()).collect();
+            let dz: Vec<f64> =
+                (0..m).map(|i| -(0..k).map(|a| jrows[a][i] * y[a]).sum::<f64>()).collect();
             let trial = normalize(z.iter().zip(&dz).map(|(a, b)| a + b).collect());
             let rt = res(&trial);
             if norm2(&rt) < norm2(&r) {

@@ -22,7 +22,13 @@ pub struct ShearModulus {
 }
 
 /// G from the Hessian eigenpairs. `gamma` is the parameter index of the shear.
-pub fn shear_modulus(asm: &Assembly, h: &Eigen, gamma: usize, volume: f64, zero_tol: f64) -> ShearModulus {
+pub fn shear_modulus(
+    asm: &Assembly,
+    h: &Eigen,
+    gamma: usize,
+    volume: f64,
+    zero_tol: f64,
+) -> ShearModulus {
     let b = &asm.parameters.d2e_dp_dx[gamma];
     let u = h.vectors.as_ref().expect("shear_modulus needs Hessian eigenvectors");
     let mut relax = 0.0;
@@ -52,7 +58,12 @@ pub fn pressure(asm: &Assembly, dilation: usize, volume: f64, dim: usize) -> f64
 /// b^T H^+ b = b_r^T H_r^{-1} b_r: solve H x = b with x = 0 on `ground`, then b . x. A floppy or
 /// unstable system (more zero modes, or a negative one) has no such factorisation: the error says
 /// so, and the dense [`shear_modulus`] applies.
-pub fn shear_modulus_sparse(asm: &Assembly, gamma: usize, volume: f64, ground: &[usize]) -> crate::Result<ShearModulus> {
+pub fn shear_modulus_sparse(
+    asm: &Assembly,
+    gamma: usize,
+    volume: f64,
+    ground: &[usize],
+) -> crate::Result<ShearModulus> {
     shear_modulus_grounded(asm, gamma, volume, ground, None, None, false).map(|(g, _)| g)
 }
 
@@ -78,7 +89,11 @@ pub fn shear_modulus_sparse_regularised(
 /// H with the `ground` dofs held, on H's own pattern: their rows and columns zero and their
 /// diagonal entries `scale`, so that the held matrix is the free block beside a multiple of the
 /// identity, and solving with it solves the free block while the held dofs stay zero.
-fn held_hessian(h: &faer::sparse::SparseColMat<usize, f64>, held: &[bool], scale: f64) -> faer::sparse::SparseColMat<usize, f64> {
+fn held_hessian(
+    h: &faer::sparse::SparseColMat<usize, f64>,
+    held: &[bool],
+    scale: f64,
+) -> faer::sparse::SparseColMat<usize, f64> {
     let mut out = h.clone();
     let (col_ptr, row_idx) = (h.symbolic().col_ptr(), h.symbolic().row_idx());
     let values = out.val_mut();
@@ -114,7 +129,10 @@ fn shear_modulus_grounded(
     let scale = crate::eigen::max_abs_diagonal(h);
     // The held H keeps H's pattern, so a factorisation of a matrix on that pattern lends its
     // ordering and symbolic analysis.
-    let mut chol = crate::cholesky::ShiftedCholesky::new(&held_hessian(h, &held, scale.max(f64::MIN_POSITIVE)), reuse)?;
+    let mut chol = crate::cholesky::ShiftedCholesky::new(
+        &held_hessian(h, &held, scale.max(f64::MIN_POSITIVE)),
+        reuse,
+    )?;
     let plain = if floppy && regularisation.is_some() { None } else { chol.factor(0.0) };
     let (llt, regularised) = match (plain, regularisation) {
         (Some(llt), _) => (llt, false),
@@ -131,5 +149,8 @@ fn shear_modulus_grounded(
     let relax: f64 = (0..n).filter(|&d| !held[d]).map(|d| rhs[(d, 0)] * x[(d, 0)]).sum();
     let affine = asm.parameters.second(gamma, gamma) / volume;
     let modes = n - held.iter().filter(|&&h| h).count();
-    Ok((ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes }, regularised))
+    Ok((
+        ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes },
+        regularised,
+    ))
 }

@@ -22,13 +22,16 @@
 //!   relative to P's scale is a mode no self stress detects: not second-order rigid, with u as
 //!   the witness. N_s >= 2 is left to the dense test.
 
+use crate::cholesky::ShiftedCholesky;
+use crate::classify::{energetic_case, CaseInputs, EnergeticCase};
 use crate::constraint::Order;
 use crate::eigen::norm_inf;
 use crate::error::Result;
 use crate::modes::ZeroCount;
-use crate::classify::{energetic_case, CaseInputs, EnergeticCase};
-use crate::cholesky::ShiftedCholesky;
-use crate::partial::{count_lowest_zeros, largest_magnitude, lowest_eigenpairs_with, sparse_outer_gram, PartialOptions, PartialSpectrum};
+use crate::partial::{
+    count_lowest_zeros, largest_magnitude, lowest_eigenpairs_with, sparse_outer_gram,
+    PartialOptions, PartialSpectrum,
+};
 use crate::second_order::Verdict;
 use crate::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
 use crate::system::System;
@@ -176,7 +179,9 @@ pub fn ground_dofs(trivial: &[Vec<f64>]) -> Vec<usize> {
             continue;
         }
         v.iter_mut().for_each(|x| *x /= n);
-        let d = (0..v.len()).filter(|d| !ground.contains(d)).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()));
+        let d = (0..v.len())
+            .filter(|d| !ground.contains(d))
+            .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()));
         if let Some(d) = d {
             ground.push(d);
         }
@@ -207,37 +212,65 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
 
     let rrt = sparse_outer_gram(&asm.rigidity)?;
     let (self_stress, stresses) = count_lowest_zeros(&rrt, 4, tol, opts.clear_gap, &opts.partial)?;
-    timings.self_stress = lap(&format!("N_s = {} (R R^T, {} solves)", self_stress.count, stresses.solves));
+    timings.self_stress =
+        lap(&format!("N_s = {} (R R^T, {} solves)", self_stress.count, stresses.solves));
     let n_s = self_stress.count;
     let n0 = (n + n_s).saturating_sub(m);
     let ground = ground_dofs(trivial);
     let n_trivial = ground.len();
 
     let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
-    let hessian = lowest_eigenpairs_with(&asm.hessian, opts.lowest.max(n_trivial + 1), &opts.partial, Some(&mut hessian_chol))?;
+    let hessian = lowest_eigenpairs_with(
+        &asm.hessian,
+        opts.lowest.max(n_trivial + 1),
+        &opts.partial,
+        Some(&mut hessian_chol),
+    )?;
     let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
     let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
-    timings.hessian = lap(&format!("lowest {} Hessian eigenvalues ({} solves)", hessian.values.len(), hessian.solves));
+    timings.hessian = lap(&format!(
+        "lowest {} Hessian eigenvalues ({} solves)",
+        hessian.values.len(),
+        hessian.solves
+    ));
     // P = sum f d2f is assembled on the pattern of H (each constraint's stencil block), so H's
     // ordering and symbolic analysis serve it: no second ordering. (ShiftedCholesky::new compares
     // the patterns and orders afresh where they differ.)
     let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
-    let prestress = lowest_eigenpairs_with(&asm.prestress, opts.lowest_prestress.unwrap_or(opts.lowest).max(1), &opts.partial, Some(&mut prestress_chol))?;
+    let prestress = lowest_eigenpairs_with(
+        &asm.prestress,
+        opts.lowest_prestress.unwrap_or(opts.lowest).max(1),
+        &opts.partial,
+        Some(&mut prestress_chol),
+    )?;
     // Kept for G's factorisations, and freed after them either way (its factor storage is the
     // size of a factor).
     let mut pattern_chol = Some(prestress_chol);
-    timings.prestress = lap(&format!("lowest {} prestress eigenvalues ({} solves)", prestress.values.len(), prestress.solves));
+    timings.prestress = lap(&format!(
+        "lowest {} prestress eigenvalues ({} solves)",
+        prestress.values.len(),
+        prestress.solves
+    ));
 
-    let (shear, shear_regularised) = match (system.parameter_index(&opts.shear_parameter), opts.volume) {
-        (Some(g), Some(v)) => {
-            // The held H is on H's pattern too (P's factorisation lends the symbolic analysis),
-            // and H's zero eigenvalues beyond the trivial motions say that it is floppy.
-            let floppy = hessian_zeros > n_trivial;
-            let (s, regularised) = shear_modulus_sparse_regularised(&asm, g, v, &ground, SHEAR_REGULARISATION, pattern_chol.take(), floppy)?;
-            (Some(s), regularised)
-        }
-        _ => (None, false),
-    };
+    let (shear, shear_regularised) =
+        match (system.parameter_index(&opts.shear_parameter), opts.volume) {
+            (Some(g), Some(v)) => {
+                // The held H is on H's pattern too (P's factorisation lends the symbolic analysis),
+                // and H's zero eigenvalues beyond the trivial motions say that it is floppy.
+                let floppy = hessian_zeros > n_trivial;
+                let (s, regularised) = shear_modulus_sparse_regularised(
+                    &asm,
+                    g,
+                    v,
+                    &ground,
+                    SHEAR_REGULARISATION,
+                    pattern_chol.take(),
+                    floppy,
+                )?;
+                (Some(s), regularised)
+            }
+            _ => (None, false),
+        };
     drop(pattern_chol);
     let pressure = match (system.parameter_index(&opts.dilation_parameter), opts.volume) {
         (Some(d), Some(v)) => Some(pressure(&asm, d, v, opts.dim)),
@@ -262,14 +295,25 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let (verdict, exact, note) = if nontrivial == 0 {
         (Verdict::FirstOrderRigid, true, "no nontrivial linear zero mode".to_string())
     } else if n_s == 0 {
-        (Verdict::NotSecondOrderRigid, true, "no state of self stress: every nontrivial linear zero mode extends to second order".to_string())
+        (
+            Verdict::NotSecondOrderRigid,
+            true,
+            "no state of self stress: every nontrivial linear zero mode extends to second order"
+                .to_string(),
+        )
     } else if n_s == 1 && max_residual > opts.unstressed_tol {
         // f = c S at a stressed minimum (R^T f = grad E = 0): H = R^T R + c Q_S.
         let s: Vec<f64> = (0..m).map(|a| stresses.vectors[(a, 0)]).collect();
         let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
-        let parallel = asm.residuals.iter().zip(&s).map(|(f, x)| (f - c * x).abs()).fold(0.0f64, f64::max) <= 1e-6 * max_residual;
+        let parallel =
+            asm.residuals.iter().zip(&s).map(|(f, x)| (f - c * x).abs()).fold(0.0f64, f64::max)
+                <= 1e-6 * max_residual;
         let first_nontrivial = hessian.values.get(n_trivial).copied();
-        let undetected = if parallel && hessian_negative == 0 && hessian_zeros > n_trivial { undetected_mode(&asm, &hessian, trivial, tol, p_max, opts.form_tol)? } else { None };
+        let undetected = if parallel && hessian_negative == 0 && hessian_zeros > n_trivial {
+            undetected_mode(&asm, &hessian, trivial, tol, p_max, opts.form_tol)?
+        } else {
+            None
+        };
         match first_nontrivial {
             _ if undetected.is_some() => {
                 let (u, r2, q) = undetected.expect("checked");
@@ -329,9 +373,17 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
 /// `tol` and |u^T P u| <= `form_tol` times P's scale `p_max`. At a stressed minimum f = c S, so
 /// u^T Q_S u = u^T P u / c, and relative to Q_S's scale (p_max / |c|) it is |u^T P u| / p_max.
 /// Returns (u, |R u|^2, |u^T P u| / p_max) for the candidate with the smallest form value.
-fn undetected_mode(asm: &crate::assembly::Assembly, hessian: &PartialSpectrum, trivial: &[Vec<f64>], tol: f64, p_max: f64, form_tol: f64) -> Result<Option<(Vec<f64>, f64, f64)>> {
+fn undetected_mode(
+    asm: &crate::assembly::Assembly,
+    hessian: &PartialSpectrum,
+    trivial: &[Vec<f64>],
+    tol: f64,
+    p_max: f64,
+    form_tol: f64,
+) -> Result<Option<(Vec<f64>, f64, f64)>> {
     let n = asm.gradient.len();
-    let zeros: Vec<usize> = (0..hessian.values.len()).filter(|&j| hessian.values[j].abs() < tol).collect();
+    let zeros: Vec<usize> =
+        (0..hessian.values.len()).filter(|&j| hessian.values[j].abs() < tol).collect();
     let hz = faer::Mat::from_fn(n, zeros.len(), |i, j| hessian.vectors[(i, zeros[j])]);
     let t = crate::eigen::orthonormal_basis(crate::eigen::from_columns(n, trivial).as_ref(), 1e-8)?;
     let u = crate::modes::project_out(hz.as_ref(), t.as_ref())?;
@@ -340,7 +392,8 @@ fn undetected_mode(asm: &crate::assembly::Assembly, hessian: &PartialSpectrum, t
     let mut best: Option<(usize, f64, f64)> = None;
     for j in 0..u.ncols() {
         let r2: f64 = (0..ru.nrows()).map(|a| ru[(a, j)].powi(2)).sum();
-        let q = (0..n).map(|i| u[(i, j)] * pu[(i, j)]).sum::<f64>().abs() / p_max.max(f64::MIN_POSITIVE);
+        let q = (0..n).map(|i| u[(i, j)] * pu[(i, j)]).sum::<f64>().abs()
+            / p_max.max(f64::MIN_POSITIVE);
         if r2 < tol && q <= form_tol && best.is_none_or(|(_, _, b)| q < b) {
             best = Some((j, r2, q));
         }

@@ -30,7 +30,13 @@ pub fn density_of_states(values: &[f64], bins: usize, window: usize, weight: f64
     let n = v.len();
     let bins = bins.min(n / 2).max(if n >= 2 { 1 } else { 0 });
     if bins == 0 {
-        return Dos { edges: Vec::new(), centers: Vec::new(), raw: Vec::new(), density: Vec::new(), count: n };
+        return Dos {
+            edges: Vec::new(),
+            centers: Vec::new(),
+            raw: Vec::new(),
+            density: Vec::new(),
+            count: n,
+        };
     }
     // Bin k holds v[b_k..b_{k+1}) with b_k = round(k n / bins); edges sit halfway between bins.
     let bounds: Vec<usize> = (0..=bins).map(|k| (k * n + bins / 2) / bins).collect();

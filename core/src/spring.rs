@@ -60,7 +60,16 @@ impl HandSpringSet {
     pub fn new(springs: Vec<Spring>, lattice: LeesEdwards, k_l: f64) -> Self {
         let stencils = springs
             .iter()
-            .map(|s| [2 * s.i, 2 * s.i + 1, 2 * s.j, 2 * s.j + 1, lattice.gamma_var, lattice.dilation_var])
+            .map(|s| {
+                [
+                    2 * s.i,
+                    2 * s.i + 1,
+                    2 * s.j,
+                    2 * s.j + 1,
+                    lattice.gamma_var,
+                    lattice.dilation_var,
+                ]
+            })
             .collect();
         Self { springs, stencils, lattice, c: (2.0 * k_l).sqrt() }
     }
@@ -101,7 +110,10 @@ impl ConstraintSet for HandSpringSet {
             return Ok(());
         }
         if l == 0.0 {
-            return Err(LocalError::singular(Some(2), "zero-length bond: the derivative of |d| does not exist"));
+            return Err(LocalError::singular(
+                Some(2),
+                "zero-length bond: the derivative of |d| does not exist",
+            ));
         }
         let (nx, ny) = (ux / l, uy / l);
         // J_k as (x, y) pairs for q_0..q_4; dl/dq_k = n . J_k.
@@ -176,7 +188,12 @@ impl crate::dual::DualConstraint<6> for DualSpring {
 /// (6 bonds per point, 3n^2 springs), points displaced by up to `jitter` along each axis and rest
 /// lengths `rest_length * (1 +- 10%)`, all from `seed`. Bonds across the boundary carry their image
 /// shifts. Returns (coordinates, springs, box side).
-pub fn triangulated_lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) -> (Vec<f64>, Vec<Spring>, f64) {
+pub fn triangulated_lattice(
+    n: usize,
+    jitter: f64,
+    rest_length: f64,
+    seed: u64,
+) -> (Vec<f64>, Vec<Spring>, f64) {
     let mut rng = crate::random::SplitMix64::new(seed);
     let mut uniform = move || 2.0 * rng.uniform() - 1.0;
     let mut coords = Vec::with_capacity(2 * n * n);
@@ -222,12 +239,23 @@ pub fn dsl_spring(
 }
 
 /// Springs through the DSL kernel: a [`crate::dsl::KernelSet`] of [`DslSpring`].
-pub fn dsl_spring_set(springs: &[Spring], lattice: LeesEdwards, k_l: f64) -> crate::dsl::KernelSet<DslSpring> {
+pub fn dsl_spring_set(
+    springs: &[Spring],
+    lattice: LeesEdwards,
+    k_l: f64,
+) -> crate::dsl::KernelSet<DslSpring> {
     let mut set = crate::dsl::KernelSet::named("spring");
     let c = (2.0 * k_l).sqrt();
     for s in springs {
-        let stencil = [2 * s.i, 2 * s.i + 1, 2 * s.j, 2 * s.j + 1, lattice.gamma_var, lattice.dilation_var];
-        let params = DslSpringParams { shift: [s.shift[0] as f64, s.shift[1] as f64], lx: lattice.lx, ly: lattice.ly, l0: s.rest_length, c };
+        let stencil =
+            [2 * s.i, 2 * s.i + 1, 2 * s.j, 2 * s.j + 1, lattice.gamma_var, lattice.dilation_var];
+        let params = DslSpringParams {
+            shift: [s.shift[0] as f64, s.shift[1] as f64],
+            lx: lattice.lx,
+            ly: lattice.ly,
+            l0: s.rest_length,
+            c,
+        };
         set.push(&stencil, params).expect("a spring stencil has 6 slots");
     }
     set

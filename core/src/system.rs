@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 
 use crate::assembly::{Evaluation, Pattern};
 use crate::constraint::{BatchEvaluate, ConstraintSet, Order};
-use crate::error::{RigidityError, Result};
+use crate::error::{Result, RigidityError};
 
 /// A named global parameter (the box shear `gamma`, the box dilation `dilation`).
 #[derive(Debug, Clone, PartialEq)]
@@ -187,7 +187,10 @@ impl std::fmt::Debug for System {
             .field("n_coords", &self.coords.len())
             .field("n_dof", &self.n_dof())
             .field("params", &self.params)
-            .field("sets", &self.sets.iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>())
+            .field(
+                "sets",
+                &self.sets.iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>(),
+            )
             .finish()
     }
 }
@@ -198,7 +201,14 @@ impl System {
     pub fn builder(coords: Vec<f64>, point_dim: usize) -> SystemBuilder {
         let point_dim = point_dim.max(1);
         let pinned = vec![false; coords.len()];
-        SystemBuilder { coords, point_dim, pinned, params: Vec::new(), sets: Vec::new(), trivial: Vec::new() }
+        SystemBuilder {
+            coords,
+            point_dim,
+            pinned,
+            params: Vec::new(),
+            sets: Vec::new(),
+            trivial: Vec::new(),
+        }
     }
 
     /// Number of coordinates (pinned ones included).
@@ -268,7 +278,11 @@ impl System {
     /// Replace the dof values.
     pub fn set_dofs(&mut self, x: &[f64]) -> Result<()> {
         if x.len() != self.n_dof() {
-            return Err(RigidityError::Invalid(format!("{} dof values given, the system has {}", x.len(), self.n_dof())));
+            return Err(RigidityError::Invalid(format!(
+                "{} dof values given, the system has {}",
+                x.len(),
+                self.n_dof()
+            )));
         }
         for (d, &v) in self.var_of_dof.iter().enumerate() {
             self.coords[v] = x[d];
@@ -327,7 +341,10 @@ impl System {
         if d == 1 {
             return format!("coordinate {var}");
         }
-        let axis = ["x", "y", "z"].get(var % d).map(|s| s.to_string()).unwrap_or_else(|| format!("{}", var % d));
+        let axis = ["x", "y", "z"]
+            .get(var % d)
+            .map(|s| s.to_string())
+            .unwrap_or_else(|| format!("{}", var % d));
         format!("point {} {axis}", var / d)
     }
 
@@ -351,7 +368,12 @@ impl System {
     }
 
     /// Value, gradient and Hessian of constraint `a` of set `s` alone, at the current variables.
-    pub fn local_derivatives(&self, s: usize, a: usize, order: Order) -> Result<crate::constraint::LocalBuffers> {
+    pub fn local_derivatives(
+        &self,
+        s: usize,
+        a: usize,
+        order: Order,
+    ) -> Result<crate::constraint::LocalBuffers> {
         let vars = self.variable_values()?;
         let set = &self.sets[s];
         let q: Vec<f64> = set.stencil(a).iter().map(|&v| vars[v]).collect();
@@ -360,7 +382,11 @@ impl System {
             set: set.name().to_string(),
             constraint: a,
             var: e.local_var.and_then(|k| set.stencil(a).get(k).copied()),
-            label: e.local_var.and_then(|k| set.stencil(a).get(k).copied()).map(|v| self.label(v)).unwrap_or_default(),
+            label: e
+                .local_var
+                .and_then(|k| set.stencil(a).get(k).copied())
+                .map(|v| self.label(v))
+                .unwrap_or_default(),
             reason: e.reason,
         })?;
         Ok(out)

@@ -16,21 +16,20 @@
 //! the processor has AVX2 (checked at run time) in the portable code's order of operations. So the
 //! reduction gives the same bits for any thread count.
 //!
-//! On a 2000 x 2000 spring-network Hessian the reduction takes 0.33-0.36 s against 0.37-0.41 s for
-//! faer's, and the whole eigendecomposition ([`crate::eigen::eigh`]) 0.71-0.75 s against numpy's
-//! LAPACK (OpenBLAS) 0.72-0.73 s in the same session (`bench/python/compare.sh`). For the
-//! eigenvalues alone the root-free QL iteration after the reduction makes eigh 1.21x faer's
-//! `self_adjoint_eigenvalues` on a 2048-dof Hessian (`core/benches/analysis.rs`).
+//! Measured against faer's own `self_adjoint_eigen` on a 2048-dof Hessian
+//! (`core/benches/analysis.rs`): 1.03x with vectors and, with the root-free QL iteration after
+//! the reduction, 1.21x for the eigenvalues alone; at parity with numpy's LAPACK
+//! (`bench/python/compare.sh`). docs/benchmarks.md has the figures.
 
-use faer::linalg::matmul::triangular;
-use faer::linalg::matmul::triangular::BlockStructure;
-use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::householder::{
-    apply_block_householder_sequence_on_the_left_in_place_scratch, apply_block_householder_sequence_on_the_left_in_place_with_conj,
-    upgrade_householder_factor,
+    apply_block_householder_sequence_on_the_left_in_place_scratch,
+    apply_block_householder_sequence_on_the_left_in_place_with_conj, upgrade_householder_factor,
 };
+use faer::linalg::matmul::triangular;
+use faer::linalg::matmul::triangular::BlockStructure;
 use faer::linalg::qr::no_pivoting::factor::recommended_block_size;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par};
 
 /// Columns per panel: the rank of each trailing update and the width of each block reflector.
@@ -86,7 +85,9 @@ fn reduce(a: MatRef<'_, f64>, par: Par) -> Tridiagonal {
             // a -= V[j.., ..jj] W[j, ..jj]^T + W[j.., ..jj] V[j, ..jj]^T.
             if jj > 0 {
                 let (left, mut right) = m.as_mut().split_at_col_mut(j);
-                let col = &mut right.rb_mut().col_mut(0).try_as_col_major_mut().unwrap().as_slice_mut()[j..];
+                let col =
+                    &mut right.rb_mut().col_mut(0).try_as_col_major_mut().unwrap().as_slice_mut()
+                        [j..];
                 for c in 0..jj {
                     let vc = &left.rb().col(k + c).try_as_col_major().unwrap().as_slice()[j..];
                     let wc = &w.col(c).try_as_col_major().unwrap().as_slice()[j..];
@@ -98,7 +99,14 @@ fn reduce(a: MatRef<'_, f64>, par: Par) -> Tridiagonal {
             }
             diagonal[j] = m[(j, j)];
             // The reflector that zeroes rows j+2..n of column j.
-            let (tau, beta) = householder(m.as_mut().col_mut(j).subrows_mut(j + 1, n - j - 1).try_as_col_major_mut().unwrap().as_slice_mut());
+            let (tau, beta) = householder(
+                m.as_mut()
+                    .col_mut(j)
+                    .subrows_mut(j + 1, n - j - 1)
+                    .try_as_col_major_mut()
+                    .unwrap()
+                    .as_slice_mut(),
+            );
             subdiagonal[j] = beta;
             taus[j] = tau;
             m[(j + 1, j)] = 1.0;
@@ -149,7 +157,17 @@ fn reduce(a: MatRef<'_, f64>, par: Par) -> Tridiagonal {
             rhs.as_mut().subcols_mut(b, b).copy_from(vb);
             let mut a22 = m.as_mut().submatrix_mut(start, start, len, len);
             let rect = BlockStructure::Rectangular;
-            triangular::matmul(a22.rb_mut(), BlockStructure::TriangularLower, Accum::Add, lhs.as_ref(), rect, rhs.transpose(), rect, -1.0, par);
+            triangular::matmul(
+                a22.rb_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                lhs.as_ref(),
+                rect,
+                rhs.transpose(),
+                rect,
+                -1.0,
+                par,
+            );
         }
         k += b;
     }
@@ -194,7 +212,9 @@ impl Tridiagonal {
             j += b;
         }
         let ncols = u.ncols();
-        let mut buf = MemBuffer::new(apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(m, bs, ncols));
+        let mut buf = MemBuffer::new(
+            apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(m, bs, ncols),
+        );
         apply_block_householder_sequence_on_the_left_in_place_with_conj(
             basis,
             factor.as_ref(),
@@ -366,7 +386,12 @@ fn reduce8(acc: [f64; 8]) -> f64 {
 /// y[r] += sum_q s_q a_q[r] (q in order) and d_q = a_q . x for Q columns over equal lengths: one
 /// pass over x and y for Q columns of A. Each dot product runs in four partial sums by row.
 #[inline(always)]
-fn axpy_dot_columns<const Q: usize>(a: [&[f64]; Q], x: &[f64], y: &mut [f64], s: [f64; Q]) -> [f64; Q] {
+fn axpy_dot_columns<const Q: usize>(
+    a: [&[f64]; Q],
+    x: &[f64],
+    y: &mut [f64],
+    s: [f64; Q],
+) -> [f64; Q] {
     let n = y.len().min(x.len()).min(a.iter().map(|c| c.len()).min().unwrap_or(0));
     let mut acc = [[0.0f64; 4]; Q];
     let chunks = n / 4;
@@ -381,7 +406,8 @@ fn axpy_dot_columns<const Q: usize>(a: [&[f64]; Q], x: &[f64], y: &mut [f64], s:
             y[i] = yi;
         }
     }
-    let mut out: [f64; Q] = core::array::from_fn(|q| (acc[q][0] + acc[q][2]) + (acc[q][1] + acc[q][3]));
+    let mut out: [f64; Q] =
+        core::array::from_fn(|q| (acc[q][0] + acc[q][2]) + (acc[q][1] + acc[q][3]));
     for i in 4 * chunks..n {
         for q in 0..Q {
             y[i] += s[q] * a[q][i];
@@ -394,7 +420,12 @@ fn axpy_dot_columns<const Q: usize>(a: [&[f64]; Q], x: &[f64], y: &mut [f64], s:
 /// [`axpy_dot_columns`] in AVX2 registers: the same operations in the same order, so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn axpy_dot_columns_avx2<const Q: usize>(a: [&[f64]; Q], x: &[f64], y: &mut [f64], s: [f64; Q]) -> [f64; Q] {
+fn axpy_dot_columns_avx2<const Q: usize>(
+    a: [&[f64]; Q],
+    x: &[f64],
+    y: &mut [f64],
+    s: [f64; Q],
+) -> [f64; Q] {
     use std::arch::x86_64::*;
     let n = y.len().min(x.len()).min(a.iter().map(|c| c.len()).min().unwrap_or(0));
     let chunks = n / 4;
@@ -477,12 +508,19 @@ fn symmetric_columns<const Q: usize>(
     }
 }
 
-fn symmetric_columns_dispatch(a: MatRef<'_, f64>, v: &[f64], cols: core::ops::Range<usize>, y: &mut [f64]) {
+fn symmetric_columns_dispatch(
+    a: MatRef<'_, f64>,
+    v: &[f64],
+    cols: core::ops::Range<usize>,
+    y: &mut [f64],
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2, the one feature the kernel adds.
-            return symmetric_columns::<COLUMNS>(a, v, cols, y, |a, x, y, s| unsafe { axpy_dot_columns_avx2::<COLUMNS>(a, x, y, s) });
+            return symmetric_columns::<COLUMNS>(a, v, cols, y, |a, x, y, s| unsafe {
+                axpy_dot_columns_avx2::<COLUMNS>(a, x, y, s)
+            });
         }
     }
     symmetric_columns::<COLUMNS>(a, v, cols, y, axpy_dot_columns::<COLUMNS>)
@@ -500,7 +538,10 @@ fn symmetric_product(a: MatRef<'_, f64>, v: &[f64], y: &mut [f64], y_hi: &mut [f
     }
     let split = ((m as f64) * (1.0 - std::f64::consts::FRAC_1_SQRT_2)) as usize;
     y_hi.fill(0.0);
-    rayon::join(|| symmetric_columns_dispatch(a, v, 0..split, y), || symmetric_columns_dispatch(a, v, split..m, y_hi));
+    rayon::join(
+        || symmetric_columns_dispatch(a, v, 0..split, y),
+        || symmetric_columns_dispatch(a, v, split..m, y_hi),
+    );
     for i in split..m {
         y[i] += y_hi[i];
     }
@@ -543,7 +584,10 @@ mod tests {
             let err = (&rebuilt - &a).norm_max();
             let orth = (q.transpose() * &q - Mat::<f64>::identity(n, n)).norm_max();
             let tol = 1e-14 * n as f64;
-            assert!(err < tol && orth < tol, "n = {n}: |Q T Q^T - A| = {err:.2e}, |Q^T Q - I| = {orth:.2e}");
+            assert!(
+                err < tol && orth < tol,
+                "n = {n}: |Q T Q^T - A| = {err:.2e}, |Q^T Q - I| = {orth:.2e}"
+            );
         }
     }
 
@@ -562,7 +606,9 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             let mut wide = vec![0.0; 203];
-            symmetric_columns(a.as_ref(), &v, 0..203, &mut wide, |a, x, y, s| unsafe { axpy_dot_columns_avx2::<COLUMNS>(a, x, y, s) });
+            symmetric_columns(a.as_ref(), &v, 0..203, &mut wide, |a, x, y, s| unsafe {
+                axpy_dot_columns_avx2::<COLUMNS>(a, x, y, s)
+            });
             assert_eq!(y, wide);
         }
     }
@@ -574,19 +620,41 @@ mod tests {
         let mut rng = crate::random::SplitMix64::new(5);
         for &n in &[1usize, 2, 3, 4, 10, 100, 700] {
             let cases: Vec<(Vec<f64>, Vec<f64>)> = vec![
-                ((0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect(), (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect()),
-                ((0..n).map(|i| 10f64.powf(-12.0 * i as f64 / n as f64)).collect(), (0..n).map(|i| 0.3 * 10f64.powf(-12.0 * (i as f64 + 0.5) / n as f64)).collect()),
-                ((0..n).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect(), (0..n).map(|i| if i % 3 == 1 { 0.0 } else { 1e-3 }).collect()),
+                (
+                    (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect(),
+                    (0..n).map(|_| 2.0 * rng.uniform() - 1.0).collect(),
+                ),
+                (
+                    (0..n).map(|i| 10f64.powf(-12.0 * i as f64 / n as f64)).collect(),
+                    (0..n).map(|i| 0.3 * 10f64.powf(-12.0 * (i as f64 + 0.5) / n as f64)).collect(),
+                ),
+                (
+                    (0..n).map(|i| if i % 3 == 0 { 0.0 } else { 1.0 }).collect(),
+                    (0..n).map(|i| if i % 3 == 1 { 0.0 } else { 1e-3 }).collect(),
+                ),
                 (vec![2.0; n], vec![1.0; n]),
                 (vec![1e150; n], vec![3e149; n]),
             ];
             for (k, (d, e)) in cases.iter().enumerate() {
                 let got = tridiagonal_eigenvalues(d, e).unwrap();
-                let t = Mat::<f64>::from_fn(n, n, |i, j| if i == j { d[i] } else if i == j + 1 { e[j] } else if j == i + 1 { e[i] } else { 0.0 });
+                let t = Mat::<f64>::from_fn(n, n, |i, j| {
+                    if i == j {
+                        d[i]
+                    } else if i == j + 1 {
+                        e[j]
+                    } else if j == i + 1 {
+                        e[i]
+                    } else {
+                        0.0
+                    }
+                });
                 let want = t.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
                 let scale = d.iter().chain(e).fold(0.0f64, |m, v| m.max(v.abs()));
                 for (i, (g, w)) in got.iter().zip(&want).enumerate() {
-                    assert!((g - w).abs() <= 1e-14 * n.max(4) as f64 * scale, "n {n} case {k}: eigenvalue {i} {g:e} against {w:e}");
+                    assert!(
+                        (g - w).abs() <= 1e-14 * n.max(4) as f64 * scale,
+                        "n {n} case {k}: eigenvalue {i} {g:e} against {w:e}"
+                    );
                 }
             }
         }

@@ -15,7 +15,8 @@ const NV: usize = 20;
 fn network(seed: u64, hand: bool) -> (System, common::Lattice) {
     let l = common::lattice(3, 0.2, 0.9, seed);
     let le = common::lees_edwards(&l);
-    let b = System::builder(l.coords.clone(), 2).parameter("gamma", 0.03).parameter("dilation", 0.01);
+    let b =
+        System::builder(l.coords.clone(), 2).parameter("gamma", 0.03).parameter("dilation", 0.01);
     let b = if hand {
         b.constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
     } else {
@@ -46,17 +47,26 @@ fn hessian_is_gram_plus_prestress_and_matches_num_dual_energy() {
             let asm = system.assemble().unwrap();
             let mut x = l.coords.clone();
             x.extend([0.03, 0.01]);
-            let (e, g, h) = hessian(|v: SVector<Dual2SVec64<NV>, NV>| energy(&v, &l), &SVector::from_column_slice(&x));
+            let (e, g, h) = hessian(
+                |v: SVector<Dual2SVec64<NV>, NV>| energy(&v, &l),
+                &SVector::from_column_slice(&x),
+            );
             let scale = h.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let gscale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             assert!(common::rel(asm.energy, e, e) < 1e-12);
-            let (hd, gd, pd) = (asm.hessian.to_dense(), asm.gram.to_dense(), asm.prestress.to_dense());
+            let (hd, gd, pd) =
+                (asm.hessian.to_dense(), asm.gram.to_dense(), asm.prestress.to_dense());
             for i in 0..18 {
                 assert!(common::rel(asm.gradient[i], g[i], gscale) < 1e-12, "gradient {i}");
                 for j in 0..18 {
                     // Exactly the sum, entry by entry.
                     assert_eq!(hd[(i, j)], gd[(i, j)] + pd[(i, j)]);
-                    assert!(common::rel(hd[(i, j)], h[(i, j)], scale) < 1e-12, "H[{i},{j}] {} vs {}", hd[(i, j)], h[(i, j)]);
+                    assert!(
+                        common::rel(hd[(i, j)], h[(i, j)], scale) < 1e-12,
+                        "H[{i},{j}] {} vs {}",
+                        hd[(i, j)],
+                        h[(i, j)]
+                    );
                 }
             }
             let pb = &asm.parameters;
@@ -124,7 +134,8 @@ fn check_thread_counts(side: usize) {
 
 fn spring_system(coords: Vec<f64>, springs: Vec<Spring>) -> Result<System, RigidityError> {
     let n = coords.len();
-    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    let le =
+        rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
     System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -136,8 +147,12 @@ fn spring_system(coords: Vec<f64>, springs: Vec<Spring>) -> Result<System, Rigid
 fn bad_input_gives_named_errors() {
     let s = |i, j| Spring { i, j, shift: [0, 0], rest_length: 1.0 };
     // Stencil out of range: spring 1 names point 5 of a 3-point system.
-    let err = spring_system(vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0], vec![s(0, 1), s(1, 5)]).unwrap_err();
-    assert!(matches!(err, RigidityError::StencilOutOfRange { constraint: 1, var: 10, .. }), "{err}");
+    let err =
+        spring_system(vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0], vec![s(0, 1), s(1, 5)]).unwrap_err();
+    assert!(
+        matches!(err, RigidityError::StencilOutOfRange { constraint: 1, var: 10, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("spring[1]"), "{err}");
 
     // Non-finite coordinate: named by point and axis.
@@ -150,7 +165,10 @@ fn bad_input_gives_named_errors() {
     let sys = spring_system(vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0], vec![s(0, 1), s(1, 2)]).unwrap();
     let err = sys.assemble().unwrap_err();
     assert!(matches!(err, RigidityError::Singular { constraint: 1, var: Some(4), .. }), "{err}");
-    assert!(err.to_string().contains("spring[1]") && err.to_string().contains("zero-length"), "{err}");
+    assert!(
+        err.to_string().contains("spring[1]") && err.to_string().contains("zero-length"),
+        "{err}"
+    );
     // The value alone is still defined there.
     assert_eq!(sys.energy().unwrap(), 2.0 * (2f64.sqrt() - 1.0).powi(2) + 2.0);
 
@@ -163,7 +181,10 @@ fn bad_input_gives_named_errors() {
         .build()
         .unwrap();
     let err = sys.assemble().unwrap_err();
-    assert!(matches!(err, RigidityError::NonFiniteOutput { constraint: 1, var: Some(_), .. }), "{err}");
+    assert!(
+        matches!(err, RigidityError::NonFiniteOutput { constraint: 1, var: Some(_), .. }),
+        "{err}"
+    );
 
     // A pinned point that does not exist.
     let err = System::builder(vec![0.0; 4], 2).pin_point(2).unwrap_err();
@@ -174,7 +195,8 @@ fn bad_input_gives_named_errors() {
 fn pinned_points_are_not_dofs() {
     let s = |i, j| Spring { i, j, shift: [0, 0], rest_length: 1.0 };
     let n = 6;
-    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    let le =
+        rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
     let sys = System::builder(vec![0.0, 0.0, 1.2, 0.1, 0.5, 0.9], 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -203,9 +225,14 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
         let l = common::lattice(side, 0.2, 0.9, 5);
         let le = common::lees_edwards(&l);
         let n = l.coords.len();
-        let twice = FnSet::new("twice", vec![[0, 3, 0], [7, 7, 2]], |_a, [x, y, z]| x * y + (z * 0.5).sin() - 0.3);
+        let twice = FnSet::new("twice", vec![[0, 3, 0], [7, 7, 2]], |_a, [x, y, z]| {
+            x * y + (z * 0.5).sin() - 0.3
+        });
         let with_gamma = FnSet::new("gamma", vec![[1, n]], |_a, [x, g]| x * g + g.powi(2));
-        let mut builder = System::builder(l.coords.clone(), 2).parameter("gamma", 0.02).parameter("dilation", 0.01).constraints(HandSpringSet::new(l.springs.clone(), le, 2.0));
+        let mut builder = System::builder(l.coords.clone(), 2)
+            .parameter("gamma", 0.02)
+            .parameter("dilation", 0.01)
+            .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0));
         if twice_too {
             builder = builder.constraints(twice);
         }
@@ -215,7 +242,8 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
         // buffers) must give what a fresh one gives, at every point.
         let mut kept = system.evaluate(Order::Hessian).unwrap();
         for step in 0..3 {
-            let dx: Vec<f64> = (0..system.n_dof()).map(|d| 1e-3 * ((d * 7 + step) % 11) as f64 - 5e-3).collect();
+            let dx: Vec<f64> =
+                (0..system.n_dof()).map(|d| 1e-3 * ((d * 7 + step) % 11) as f64 - 5e-3).collect();
             system.displace(&dx, 1.0);
             kept.recompute(&system, Order::Gradient).unwrap();
             let fresh = system.evaluate(Order::Gradient).unwrap();
@@ -224,7 +252,11 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
             kept.energy_gradient_into(&system, &mut streamed);
             // Assembly forms R first, then R^T f column by column.
             let asm = system.assemble().unwrap();
-            assert_eq!(bits(&streamed), bits(&asm.gradient), "side {side}, step {step}, twice {twice_too}");
+            assert_eq!(
+                bits(&streamed),
+                bits(&asm.gradient),
+                "side {side}, step {step}, twice {twice_too}"
+            );
             assert_eq!(kept.energy().to_bits(), asm.energy.to_bits());
             // And R^T f is the gradient: the duplicated dof's entry sums both contributions.
             let mut rtf = vec![0.0; system.n_dof()];

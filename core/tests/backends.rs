@@ -45,7 +45,12 @@ fn assert_same(a: &LocalBuffers, b: &LocalBuffers, tol: f64) {
     let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let gs = scale(&a.gradient);
     let hs = scale(&a.hessian);
-    assert!(common::rel(a.value, b.value, a.value.abs().max(gs)) < tol, "value {} vs {}", a.value, b.value);
+    assert!(
+        common::rel(a.value, b.value, a.value.abs().max(gs)) < tol,
+        "value {} vs {}",
+        a.value,
+        b.value
+    );
     for (x, y) in a.gradient.iter().zip(&b.gradient) {
         assert!(common::rel(*x, *y, gs) < tol, "gradient {x} vs {y}");
     }
@@ -62,7 +67,11 @@ struct Polygon<const N: usize> {
 
 impl<const N: usize> DualConstraint<N> for Polygon<N> {
     fn name(&self) -> &str {
-        if self.perimeter { "perimeter" } else { "area" }
+        if self.perimeter {
+            "perimeter"
+        } else {
+            "area"
+        }
     }
     fn len(&self) -> usize {
         1
@@ -220,7 +229,12 @@ fn fd_checker_detects_a_wrong_derivative() {
         fn stencil(&self, _a: usize) -> &[usize] {
             &[0, 1]
         }
-        fn evaluate(&self, _a: usize, q: &[f64], out: &mut rigidity_core::Local<'_>) -> Result<(), rigidity_core::LocalError> {
+        fn evaluate(
+            &self,
+            _a: usize,
+            q: &[f64],
+            out: &mut rigidity_core::Local<'_>,
+        ) -> Result<(), rigidity_core::LocalError> {
             out.value = q[0] * q[0] * q[1];
             if out.wants_gradient() {
                 out.gradient[0] = 2.0 * q[0] * q[1];

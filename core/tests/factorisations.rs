@@ -25,7 +25,10 @@ fn hessian(side: usize) -> faer::sparse::SparseColMat<usize, f64> {
 }
 
 fn bits(m: &Mat<f64>) -> Vec<u64> {
-    (0..m.ncols()).flat_map(|j| (0..m.nrows()).map(move |i| (i, j))).map(|(i, j)| m[(i, j)].to_bits()).collect()
+    (0..m.ncols())
+        .flat_map(|j| (0..m.nrows()).map(move |i| (i, j)))
+        .map(|(i, j)| m[(i, j)].to_bits())
+        .collect()
 }
 
 #[test]
@@ -37,23 +40,39 @@ fn reused_storage_gives_the_factor_fresh_storage_gives() {
         let scale = rigidity_core::eigen::max_abs_diagonal(&h);
         let b = Mat::from_fn(n, 2, |i, j| ((i * 13 + j * 7) % 17) as f64 - 8.0);
         let (below, above) = (-1e-3 * scale, 0.5 * scale);
-        let fresh = ShiftedCholesky::new(&h, None).unwrap().factor(below).expect("H + 1e-3 scale I is positive definite");
+        let fresh = ShiftedCholesky::new(&h, None)
+            .unwrap()
+            .factor(below)
+            .expect("H + 1e-3 scale I is positive definite");
         let want = bits(&fresh.solve(&b));
 
         let mut chol = ShiftedCholesky::new(&h, None).unwrap();
         // A failed factorisation leaves its partly written values as the spare storage.
         assert!(chol.factor(above).is_none(), "side {side}: H - scale/2 I must be indefinite");
         let after_failure = chol.factor(below).unwrap();
-        assert_eq!(bits(&after_failure.solve(&b)), want, "side {side}: after a failed factorisation");
+        assert_eq!(
+            bits(&after_failure.solve(&b)),
+            want,
+            "side {side}: after a failed factorisation"
+        );
         // A factor at another shift handed back, then the first shift again.
         let other = chol.factor(2.0 * below).unwrap();
         chol.recycle(after_failure);
         chol.recycle(other);
-        assert_eq!(bits(&chol.factor(below).unwrap().solve(&b)), want, "side {side}: after recycling");
+        assert_eq!(
+            bits(&chol.factor(below).unwrap().solve(&b)),
+            want,
+            "side {side}: after recycling"
+        );
 
         // LDL^T: counts and solves the same with recycled storage.
         let mut ldlt = ShiftedLdlt::new(&h, scale).unwrap();
-        let fresh_ldlt = |sigma: f64| ShiftedLdlt::new(&h, scale).unwrap().factor(sigma).map(|f| (f.below, bits(&f.solve(&b))));
+        let fresh_ldlt = |sigma: f64| {
+            ShiftedLdlt::new(&h, scale)
+                .unwrap()
+                .factor(sigma)
+                .map(|f| (f.below, bits(&f.solve(&b))))
+        };
         for sigma in [0.3 * scale, below, 0.05 * scale] {
             let count = ldlt.count_below(sigma);
             let again = ldlt.factor(sigma).map(|f| (f.below, bits(&f.solve(&b))));
@@ -63,7 +82,11 @@ fn reused_storage_gives_the_factor_fresh_storage_gives() {
                 ldlt.recycle(f);
             }
         }
-        assert_eq!(ldlt.count_below(below), Some(0), "side {side}: H + 1e-3 scale I has no negative eigenvalue");
+        assert_eq!(
+            ldlt.count_below(below),
+            Some(0),
+            "side {side}: H + 1e-3 scale I has no negative eigenvalue"
+        );
         assert!(ldlt.count_below(0.3 * scale).is_some_and(|c| c > 0 && c < n));
     }
 }

@@ -31,7 +31,8 @@ fn buckling(x: f64) -> System {
 
 fn run(negative_curvature: bool, dense_limit: usize) -> (Newton, Vec<f64>) {
     let mut sys = buckling(0.3);
-    let opts = NewtonOptions { force_tol: 1e-13, negative_curvature, dense_limit, ..Default::default() };
+    let opts =
+        NewtonOptions { force_tol: 1e-13, negative_curvature, dense_limit, ..Default::default() };
     let mut newton = Newton::new(&sys, opts).unwrap();
     newton.run(&mut sys, 200).unwrap();
     (newton, sys.dofs())
@@ -54,7 +55,10 @@ fn curvature_step_leaves_the_saddle_for_the_buckled_minimum() {
     for dense_limit in [800, 0] {
         let (newton, x) = run(true, dense_limit);
         assert_eq!(newton.status, NewtonStatus::Converged, "dense limit {dense_limit}: {newton:?}");
-        assert!(x[0].abs() < 1e-12 && (x[1].abs() - buckled).abs() < 1e-12, "dense limit {dense_limit}: {x:?}");
+        assert!(
+            x[0].abs() < 1e-12 && (x[1].abs() - buckled).abs() < 1e-12,
+            "dense limit {dense_limit}: {x:?}"
+        );
         assert!(newton.energy < 1e-24, "{}", newton.energy);
         assert!(newton.iterations < 60, "{} steps", newton.iterations);
     }
@@ -102,12 +106,16 @@ fn sparse_curvature_steps_leave_many_saddles_from_a_short_krylov_space() {
     for u in 0..units {
         let buckled = (rest[2 * u] * rest[2 * u] - 1.0).sqrt();
         let (px, py) = (x[2 * u] - 3.0 * u as f64, x[2 * u + 1]);
-        assert!(px.abs() < 1e-10 && (py.abs() - buckled).abs() < 1e-10, "unit {u}: ({px}, {py}), buckled at +-{buckled}");
+        assert!(
+            px.abs() < 1e-10 && (py.abs() - buckled).abs() < 1e-10,
+            "unit {u}: ({px}, {py}), buckled at +-{buckled}"
+        );
     }
     assert!(newton.iterations < 200, "{} steps", newton.iterations);
     // Without the curvature step the same start stops at the saddles.
     let (mut sys, _) = buckling_row(units);
-    let mut newton = Newton::new(&sys, NewtonOptions { negative_curvature: false, ..opts }).unwrap();
+    let mut newton =
+        Newton::new(&sys, NewtonOptions { negative_curvature: false, ..opts }).unwrap();
     newton.run(&mut sys, 400).unwrap();
     assert!(newton.energy > 1.0, "{}", newton.energy);
 }
@@ -119,7 +127,12 @@ fn stretched_lattice(side: usize) -> System {
     use rigidity_core::spring::HandSpringSet;
     let l = common::lattice(side, 0.2, 0.9, 11);
     let le = common::lees_edwards(&l);
-    let mut sys = System::builder(l.coords.clone(), 2).parameter("gamma", 0.0).parameter("dilation", 0.0).constraints(HandSpringSet::new(l.springs.clone(), le, 2.0)).build().unwrap();
+    let mut sys = System::builder(l.coords.clone(), 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+        .build()
+        .unwrap();
     let mut fire = Fire::new(&sys, FireOptions { force_tol: 1e-4, ..Default::default() }).unwrap();
     assert!(fire.run(&mut sys, 100_000).unwrap());
     sys
@@ -137,14 +150,26 @@ fn chord_steps_reach_the_same_minimum_as_fresh_factorisations() {
     let mut b = Newton::new(&dense, NewtonOptions { dense_limit: usize::MAX, ..opts }).unwrap();
     b.run(&mut dense, 100).unwrap();
     assert!(a.chord_steps() >= 1, "no chord step: {a:?}");
-    assert!(a.max_force <= 1e-12 && b.max_force <= 1e-12, "sparse {}, dense {}", a.max_force, b.max_force);
-    assert!(common::rel(a.energy, b.energy, b.energy) <= 1e-13, "E {} against {}", a.energy, b.energy);
+    assert!(
+        a.max_force <= 1e-12 && b.max_force <= 1e-12,
+        "sparse {}, dense {}",
+        a.max_force,
+        b.max_force
+    );
+    assert!(
+        common::rel(a.energy, b.energy, b.energy) <= 1e-13,
+        "E {} against {}",
+        a.energy,
+        b.energy
+    );
     // The same point up to a translation (a zero mode neither path moves along but by rounding).
     let (xa, xb) = (sparse.dofs(), dense.dofs());
     let n = xa.len() / 2;
     let shift = |c: usize| (0..n).map(|i| xa[2 * i + c] - xb[2 * i + c]).sum::<f64>() / n as f64;
     let (sx, sy) = (shift(0), shift(1));
-    let worst = (0..n).map(|i| (xa[2 * i] - xb[2 * i] - sx).abs().max((xa[2 * i + 1] - xb[2 * i + 1] - sy).abs())).fold(0.0, f64::max);
+    let worst = (0..n)
+        .map(|i| (xa[2 * i] - xb[2 * i] - sx).abs().max((xa[2 * i + 1] - xb[2 * i + 1] - sy).abs()))
+        .fold(0.0, f64::max);
     assert!(worst <= 1e-9, "points differ by {worst:e}");
 }
 
@@ -155,7 +180,9 @@ fn chord_steps_save_the_factorisations_at_the_precision_floor() {
     // there, chord steps leave at most two factorisations (measured: 5 steps after reaching the
     // floor, 3 of them chord steps; with a factorisation in every step there would be 5).
     let mut sys = stretched_lattice(14);
-    let mut newton = Newton::new(&sys, NewtonOptions { force_tol: 0.0, dense_limit: 0, ..Default::default() }).unwrap();
+    let mut newton =
+        Newton::new(&sys, NewtonOptions { force_tol: 0.0, dense_limit: 0, ..Default::default() })
+            .unwrap();
     let mut at_floor = None;
     while newton.status == NewtonStatus::Running && newton.iterations < 100 {
         newton.step(&mut sys).unwrap();
@@ -165,7 +192,11 @@ fn chord_steps_save_the_factorisations_at_the_precision_floor() {
     }
     assert_eq!(newton.status, NewtonStatus::Stalled, "{newton:?}");
     let at_floor = at_floor.expect("the force reached 1e-12");
-    assert!(newton.factorisations() - at_floor <= 2, "{} factorisations after reaching the floor", newton.factorisations() - at_floor);
+    assert!(
+        newton.factorisations() - at_floor <= 2,
+        "{} factorisations after reaching the floor",
+        newton.factorisations() - at_floor
+    );
     assert!(newton.max_force <= 1e-12, "{}", newton.max_force);
 }
 
@@ -177,7 +208,8 @@ fn bisecting_the_first_damping_takes_the_same_steps_with_fewer_factorisations() 
     let units = 40;
     let opts = NewtonOptions { force_tol: 1e-13, dense_limit: 0, ..Default::default() };
     let (mut one_at_a_time, _) = buckling_row(units);
-    let mut a = Newton::new(&one_at_a_time, NewtonOptions { bisect_first_damping: false, ..opts }).unwrap();
+    let mut a =
+        Newton::new(&one_at_a_time, NewtonOptions { bisect_first_damping: false, ..opts }).unwrap();
     a.step(&mut one_at_a_time).unwrap();
     let first_a = a.factorisations();
     a.run(&mut one_at_a_time, 400).unwrap();
@@ -187,10 +219,19 @@ fn bisecting_the_first_damping_takes_the_same_steps_with_fewer_factorisations() 
     let first_b = b.factorisations();
     b.run(&mut bisected, 400).unwrap();
     assert_eq!(a.status, NewtonStatus::Converged, "{a:?}");
-    assert_eq!((a.iterations, a.energy.to_bits(), a.max_force.to_bits()), (b.iterations, b.energy.to_bits(), b.max_force.to_bits()));
+    assert_eq!(
+        (a.iterations, a.energy.to_bits(), a.max_force.to_bits()),
+        (b.iterations, b.energy.to_bits(), b.max_force.to_bits())
+    );
     assert_eq!(one_at_a_time.dofs(), bisected.dofs());
     // Measured: 13 factorisations in the first step one raise at a time, 6 by bisection.
-    assert!(first_a >= 5, "the first step needed only {first_a} factorisations: no search to shorten");
-    assert!(first_b < first_a, "bisection: {first_b} factorisations in the first step, one at a time {first_a}");
+    assert!(
+        first_a >= 5,
+        "the first step needed only {first_a} factorisations: no search to shorten"
+    );
+    assert!(
+        first_b < first_a,
+        "bisection: {first_b} factorisations in the first step, one at a time {first_a}"
+    );
     assert_eq!(a.factorisations() - first_a, b.factorisations() - first_b);
 }

@@ -2,10 +2,15 @@
 //! in closed form: every test runs each method.
 
 use faer::sparse::{SparseColMat, Triplet};
-use rigidity_core::eigen::{sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec};
-use rigidity_core::partial::{count_lowest_zeros, lowest_eigenpairs, sparse_outer_gram, PartialMethod, PartialOptions};
+use rigidity_core::eigen::{
+    sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec,
+};
+use rigidity_core::partial::{
+    count_lowest_zeros, lowest_eigenpairs, sparse_outer_gram, PartialMethod, PartialOptions,
+};
 
-const METHODS: [PartialMethod; 3] = [PartialMethod::Auto, PartialMethod::Lanczos, PartialMethod::SubspaceIteration];
+const METHODS: [PartialMethod; 3] =
+    [PartialMethod::Auto, PartialMethod::Lanczos, PartialMethod::SubspaceIteration];
 
 fn with(method: PartialMethod) -> PartialOptions {
     PartialOptions { method, ..Default::default() }
@@ -39,7 +44,8 @@ fn ring(n: usize) -> SparseColMat<usize, f64> {
 }
 
 fn ring_spectrum(n: usize) -> Vec<f64> {
-    let mut v: Vec<f64> = (0..n).map(|j| 2.0 - 2.0 * (std::f64::consts::TAU * j as f64 / n as f64).cos()).collect();
+    let mut v: Vec<f64> =
+        (0..n).map(|j| 2.0 - 2.0 * (std::f64::consts::TAU * j as f64 / n as f64).cos()).collect();
     v.sort_by(f64::total_cmp);
     v
 }
@@ -53,7 +59,11 @@ fn ring_laplacian_lowest_eigenvalues_with_their_multiplicities() {
     for method in METHODS {
         for k in [9, 20] {
             let s = lowest_eigenpairs(&a, k, &with(method)).unwrap();
-            assert!(s.converged, "{method:?}: {} iterations, residuals {:?}", s.iterations, s.residuals);
+            assert!(
+                s.converged,
+                "{method:?}: {} iterations, residuals {:?}",
+                s.iterations, s.residuals
+            );
             assert_eq!(s.values.len(), k);
             for (j, (got, want)) in s.values.iter().zip(&exact).enumerate() {
                 assert!((got - want).abs() < 1e-11, "{method:?}, eigenvalue {j}: {got} vs {want}");
@@ -64,9 +74,17 @@ fn ring_laplacian_lowest_eigenvalues_with_their_multiplicities() {
             for i in 0..k {
                 for j in 0..k {
                     let want = if i == j { 1.0 } else { 0.0 };
-                    assert!((g[(i, j)] - want).abs() < 1e-10, "{method:?}: V^T V ({i}, {j}) = {}", g[(i, j)]);
+                    assert!(
+                        (g[(i, j)] - want).abs() < 1e-10,
+                        "{method:?}: V^T V ({i}, {j}) = {}",
+                        g[(i, j)]
+                    );
                 }
-                assert!(s.residuals[i] <= 1e-10 * s.scale, "{method:?}: residual {} of pair {i}", s.residuals[i]);
+                assert!(
+                    s.residuals[i] <= 1e-10 * s.scale,
+                    "{method:?}: residual {} of pair {i}",
+                    s.residuals[i]
+                );
             }
         }
     }
@@ -83,7 +101,8 @@ fn indefinite_matrix_lowest_eigenvalues() {
         t.push(Triplet::new((i + 1) % n, i, 1.0));
     }
     let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-    let mut exact: Vec<f64> = (0..n).map(|j| 2.0 * (std::f64::consts::TAU * j as f64 / n as f64).cos() - 1.0).collect();
+    let mut exact: Vec<f64> =
+        (0..n).map(|j| 2.0 * (std::f64::consts::TAU * j as f64 / n as f64).cos() - 1.0).collect();
     exact.sort_by(f64::total_cmp);
     for method in METHODS {
         let s = lowest_eigenpairs(&a, 5, &with(method)).unwrap();
@@ -120,7 +139,11 @@ fn a_zero_eigenvalue_of_higher_multiplicity_than_the_lanczos_block() {
         assert!(s.values.iter().all(|v| v.abs() < 1e-12), "{method:?}: {:?}", s.values);
         let (count, spec) = count_lowest_zeros(&a, 4, 1e-10, 1e3, &with(method)).unwrap();
         assert_eq!(count.count, r, "{method:?}: {:?}", spec.values);
-        assert!((spec.values[r] - first).abs() < 1e-11, "{method:?}: first nonzero {} vs {first}", spec.values[r]);
+        assert!(
+            (spec.values[r] - first).abs() < 1e-11,
+            "{method:?}: first nonzero {} vs {first}",
+            spec.values[r]
+        );
     }
 }
 
@@ -131,7 +154,11 @@ fn outer_gram_matches_the_dense_product() {
     for i in 0..40 {
         for _ in 0..3 {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-            t.push(Triplet::new(i, (s >> 33) as usize % 60, ((s >> 11) % 1000) as f64 / 500.0 - 1.0));
+            t.push(Triplet::new(
+                i,
+                (s >> 33) as usize % 60,
+                ((s >> 11) % 1000) as f64 / 500.0 - 1.0,
+            ));
         }
     }
     let r = SparseColMat::try_new_from_triplets(40, 60, &t).unwrap();
@@ -157,7 +184,15 @@ fn a_few_negative_eigenvalues_below_a_large_null_space() {
     let (big, empty) = (4000, 300);
     let n = 6 + empty + big;
     let perm: Vec<usize> = (0..n).map(|i| (i * 2749) % n).collect();
-    assert_eq!({ let mut p = perm.clone(); p.sort(); p.dedup(); p.len() }, n);
+    assert_eq!(
+        {
+            let mut p = perm.clone();
+            p.sort();
+            p.dedup();
+            p.len()
+        },
+        n
+    );
     let mut t = Vec::new();
     let mut edge = |p: usize, q: usize| {
         t.push(Triplet::new(perm[p], perm[p], 1.0));
@@ -176,14 +211,17 @@ fn a_few_negative_eigenvalues_below_a_large_null_space() {
         t.push(Triplet::new(perm[i], perm[i], -3.5));
     }
     let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-    let mut exact: Vec<f64> = (0..6).map(|j| 2.0 - 2.0 * (std::f64::consts::TAU * j as f64 / 6.0).cos() - 3.5).collect();
-    exact.extend(std::iter::repeat(0.0).take(empty));
+    let mut exact: Vec<f64> =
+        (0..6).map(|j| 2.0 - 2.0 * (std::f64::consts::TAU * j as f64 / 6.0).cos() - 3.5).collect();
+    exact.extend(std::iter::repeat_n(0.0, empty));
     exact.extend(ring_spectrum(big));
     exact.sort_by(f64::total_cmp);
     for method in METHODS {
         let s = lowest_eigenpairs(&a, 20, &with(method)).unwrap();
         assert!(s.converged, "{method:?}: {} solves, {:?}", s.solves, s.values);
-        let inertia = s.inertia.expect("an indefinite matrix with fewer than k eigenvalues below the first shift");
+        let inertia = s
+            .inertia
+            .expect("an indefinite matrix with fewer than k eigenvalues below the first shift");
         assert_eq!(inertia.below, 5, "{method:?}: eigenvalues below {}", inertia.shift);
         for (j, (got, want)) in s.values.iter().zip(&exact).enumerate() {
             assert!((got - want).abs() < 1e-10, "{method:?}, eigenvalue {j}: {got} vs {want}");
@@ -192,9 +230,17 @@ fn a_few_negative_eigenvalues_below_a_large_null_space() {
         for i in 0..20 {
             for j in 0..20 {
                 let want = if i == j { 1.0 } else { 0.0 };
-                assert!((g[(i, j)] - want).abs() < 1e-9, "{method:?}: V^T V ({i}, {j}) = {}", g[(i, j)]);
+                assert!(
+                    (g[(i, j)] - want).abs() < 1e-9,
+                    "{method:?}: V^T V ({i}, {j}) = {}",
+                    g[(i, j)]
+                );
             }
-            assert!(s.residuals[i] <= 1e-10 * s.scale, "{method:?}: residual {} of pair {i}", s.residuals[i]);
+            assert!(
+                s.residuals[i] <= 1e-10 * s.scale,
+                "{method:?}: residual {} of pair {i}",
+                s.residuals[i]
+            );
         }
     }
 }
@@ -239,7 +285,9 @@ fn ldlt_inertia_counts_the_eigenvalues_below_the_shift_and_solves() {
                 i += 1;
             }
             let sigma = 0.5 * (exact[i] + exact[i + 1]);
-            let f = ldlt.factor(sigma).unwrap_or_else(|| panic!("n = {n}: no factorisation at {sigma}"));
+            let f = ldlt
+                .factor(sigma)
+                .unwrap_or_else(|| panic!("n = {n}: no factorisation at {sigma}"));
             assert_eq!(f.below, i + 1, "n = {n}, sigma = {sigma}");
             // (A - sigma I) x = b.
             let b = faer::Mat::from_fn(n, 2, |r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0);
@@ -277,7 +325,10 @@ fn a_zero_cluster_larger_than_the_block_and_smaller_than_k() {
     let sizes: Vec<usize> = (0..12).map(|r| 200 + 10 * r).collect();
     let a = rings_of(&sizes);
     let mut exact = vec![0.0; 12];
-    let mut phonons: Vec<f64> = sizes.iter().flat_map(|&n| [2.0 - 2.0 * (std::f64::consts::TAU / n as f64).cos(); 2]).collect();
+    let mut phonons: Vec<f64> = sizes
+        .iter()
+        .flat_map(|&n| [2.0 - 2.0 * (std::f64::consts::TAU / n as f64).cos(); 2])
+        .collect();
     phonons.sort_by(f64::total_cmp);
     exact.extend(&phonons[..8]);
     for method in METHODS {
@@ -303,12 +354,21 @@ fn a_null_space_larger_than_k_just_below_soft_modes() {
         let s = lowest_eigenpairs(&a, 20, &with(method)).unwrap();
         assert!(s.converged, "{method:?}: {} solves, {:?}", s.solves, s.values);
         assert!(s.values.iter().all(|v| v.abs() < 1e-12), "{method:?}: {:?}", s.values);
-        // From -1e-6 of the scale, the shift used before, the zeros separate from the soft pair
-        // in the ratio 0.24 a block, against 0.003 from the first shift (72 solves against 140
-        // with Auto, 56 against 112 by subspace iteration).
-        let far = lowest_eigenpairs(&a, 20, &PartialOptions { shift: Some(-2e-6), ..with(method) }).unwrap();
-        assert!(far.converged && far.values.iter().all(|v| v.abs() < 1e-12), "{method:?} from -2e-6: {:?}", far.values);
-        assert!(s.solves < far.solves, "{method:?}: {} solves from the first shift, {} from -2e-6", s.solves, far.solves);
+        // From -1e-6 of the scale the zeros separate from the soft pair in the ratio 0.24 a
+        // block, against 0.003 from the first shift.
+        let far = lowest_eigenpairs(&a, 20, &PartialOptions { shift: Some(-2e-6), ..with(method) })
+            .unwrap();
+        assert!(
+            far.converged && far.values.iter().all(|v| v.abs() < 1e-12),
+            "{method:?} from -2e-6: {:?}",
+            far.values
+        );
+        assert!(
+            s.solves < far.solves,
+            "{method:?}: {} solves from the first shift, {} from -2e-6",
+            s.solves,
+            far.solves
+        );
     }
 }
 
@@ -340,14 +400,23 @@ fn symmetric_products_are_the_general_products_bit_for_bit() {
     let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
     for p in [1, 3, 4, 8, 11, 16, 17, 28] {
         let b = faer::Mat::from_fn(n, p, |_, _| (next() % 100_003) as f64 / 100_003.0 - 0.5);
-        let (fast, plain) = (symmetric_times_dense(&a, b.as_ref()), sparse_times_dense(&a, b.as_ref()));
+        let (fast, plain) =
+            (symmetric_times_dense(&a, b.as_ref()), sparse_times_dense(&a, b.as_ref()));
         // The same B read through a view whose columns are strided (a transposed row-major copy).
         let row_major = faer::Mat::from_fn(p, n, |c, i| b[(i, c)]);
         let strided = symmetric_times_dense(&a, row_major.transpose());
         for c in 0..p {
             for i in 0..n {
-                assert_eq!(fast[(i, c)].to_bits(), plain[(i, c)].to_bits(), "row {i}, column {c} of {p}");
-                assert_eq!(strided[(i, c)].to_bits(), plain[(i, c)].to_bits(), "row {i}, column {c} of {p}, strided");
+                assert_eq!(
+                    fast[(i, c)].to_bits(),
+                    plain[(i, c)].to_bits(),
+                    "row {i}, column {c} of {p}"
+                );
+                assert_eq!(
+                    strided[(i, c)].to_bits(),
+                    plain[(i, c)].to_bits(),
+                    "row {i}, column {c} of {p}, strided"
+                );
             }
         }
     }
@@ -368,9 +437,17 @@ fn the_lowest_eigenvalue_alone_of_an_indefinite_matrix() {
         let (big, empty) = (3000, 200);
         let n = 6 * copies + empty + big;
         let perm: Vec<usize> = (0..n).map(|i| (i * 1553) % n).collect();
-        assert_eq!({ let mut p = perm.clone(); p.sort(); p.dedup(); p.len() }, n);
+        assert_eq!(
+            {
+                let mut p = perm.clone();
+                p.sort();
+                p.dedup();
+                p.len()
+            },
+            n
+        );
         let mut t = Vec::new();
-        let mut edge = |t: &mut Vec<Triplet<usize, usize, f64>>, p: usize, q: usize| {
+        let edge = |t: &mut Vec<Triplet<usize, usize, f64>>, p: usize, q: usize| {
             t.push(Triplet::new(perm[p], perm[p], 1.0));
             t.push(Triplet::new(perm[q], perm[q], 1.0));
             t.push(Triplet::new(perm[p], perm[q], -1.0));
@@ -391,11 +468,24 @@ fn the_lowest_eigenvalue_alone_of_an_indefinite_matrix() {
         let want = -3.5;
         for method in METHODS {
             let s = lowest_eigenpairs(&a, 1, &with(method)).unwrap();
-            assert!(s.converged, "{method:?} ({copies} copies): {} solves, {:?}", s.solves, s.values);
-            assert!((s.values[0] - want).abs() < 1e-10, "{method:?} ({copies} copies): {} vs {want}", s.values[0]);
-            assert!(s.residuals[0] <= 1e-10 * s.scale, "{method:?} ({copies} copies): residual {}", s.residuals[0]);
+            assert!(
+                s.converged,
+                "{method:?} ({copies} copies): {} solves, {:?}",
+                s.solves, s.values
+            );
+            assert!(
+                (s.values[0] - want).abs() < 1e-10,
+                "{method:?} ({copies} copies): {} vs {want}",
+                s.values[0]
+            );
+            assert!(
+                s.residuals[0] <= 1e-10 * s.scale,
+                "{method:?} ({copies} copies): residual {}",
+                s.residuals[0]
+            );
             let ax = sparse_times_dense(&a, s.vectors.as_ref());
-            let r = (0..n).map(|i| (ax[(i, 0)] - want * s.vectors[(i, 0)]).powi(2)).sum::<f64>().sqrt();
+            let r =
+                (0..n).map(|i| (ax[(i, 0)] - want * s.vectors[(i, 0)]).powi(2)).sum::<f64>().sqrt();
             assert!(r < 1e-8, "{method:?} ({copies} copies): |A x - lambda x| = {r}");
         }
     }

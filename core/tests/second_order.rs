@@ -12,14 +12,19 @@ fn residual(forms: &[Mat<f64>], z: &[f64]) -> f64 {
         .iter()
         .map(|q| {
             let n = z.len();
-            (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| z[i] * q[(i, j)] * z[j]).sum::<f64>().abs()
+            (0..n)
+                .flat_map(|i| (0..n).map(move |j| (i, j)))
+                .map(|(i, j)| z[i] * q[(i, j)] * z[j])
+                .sum::<f64>()
+                .abs()
         })
         .fold(0.0, f64::max)
 }
 
 fn run(forms: &[Mat<f64>]) -> rigidity_core::second_order::FormDecision {
     let scales = vec![1.0; forms.len()];
-    decide(forms, &scales, forms.first().map_or(0, |f| f.nrows()), &SecondOrderOptions::default()).unwrap()
+    decide(forms, &scales, forms.first().map_or(0, |f| f.nrows()), &SecondOrderOptions::default())
+        .unwrap()
 }
 
 #[test]
@@ -53,14 +58,20 @@ fn two_forms_on_two_modes_sharing_a_line() {
 
 #[test]
 fn calabi_two_forms_on_three_modes_share_a_zero() {
-    let forms = [m(&[&[1.0, 0.0, 0.0], &[0.0, -1.0, 0.0], &[0.0, 0.0, 0.0]]), m(&[&[0.0, 0.0, 0.0], &[0.0, 1.0, 0.0], &[0.0, 0.0, -1.0]])];
+    let forms = [
+        m(&[&[1.0, 0.0, 0.0], &[0.0, -1.0, 0.0], &[0.0, 0.0, 0.0]]),
+        m(&[&[0.0, 0.0, 0.0], &[0.0, 1.0, 0.0], &[0.0, 0.0, -1.0]]),
+    ];
     let d = run(&forms);
     assert_eq!(d.verdict, Verdict::NotSecondOrderRigid);
     assert!(d.exact);
     let (z, r) = d.witness.unwrap();
     assert!(r < 1e-9 && residual(&forms, &z) < 1e-9, "residual {r}");
     // The zero set is z1^2 = z2^2 = z3^2.
-    assert!((z[0].abs() - z[2].abs()).abs() < 1e-6 && (z[1].abs() - z[2].abs()).abs() < 1e-6, "{z:?}");
+    assert!(
+        (z[0].abs() - z[2].abs()).abs() < 1e-6 && (z[1].abs() - z[2].abs()).abs() < 1e-6,
+        "{z:?}"
+    );
 }
 
 #[test]
@@ -77,7 +88,8 @@ fn a_single_indefinite_form_gives_a_null_witness() {
 fn three_forms_with_a_definite_combination_are_prestress_stable() {
     let e = |k: usize| Mat::from_fn(3, 3, |i, j| if i == k && j == k { 1.0 } else { 0.0 });
     // Mix them so no single form is definite: Q1 = e1 - e2, Q2 = e2 - e3, Q3 = e1 + e2 + e3 - 0.1 e1.
-    let forms = [&e(0) - &e(1), &e(1) - &e(2), &(&(&e(0) + &e(1)) + &e(2)) - &(&e(0) * faer::Scale(0.1))];
+    let forms =
+        [&e(0) - &e(1), &e(1) - &e(2), &(&(&e(0) + &e(1)) + &e(2)) - &(&e(0) * faer::Scale(0.1))];
     let d = run(&forms);
     assert_eq!(d.verdict, Verdict::PrestressStable);
     let (c, l) = d.certificate.unwrap();
@@ -160,7 +172,8 @@ fn exact_best(points: &[[f64; 2]]) -> f64 {
         for b in points {
             let e = [b[0] - a[0], b[1] - a[1]];
             let ee = e[0] * e[0] + e[1] * e[1];
-            let t = if ee > 0.0 { (-(a[0] * e[0] + a[1] * e[1]) / ee).clamp(0.0, 1.0) } else { 0.0 };
+            let t =
+                if ee > 0.0 { (-(a[0] * e[0] + a[1] * e[1]) / ee).clamp(0.0, 1.0) } else { 0.0 };
             let q = [a[0] + t * e[0], a[1] + t * e[1]];
             best = best.min((q[0] * q[0] + q[1] * q[1]).sqrt());
         }
@@ -183,7 +196,10 @@ fn many_zero_modes_prestress_stability_by_cutting_planes() {
     let (c, lmin) = d.certificate.clone().unwrap();
     let want = exact_best(&points);
     assert!(want > 0.0);
-    assert!((lmin - want).abs() < 1e-6 * want.abs().max(1.0), "cutting planes {lmin}, exact {want}");
+    assert!(
+        (lmin - want).abs() < 1e-6 * want.abs().max(1.0),
+        "cutting planes {lmin}, exact {want}"
+    );
     // The certificate is verified: lambda_min of the combination is lmin.
     let combo = Mat::from_fn(60, 60, |i, j| c[0] * forms[0][(i, j)] + c[1] * forms[1][(i, j)]);
     let e = rigidity_core::eigen::eigh(combo.as_ref(), false, "test").unwrap();
@@ -194,10 +210,12 @@ fn many_zero_modes_prestress_stability_by_cutting_planes() {
 fn many_zero_modes_around_the_origin_are_not_prestress_stable() {
     // Points on a circle around the origin: no combination is definite; on >= 3 modes Calabi gives
     // a common zero, which the search finds.
-    let points: Vec<[f64; 2]> = (0..60).map(|i| {
-        let t = std::f64::consts::TAU * i as f64 / 60.0 + 0.1;
-        [t.cos() * (1.0 + 0.3 * (3.0 * t).sin()), t.sin()]
-    }).collect();
+    let points: Vec<[f64; 2]> = (0..60)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / 60.0 + 0.1;
+            [t.cos() * (1.0 + 0.3 * (3.0 * t).sin()), t.sin()]
+        })
+        .collect();
     let forms = rotated_diagonal(&points, 11);
     let d = run(&forms);
     assert_eq!(d.verdict, Verdict::NotSecondOrderRigid, "{}", d.note);

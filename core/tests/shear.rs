@@ -26,9 +26,15 @@ fn network(gamma: f64) -> (System, f64) {
 }
 
 fn relaxed_energy(sys: &mut System) -> f64 {
-    let mut newton = Newton::new(sys, NewtonOptions { force_tol: 1e-14, ..Default::default() }).unwrap();
+    let mut newton =
+        Newton::new(sys, NewtonOptions { force_tol: 1e-14, ..Default::default() }).unwrap();
     let status = newton.run(sys, 100).unwrap();
-    assert!(status == NewtonStatus::Converged || (status == NewtonStatus::Stalled && newton.max_force < 1e-12), "{status:?} at {}", newton.max_force);
+    assert!(
+        status == NewtonStatus::Converged
+            || (status == NewtonStatus::Stalled && newton.max_force < 1e-12),
+        "{status:?} at {}",
+        newton.max_force
+    );
     newton.energy
 }
 
@@ -40,7 +46,10 @@ fn shear_modulus_matches_second_difference_of_relaxed_energy() {
     let x0 = sys.dofs();
     let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
     let a = analyze(&mut sys, &opts).unwrap();
-    assert_eq!(a.modes.self_stress.count, a.modes.n_constraints - (a.modes.n_dof - a.modes.rigidity.count));
+    assert_eq!(
+        a.modes.self_stress.count,
+        a.modes.n_constraints - (a.modes.n_dof - a.modes.rigidity.count)
+    );
     let g = a.shear.unwrap().g;
     assert!(g > 0.0);
     // Relaxation matters here: G is well below its affine part.

@@ -5,10 +5,12 @@ use rigidity_core::spectrum::{density_of_states, moving_average};
 
 #[test]
 fn equiprobable_bins_hold_equal_counts_and_integrate_to_one() {
-    let values: Vec<f64> = (1..=3000).map(|i| (i as f64 * 0.37).sin().abs() * 10.0 + 1e-3).collect();
+    let values: Vec<f64> =
+        (1..=3000).map(|i| (i as f64 * 0.37).sin().abs() * 10.0 + 1e-3).collect();
     let dos = density_of_states(&values, 150, 1, 1.0);
     assert_eq!(dos.raw.len(), 150);
-    let integral: f64 = dos.raw.iter().zip(dos.edges.windows(2)).map(|(d, w)| d * (w[1] - w[0])).sum();
+    let integral: f64 =
+        dos.raw.iter().zip(dos.edges.windows(2)).map(|(d, w)| d * (w[1] - w[0])).sum();
     assert!((integral - 1.0).abs() < 1e-12, "{integral}");
     // Equal counts: density times width is 1/150 in every bin.
     for (d, w) in dos.raw.iter().zip(dos.edges.windows(2)) {

@@ -9,13 +9,16 @@ use crate::spec::{parse, InputKind, ParamKind, Spec};
 
 /// `foo_bar` -> `FooBar`.
 fn camel(name: &str) -> String {
-    name.split('_').filter(|s| !s.is_empty()).map(|s| {
-        let mut c = s.chars();
-        match c.next() {
-            Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
-            None => String::new(),
-        }
-    }).collect()
+    name.split('_')
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            let mut c = s.chars();
+            match c.next() {
+                Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+                None => String::new(),
+            }
+        })
+        .collect()
 }
 
 fn errors(errs: Vec<syn::Error>) -> TokenStream {
@@ -25,7 +28,8 @@ fn errors(errs: Vec<syn::Error>) -> TokenStream {
 /// Expand `#[constraint] fn name(...) -> f64 { ... }`.
 pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
     if !attr.is_empty() {
-        return syn::Error::new_spanned(attr, "`#[constraint]` takes no arguments").to_compile_error();
+        return syn::Error::new_spanned(attr, "`#[constraint]` takes no arguments")
+            .to_compile_error();
     }
     let item: ItemFn = match syn::parse2(item) {
         Ok(i) => i,
@@ -62,13 +66,31 @@ fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
         })
         .collect();
     let polygon = spec.inputs.iter().any(|i| i.kind == InputKind::Polygon);
-    let fixed: usize = spec.inputs.iter().map(|i| match i.kind { InputKind::Point => 2, InputKind::Scalar => 1, InputKind::Polygon => 0 }).sum();
+    let fixed: usize = spec
+        .inputs
+        .iter()
+        .map(|i| match i.kind {
+            InputKind::Point => 2,
+            InputKind::Scalar => 1,
+            InputKind::Polygon => 0,
+        })
+        .sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
-    let layout: Vec<String> = spec.inputs.iter().map(|i| format!("`{}`: {}", i.name, match i.kind {
-        InputKind::Point => "point (2 slots)",
-        InputKind::Scalar => "scalar (1 slot)",
-        InputKind::Polygon => "polygon (2 slots per corner)",
-    })).collect();
+    let layout: Vec<String> = spec
+        .inputs
+        .iter()
+        .map(|i| {
+            format!(
+                "`{}`: {}",
+                i.name,
+                match i.kind {
+                    InputKind::Point => "point (2 slots)",
+                    InputKind::Scalar => "scalar (1 slot)",
+                    InputKind::Polygon => "polygon (2 slots per corner)",
+                }
+            )
+        })
+        .collect();
     let layout_doc = format!("Stencil layout, in order: {}.", layout.join(", "));
     let params_doc = format!("Parameters of [`{ty}`] (read at run time, not differentiated).");
     quote! {

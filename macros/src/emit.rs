@@ -35,7 +35,11 @@ struct Derivs {
 impl Derivs {
     /// d2F/dv_i dv_j from the stored upper triangle.
     fn h(&self, i: usize, j: usize) -> Id {
-        if i <= j { self.hess[i][j - i] } else { self.hess[j][i - j] }
+        if i <= j {
+            self.hess[i][j - i]
+        } else {
+            self.hess[j][i - j]
+        }
     }
 }
 
@@ -56,7 +60,14 @@ fn outer_var(lay: &Layout, outer_vars: &[Slot], i: usize) -> TokenStream {
 /// Stores of the outer derivatives with respect to the fixed (non-sum) variables: the gradient
 /// entries and the upper-triangle Hessian entries, constant zeros skipped. `assign`: see
 /// [`hess_store`].
-fn fixed_stores(oe: &Emitter<'_>, lay: &Layout, od: &Derivs, outer_vars: &[Slot], fixed_vars: &[usize], assign: bool) -> (TokenStream, TokenStream) {
+fn fixed_stores(
+    oe: &Emitter<'_>,
+    lay: &Layout,
+    od: &Derivs,
+    outer_vars: &[Slot],
+    fixed_vars: &[usize],
+    assign: bool,
+) -> (TokenStream, TokenStream) {
     let g = oe.g;
     let mut grad = TokenStream::new();
     for &i in fixed_vars {
@@ -90,7 +101,9 @@ fn fixed_stores(oe: &Emitter<'_>, lay: &Layout, od: &Derivs, outer_vars: &[Slot]
 fn derivatives(g: &mut Graph, value: Id, nvars: usize) -> Derivs {
     let mut memo = HashMap::new();
     let grad: Vec<Id> = (0..nvars).map(|v| g.derivative(value, v, &mut memo)).collect();
-    let hess = (0..nvars).map(|i| (i..nvars).map(|j| g.derivative(grad[i], j, &mut memo)).collect()).collect();
+    let hess = (0..nvars)
+        .map(|i| (i..nvars).map(|j| g.derivative(grad[i], j, &mut memo)).collect())
+        .collect();
     Derivs { grad, hess }
 }
 
@@ -117,7 +130,12 @@ struct Emitter<'a> {
 }
 
 impl<'a> Emitter<'a> {
-    fn new(g: &'a Graph, prefix: &str, var: &'a dyn Fn(usize) -> TokenStream, param: &'a dyn Fn(usize) -> TokenStream) -> Self {
+    fn new(
+        g: &'a Graph,
+        prefix: &str,
+        var: &'a dyn Fn(usize) -> TokenStream,
+        param: &'a dyn Fn(usize) -> TokenStream,
+    ) -> Self {
         Self { g, prefix: prefix.to_string(), done: vec![false; g.nodes.len()], var, param }
     }
 
@@ -146,11 +164,25 @@ impl<'a> Emitter<'a> {
             }
             need[id] = true;
             match self.g.nodes[id] {
-                Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+                Op::Add(a, b)
+                | Op::Sub(a, b)
+                | Op::Mul(a, b)
+                | Op::Powf(a, b)
+                | Op::Atan2(a, b) => {
                     stack.push(a);
                     stack.push(b);
                 }
-                Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => stack.push(a),
+                Op::Neg(a)
+                | Op::Powi(a, _)
+                | Op::Sqrt(a)
+                | Op::Exp(a)
+                | Op::Ln(a)
+                | Op::Sin(a)
+                | Op::Cos(a)
+                | Op::Tan(a)
+                | Op::Abs(a)
+                | Op::Sign(a)
+                | Op::Recip(a) => stack.push(a),
                 Op::Const(_) | Op::Var(_) | Op::Param(_) => {}
             }
         }
@@ -313,7 +345,13 @@ fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
 /// Write `h` (a node) into out.hessian at (a, b) and (b, a), or once on the diagonal. `assign`:
 /// every entry is written once (a kernel without sums, whose variables have distinct slots), so
 /// store rather than accumulate.
-fn hess_store(a: &TokenStream, b: &TokenStream, h: &TokenStream, diagonal: bool, assign: bool) -> TokenStream {
+fn hess_store(
+    a: &TokenStream,
+    b: &TokenStream,
+    h: &TokenStream,
+    diagonal: bool,
+    assign: bool,
+) -> TokenStream {
     match (diagonal, assign) {
         (true, true) => quote!(unsafe { *out.hessian.get_unchecked_mut(#a * __n + #a) = #h; }),
         (true, false) => quote!(unsafe { *out.hessian.get_unchecked_mut(#a * __n + #a) += #h; }),
@@ -335,7 +373,14 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let name = spec.name.to_string();
     let outer_vars = prog.outer.vars.clone();
     let od = derivatives(&mut prog.outer.graph, prog.value, outer_vars.len());
-    let sum_derivs: Vec<Derivs> = prog.sums.iter_mut().map(|(w, t)| { let n = w.vars.len(); derivatives(&mut w.graph, *t, n) }).collect();
+    let sum_derivs: Vec<Derivs> = prog
+        .sums
+        .iter_mut()
+        .map(|(w, t)| {
+            let n = w.vars.len();
+            derivatives(&mut w.graph, *t, n)
+        })
+        .collect();
 
     let outer_params = prog.outer.params.clone();
     let var_outer = |i: usize| outer_var(&lay, &outer_vars, i);
@@ -343,7 +388,8 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let g = &prog.outer.graph;
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
 
-    let fixed_vars: Vec<usize> = (0..outer_vars.len()).filter(|&i| !matches!(outer_vars[i], Slot::Sum(_))).collect();
+    let fixed_vars: Vec<usize> =
+        (0..outer_vars.len()).filter(|&i| !matches!(outer_vars[i], Slot::Sum(_))).collect();
     let assign = prog.sums.is_empty();
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
 
@@ -403,11 +449,26 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
 
     // Sums whose outer weight F_{S_j} does not depend on any sum (F linear in the sums, as for a
     // cell's area or perimeter): one pass over the corners gives value, gradient and Hessian.
-    let sum_vars: Vec<usize> = (0..outer_vars.len()).filter(|&i| matches!(outer_vars[i], Slot::Sum(_))).collect();
+    let sum_vars: Vec<usize> =
+        (0..outer_vars.len()).filter(|&i| matches!(outer_vars[i], Slot::Sum(_))).collect();
     let linear = !prog.sums.is_empty()
-        && (0..prog.sums.len()).all(|j| sum_var(j).is_some_and(|sv| !depends_on(&prog.outer.graph, od.grad[sv], &|v| sum_vars.contains(&v))));
+        && (0..prog.sums.len()).all(|j| {
+            sum_var(j).is_some_and(|sv| {
+                !depends_on(&prog.outer.graph, od.grad[sv], &|v| sum_vars.contains(&v))
+            })
+        });
     if linear {
-        return fused(spec, prog, &lay, &od, &sum_derivs, prelude, corner_indices, &outer_vars, &fixed_vars);
+        return fused(
+            spec,
+            prog,
+            &lay,
+            &od,
+            &sum_derivs,
+            prelude,
+            corner_indices,
+            &outer_vars,
+            &fixed_vars,
+        );
     }
 
     // Pass 1: the sums' values.
@@ -430,7 +491,8 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let grad_code = oe.emit(&od.grad);
     let hess_roots: Vec<Id> = od.hess.iter().flatten().copied().collect();
     let hess_code = oe.emit(&hess_roots);
-    let (grad_store, hess_store_code) = fixed_stores(&oe, &lay, &od, &outer_vars, &fixed_vars, assign);
+    let (grad_store, hess_store_code) =
+        fixed_stores(&oe, &lay, &od, &outer_vars, &fixed_vars, assign);
     let h_of = |i: usize, j: usize| od.h(i, j);
 
     // Pass 2: window gradients into dS_j, and window Hessians weighted by F_{S_j}.
@@ -513,7 +575,11 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             });
         }
     }
-    let pass2 = if prog.sums.is_empty() { TokenStream::new() } else { quote!(for __k in 0..__nc { #corner_indices #pass2 }) };
+    let pass2 = if prog.sums.is_empty() {
+        TokenStream::new()
+    } else {
+        quote!(for __k in 0..__nc { #corner_indices #pass2 })
+    };
 
     quote! {
         #prelude
@@ -555,7 +621,17 @@ fn depends_on(g: &Graph, id: Id, pred: &dyn Fn(usize) -> bool) -> bool {
                 stack.push(a);
                 stack.push(b);
             }
-            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => stack.push(a),
+            Op::Neg(a)
+            | Op::Powi(a, _)
+            | Op::Sqrt(a)
+            | Op::Exp(a)
+            | Op::Ln(a)
+            | Op::Sin(a)
+            | Op::Cos(a)
+            | Op::Tan(a)
+            | Op::Abs(a)
+            | Op::Sign(a)
+            | Op::Recip(a) => stack.push(a),
             _ => {}
         }
     }
@@ -582,7 +658,8 @@ fn fused(
     let var_outer = |i: usize| outer_var(lay, outer_vars, i);
     let param_outer = |i: usize| param_expr(spec, outer_params[i]);
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
-    let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j)).expect("every sum is read");
+    let sum_var =
+        |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j)).expect("every sum is read");
     let h_of = |i: usize, j: usize| od.h(i, j);
 
     // The weights, before the loop (they read fixed variables and parameters only).
@@ -597,7 +674,8 @@ fn fused(
         let s = format_ident!("__s{}", j);
         sums_init.extend(quote!(let mut #s = 0.0f64;));
         // Fixed variables with a cross term F_{S_j x}: those need dS_j.
-        let crossing: Vec<usize> = fixed_vars.iter().copied().filter(|&i| g.constant(h_of(i, sv)) != Some(0.0)).collect();
+        let crossing: Vec<usize> =
+            fixed_vars.iter().copied().filter(|&i| g.constant(h_of(i, sv)) != Some(0.0)).collect();
         let ds = format_ident!("__ds{}", j);
         if !crossing.is_empty() {
             let ds_stack = format_ident!("__ds{}_stack", j);

@@ -62,9 +62,17 @@ impl Graph {
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
                 self.varying[a] || self.varying[b]
             }
-            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Exp(a) | Op::Ln(a) | Op::Sin(a) | Op::Cos(a) | Op::Tan(a) | Op::Abs(a) | Op::Sign(a) | Op::Recip(a) => {
-                self.varying[a]
-            }
+            Op::Neg(a)
+            | Op::Powi(a, _)
+            | Op::Sqrt(a)
+            | Op::Exp(a)
+            | Op::Ln(a)
+            | Op::Sin(a)
+            | Op::Cos(a)
+            | Op::Tan(a)
+            | Op::Abs(a)
+            | Op::Sign(a)
+            | Op::Recip(a) => self.varying[a],
         };
         let id = self.nodes.len();
         self.nodes.push(op);
@@ -106,8 +114,8 @@ impl Graph {
     pub fn add(&mut self, a: Id, b: Id) -> Id {
         match (self.constant(a), self.constant(b)) {
             (Some(x), Some(y)) => return self.c(x + y),
-            (Some(x), _) if x == 0.0 => return b,
-            (_, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), _) => return b,
+            (_, Some(0.0)) => return a,
             _ => {}
         }
         if let Op::Neg(nb) = self.nodes[b] {
@@ -123,8 +131,8 @@ impl Graph {
     pub fn sub(&mut self, a: Id, b: Id) -> Id {
         match (self.constant(a), self.constant(b)) {
             (Some(x), Some(y)) => return self.c(x - y),
-            (Some(x), _) if x == 0.0 => return self.neg(b),
-            (_, Some(y)) if y == 0.0 => return a,
+            (Some(0.0), _) => return self.neg(b),
+            (_, Some(0.0)) => return a,
             _ => {}
         }
         if a == b {
@@ -139,12 +147,12 @@ impl Graph {
     pub fn mul(&mut self, a: Id, b: Id) -> Id {
         match (self.constant(a), self.constant(b)) {
             (Some(x), Some(y)) => return self.c(x * y),
-            (Some(x), _) if x == 0.0 => return a,
-            (_, Some(y)) if y == 0.0 => return b,
-            (Some(x), _) if x == 1.0 => return b,
-            (_, Some(y)) if y == 1.0 => return a,
-            (Some(x), _) if x == -1.0 => return self.neg(b),
-            (_, Some(y)) if y == -1.0 => return self.neg(a),
+            (Some(0.0), _) => return a,
+            (_, Some(0.0)) => return b,
+            (Some(1.0), _) => return b,
+            (_, Some(1.0)) => return a,
+            (Some(-1.0), _) => return self.neg(b),
+            (_, Some(-1.0)) => return self.neg(a),
             _ => {}
         }
         // Pull negations out: (-a) b = -(a b).
@@ -181,9 +189,9 @@ impl Graph {
     pub fn div(&mut self, a: Id, b: Id) -> Id {
         match (self.constant(a), self.constant(b)) {
             (Some(x), Some(y)) if y != 0.0 => return self.c(x / y),
-            (Some(x), _) if x == 0.0 => return a,
-            (_, Some(y)) if y == 1.0 => return a,
-            (_, Some(y)) if y == -1.0 => return self.neg(a),
+            (Some(0.0), _) => return a,
+            (_, Some(1.0)) => return a,
+            (_, Some(-1.0)) => return self.neg(a),
             _ => {}
         }
         if a == b {
@@ -282,7 +290,19 @@ impl Graph {
         self.unary(a, f64::abs, Op::Abs)
     }
     pub fn sign(&mut self, a: Id) -> Id {
-        self.unary(a, |x| if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }, Op::Sign)
+        self.unary(
+            a,
+            |x| {
+                if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            },
+            Op::Sign,
+        )
     }
     pub fn atan2(&mut self, y: Id, x: Id) -> Id {
         if let (Some(a), Some(b)) = (self.constant(y), self.constant(x)) {

@@ -66,7 +66,13 @@ impl Lowered {
             .vars
             .iter()
             .filter_map(|s| if let Slot::Corner { offset, .. } = s { Some(*offset) } else { None })
-            .chain(self.params.iter().filter_map(|p| if let ParamRef::Corner { offset, .. } = p { Some(*offset) } else { None }))
+            .chain(self.params.iter().filter_map(|p| {
+                if let ParamRef::Corner { offset, .. } = p {
+                    Some(*offset)
+                } else {
+                    None
+                }
+            }))
             .collect();
         o.sort();
         o.dedup();
@@ -125,14 +131,18 @@ impl<'a> Lowerer<'a> {
     fn scalar(&self, v: Val, span: Span, what: &str) -> syn::Result<Id> {
         match v {
             Val::S(s) => Ok(s),
-            Val::V(..) => Err(err(span, format!("type mismatch: {what} expects a scalar, found a point"))),
+            Val::V(..) => {
+                Err(err(span, format!("type mismatch: {what} expects a scalar, found a point")))
+            }
         }
     }
 
     fn point(&self, v: Val, span: Span, what: &str) -> syn::Result<(Id, Id)> {
         match v {
             Val::V(x, y) => Ok((x, y)),
-            Val::S(_) => Err(err(span, format!("type mismatch: {what} expects a point, found a scalar"))),
+            Val::S(_) => {
+                Err(err(span, format!("type mismatch: {what} expects a point, found a scalar")))
+            }
         }
     }
 
@@ -141,7 +151,10 @@ impl<'a> Lowerer<'a> {
         if let (Val::S(_), Expr::Path(p)) = (v, arg) {
             if let Some(id) = p.path.get_ident() {
                 if self.spec.params.iter().any(|q| &q.name == id && q.kind == ParamKind::Scalar) {
-                    return Err(err(arg.span(), format!("`{id}` is a parameter of type f64, used as a point by {what}")));
+                    return Err(err(
+                        arg.span(),
+                        format!("`{id}` is a parameter of type f64, used as a point by {what}"),
+                    ));
                 }
             }
         }
@@ -161,7 +174,10 @@ impl<'a> Lowerer<'a> {
             if *c == ctx {
                 return Ok(*v);
             }
-            return Err(err(ident.span(), format!("`{ident}` is bound inside a sum and cannot be used outside it")));
+            return Err(err(
+                ident.span(),
+                format!("`{ident}` is bound inside a sum and cannot be used outside it"),
+            ));
         }
         if let Some(i) = self.spec.lets[..scope].iter().rposition(|(n, _)| n == ident) {
             if let Some(v) = self.memo.get(&(ctx, i)) {
@@ -204,24 +220,39 @@ impl<'a> Lowerer<'a> {
         if ident == "k" || ident == "i" || ident == "j" {
             return Err(err(ident.span(), format!("`{ident}` is not defined here; a sum index is only defined inside its sum(...)")));
         }
-        Err(err(ident.span(), format!("cannot find `{ident}`: not an input, a parameter or a let-binding")))
+        Err(err(
+            ident.span(),
+            format!("cannot find `{ident}`: not an input, a parameter or a let-binding"),
+        ))
     }
 
     /// `p[k + o]` inside a sum.
     fn index(&mut self, ctx: Ctx, base: &Expr, index: &Expr, span: Span) -> syn::Result<Val> {
         let Expr::Path(bp) = base else {
-            return Err(err(base.span(), "only a polygon input or a per-corner parameter can be indexed"));
+            return Err(err(
+                base.span(),
+                "only a polygon input or a per-corner parameter can be indexed",
+            ));
         };
         let Some(name) = bp.path.get_ident() else {
-            return Err(err(base.span(), "only a polygon input or a per-corner parameter can be indexed"));
+            return Err(err(
+                base.span(),
+                "only a polygon input or a per-corner parameter can be indexed",
+            ));
         };
         let Some(k) = self.sum_index(ctx).cloned() else {
-            return Err(err(index.span(), "sum index outside a sum: a polygon is indexed only inside sum(k, ...)"));
+            return Err(err(
+                index.span(),
+                "sum index outside a sum: a polygon is indexed only inside sum(k, ...)",
+            ));
         };
         let offset = parse_offset(index, &k)?;
         if let Some(i) = self.spec.inputs.iter().position(|p| &p.name == name) {
             if self.spec.inputs[i].kind != InputKind::Polygon {
-                return Err(err(base.span(), format!("`{name}` is not a polygon and cannot be indexed")));
+                return Err(err(
+                    base.span(),
+                    format!("`{name}` is not a polygon and cannot be indexed"),
+                ));
             }
             let low = self.low(ctx);
             let x = low.var(Slot::Corner { offset, comp: 0 });
@@ -238,7 +269,10 @@ impl<'a> Lowerer<'a> {
             return Ok(Val::V(x, y));
         }
         let _ = span;
-        Err(err(name.span(), format!("cannot find `{name}`: not a polygon input or a per-corner parameter")))
+        Err(err(
+            name.span(),
+            format!("cannot find `{name}`: not a polygon input or a per-corner parameter"),
+        ))
     }
 
     fn expr(&mut self, ctx: Ctx, e: &Expr, scope: usize) -> syn::Result<Val> {
@@ -335,13 +369,27 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn call(&mut self, ctx: Ctx, fname: &Ident, args: &[&Expr], scope: usize, span: Span) -> syn::Result<Val> {
+    fn call(
+        &mut self,
+        ctx: Ctx,
+        fname: &Ident,
+        args: &[&Expr],
+        scope: usize,
+        span: Span,
+    ) -> syn::Result<Val> {
         let name = fname.to_string();
         let arity = |n: usize| -> syn::Result<()> {
             if args.len() == n {
                 Ok(())
             } else {
-                Err(err(span, format!("`{name}` takes {n} argument{}, found {}", if n == 1 { "" } else { "s" }, args.len())))
+                Err(err(
+                    span,
+                    format!(
+                        "`{name}` takes {n} argument{}, found {}",
+                        if n == 1 { "" } else { "s" },
+                        args.len()
+                    ),
+                ))
             }
         };
         if name == "sum" {
@@ -350,10 +398,16 @@ impl<'a> Lowerer<'a> {
                 return Err(err(fname.span(), "sums cannot be nested"));
             }
             let Expr::Path(ip) = args[0] else {
-                return Err(err(args[0].span(), "the first argument of sum is the index name, as sum(k, ...)"));
+                return Err(err(
+                    args[0].span(),
+                    "the first argument of sum is the index name, as sum(k, ...)",
+                ));
             };
             let Some(k) = ip.path.get_ident().cloned() else {
-                return Err(err(args[0].span(), "the first argument of sum is the index name, as sum(k, ...)"));
+                return Err(err(
+                    args[0].span(),
+                    "the first argument of sum is the index name, as sum(k, ...)",
+                ));
             };
             let j = self.sums.len();
             self.sums.push((Lowered::default(), 0, k));
@@ -445,7 +499,10 @@ impl<'a> Lowerer<'a> {
                 let (x, y) = (s(self, 0)?, s(self, 1)?);
                 Ok(Val::V(x, y))
             }
-            _ => Err(err(fname.span(), format!("unknown function `{name}`; the language has {FUNCTIONS}"))),
+            _ => Err(err(
+                fname.span(),
+                format!("unknown function `{name}`; the language has {FUNCTIONS}"),
+            )),
         }
     }
 }
@@ -464,10 +521,23 @@ fn int_literal(e: &Expr) -> Option<i32> {
 
 /// `k`, `k + 1`, `k - 2`: the offset from the sum index.
 fn parse_offset(e: &Expr, k: &Ident) -> syn::Result<i64> {
-    let bad = || err(e.span(), format!("a polygon is indexed as [{k}], [{k} + n] or [{k} - n] with an integer literal n"));
+    let bad = || {
+        err(
+            e.span(),
+            format!(
+                "a polygon is indexed as [{k}], [{k} + n] or [{k} - n] with an integer literal n"
+            ),
+        )
+    };
     match e {
         Expr::Path(p) if p.path.is_ident(k) => Ok(0),
-        Expr::Path(p) => Err(err(p.span(), format!("`{}` is not the index of the enclosing sum (`{k}`)", p.path.get_ident().map(|i| i.to_string()).unwrap_or_default()))),
+        Expr::Path(p) => Err(err(
+            p.span(),
+            format!(
+                "`{}` is not the index of the enclosing sum (`{k}`)",
+                p.path.get_ident().map(|i| i.to_string()).unwrap_or_default()
+            ),
+        )),
         Expr::Binary(b) => {
             let Expr::Path(p) = &*b.left else { return Err(bad()) };
             if !p.path.is_ident(k) {
@@ -487,9 +557,19 @@ fn parse_offset(e: &Expr, k: &Ident) -> syn::Result<i64> {
 
 /// Lower the whole constraint.
 pub fn lower(spec: &Spec) -> syn::Result<Program> {
-    let mut l = Lowerer { spec, outer: Lowered::default(), sums: Vec::new(), memo: HashMap::new(), locals: Vec::new() };
+    let mut l = Lowerer {
+        spec,
+        outer: Lowered::default(),
+        sums: Vec::new(),
+        memo: HashMap::new(),
+        locals: Vec::new(),
+    };
     let body = spec.body.clone();
     let v = l.expr(Ctx::Outer, &body, spec.lets.len())?;
     let value = l.scalar(v, body.span(), "the constraint's value")?;
-    Ok(Program { outer: l.outer, value, sums: l.sums.into_iter().map(|(lw, t, _)| (lw, t)).collect() })
+    Ok(Program {
+        outer: l.outer,
+        value,
+        sums: l.sums.into_iter().map(|(lw, t, _)| (lw, t)).collect(),
+    })
 }

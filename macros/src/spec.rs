@@ -72,7 +72,8 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
     let mut params = Vec::new();
     let sig = &item.sig;
     if !sig.generics.params.is_empty() {
-        errors.push(syn::Error::new(sig.generics.span(), "a constraint takes no generic parameters"));
+        errors
+            .push(syn::Error::new(sig.generics.span(), "a constraint takes no generic parameters"));
     }
     match &sig.output {
         ReturnType::Type(_, ty) if type_name(ty).as_deref() == Some("f64") => {}
@@ -81,7 +82,8 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
     let mut polygons = 0;
     for arg in &sig.inputs {
         let FnArg::Typed(pt) = arg else {
-            errors.push(syn::Error::new(arg.span(), "a constraint is a free function, not a method"));
+            errors
+                .push(syn::Error::new(arg.span(), "a constraint is a free function, not a method"));
             continue;
         };
         let Pat::Ident(pi) = &*pt.pat else {
@@ -112,12 +114,18 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                 Some("Polygon") => {
                     polygons += 1;
                     if polygons > 1 {
-                        errors.push(syn::Error::new(pt.ty.span(), "a constraint reads at most one polygon"));
+                        errors.push(syn::Error::new(
+                            pt.ty.span(),
+                            "a constraint reads at most one polygon",
+                        ));
                     }
                     InputKind::Polygon
                 }
                 _ => {
-                    errors.push(syn::Error::new(pt.ty.span(), "an input is `f64`, `Point` or `Polygon` (mark constants with `#[param]`)"));
+                    errors.push(syn::Error::new(
+                        pt.ty.span(),
+                        "an input is `f64`, `Point` or `Polygon` (mark constants with `#[param]`)",
+                    ));
                     continue;
                 }
             };
@@ -139,16 +147,25 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                     continue;
                 };
                 match &local.init {
-                    Some(init) if init.diverge.is_none() => lets.push((pi.ident.clone(), (*init.expr).clone())),
-                    _ => errors.push(syn::Error::new(local.span(), "expected `let name = expression;`")),
+                    Some(init) if init.diverge.is_none() => {
+                        lets.push((pi.ident.clone(), (*init.expr).clone()))
+                    }
+                    _ => errors
+                        .push(syn::Error::new(local.span(), "expected `let name = expression;`")),
                 }
             }
             Stmt::Expr(e, None) if i + 1 == n => body = Some(e.clone()),
-            other => errors.push(syn::Error::new(other.span(), "expected `let` bindings followed by the constraint's value")),
+            other => errors.push(syn::Error::new(
+                other.span(),
+                "expected `let` bindings followed by the constraint's value",
+            )),
         }
     }
     let Some(body) = body else {
-        errors.push(syn::Error::new(item.block.span(), "the body must end with the constraint's value (an expression without `;`)"));
+        errors.push(syn::Error::new(
+            item.block.span(),
+            "the body must end with the constraint's value (an expression without `;`)",
+        ));
         return Err(errors);
     };
     if !errors.is_empty() {

@@ -32,7 +32,9 @@ impl DualConstraint<N> for DualCells {
         let (lx, ly) = (30.0, 30.0);
         let (gamma, s) = (q[12], q[13] + 1.0);
         let sh = &self.shifts[a];
-        let corner = |k: usize| (q[2 * k] + gamma * (sh[k][1] * ly) + sh[k][0] * lx, q[2 * k + 1] + sh[k][1] * ly);
+        let corner = |k: usize| {
+            (q[2 * k] + gamma * (sh[k][1] * ly) + sh[k][0] * lx, q[2 * k + 1] + sh[k][1] * ly)
+        };
         let mut acc = D::from(0.0);
         for k in 0..6 {
             let (p, r) = (corner(k), corner((k + 1) % 6));
@@ -43,7 +45,11 @@ impl DualConstraint<N> for DualCells {
                 (p.0 * r.1 - p.1 * r.0) * 0.5
             };
         }
-        if self.perimeter { (acc * s - 3.8) * 1.0 } else { (acc * s * s - 1.0) * 1.0 }
+        if self.perimeter {
+            (acc * s - 3.8) * 1.0
+        } else {
+            (acc * s * s - 1.0) * 1.0
+        }
     }
 }
 
@@ -65,7 +71,14 @@ fn bench(c: &mut Criterion) {
             *s = base + i;
         }
         stencils.push(st);
-        shifts.push([[0.0, 0.0], [0.0, 0.0], [0.0, (a % 2) as f64], [0.0, 0.0], [(a % 3 == 0) as i32 as f64, 0.0], [0.0, 0.0]]);
+        shifts.push([
+            [0.0, 0.0],
+            [0.0, 0.0],
+            [0.0, (a % 2) as f64],
+            [0.0, 0.0],
+            [(a % 3 == 0) as i32 as f64, 0.0],
+            [0.0, 0.0],
+        ]);
     }
     let (gv, ev) = (vars.len(), vars.len() + 1);
     vars.extend([0.01, 0.0]);
@@ -80,13 +93,27 @@ fn bench(c: &mut Criterion) {
     for (st, sh) in stencils.iter().zip(&shifts) {
         hand_a.push(st, sh.to_vec());
         hand_p.push(st, sh.to_vec());
-        dsl_a.push(st, CellAreaParams { shifts: sh.to_vec(), lx: 30.0, ly: 30.0, a0: 1.0, c: 1.0 }).unwrap();
-        dsl_p.push(st, CellPerimeterParams { shifts: sh.to_vec(), lx: 30.0, ly: 30.0, p0: 3.8, c: 1.0 }).unwrap();
+        dsl_a
+            .push(st, CellAreaParams { shifts: sh.to_vec(), lx: 30.0, ly: 30.0, a0: 1.0, c: 1.0 })
+            .unwrap();
+        dsl_p
+            .push(
+                st,
+                CellPerimeterParams { shifts: sh.to_vec(), lx: 30.0, ly: 30.0, p0: 3.8, c: 1.0 },
+            )
+            .unwrap();
     }
-    let dual_a = DualSet::new(DualCells { stencils: stencils.clone(), shifts: shifts.clone(), perimeter: false });
+    let dual_a = DualSet::new(DualCells {
+        stencils: stencils.clone(),
+        shifts: shifts.clone(),
+        perimeter: false,
+    });
     let dual_p = DualSet::new(DualCells { stencils, shifts, perimeter: true });
-    let backends: [(&str, &dyn ConstraintSet, &dyn ConstraintSet); 3] =
-        [("hand-written", &hand_a, &hand_p), ("DSL", &dsl_a, &dsl_p), ("num-dual", &dual_a, &dual_p)];
+    let backends: [(&str, &dyn ConstraintSet, &dyn ConstraintSet); 3] = [
+        ("hand-written", &hand_a, &hand_p),
+        ("DSL", &dsl_a, &dsl_p),
+        ("num-dual", &dual_a, &dual_p),
+    ];
 
     let mut g = c.benchmark_group("hexagonal cell, area + perimeter");
     g.throughput(Throughput::Elements(CELLS as u64));
@@ -108,7 +135,9 @@ fn bench(c: &mut Criterion) {
                             hess[..nh].fill(0.0);
                             let mut out = Local::new(order, &mut grad, &mut hess[..nh]);
                             set.evaluate(a, &q, &mut out).unwrap();
-                            acc += out.value + out.gradient[3] + out.hessian.get(5).copied().unwrap_or(0.0);
+                            acc += out.value
+                                + out.gradient[3]
+                                + out.hessian.get(5).copied().unwrap_or(0.0);
                         }
                     }
                     std::hint::black_box(acc)

@@ -14,13 +14,20 @@ fn bench(c: &mut Criterion) {
     for (name, opts) in [("FIRE alone", &fire_only), ("FIRE + Newton", &with_newton)] {
         let mut m = build_system(&cfg).unwrap();
         let r = minimize(&mut m.system, opts).unwrap();
-        eprintln!("{name}: {} FIRE steps, {} Newton steps, final max force {:.3e}, energy {:.15e}", r.fire_steps, r.newton_steps, r.max_force, r.energy);
+        eprintln!(
+            "{name}: {} FIRE steps, {} Newton steps, final max force {:.3e}, energy {:.15e}",
+            r.fire_steps, r.newton_steps, r.max_force, r.energy
+        );
     }
     let mut g = c.benchmark_group("minimize 1000-vertex spring network, l0 = 0.61");
     g.sample_size(10);
     for (name, opts) in [("FIRE alone", fire_only), ("FIRE + Newton", with_newton)] {
         g.bench_function(name, |b| {
-            b.iter_batched(|| build_system(&cfg).unwrap(), |mut m| minimize(&mut m.system, &opts).unwrap(), criterion::BatchSize::LargeInput)
+            b.iter_batched(
+                || build_system(&cfg).unwrap(),
+                |mut m| minimize(&mut m.system, &opts).unwrap(),
+                criterion::BatchSize::LargeInput,
+            )
         });
     }
     g.finish();

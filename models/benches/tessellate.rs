@@ -15,8 +15,12 @@ fn bench(c: &mut Criterion) {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let points: Vec<f64> = (0..2 * cells).map(|_| rng.random_range(0.0..side)).collect();
         g.throughput(Throughput::Elements(cells as u64));
-        g.bench_function(BenchmarkId::new("images near the box", cells), |b| b.iter(|| tessellate(&points, side).unwrap()));
-        g.bench_function(BenchmarkId::new("all eight images", cells), |b| b.iter(|| tessellate_from(&points, side, side).unwrap()));
+        g.bench_function(BenchmarkId::new("images near the box", cells), |b| {
+            b.iter(|| tessellate(&points, side).unwrap())
+        });
+        g.bench_function(BenchmarkId::new("all eight images", cells), |b| {
+            b.iter(|| tessellate_from(&points, side, side).unwrap())
+        });
     }
     g.finish();
 }

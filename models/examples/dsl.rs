@@ -1,56 +1,36 @@
-//! The README's DSL constraints, compiled, evaluated on a hexagon and checked against finite
-//! differences.
+//! A new model in the constraint language: a braced square of bars, from the constraint to the
+//! analysis's verdict, with its derivatives checked against finite differences. The README shows
+//! this file's code.
 
+use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::dsl::KernelSet;
-use rigidity_core::fd::{check_constraints, FdOptions};
+use rigidity_core::motions::euclidean_motions;
 use rigidity_core::{constraint, System};
 
-/// A cell's area over corners known only at run time: a cyclic sum.
+/// A bar of length l: f = |x_j - x_i| - l.
 #[constraint]
-pub fn area(p: Polygon, #[param] a0: f64) -> f64 {
-    0.5 * sum(k, cross(p[k], p[k + 1])) - a0
-}
-
-/// The perimeter.
-#[constraint]
-pub fn perimeter(p: Polygon, #[param] p0: f64) -> f64 {
-    sum(k, norm(p[k + 1] - p[k])) - p0
-}
-
-/// The shape index: an outer expression of two sums.
-#[constraint]
-pub fn shape_index(p: Polygon, #[param] s0: f64) -> f64 {
-    sum(k, norm(p[k + 1] - p[k])) / sqrt(0.5 * sum(k, cross(p[k], p[k + 1]))) - s0
-}
-
-/// Soft disks: h = 1 - rho / (r_i + r_j), as f = sqrt(k) h.
-#[constraint]
-pub fn overlap(xi: Point, xj: Point, #[param] sigma: f64, #[param] c: f64) -> f64 {
-    c * (1.0 - norm(xj - xi) / sigma)
+pub fn bar(xi: Point, xj: Point, #[param] l: f64) -> f64 {
+    norm(xj - xi) - l
 }
 
 fn main() -> Result<(), rigidity_core::RigidityError> {
-    // A regular hexagon of unit side.
-    let coords: Vec<f64> = (0..6).flat_map(|k| {
-        let t = std::f64::consts::TAU * k as f64 / 6.0;
-        [t.cos(), t.sin()]
-    }).collect();
-    let cell: Vec<usize> = (0..12).collect();
-    let mut a = KernelSet::<Area>::new();
-    a.push(&cell, AreaParams { a0: 0.0 })?;
-    let mut p = KernelSet::<Perimeter>::new();
-    p.push(&cell, PerimeterParams { p0: 0.0 })?;
-    let mut s = KernelSet::<ShapeIndex>::new();
-    s.push(&cell, ShapeIndexParams { s0: 0.0 })?;
-    let mut o = KernelSet::<Overlap>::new();
-    o.push(&[0, 1, 6, 7], OverlapParams { sigma: 2.5, c: 1.0 })?;
-    let system = System::builder(coords, 2).constraints(a).constraints(p).constraints(s).constraints(o).build()?;
-    let f = system.residuals()?;
-    println!("area {:.6} (3 sqrt 3 / 2 = {:.6})", f[0], 1.5 * 3f64.sqrt());
-    println!("perimeter {:.6}, shape index {:.6} (hexagon: {:.6})", f[1], f[2], 6.0 / (1.5 * 3f64.sqrt()).sqrt());
-    println!("overlap of opposite corners with sigma 2.5: {:.6}", f[3]);
-    let report = check_constraints(&system, &FdOptions::default())?;
-    print!("finite differences: {report}");
-    assert!(report.worst_error() < 1e-7);
+    // A braced unit square: four sides and two diagonals; point p at coords[2p], coords[2p + 1].
+    let coords = vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let mut bars = KernelSet::<Bar>::new();
+    for (i, j) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)] {
+        let l = if (i + j) % 2 == 0 { 2f64.sqrt() } else { 1.0 };
+        bars.push(&[2 * i, 2 * i + 1, 2 * j, 2 * j + 1], BarParams { l })?;
+    }
+    let motions = euclidean_motions(&coords, 2, &[false; 8])?; // 2 translations, 1 rotation
+    let mut system =
+        System::builder(coords, 2).constraints(bars).trivial_motions(motions).build()?;
+    let a = analyze(&mut system, &AnalysisOptions::default())?;
+    let verdict = a.second_order.decision.verdict.as_str();
+    let (n0, ns) = (a.modes.rigidity.count, a.modes.self_stress.count);
+    println!("N0 = {n0}, N_s = {ns}, {verdict}, case {}", a.case.as_str());
+    assert_eq!((n0, ns, verdict), (3, 1, "first-order-rigid"));
+
+    let fd = rigidity_core::fd::check_constraints(&system, &Default::default())?;
+    assert!(fd.worst_error() < 1e-7, "{fd}");
     Ok(())
 }

@@ -18,14 +18,14 @@ use std::time::Instant;
 
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::{ConstraintSet, Order};
-use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::dual::DualSet;
+use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::spring::{dsl_spring_set, DualSpring, HandSpringSet, LeesEdwards, Spring};
 use rigidity_core::System;
+use rigidity_models::build_system;
 use rigidity_models::generate::{spring_network, Preparation, DEFAULT_LLOYD};
 use rigidity_models::minimize::{minimize, MinimizeOptions};
 use rigidity_models::npy::write_npy;
-use rigidity_models::build_system;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -33,11 +33,15 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn time(repeats: usize, mut f: impl FnMut()) -> f64 {
-    median((0..repeats).map(|_| {
-        let t = Instant::now();
-        f();
-        t.elapsed().as_secs_f64()
-    }).collect())
+    median(
+        (0..repeats)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64()
+            })
+            .collect(),
+    )
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -46,7 +50,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (k_l, l0) = (2.0, 0.60);
 
     let t = Instant::now();
-    let mut cfg = spring_network(&Preparation { cells: 500, seed: 1, lloyd: DEFAULT_LLOYD }, k_l, l0)?;
+    let mut cfg =
+        spring_network(&Preparation { cells: 500, seed: 1, lloyd: DEFAULT_LLOYD }, k_l, l0)?;
     let generate = t.elapsed().as_secs_f64();
     let start = cfg.positions.clone();
     let mut model = build_system(&cfg)?;
@@ -61,8 +66,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sparse_opts = SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
     let sp = analyze_sparse(&model.system, &sparse_opts)?;
     let analyse_sparse = t.elapsed().as_secs_f64();
-    let (g_dense, g_sparse) = (a.shear.map(|s| s.g).unwrap_or(f64::NAN), sp.shear.map(|s| s.g).unwrap_or(f64::NAN));
-    if sp.self_stress.count != a.modes.self_stress.count || sp.n0 != a.modes.rigidity.count || !((g_dense - g_sparse).abs() <= 1e-8 * g_dense.abs()) || sp.verdict != a.second_order.decision.verdict {
+    let (g_dense, g_sparse) =
+        (a.shear.map(|s| s.g).unwrap_or(f64::NAN), sp.shear.map(|s| s.g).unwrap_or(f64::NAN));
+    if sp.self_stress.count != a.modes.self_stress.count
+        || sp.n0 != a.modes.rigidity.count
+        || !((g_dense - g_sparse).abs() <= 1e-8 * g_dense.abs())
+        || sp.verdict != a.second_order.decision.verdict
+    {
         return Err(format!(
             "the sparse and dense analyses disagree: N_s {} / {}, N0 {} / {}, G {g_sparse} / {g_dense}, verdict {:?} / {:?}",
             sp.self_stress.count,
@@ -80,12 +90,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bx = cfg.periodic_box.ok_or("a spring network has a box")?;
     write_npy(&dir.join("start.npy"), &[n, 2], &start)?;
     write_npy(&dir.join("positions.npy"), &[n, 2], &cfg.positions)?;
-    let edges: Vec<f64> = cfg.edges.iter().flat_map(|e| [e.i as f64, e.j as f64, e.shift[0] as f64, e.shift[1] as f64]).collect();
+    let edges: Vec<f64> = cfg
+        .edges
+        .iter()
+        .flat_map(|e| [e.i as f64, e.j as f64, e.shift[0] as f64, e.shift[1] as f64])
+        .collect();
     write_npy(&dir.join("edges.npy"), &[cfg.edges.len(), 4], &edges)?;
     write_npy(&dir.join("box.npy"), &[5], &[bx.lx, bx.ly, bx.gamma, k_l, l0])?;
     let h = model.system.assemble()?.hessian.to_dense();
     let nd = h.nrows();
-    let rows: Vec<f64> = (0..nd).flat_map(|i| (0..nd).map(move |j| (i, j))).map(|(i, j)| h[(i, j)]).collect();
+    let rows: Vec<f64> =
+        (0..nd).flat_map(|i| (0..nd).map(move |j| (i, j))).map(|(i, j)| h[(i, j)]).collect();
     write_npy(&dir.join("hessian.npy"), &[nd, nd], &rows)?;
 
     let eigh = time(3, || {
@@ -93,7 +108,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
 
     // The same springs through each back-end, assembled at the minimised configuration.
-    let springs: Vec<Spring> = cfg.edges.iter().map(|e| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l0 }).collect();
+    let springs: Vec<Spring> = cfg
+        .edges
+        .iter()
+        .map(|e| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l0 })
+        .collect();
     let le = LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var: 2 * n, dilation_var: 2 * n + 1 };
     let assemble = |set: Box<dyn ConstraintSet>| -> Result<f64, Box<dyn std::error::Error>> {
         let mut b = System::builder(cfg.positions.clone(), 2);

@@ -176,7 +176,7 @@ impl ConstraintSet for HandCells {
                     let kxy = w * (-ux * uy) / el[k];
                     let kyy = w * (1.0 - uy * uy) / el[k];
                     let dg = (sh[l][1] - sh[k][1]) * ly; // de.x/dgamma
-                    // Slots: e.x = x_l - x_k + dg gamma, e.y = y_l - y_k.
+                                                         // Slots: e.x = x_l - x_k + dg gamma, e.y = y_l - y_k.
                     let sx = [(2 * l, 1.0), (2 * k, -1.0), (gi, dg)];
                     let sy = [(2 * l + 1, 1.0), (2 * k + 1, -1.0)];
                     for &(a, fa) in &sx {

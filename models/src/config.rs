@@ -1,4 +1,4 @@
-//! Configurations in the `rigidity/1` interchange format (`FORMAT.md`): reading with errors that
+//! Configurations in the `rigidity/1` interchange format (docs/FORMAT.md): reading with errors that
 //! name the offending key, and atomic writing.
 //!
 //! Periodic images: lattice vectors a1 = (lx, 0), a2 = (gamma ly, ly); an edge `[i, j, sx, sy]` is
@@ -117,7 +117,8 @@ fn bad(key: impl Into<String>, msg: impl Into<String>) -> ModelError {
 }
 
 fn number(v: &Value, key: &str) -> Result<f64, ModelError> {
-    let x = v.as_f64().ok_or_else(|| bad(key, format!("expected a number, found {}", type_name(v))))?;
+    let x =
+        v.as_f64().ok_or_else(|| bad(key, format!("expected a number, found {}", type_name(v))))?;
     if !x.is_finite() {
         return Err(bad(key, "not a finite number"));
     }
@@ -144,7 +145,8 @@ fn index(v: &Value, key: &str, n: usize, what: &str) -> Result<usize, ModelError
 }
 
 fn shift(v: &Value, key: &str) -> Result<i32, ModelError> {
-    let s = integer(v, key).map_err(|_| bad(key, format!("image shift must be an integer, found {v}")))?;
+    let s = integer(v, key)
+        .map_err(|_| bad(key, format!("image shift must be an integer, found {v}")))?;
     i32::try_from(s).map_err(|_| bad(key, format!("image shift {s} is too large")))
 }
 
@@ -166,23 +168,34 @@ fn type_name(v: &Value) -> &'static str {
 impl Configuration {
     /// Read and validate a configuration file.
     pub fn read(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
         Self::parse(&text)
     }
 
     /// Parse and validate a configuration from JSON text.
     pub fn parse(text: &str) -> Result<Self, ModelError> {
-        let doc: Value = serde_json::from_str(text).map_err(|e| ModelError::Json { line: e.line(), column: e.column(), message: e.to_string() })?;
+        let doc: Value = serde_json::from_str(text).map_err(|e| ModelError::Json {
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
         Self::from_value(&doc)
     }
 
     /// Validate a parsed document.
     pub fn from_value(doc: &Value) -> Result<Self, ModelError> {
-        let obj = doc.as_object().ok_or_else(|| bad("(top level)", format!("expected an object, found {}", type_name(doc))))?;
+        let obj = doc.as_object().ok_or_else(|| {
+            bad("(top level)", format!("expected an object, found {}", type_name(doc)))
+        })?;
         let get = |k: &str| obj.get(k).ok_or_else(|| bad(k, "missing required key"));
         match get("format")?.as_str() {
             Some("rigidity/1") => {}
-            Some(other) => return Err(bad("format", format!("expected \"rigidity/1\", found \"{other}\""))),
+            Some(other) => {
+                return Err(bad("format", format!("expected \"rigidity/1\", found \"{other}\"")))
+            }
             None => return Err(bad("format", "expected the string \"rigidity/1\"")),
         }
         let kind = match get("kind")?.as_str() {
@@ -190,13 +203,20 @@ impl Configuration {
             Some("vertex") => Kind::Vertex,
             Some("disks") => Kind::Disks,
             Some("framework") => Kind::Framework,
-            Some(other) => return Err(bad("kind", format!("unknown kind \"{other}\" (spring, vertex, disks or framework)"))),
+            Some(other) => {
+                return Err(bad(
+                    "kind",
+                    format!("unknown kind \"{other}\" (spring, vertex, disks or framework)"),
+                ))
+            }
             None => return Err(bad("kind", "expected a string")),
         };
         let periodic_box = match obj.get("box") {
             None | Some(Value::Null) => None,
             Some(b) => {
-                let bo = b.as_object().ok_or_else(|| bad("box", format!("expected an object, found {}", type_name(b))))?;
+                let bo = b.as_object().ok_or_else(|| {
+                    bad("box", format!("expected an object, found {}", type_name(b)))
+                })?;
                 let f = |k: &str| -> Result<f64, ModelError> {
                     let key = at("box", k);
                     number(bo.get(k).ok_or_else(|| bad(&key, "missing required key"))?, &key)
@@ -215,7 +235,10 @@ impl Configuration {
             }
         };
         if periodic_box.is_none() && kind != Kind::Framework {
-            return Err(bad("box", format!("a periodic box is required for kind \"{}\"", kind.as_str())));
+            return Err(bad(
+                "box",
+                format!("a periodic box is required for kind \"{}\"", kind.as_str()),
+            ));
         }
         let pos = array(get("positions")?, "positions")?;
         let mut dim = 0;
@@ -225,12 +248,22 @@ impl Configuration {
             let xs = array(v, &key)?;
             let allowed3 = kind == Kind::Framework && periodic_box.is_none();
             if !(xs.len() == 2 || (xs.len() == 3 && allowed3)) {
-                return Err(bad(&key, format!("expected [x, y]{}, found {} components", if allowed3 { " or [x, y, z]" } else { "" }, xs.len())));
+                return Err(bad(
+                    &key,
+                    format!(
+                        "expected [x, y]{}, found {} components",
+                        if allowed3 { " or [x, y, z]" } else { "" },
+                        xs.len()
+                    ),
+                ));
             }
             if dim == 0 {
                 dim = xs.len();
             } else if xs.len() != dim {
-                return Err(bad(&key, format!("has {} components, earlier positions have {dim}", xs.len())));
+                return Err(bad(
+                    &key,
+                    format!("has {} components, earlier positions have {dim}", xs.len()),
+                ));
             }
             for (c, x) in xs.iter().enumerate() {
                 positions.push(number(x, &format!("{key}[{c}]"))?);
@@ -243,7 +276,9 @@ impl Configuration {
         let params = match obj.get("params") {
             None | Some(Value::Null) => Map::new(),
             Some(Value::Object(m)) => m.clone(),
-            Some(v) => return Err(bad("params", format!("expected an object, found {}", type_name(v)))),
+            Some(v) => {
+                return Err(bad("params", format!("expected an object, found {}", type_name(v))))
+            }
         };
         let mut edges = Vec::new();
         if let Some(ev) = obj.get("edges") {
@@ -251,11 +286,18 @@ impl Configuration {
                 let key = format!("edges[{e}]");
                 let xs = array(v, &key)?;
                 if xs.len() != 2 && xs.len() != 4 {
-                    return Err(bad(&key, format!("expected [i, j] or [i, j, sx, sy], found {} entries", xs.len())));
+                    return Err(bad(
+                        &key,
+                        format!("expected [i, j] or [i, j, sx, sy], found {} entries", xs.len()),
+                    ));
                 }
                 let i = index(&xs[0], &format!("{key}[0]"), n, "position")?;
                 let j = index(&xs[1], &format!("{key}[1]"), n, "position")?;
-                let s = if xs.len() == 4 { [shift(&xs[2], &format!("{key}[2]"))?, shift(&xs[3], &format!("{key}[3]"))?] } else { [0, 0] };
+                let s = if xs.len() == 4 {
+                    [shift(&xs[2], &format!("{key}[2]"))?, shift(&xs[3], &format!("{key}[3]"))?]
+                } else {
+                    [0, 0]
+                };
                 if periodic_box.is_none() && s != [0, 0] {
                     return Err(bad(&key, "image shifts need a periodic box"));
                 }
@@ -268,17 +310,29 @@ impl Configuration {
                 let key = format!("cells[{c}]");
                 let corners = array(v, &key)?;
                 if corners.len() < 3 {
-                    return Err(bad(&key, format!("a cell needs at least 3 corners, found {}", corners.len())));
+                    return Err(bad(
+                        &key,
+                        format!("a cell needs at least 3 corners, found {}", corners.len()),
+                    ));
                 }
                 let mut cell = Vec::with_capacity(corners.len());
                 for (k, cv) in corners.iter().enumerate() {
                     let ck = format!("{key}[{k}]");
                     let xs = array(cv, &ck)?;
                     if xs.len() != 3 {
-                        return Err(bad(&ck, format!("expected [v, sx, sy], found {} entries", xs.len())));
+                        return Err(bad(
+                            &ck,
+                            format!("expected [v, sx, sy], found {} entries", xs.len()),
+                        ));
                     }
                     let vtx = index(&xs[0], &format!("{ck}[0]"), n, "position")?;
-                    cell.push(Corner { v: vtx, shift: [shift(&xs[1], &format!("{ck}[1]"))?, shift(&xs[2], &format!("{ck}[2]"))?] });
+                    cell.push(Corner {
+                        v: vtx,
+                        shift: [
+                            shift(&xs[1], &format!("{ck}[1]"))?,
+                            shift(&xs[2], &format!("{ck}[2]"))?,
+                        ],
+                    });
                 }
                 cells.push(cell);
             }
@@ -302,10 +356,34 @@ impl Configuration {
         }
         let metadata = obj
             .iter()
-            .filter(|(k, _)| !["format", "kind", "box", "positions", "params", "edges", "cells", "radii", "pinned"].contains(&k.as_str()))
+            .filter(|(k, _)| {
+                ![
+                    "format",
+                    "kind",
+                    "box",
+                    "positions",
+                    "params",
+                    "edges",
+                    "cells",
+                    "radii",
+                    "pinned",
+                ]
+                .contains(&k.as_str())
+            })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
-        let cfg = Configuration { kind, periodic_box, dim, positions, params, edges, cells, radii, pinned, metadata };
+        let cfg = Configuration {
+            kind,
+            periodic_box,
+            dim,
+            positions,
+            params,
+            edges,
+            cells,
+            radii,
+            pinned,
+            metadata,
+        };
         cfg.check_kind()?;
         Ok(cfg)
     }
@@ -319,7 +397,10 @@ impl Configuration {
                 }
                 for (e, ed) in self.edges.iter().enumerate() {
                     if ed.i == ed.j && ed.shift == [0, 0] {
-                        return Err(bad(format!("edges[{e}]"), format!("joins position {} to itself", ed.i)));
+                        return Err(bad(
+                            format!("edges[{e}]"),
+                            format!("joins position {} to itself", ed.i),
+                        ));
                     }
                 }
                 if self.kind == Kind::Spring {
@@ -333,7 +414,14 @@ impl Configuration {
                         let k = format!("params.{key}");
                         let xs = array(v, &k)?;
                         if xs.len() != self.edges.len() {
-                            return Err(bad(&k, format!("expected one per edge ({}), found {}", self.edges.len(), xs.len())));
+                            return Err(bad(
+                                &k,
+                                format!(
+                                    "expected one per edge ({}), found {}",
+                                    self.edges.len(),
+                                    xs.len()
+                                ),
+                            ));
                         }
                         for (i, x) in xs.iter().enumerate() {
                             number(x, &format!("{k}[{i}]"))?;
@@ -351,7 +439,14 @@ impl Configuration {
             }
             Kind::Disks => {
                 if self.radii.len() != self.n_points() {
-                    return Err(bad("radii", format!("expected one radius per position ({}), found {}", self.n_points(), self.radii.len())));
+                    return Err(bad(
+                        "radii",
+                        format!(
+                            "expected one radius per position ({}), found {}",
+                            self.n_points(),
+                            self.radii.len()
+                        ),
+                    ));
                 }
                 self.param("k")?;
             }
@@ -377,7 +472,12 @@ impl Configuration {
     pub fn param_array(&self, key: &str) -> Result<Option<Vec<f64>>, ModelError> {
         let Some(v) = self.params.get(key) else { return Ok(None) };
         let k = format!("params.{key}");
-        array(v, &k)?.iter().enumerate().map(|(i, x)| number(x, &format!("{k}[{i}]"))).collect::<Result<Vec<_>, _>>().map(Some)
+        array(v, &k)?
+            .iter()
+            .enumerate()
+            .map(|(i, x)| number(x, &format!("{k}[{i}]")))
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
     }
 
     /// The document as JSON.
@@ -392,15 +492,32 @@ impl Configuration {
                 None => Value::Null,
             },
         );
-        obj.insert("positions".into(), Value::Array(self.positions.chunks(self.dim).map(|p| json!(p)).collect()));
+        obj.insert(
+            "positions".into(),
+            Value::Array(self.positions.chunks(self.dim).map(|p| json!(p)).collect()),
+        );
         obj.insert("params".into(), Value::Object(self.params.clone()));
         if !self.edges.is_empty() || matches!(self.kind, Kind::Spring | Kind::Framework) {
-            obj.insert("edges".into(), Value::Array(self.edges.iter().map(|e| json!([e.i, e.j, e.shift[0], e.shift[1]])).collect()));
+            obj.insert(
+                "edges".into(),
+                Value::Array(
+                    self.edges.iter().map(|e| json!([e.i, e.j, e.shift[0], e.shift[1]])).collect(),
+                ),
+            );
         }
         if !self.cells.is_empty() {
             obj.insert(
                 "cells".into(),
-                Value::Array(self.cells.iter().map(|c| Value::Array(c.iter().map(|k| json!([k.v, k.shift[0], k.shift[1]])).collect())).collect()),
+                Value::Array(
+                    self.cells
+                        .iter()
+                        .map(|c| {
+                            Value::Array(
+                                c.iter().map(|k| json!([k.v, k.shift[0], k.shift[1]])).collect(),
+                            )
+                        })
+                        .collect(),
+                ),
             );
         }
         if !self.radii.is_empty() {
@@ -417,7 +534,8 @@ impl Configuration {
 
     /// Write the configuration atomically (temporary file, then rename).
     pub fn write(&self, path: &Path) -> Result<(), ModelError> {
-        let text = serde_json::to_string_pretty(&self.to_value()).expect("a JSON value always serialises");
+        let text =
+            serde_json::to_string_pretty(&self.to_value()).expect("a JSON value always serialises");
         crate::io::write_atomic(path, text.as_bytes())
     }
 }

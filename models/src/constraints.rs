@@ -1,6 +1,6 @@
 //! The built-in constraints of the paper's models, in the constraint DSL.
 //!
-//! Periodic images follow FORMAT.md: a point x_v seen through image shift (sx, sy) sits at
+//! Periodic images follow docs/FORMAT.md: a point x_v seen through image shift (sx, sy) sits at
 //! x_v + (sx lx + sy gamma ly, sy ly); every length is then scaled by (1 + eps), the affine dilation
 //! whose derivative gives the pressure. gamma and eps are stencil variables, so the shear and
 //! dilation blocks come out of the same generated code as the Hessian.
@@ -23,7 +23,8 @@ pub fn cell_area(
     let s = 1.0 + eps;
     let twice = sum(k, {
         let a = p[k] + vec2(shifts[k].x * lx + shifts[k].y * gamma * ly, shifts[k].y * ly);
-        let b = p[k + 1] + vec2(shifts[k + 1].x * lx + shifts[k + 1].y * gamma * ly, shifts[k + 1].y * ly);
+        let b = p[k + 1]
+            + vec2(shifts[k + 1].x * lx + shifts[k + 1].y * gamma * ly, shifts[k + 1].y * ly);
         cross(a, b)
     });
     c * (0.5 * twice * s * s - a0)
@@ -64,7 +65,8 @@ pub fn cell_shape_index(
 ) -> f64 {
     let twice = sum(k, {
         let a = p[k] + vec2(shifts[k].x * lx + shifts[k].y * gamma * ly, shifts[k].y * ly);
-        let b = p[k + 1] + vec2(shifts[k + 1].x * lx + shifts[k + 1].y * gamma * ly, shifts[k + 1].y * ly);
+        let b = p[k + 1]
+            + vec2(shifts[k + 1].x * lx + shifts[k + 1].y * gamma * ly, shifts[k + 1].y * ly);
         cross(a, b)
     });
     let per = sum(k, {

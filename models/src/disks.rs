@@ -149,11 +149,20 @@ impl Disks<'_> {
         if self.positions.len() != 2 * self.radii.len() {
             return Err(ModelError::Key {
                 key: "radii".into(),
-                message: format!("expected one radius per position ({}), found {}", self.positions.len() / 2, self.radii.len()),
+                message: format!(
+                    "expected one radius per position ({}), found {}",
+                    self.positions.len() / 2,
+                    self.radii.len()
+                ),
             });
         }
-        if let Some((i, r)) = self.radii.iter().enumerate().find(|(_, r)| !(**r > 0.0) || !r.is_finite()) {
-            return Err(ModelError::Key { key: format!("radii[{i}]"), message: format!("radius must be positive and finite, found {r}") });
+        if let Some((i, r)) =
+            self.radii.iter().enumerate().find(|(_, r)| !(**r > 0.0) || !r.is_finite())
+        {
+            return Err(ModelError::Key {
+                key: format!("radii[{i}]"),
+                message: format!("radius must be positive and finite, found {r}"),
+            });
         }
         let dmax = 2.0 * self.radii.iter().fold(0.0f64, |a, &r| a.max(r));
         let w = self.widths();
@@ -222,12 +231,15 @@ pub fn pair_system(disks: &Disks<'_>, pairs: &[Pair], k: f64) -> Result<System, 
         )?;
     }
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
-    Ok(b.constraints(OneSided::new(set)).trivial_motions(translations(n, 2, &dof, 2 * n)).build()?)
+    Ok(b.constraints(OneSided::new(set))
+        .trivial_motions(translations(n, 2, &dof, 2 * n))
+        .build()?)
 }
 
 /// The disks of a configuration, validated.
 pub fn disks_of(cfg: &Configuration) -> Result<Disks<'_>, ModelError> {
-    let bx = cfg.periodic_box.ok_or_else(|| ModelError::Invalid("disks need a periodic box".into()))?;
+    let bx =
+        cfg.periodic_box.ok_or_else(|| ModelError::Invalid("disks need a periodic box".into()))?;
     let d = Disks { positions: &cfg.positions, radii: &cfg.radii, bx };
     d.validate()?;
     Ok(d)
@@ -237,7 +249,10 @@ pub fn disks_of(cfg: &Configuration) -> Result<Disks<'_>, ModelError> {
 pub fn stiffness(cfg: &Configuration) -> Result<f64, ModelError> {
     let k = cfg.param("k")?;
     if !(k >= 0.0) {
-        return Err(ModelError::Key { key: "params.k".into(), message: format!("stiffness must be non-negative, found {k}") });
+        return Err(ModelError::Key {
+            key: "params.k".into(),
+            message: format!("stiffness must be non-negative, found {k}"),
+        });
     }
     Ok(k)
 }
@@ -251,13 +266,17 @@ pub fn disk_system(cfg: &Configuration) -> Result<(System, Vec<usize>), ModelErr
     let rattler = rattlers(disks.len(), &contacts);
     let keep: Vec<usize> = (0..disks.len()).filter(|&i| !rattler[i]).collect();
     if keep.is_empty() {
-        return Err(ModelError::Invalid("every disk is a rattler: the packing is not jammed (no disk has three contacts)".into()));
+        return Err(ModelError::Invalid(
+            "every disk is a rattler: the packing is not jammed (no disk has three contacts)"
+                .into(),
+        ));
     }
     let mut index = vec![usize::MAX; disks.len()];
     for (new, &old) in keep.iter().enumerate() {
         index[old] = new;
     }
-    let positions: Vec<f64> = keep.iter().flat_map(|&i| [cfg.positions[2 * i], cfg.positions[2 * i + 1]]).collect();
+    let positions: Vec<f64> =
+        keep.iter().flat_map(|&i| [cfg.positions[2 * i], cfg.positions[2 * i + 1]]).collect();
     let radii: Vec<f64> = keep.iter().map(|&i| cfg.radii[i]).collect();
     let pairs: Vec<Pair> = contacts
         .iter()

@@ -22,7 +22,12 @@ pub struct BarSet {
 impl BarSet {
     /// Bars between points `(i, j)` (coordinates `dim p..dim (p + 1)`), rest lengths `lengths`.
     pub fn new(dim: usize, bars: &[(usize, usize)], lengths: Vec<f64>) -> Self {
-        let stencils = bars.iter().map(|&(i, j)| (0..dim).map(|a| dim * i + a).chain((0..dim).map(|a| dim * j + a)).collect()).collect();
+        let stencils = bars
+            .iter()
+            .map(|&(i, j)| {
+                (0..dim).map(|a| dim * i + a).chain((0..dim).map(|a| dim * j + a)).collect()
+            })
+            .collect();
         Self { dim, stencils, lengths }
     }
 }
@@ -52,7 +57,10 @@ impl ConstraintSet for BarSet {
             return Ok(());
         }
         if l == 0.0 {
-            return Err(LocalError::singular(Some(d), "zero-length bar: the derivative of |d| does not exist"));
+            return Err(LocalError::singular(
+                Some(d),
+                "zero-length bar: the derivative of |d| does not exist",
+            ));
         }
         let n: Vec<f64> = dv[..d].iter().map(|x| x / l).collect();
         for k in 0..d {
@@ -86,9 +94,13 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
             .edges
             .iter()
             .map(|e| {
-                let s = cfg.periodic_box.map(|b| b.shift(e.shift[0], e.shift[1])).unwrap_or([0.0, 0.0]);
+                let s =
+                    cfg.periodic_box.map(|b| b.shift(e.shift[0], e.shift[1])).unwrap_or([0.0, 0.0]);
                 (0..dim)
-                    .map(|a| cfg.positions[dim * e.j + a] + if a < 2 { s[a] } else { 0.0 } - cfg.positions[dim * e.i + a])
+                    .map(|a| {
+                        cfg.positions[dim * e.j + a] + if a < 2 { s[a] } else { 0.0 }
+                            - cfg.positions[dim * e.i + a]
+                    })
                     .map(|x| x * x)
                     .sum::<f64>()
                     .sqrt()
@@ -114,9 +126,18 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
         Some(bx) => {
             let gamma_var = b.add_parameter("gamma", bx.gamma);
             let dilation_var = b.add_parameter("dilation", 0.0);
-            let springs: Vec<Spring> = cfg.edges.iter().zip(&lengths).map(|(e, &l)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l }).collect();
+            let springs: Vec<Spring> = cfg
+                .edges
+                .iter()
+                .zip(&lengths)
+                .map(|(e, &l)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l })
+                .collect();
             // k_l = 1/2 makes f = |d| - L.
-            b = b.constraints(dsl_spring_set(&springs, LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var }, 0.5));
+            b = b.constraints(dsl_spring_set(
+                &springs,
+                LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var },
+                0.5,
+            ));
             let mut dof = vec![None; pinned.len()];
             let mut k = 0;
             for (c, &p) in pinned.iter().enumerate() {
@@ -125,7 +146,11 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
                     k += 1;
                 }
             }
-            if cfg.pinned.is_empty() { translations(n, dim, &dof, k) } else { Vec::new() }
+            if cfg.pinned.is_empty() {
+                translations(n, dim, &dof, k)
+            } else {
+                Vec::new()
+            }
         }
     };
     Ok(b.trivial_motions(motions).build()?)

@@ -57,7 +57,13 @@ pub fn spring_network(prep: &Preparation, k_l: f64, l0: f64) -> Result<Configura
 }
 
 /// A vertex model on the Voronoi cells, unminimised.
-pub fn vertex_model(prep: &Preparation, k_a: f64, k_p: f64, a0: f64, p0: f64) -> Result<Configuration, ModelError> {
+pub fn vertex_model(
+    prep: &Preparation,
+    k_a: f64,
+    k_p: f64,
+    a0: f64,
+    p0: f64,
+) -> Result<Configuration, ModelError> {
     let t = tessellation(prep)?;
     let mut params = Map::new();
     for (k, v) in [("k_a", k_a), ("k_p", k_p), ("a0", a0), ("p0", p0)] {

@@ -38,7 +38,11 @@ pub struct HugePages;
 fn advise(ptr: *mut u8, size: usize) {
     const MADV_HUGEPAGE: std::ffi::c_int = 14;
     unsafe extern "C" {
-        fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: std::ffi::c_int) -> std::ffi::c_int;
+        fn madvise(
+            addr: *mut std::ffi::c_void,
+            len: usize,
+            advice: std::ffi::c_int,
+        ) -> std::ffi::c_int;
     }
     // The whole huge pages inside [ptr, ptr + size). The result is ignored: a refused hint leaves
     // ordinary pages, which are correct too.
@@ -123,7 +127,10 @@ mod tests {
             a.dealloc(back, Layout::from_size_align(1000, 8).unwrap());
             let z = a.alloc_zeroed(Layout::from_size_align(HUGE_FROM, 64).unwrap());
             assert!(!z.is_null());
-            assert!((0..HUGE_FROM).step_by(4093).all(|i| *z.add(i) == 0), "a zeroed large block is zero");
+            assert!(
+                (0..HUGE_FROM).step_by(4093).all(|i| *z.add(i) == 0),
+                "a zeroed large block is zero"
+            );
             a.dealloc(z, Layout::from_size_align(HUGE_FROM, 64).unwrap());
         }
     }

@@ -52,7 +52,18 @@ pub struct JammingOptions {
 
 impl Default for JammingOptions {
     fn default() -> Self {
-        Self { n: 128, seed: 0, polydispersity: 0.2, phi_start: 0.9, deflation: 0.02, target_pressure: 5e-7, k: 1.0, skin: 0.25, max_stages: 120, fire_steps: 1_000_000 }
+        Self {
+            n: 128,
+            seed: 0,
+            polydispersity: 0.2,
+            phi_start: 0.9,
+            deflation: 0.02,
+            target_pressure: 5e-7,
+            k: 1.0,
+            skin: 0.25,
+            max_stages: 120,
+            fire_steps: 1_000_000,
+        }
     }
 }
 
@@ -122,11 +133,15 @@ fn initial(opts: &JammingOptions) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         )));
     }
     if !(opts.phi_start > 0.0 && opts.phi_start < 1.2) {
-        return Err(ModelError::Invalid(format!("the starting packing fraction must lie in (0, 1.2), got {}", opts.phi_start)));
+        return Err(ModelError::Invalid(format!(
+            "the starting packing fraction must lie in (0, 1.2), got {}",
+            opts.phi_start
+        )));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let positions: Vec<f64> = (0..2 * opts.n).map(|_| rng.random::<f64>()).collect();
-    let mut radii: Vec<f64> = (0..opts.n).map(|_| 1.0 + half_width * (2.0 * rng.random::<f64>() - 1.0)).collect();
+    let mut radii: Vec<f64> =
+        (0..opts.n).map(|_| 1.0 + half_width * (2.0 * rng.random::<f64>() - 1.0)).collect();
     let area: f64 = radii.iter().map(|r| std::f64::consts::PI * r * r).sum();
     let s = (opts.phi_start / area).sqrt();
     radii.iter_mut().for_each(|r| *r *= s);
@@ -149,14 +164,24 @@ struct Relaxed {
 /// Rounds of FIRE (down to a fraction of the contact-force scale, tighter each round) and Newton,
 /// until Newton brings the force to `1e-9` of that scale (or to the arithmetic's floor); the
 /// neighbour list is rebuilt whenever a disk has moved by half its skin.
-fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOptions) -> Result<Relaxed, ModelError> {
+fn relax(
+    positions: &mut [f64],
+    radii: &[f64],
+    bx: PeriodicBox,
+    opts: &JammingOptions,
+) -> Result<Relaxed, ModelError> {
     let n = radii.len();
     let mean_d = 2.0 * radii.iter().sum::<f64>() / n as f64;
     let dmin = 2.0 * radii.iter().fold(f64::INFINITY, |a, &r| a.min(r));
     let rmax = radii.iter().fold(0.0f64, |a, &r| a.max(r));
     // The list must stay within half the box: cutoff 2 rmax (1 + skin) < L / 2.
     let skin = opts.skin.min(0.24 * bx.lx.min(bx.ly) / rmax - 1.0).max(0.0);
-    let fire_opts = FireOptions { dt: 1e-3 * mean_d, dt_max: 0.1 * mean_d, force_tol: 0.0, ..Default::default() };
+    let fire_opts = FireOptions {
+        dt: 1e-3 * mean_d,
+        dt_max: 0.1 * mean_d,
+        force_tol: 0.0,
+        ..Default::default()
+    };
     // Contact-force scale sqrt(k) h_rms / d, with h_rms from E = sum f^2 / 2 over the contacts.
     let force_scale = |sys: &rigidity_core::System, energy: f64| -> Result<f64, ModelError> {
         let contacts = sys.residuals()?.iter().filter(|&&f| f > 0.0).count().max(1);
@@ -174,13 +199,17 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         let mut sys = pair_system(&disks, &pairs, opts.k)?;
         let start = positions.to_vec();
         let moved_too_far = |x: &[f64]| {
-            x.chunks(2).zip(start.chunks(2)).any(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 0.5 * skin * dmin)
+            x.chunks(2)
+                .zip(start.chunks(2))
+                .any(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 0.5 * skin * dmin)
         };
         let mut fire = Fire::new(&sys, fire_opts)?;
         let mut rebuild = false;
         // FIRE crawls near jamming (from either side); Newton gets its turn after a budget that
         // doubles with every round.
-        let budget = (20_000usize << unconverged.min(20)).min(opts.fire_steps).min(fire_cap.saturating_sub(fire_total));
+        let budget = (20_000usize << unconverged.min(20))
+            .min(opts.fire_steps)
+            .min(fire_cap.saturating_sub(fire_total));
         loop {
             let target = (fire.iterations + 10).min(budget);
             fire.run(&mut sys, target)?;
@@ -192,7 +221,11 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
                 continue;
             }
             let scale = force_scale(&sys, fire.energy)?;
-            if fire.energy <= 1e-30 * n as f64 || fire.max_force <= fire_fraction * scale || fire.max_force < 1e-15 || fire.iterations >= budget {
+            if fire.energy <= 1e-30 * n as f64
+                || fire.max_force <= fire_fraction * scale
+                || fire.max_force < 1e-15
+                || fire.iterations >= budget
+            {
                 break;
             }
         }
@@ -201,7 +234,8 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         if rebuild {
             continue;
         }
-        let mut newton = Newton::new(&sys, NewtonOptions { force_tol: 1e-16, ..Default::default() })?;
+        let mut newton =
+            Newton::new(&sys, NewtonOptions { force_tol: 1e-16, ..Default::default() })?;
         newton.run(&mut sys, 30)?;
         newton_total += newton.iterations;
         positions.copy_from_slice(sys.coordinates());
@@ -223,7 +257,8 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
         }
         // A minimum of the true energy only if every overlapping pair is in the list.
         let disks = Disks { positions, radii, bx };
-        let listed: std::collections::HashSet<(usize, usize, [i32; 2])> = pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
+        let listed: std::collections::HashSet<(usize, usize, [i32; 2])> =
+            pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
         if disks.contacts().iter().all(|p| listed.contains(&(p.i, p.j, p.shift))) {
             let asm = sys.assemble()?;
             let d = sys.parameter_index("dilation").expect("the contact system has a dilation");
@@ -237,7 +272,9 @@ fn relax(positions: &mut [f64], radii: &[f64], bx: PeriodicBox, opts: &JammingOp
             });
         }
     }
-    Err(ModelError::Invalid("the neighbour list kept missing contacts: the minimisation does not settle".into()))
+    Err(ModelError::Invalid(
+        "the neighbour list kept missing contacts: the minimisation does not settle".into(),
+    ))
 }
 
 fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage {
@@ -255,7 +292,11 @@ fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage
         jammed,
         contacts: kept.len(),
         rattlers: (0..radii.len()).filter(|&i| rattler[i]).collect(),
-        self_stresses: if non_rattlers > 0 { kept.len() as i64 - 2 * (non_rattlers as i64 - 1) } else { 0 },
+        self_stresses: if non_rattlers > 0 {
+            kept.len() as i64 - 2 * (non_rattlers as i64 - 1)
+        } else {
+            0
+        },
         steps: (r.fire_steps, r.newton_steps),
         converged: r.converged,
     }
@@ -270,7 +311,10 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
     let first = stage(&positions, &radii, bx, r);
     progress(&first);
     if !first.jammed {
-        return Err(ModelError::Invalid(format!("the start at phi = {} did not jam; raise the starting packing fraction", opts.phi_start)));
+        return Err(ModelError::Invalid(format!(
+            "the start at phi = {} did not jam; raise the starting packing fraction",
+            opts.phi_start
+        )));
     }
     let mut stages = vec![first];
     let (mut hi_pos, mut hi_radii, mut hi_phi) = (positions.clone(), radii.clone(), stages[0].phi);
@@ -279,7 +323,9 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
     let mut hi = 0usize;
     // The lowest-pressure jammed state with one self stress so far.
     let mut one: Option<usize> = (stages[0].self_stresses == 1 && stages[0].converged).then_some(0);
-    let done = |one: Option<usize>, stages: &[Stage]| one.is_some_and(|i| stages[i].pressure <= opts.target_pressure);
+    let done = |one: Option<usize>, stages: &[Stage]| {
+        one.is_some_and(|i| stages[i].pressure <= opts.target_pressure)
+    };
     // When a jammed basin ends above the target pressure (the smallest deflation unjams it), the
     // search goes on from the unjammed side: the unjammed packing is compressed, by a step that
     // doubles until it jams, into a new basin, and the bisection resumes there.
@@ -323,7 +369,10 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
             hi_radii.copy_from_slice(&radii);
             hi_phi = st.phi;
             hi = stages.len();
-            if st.self_stresses == 1 && st.converged && one.is_none_or(|i| st.pressure < stages[i].pressure) {
+            if st.self_stresses == 1
+                && st.converged
+                && one.is_none_or(|i| st.pressure < stages[i].pressure)
+            {
                 one = Some(hi);
                 best_pos.copy_from_slice(&positions);
                 best_radii.copy_from_slice(&radii);

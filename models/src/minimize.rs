@@ -28,7 +28,13 @@ pub struct MinimizeOptions {
 
 impl Default for MinimizeOptions {
     fn default() -> Self {
-        Self { fire: FireOptions::default(), fire_steps: 200_000, newton: NewtonOptions { force_tol: 1e-14, ..Default::default() }, newton_steps: 30, handover: 1e-6 }
+        Self {
+            fire: FireOptions::default(),
+            fire_steps: 200_000,
+            newton: NewtonOptions { force_tol: 1e-14, ..Default::default() },
+            newton_steps: 30,
+            handover: 1e-6,
+        }
     }
 }
 
@@ -44,7 +50,11 @@ pub const EARLY_HANDOVER: f64 = 1e-3;
 /// minimisation takes 68 s with the early handover and over 200 s without, while at 4 x 10^4
 /// vertices both take 26-30 s.
 pub fn handover_for(ndof: usize) -> f64 {
-    if ndof > LARGE_SYSTEM_DOFS { EARLY_HANDOVER } else { MinimizeOptions::default().handover }
+    if ndof > LARGE_SYSTEM_DOFS {
+        EARLY_HANDOVER
+    } else {
+        MinimizeOptions::default().handover
+    }
 }
 
 /// What the minimisation did.
@@ -92,11 +102,21 @@ pub enum Progress {
 
 /// FIRE from the system's configuration with `options`, for at most `steps` steps; `before` FIRE
 /// steps were taken earlier (for the report to the observer).
-fn fire_run(system: &mut System, options: FireOptions, steps: usize, before: usize, observe: &mut dyn FnMut(Progress)) -> Result<Fire, ModelError> {
+fn fire_run(
+    system: &mut System,
+    options: FireOptions,
+    steps: usize,
+    before: usize,
+    observe: &mut dyn FnMut(Progress),
+) -> Result<Fire, ModelError> {
     let mut fire = Fire::new(system, options)?;
     while !fire.converged() && fire.iterations < steps {
         fire.step(system)?;
-        observe(Progress::Fire { steps: before + fire.iterations, max_force: fire.max_force, target: options.force_tol });
+        observe(Progress::Fire {
+            steps: before + fire.iterations,
+            max_force: fire.max_force,
+            target: options.force_tol,
+        });
     }
     Ok(fire)
 }
@@ -133,13 +153,25 @@ pub const CRAWL_ENERGY: f64 = 1e-6;
 /// the last [`NEWTON_WINDOW`] steps, every step has lowered max |F| by less than half, the best
 /// max |F| is not a tenth of the best before them, and E has fallen by less than
 /// [`CRAWL_ENERGY`] of |E|.
-fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff: f64, before: usize, observe: &mut dyn FnMut(Progress)) -> Result<Newton, ModelError> {
+fn newton_run(
+    system: &mut System,
+    options: NewtonOptions,
+    steps: usize,
+    cutoff: f64,
+    before: usize,
+    observe: &mut dyn FnMut(Progress),
+) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
     let mut energies = vec![newton.energy];
     while newton.status == NewtonStatus::Running && newton.iterations < steps {
         newton.step(system)?;
-        observe(Progress::Newton { steps: before + newton.iterations, max_force: newton.max_force, energy: newton.energy, damping: newton.damping });
+        observe(Progress::Newton {
+            steps: before + newton.iterations,
+            max_force: newton.max_force,
+            energy: newton.energy,
+            damping: newton.damping,
+        });
         forces.push(newton.max_force);
         energies.push(newton.energy);
         let w = forces.len();
@@ -153,7 +185,9 @@ fn newton_run(system: &mut System, options: NewtonOptions, steps: usize, cutoff:
             let recent = forces[w - NEWTON_WINDOW..].iter().copied().fold(f64::INFINITY, f64::min);
             // A crawl converges linearly: every step lowers the force, none halves it. (Newton's
             // first steps from far away, and its last ones near the minimum, are erratic.)
-            let steady = forces[w - 1 - NEWTON_WINDOW..].windows(2).all(|f| f[1] < f[0] && f[1] > 0.5 * f[0]);
+            let steady = forces[w - 1 - NEWTON_WINDOW..]
+                .windows(2)
+                .all(|f| f[1] < f[0] && f[1] > 0.5 * f[0]);
             let fall = energies[w - 1 - NEWTON_WINDOW] - newton.energy;
             if steady && recent > 0.1 * before && fall < CRAWL_ENERGY * newton.energy.abs() {
                 break;
@@ -174,13 +208,18 @@ pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeR
 }
 
 /// [`minimize`], reporting every step to `observe` (a progress display).
-pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &mut dyn FnMut(Progress)) -> Result<MinimizeReport, ModelError> {
+pub fn minimize_observed(
+    system: &mut System,
+    opts: &MinimizeOptions,
+    observe: &mut dyn FnMut(Progress),
+) -> Result<MinimizeReport, ModelError> {
     let mut fire_opts = opts.fire;
     if opts.newton_steps > 0 {
         fire_opts.force_tol = opts.fire.force_tol.max(opts.handover);
     }
     let mut fire_seconds = 0.0;
-    let fire = timed(&mut fire_seconds, || fire_run(system, fire_opts, opts.fire_steps, 0, observe))?;
+    let fire =
+        timed(&mut fire_seconds, || fire_run(system, fire_opts, opts.fire_steps, 0, observe))?;
     let mut report = MinimizeReport {
         fire_steps: fire.iterations,
         fire_force: fire.max_force,
@@ -197,14 +236,21 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
     if opts.newton_steps == 0 {
         return Ok(report);
     }
-    let converged = |newton: &Newton| newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
-    let mut newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, 0, observe))?;
+    let converged = |newton: &Newton| {
+        newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged
+    };
+    let mut newton = timed(&mut report.newton_seconds, || {
+        newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, 0, observe)
+    })?;
     report.newton_steps = newton.iterations;
     for _ in 0..ROUNDS {
         // Rounds follow a crawl, not a stall: FIRE goes no further below the limit of double
         // precision than Newton (at 10^6 vertices FIRE from Newton's stall at 1.1e-12 ran for
         // thousands of steps with the force between 3e-12 and 2e-11).
-        if converged(&newton) || newton.status == NewtonStatus::Stalled || report.fire_steps >= opts.fire_steps {
+        if converged(&newton)
+            || newton.status == NewtonStatus::Stalled
+            || report.fire_steps >= opts.fire_steps
+        {
             break;
         }
         // Newton stopped short: FIRE across the stretch it crawled on, then Newton again.
@@ -212,10 +258,20 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
         observe(Progress::HandBack { round: report.rounds, max_force: newton.max_force });
         let target = opts.fire.force_tol.max(ROUND_REDUCTION * newton.max_force);
         let (budget, before) = (opts.fire_steps - report.fire_steps, report.fire_steps);
-        let fire = timed(&mut report.fire_seconds, || fire_run(system, FireOptions { force_tol: target, ..opts.fire }, budget, before, observe))?;
+        let fire = timed(&mut report.fire_seconds, || {
+            fire_run(
+                system,
+                FireOptions { force_tol: target, ..opts.fire },
+                budget,
+                before,
+                observe,
+            )
+        })?;
         report.fire_steps += fire.iterations;
         let before = report.newton_steps;
-        newton = timed(&mut report.newton_seconds, || newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, before, observe))?;
+        newton = timed(&mut report.newton_seconds, || {
+            newton_run(system, opts.newton, opts.newton_steps, opts.fire.force_tol, before, observe)
+        })?;
         report.newton_steps += newton.iterations;
     }
     report.energy = newton.energy;
@@ -229,7 +285,9 @@ pub fn minimize_observed(system: &mut System, opts: &MinimizeOptions, observe: &
         report.fallback = true;
         observe(Progress::HandBack { round: 0, max_force: newton.max_force });
         let before = report.fire_steps;
-        let fire = timed(&mut report.fire_seconds, || fire_run(system, opts.fire, opts.fire_steps, before, observe))?;
+        let fire = timed(&mut report.fire_seconds, || {
+            fire_run(system, opts.fire, opts.fire_steps, before, observe)
+        })?;
         report.fire_steps += fire.iterations;
         report.energy = fire.energy;
         report.max_force = fire.max_force;
@@ -308,7 +366,11 @@ pub struct VertexReport {
 /// so that a tissue cannot cycle between tilings (a flip, a cell folding, the unfolding flip
 /// leading back); then Newton, and again if Newton made an edge short. The configuration is
 /// updated in place.
-pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOptions, t1o: &T1Options) -> Result<VertexReport, ModelError> {
+pub fn minimize_vertex(
+    cfg: &mut crate::config::Configuration,
+    opts: &MinimizeOptions,
+    t1o: &T1Options,
+) -> Result<VertexReport, ModelError> {
     use crate::t1::{edge_lengths, t1};
     let mut transitions = 0;
     let mut refused = 0;
@@ -329,7 +391,8 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
     // Every tiling a restart began from, with the voluntary T1s (those that lowered E) taken from
     // it. A restart at a tiling met before refuses those T1s (until their edges are short enough
     // to be forced): taking them again would repeat the cycle that led back here.
-    let mut visited: std::collections::HashMap<u64, Vec<(usize, usize)>> = std::collections::HashMap::new();
+    let mut visited: std::collections::HashMap<u64, Vec<(usize, usize)>> =
+        std::collections::HashMap::new();
     'outer: loop {
         let mut system = crate::vertex::vertex_system(cfg)?;
         let mut fire = Fire::new(&system, fire_opts)?;
@@ -360,9 +423,11 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 let len = |k: usize| {
                     let b = cfg.periodic_box.expect("vertex models have a box");
                     let (p, q) = (cfg.cells[ci][k], cfg.cells[ci][(k + 1) % m]);
-                    let (sp, sq) = (b.shift(p.shift[0], p.shift[1]), b.shift(q.shift[0], q.shift[1]));
+                    let (sp, sq) =
+                        (b.shift(p.shift[0], p.shift[1]), b.shift(q.shift[0], q.shift[1]));
                     let dx = cfg.positions[2 * q.v] + sq[0] - cfg.positions[2 * p.v] - sp[0];
-                    let dy = cfg.positions[2 * q.v + 1] + sq[1] - cfg.positions[2 * p.v + 1] - sp[1];
+                    let dy =
+                        cfg.positions[2 * q.v + 1] + sq[1] - cfg.positions[2 * p.v + 1] - sp[1];
                     (dx * dx + dy * dy).sqrt()
                 };
                 let mut order: Vec<usize> = (0..m).collect();
@@ -370,7 +435,10 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 let saved = cfg.clone();
                 let mut unfolded = false;
                 for k in order {
-                    if transitions < t1o.max_transitions && t1(cfg, ci, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
+                    if transitions < t1o.max_transitions
+                        && t1(cfg, ci, k, t1o.new_length)?
+                        && crate::vertex::validate(cfg).is_ok()
+                    {
                         unfolded = true;
                         break;
                     }
@@ -397,17 +465,24 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             // A refused edge is looked at again once it is short enough to be forced.
             let short = edge_lengths(cfg)
                 .into_iter()
-                .filter(|e| e.2 < t1o.threshold && (e.2 < 0.1 * t1o.threshold || !skip.contains(&(e.0, e.1))))
+                .filter(|e| {
+                    e.2 < t1o.threshold
+                        && (e.2 < 0.1 * t1o.threshold || !skip.contains(&(e.0, e.1)))
+                })
                 .min_by(|x, y| x.2.total_cmp(&y.2));
             if let Some((a, k, len)) = short.filter(|_| budget > fire.iterations) {
                 if transitions >= t1o.max_transitions {
-                    return Err(ModelError::Invalid(format!("more than {} T1 transitions: the minimisation flip-flops", t1o.max_transitions)));
+                    return Err(ModelError::Invalid(format!(
+                        "more than {} T1 transitions: the minimisation flip-flops",
+                        t1o.max_transitions
+                    )));
                 }
                 let before = fire.energy;
                 let saved = cfg.clone();
                 if t1(cfg, a, k, t1o.new_length)? {
                     // A flip that leaves the tiling invalid (a cell not simple) is refused too.
-                    let after = crate::vertex::vertex_system(cfg).ok().and_then(|t| t.energy().ok());
+                    let after =
+                        crate::vertex::vertex_system(cfg).ok().and_then(|t| t.energy().ok());
                     let forced = len < 0.1 * t1o.threshold;
                     if let Some(after) = after {
                         if after < before || forced {
@@ -466,13 +541,18 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                     fire_opts.force_tol = opts.fire.force_tol;
                     continue 'outer;
                 }
-            } else if let Some((a, k, _)) = shortest.filter(|e| e.2 < 0.1 * t1o.threshold && total_fire < 4 * opts.fire_steps) {
+            } else if let Some((a, k, _)) =
+                shortest.filter(|e| e.2 < 0.1 * t1o.threshold && total_fire < 4 * opts.fire_steps)
+            {
                 // Newton moved an edge below a tenth of the threshold: flip it and minimise
                 // again. (A minimum with an edge between a tenth of the threshold and the
                 // threshold is kept: flipping it and minimising again can bring it back, the
                 // flip-flop a floppy tissue, where edge lengths cost nothing, falls into.)
                 let saved = cfg.clone();
-                if transitions < t1o.max_transitions && t1(cfg, a, k, t1o.new_length)? && crate::vertex::validate(cfg).is_ok() {
+                if transitions < t1o.max_transitions
+                    && t1(cfg, a, k, t1o.new_length)?
+                    && crate::vertex::validate(cfg).is_ok()
+                {
                     transitions += 1;
                     continue 'outer;
                 }
@@ -481,7 +561,8 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
                 report.newton_steps = total_newton;
                 report.energy = newton.energy;
                 report.max_force = newton.max_force;
-                report.converged = newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
+                report.converged = newton.max_force <= opts.fire.force_tol
+                    || newton.status == NewtonStatus::Converged;
                 if !report.converged && total_fire < 4 * opts.fire_steps {
                     // Newton stopped short (a soft valley it crawls along, or its precision limit
                     // above FIRE's cutoff): FIRE alone from Newton's point, to its own cutoff.
@@ -507,7 +588,8 @@ pub fn minimize_vertex(cfg: &mut crate::config::Configuration, opts: &MinimizeOp
             if newton.max_force < report.max_force && crate::vertex::validate(cfg).is_ok() {
                 report.energy = newton.energy;
                 report.max_force = newton.max_force;
-                report.converged = newton.max_force <= opts.fire.force_tol || newton.status == NewtonStatus::Converged;
+                report.converged = newton.max_force <= opts.fire.force_tol
+                    || newton.status == NewtonStatus::Converged;
             } else {
                 cfg.positions = before;
             }

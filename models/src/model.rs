@@ -28,8 +28,20 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         Kind::Vertex => crate::vertex::vertex_system(cfg)?,
         Kind::Disks => {
             let (system, rattlers) = crate::disks::disk_system(cfg)?;
-            return Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind, rattlers });
+            return Ok(Model {
+                system,
+                volume: cfg.periodic_box.map(|b| b.volume()),
+                dim: cfg.dim,
+                kind: cfg.kind,
+                rattlers,
+            });
         }
     };
-    Ok(Model { system, volume: cfg.periodic_box.map(|b| b.volume()), dim: cfg.dim, kind: cfg.kind, rattlers: Vec::new() })
+    Ok(Model {
+        system,
+        volume: cfg.periodic_box.map(|b| b.volume()),
+        dim: cfg.dim,
+        kind: cfg.kind,
+        rattlers: Vec::new(),
+    })
 }

@@ -9,7 +9,10 @@ use crate::error::ModelError;
 pub fn npy_bytes(shape: &[usize], data: &[f64]) -> Result<Vec<u8>, ModelError> {
     let n: usize = shape.iter().product();
     if n != data.len() {
-        return Err(ModelError::Invalid(format!("NPY shape {shape:?} holds {n} values, {} given", data.len())));
+        return Err(ModelError::Invalid(format!(
+            "NPY shape {shape:?} holds {n} values, {} given",
+            data.len()
+        )));
     }
     let dims = match shape.len() {
         1 => format!("({},)", shape[0]),
@@ -49,7 +52,8 @@ mod tests {
         let header = std::str::from_utf8(&b[10..10 + hlen]).unwrap();
         assert!(header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }"));
         assert!(header.ends_with('\n'));
-        let data: Vec<f64> = b[10 + hlen..].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let data: Vec<f64> =
+            b[10 + hlen..].chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
         assert_eq!(data, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
         let one = npy_bytes(&[3], &[1.0, 2.0, 3.0]).unwrap();
         assert!(std::str::from_utf8(&one[10..70]).unwrap().contains("'shape': (3,)"));

@@ -34,7 +34,14 @@ pub struct Series {
 impl Series {
     /// A solid line.
     pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
-        Self { label: label.into(), points, color, dashed: false, markers: false, errors: Vec::new() }
+        Self {
+            label: label.into(),
+            points,
+            color,
+            dashed: false,
+            markers: false,
+            errors: Vec::new(),
+        }
     }
 }
 
@@ -99,8 +106,12 @@ fn font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is part of the binary: a failure here is a build defect, not user input.
-        plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../assets/DejaVuSans.ttf"))
-            .unwrap_or_else(|_| panic!("the embedded DejaVu Sans font is invalid"));
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        )
+        .unwrap_or_else(|_| panic!("the embedded DejaVu Sans font is invalid"));
     });
 }
 
@@ -154,13 +165,20 @@ fn tr(v: f64, log: bool) -> Option<f64> {
 }
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
-    let pts: Vec<(f64, f64)> = p.series.iter().flat_map(|s| s.points.iter().filter_map(|&(x, y)| Some((tr(x, p.log_x)?, tr(y, p.log_y)?)))).collect();
+    let pts: Vec<(f64, f64)> = p
+        .series
+        .iter()
+        .flat_map(|s| {
+            s.points.iter().filter_map(|&(x, y)| Some((tr(x, p.log_x)?, tr(y, p.log_y)?)))
+        })
+        .collect();
     let err_top: Vec<f64> = p
         .series
         .iter()
         .flat_map(|s| s.points.iter().zip(&s.errors).filter_map(|(&(_, y), e)| tr(y + e, p.log_y)))
         .collect();
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y) in &pts {
         (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
     }
@@ -185,7 +203,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .y_label_area_size(62)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(s)?;
-    let fmt = |log: bool| move |v: &f64| if log { format!("1e{:.1}", v) } else { format!("{:.3}", v) };
+    let fmt =
+        |log: bool| move |v: &f64| if log { format!("1e{:.1}", v) } else { format!("{:.3}", v) };
     let (fx, fy) = (fmt(p.log_x), fmt(p.log_y));
     chart
         .configure_mesh()
@@ -198,20 +217,34 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .draw()
         .map_err(s)?;
     for ser in &p.series {
-        let data: Vec<(f64, f64)> = ser.points.iter().filter_map(|&(x, y)| Some((tr(x, p.log_x)?, tr(y, p.log_y)?))).collect();
+        let data: Vec<(f64, f64)> = ser
+            .points
+            .iter()
+            .filter_map(|&(x, y)| Some((tr(x, p.log_x)?, tr(y, p.log_y)?)))
+            .collect();
         let style = ser.color.stroke_width(2);
         let color = ser.color;
         if ser.dashed {
-            chart.draw_series(DashedLineSeries::new(data.clone(), 6, 4, style)).map_err(s)?.label(&ser.label).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+            chart
+                .draw_series(DashedLineSeries::new(data.clone(), 6, 4, style))
+                .map_err(s)?
+                .label(&ser.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
         } else {
-            chart.draw_series(LineSeries::new(data.clone(), style)).map_err(s)?.label(&ser.label).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+            chart
+                .draw_series(LineSeries::new(data.clone(), style))
+                .map_err(s)?
+                .label(&ser.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
         }
         if ser.markers {
-            chart.draw_series(data.iter().map(|&(x, y)| Circle::new((x, y), 3, color.filled()))).map_err(s)?;
+            chart
+                .draw_series(data.iter().map(|&(x, y)| Circle::new((x, y), 3, color.filled())))
+                .map_err(s)?;
         }
         if !ser.errors.is_empty() {
             let bars = ser.points.iter().zip(&ser.errors).filter_map(|(&(x, y), &e)| {
@@ -230,7 +263,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                 .draw_series(DashedLineSeries::new(vec![(x, y0), (x, y1)], 4, 4, c.stroke_width(1)))
                 .map_err(s)?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1))
+                });
         }
     }
     chart
@@ -262,25 +297,37 @@ impl Figure for Networks {
         area.fill(&WHITE).map_err(s)?;
         let cells = area.split_evenly((1, self.0.len().max(1)));
         // One tension scale for all panels, so that an unstressed network shows grey.
-        let tmax = self.0.iter().flat_map(|n| &n.segments).fold(0.0f64, |m, g| m.max(g.tension.abs()));
+        let tmax =
+            self.0.iter().flat_map(|n| &n.segments).fold(0.0f64, |m, g| m.max(g.tension.abs()));
         for (net, a) in self.0.iter().zip(&cells) {
             let [lx, ly] = net.size;
-            let mut chart = ChartBuilder::on(a).caption(&net.title, ("sans-serif", 16)).margin(12).build_cartesian_2d(0.0..lx, 0.0..ly).map_err(s)?;
+            let mut chart = ChartBuilder::on(a)
+                .caption(&net.title, ("sans-serif", 16))
+                .margin(12)
+                .build_cartesian_2d(0.0..lx, 0.0..ly)
+                .map_err(s)?;
             // Each bond is drawn from its first end and, when it crosses the box, once more from
             // its second end's side, so that both pieces show inside the box.
             let wrap = |v: f64, l: f64| (v / l).floor() * l;
             let mut lines = Vec::new();
             for g in &net.segments {
                 let c = tension_color(g.tension, tmax);
-                let w = if tmax > 0.0 { 1 + (2.0 * g.tension.abs() / tmax).round() as u32 } else { 1 };
+                let w =
+                    if tmax > 0.0 { 1 + (2.0 * g.tension.abs() / tmax).round() as u32 } else { 1 };
                 for base in [g.a, g.b] {
                     let (ox, oy) = (wrap(base[0], lx), wrap(base[1], ly));
-                    lines.push(PathElement::new(vec![(g.a[0] - ox, g.a[1] - oy), (g.b[0] - ox, g.b[1] - oy)], c.stroke_width(w)));
+                    lines.push(PathElement::new(
+                        vec![(g.a[0] - ox, g.a[1] - oy), (g.b[0] - ox, g.b[1] - oy)],
+                        c.stroke_width(w),
+                    ));
                 }
             }
             chart.draw_series(lines).map_err(s)?;
             chart
-                .draw_series(std::iter::once(PathElement::new(vec![(0.0, 0.0), (lx, 0.0), (lx, ly), (0.0, ly), (0.0, 0.0)], BLACK.stroke_width(1))))
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(0.0, 0.0), (lx, 0.0), (lx, ly), (0.0, ly), (0.0, 0.0)],
+                    BLACK.stroke_width(1),
+                )))
                 .map_err(s)?;
         }
         Ok(())

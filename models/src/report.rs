@@ -1,4 +1,4 @@
-//! The analysis report: `rigidity-report/1` JSON (FORMAT.md) and a readable summary.
+//! The analysis report: `rigidity-report/1` JSON (docs/FORMAT.md) and a readable summary.
 
 use serde_json::{json, Value};
 
@@ -10,7 +10,11 @@ use crate::config::Kind;
 
 /// A finite number as JSON, anything else as null.
 fn num(x: f64) -> Value {
-    if x.is_finite() { json!(x) } else { Value::Null }
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
 }
 
 fn opt(x: Option<f64>) -> Value {
@@ -55,7 +59,10 @@ pub fn flags(a: &Analysis) -> Vec<String> {
         ));
     }
     if a.modes.trivial_residual > 1e-8 {
-        out.push(format!("the model's trivial motions are not zero modes of R (|R t| = {:.3e})", a.modes.trivial_residual));
+        out.push(format!(
+            "the model's trivial motions are not zero modes of R (|R t| = {:.3e})",
+            a.modes.trivial_residual
+        ));
     }
     if a.max_force > 1e-8 {
         out.push(format!("not at force balance: max force {:.3e}", a.max_force));
@@ -82,7 +89,15 @@ pub fn stressed_floppy(a: &Analysis) -> Option<Vec<usize>> {
     // Stressed rows: above the unstressed tolerance and above 1e-6 of the largest residual (a
     // minimiser stopped at a force cutoff leaves the other constraints at ~ cutoff, not zero).
     let cut = a.case_inputs.unstressed_tol.max(1e-6 * a.max_residual);
-    Some(a.assembly.residuals.iter().enumerate().filter(|(_, f)| f.abs() > cut).map(|(r, _)| r).collect())
+    Some(
+        a.assembly
+            .residuals
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.abs() > cut)
+            .map(|(r, _)| r)
+            .collect(),
+    )
 }
 
 /// The `rigidity-report/1` object.
@@ -93,11 +108,16 @@ pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions, rattlers: &
     let lowest: Vec<Value> = a.hessian.nonzero().into_iter().take(opts.lowest).map(num).collect();
     let rigidity = match &a.energetic_rigidity {
         EnergeticRigidity::Quadratic => json!({ "order": "quadratic" }),
-        EnergeticRigidity::Quartic { exponent, modes } => json!({ "order": "quartic", "exponent": num(*exponent), "modes_probed": modes }),
-        EnergeticRigidity::NotEstablished { reason } => json!({ "order": "not-established", "reason": reason }),
+        EnergeticRigidity::Quartic { exponent, modes } => {
+            json!({ "order": "quartic", "exponent": num(*exponent), "modes_probed": modes })
+        }
+        EnergeticRigidity::NotEstablished { reason } => {
+            json!({ "order": "not-established", "reason": reason })
+        }
     };
     json!({
         "format": "rigidity-report/1",
+        "method": "dense",
         "kind": kind.as_str(),
         "n_dof": a.modes.n_dof,
         "n_constraints": a.modes.n_constraints,
@@ -189,9 +209,22 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     if !rattlers.is_empty() {
         s += &format!("{} rattlers removed (disks {:?})\n", rattlers.len(), rattlers);
     }
-    s += &format!("energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n", a.energy, a.max_force, a.max_residual);
-    s += &format!("linear zero modes N0 = {} ({}), trivial {}, nontrivial {}\n", m.rigidity.count, gapstr(&m.rigidity), m.trivial, m.nontrivial.ncols());
-    s += &format!("states of self stress N_s = {} ({})\n", m.self_stress.count, gapstr(&m.self_stress));
+    s += &format!(
+        "energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n",
+        a.energy, a.max_force, a.max_residual
+    );
+    s += &format!(
+        "linear zero modes N0 = {} ({}), trivial {}, nontrivial {}\n",
+        m.rigidity.count,
+        gapstr(&m.rigidity),
+        m.trivial,
+        m.nontrivial.ncols()
+    );
+    s += &format!(
+        "states of self stress N_s = {} ({})\n",
+        m.self_stress.count,
+        gapstr(&m.self_stress)
+    );
     s += &format!(
         "Maxwell-Calladine: N_dof - M = {}, N0 - N_s = {} ({})\n",
         m.n_dof as i64 - m.n_constraints as i64,
@@ -208,13 +241,21 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
         a.prestress.negative
     );
     if let Some(g) = a.shear {
-        s += &format!("shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e})\n", g.g, g.affine, g.relaxation);
+        s += &format!(
+            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e})\n",
+            g.g, g.affine, g.relaxation
+        );
     }
     if let Some(p) = a.pressure {
         s += &format!("pressure p = {p:.6e}\n");
     }
     let d = &a.second_order.decision;
-    s += &format!("second order: {} ({}) - {}\n", d.verdict.as_str(), if d.exact { "exact" } else { "numerical" }, d.note);
+    s += &format!(
+        "second order: {} ({}) - {}\n",
+        d.verdict.as_str(),
+        if d.exact { "exact" } else { "numerical" },
+        d.note
+    );
     if let Some((_, l)) = &a.second_order.certificate {
         s += &format!("  certificate: a self-stress combination with smallest eigenvalue {l:.3e} on the zero modes\n");
     }
@@ -233,8 +274,12 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     );
     s += &match &a.energetic_rigidity {
         EnergeticRigidity::Quadratic => "energetically rigid at quadratic order\n".to_string(),
-        EnergeticRigidity::Quartic { exponent, .. } => format!("energetically rigid at quartic order (fitted exponent {exponent:.3})\n"),
-        EnergeticRigidity::NotEstablished { reason } => format!("energetic rigidity not established: {reason}\n"),
+        EnergeticRigidity::Quartic { exponent, .. } => {
+            format!("energetically rigid at quartic order (fitted exponent {exponent:.3})\n")
+        }
+        EnergeticRigidity::NotEstablished { reason } => {
+            format!("energetic rigidity not established: {reason}\n")
+        }
     };
     for f in flags(a) {
         s += &format!("warning: {f}\n");
@@ -246,10 +291,16 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
 /// `null`: the zero counts of P (and of H when every one of its lowest eigenvalues is zero), the
 /// certificate, and the witness unless it came from the Hessian's zero eigenvectors. `method` is `"sparse"`; N0 is M - N_s subtracted from N_dof (rank R from the left null
 /// space), so `maxwell_calladine.counted` is false.
-pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnalysis, opts: &rigidity_core::sparse_analysis::SparseAnalysisOptions, rattlers: &[usize]) -> Value {
+pub fn sparse_report_json(
+    kind: Kind,
+    s: &rigidity_core::sparse_analysis::SparseAnalysis,
+    opts: &rigidity_core::sparse_analysis::SparseAnalysisOptions,
+    rattlers: &[usize],
+) -> Value {
     let tol = opts.zero_tol;
     let h_known = s.hessian.values.iter().any(|v| v.abs() >= tol);
-    let lowest: Vec<Value> = s.hessian.values.iter().filter(|v| v.abs() >= tol).map(|v| num(*v)).collect();
+    let lowest: Vec<Value> =
+        s.hessian.values.iter().filter(|v| v.abs() >= tol).map(|v| num(*v)).collect();
     let p_min = s.prestress.values.first().copied();
     json!({
         "format": "rigidity-report/1",
@@ -312,36 +363,82 @@ pub fn sparse_report_json(kind: Kind, s: &rigidity_core::sparse_analysis::Sparse
 }
 
 /// A readable summary of a sparse analysis.
-pub fn sparse_summary(kind: Kind, s: &rigidity_core::sparse_analysis::SparseAnalysis, rattlers: &[usize]) -> String {
+pub fn sparse_summary(
+    kind: Kind,
+    s: &rigidity_core::sparse_analysis::SparseAnalysis,
+    rattlers: &[usize],
+) -> String {
     let mut out = String::new();
-    out += &format!("{} with {} dofs and {} constraints (sparse analysis)\n", kind.as_str(), s.n_dof, s.n_constraints);
+    out += &format!(
+        "{} with {} dofs and {} constraints (sparse analysis)\n",
+        kind.as_str(),
+        s.n_dof,
+        s.n_constraints
+    );
     if !rattlers.is_empty() {
         out += &format!("{} rattlers removed\n", rattlers.len());
     }
-    out += &format!("energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n", s.energy, s.max_force, s.max_residual);
+    out += &format!(
+        "energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n",
+        s.energy, s.max_force, s.max_residual
+    );
     let gap = match s.self_stress.gap {
         Some(g) if g.is_infinite() => "gap: exact zeros".to_string(),
         Some(g) => format!("gap {:.1e}{}", g, if s.self_stress.clear { "" } else { ", NOT CLEAR" }),
         None => "no gap needed".to_string(),
     };
-    out += &format!("states of self stress N_s = {} ({gap}); N0 = N_dof - M + N_s = {}, trivial {}\n", s.self_stress.count, s.n0, s.trivial);
+    out += &format!(
+        "states of self stress N_s = {} ({gap}); N0 = N_dof - M + N_s = {}, trivial {}\n",
+        s.self_stress.count, s.n0, s.trivial
+    );
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(" ");
     let solver = |p: &rigidity_core::partial::PartialSpectrum| {
-        format!("{} blocks, {} solves, largest residual {:.1e}{}", p.iterations, p.solves, p.residuals.iter().fold(0.0f64, |a, r| a.max(*r)), if p.converged { "" } else { ", NOT CONVERGED" })
+        format!(
+            "{} blocks, {} solves, largest residual {:.1e}{}",
+            p.iterations,
+            p.solves,
+            p.residuals.iter().fold(0.0f64, |a, r| a.max(*r)),
+            if p.converged { "" } else { ", NOT CONVERGED" }
+        )
     };
-    out += &format!("lowest {} Hessian eigenvalues ({}): {}\n", s.hessian.values.len(), solver(&s.hessian), fmt(&s.hessian.values));
-    out += &format!("lowest {} prestress eigenvalues ({}): {}\n", s.prestress.values.len(), solver(&s.prestress), fmt(&s.prestress.values));
+    out += &format!(
+        "lowest {} Hessian eigenvalues ({}): {}\n",
+        s.hessian.values.len(),
+        solver(&s.hessian),
+        fmt(&s.hessian.values)
+    );
+    out += &format!(
+        "lowest {} prestress eigenvalues ({}): {}\n",
+        s.prestress.values.len(),
+        solver(&s.prestress),
+        fmt(&s.prestress.values)
+    );
     if let Some(i) = s.prestress.inertia {
-        let second = if i.below < s.prestress.values.len() { "; the lowest above it by shift-invert from there" } else { "" };
+        let second = if i.below < s.prestress.values.len() {
+            "; the lowest above it by shift-invert from there"
+        } else {
+            ""
+        };
         out += &format!("prestress eigenvalues below {:.3e}: {} (the inertia of an LDL^T factorisation{second})\n", i.shift, i.below);
     }
     if let Some(g) = s.shear {
-        out += &format!("shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{})\n", g.g, g.affine, g.relaxation, if s.shear_regularised { ", floppy H regularised" } else { "" });
+        out += &format!(
+            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{})\n",
+            g.g,
+            g.affine,
+            g.relaxation,
+            if s.shear_regularised { ", floppy H regularised" } else { "" }
+        );
     }
     if let Some(p) = s.pressure {
         out += &format!("pressure p = {p:.6e}\n");
     }
-    out += &format!("second order: {}{} - {}\n", s.verdict.as_str(), if s.exact { " (exact)" } else { "" }, s.note);
+    out += &format!(
+        "second order: {}{} - {}\n",
+        s.verdict.as_str(),
+        if s.exact { " (exact)" } else { "" },
+        s.note
+    );
     out += &format!("energetic case {}\n", s.case.as_str());
     let t = &s.timings;
     out += &format!(

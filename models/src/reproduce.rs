@@ -77,10 +77,25 @@ impl Preset {
 
     fn sweeps(&self) -> Result<Vec<Sweep>, ModelError> {
         Ok(vec![
-            Sweep::new(SweepKind::Spring, Some(ParamRange::parse(&self.l0)?), self.samples, self.cells_spring)?,
-            Sweep::new(SweepKind::Vertex, Some(ParamRange::parse(&self.p0)?), self.samples, self.cells_vertex)?,
+            Sweep::new(
+                SweepKind::Spring,
+                Some(ParamRange::parse(&self.l0)?),
+                self.samples,
+                self.cells_spring,
+            )?,
+            Sweep::new(
+                SweepKind::Vertex,
+                Some(ParamRange::parse(&self.p0)?),
+                self.samples,
+                self.cells_vertex,
+            )?,
             Sweep::new(SweepKind::Disks, None, self.disk_samples, self.disks)?,
-            Sweep::new(SweepKind::VertexKa0, Some(ParamRange::parse(&self.p0_ka0)?), self.samples, self.cells_vertex)?,
+            Sweep::new(
+                SweepKind::VertexKa0,
+                Some(ParamRange::parse(&self.p0_ka0)?),
+                self.samples,
+                self.cells_vertex,
+            )?,
         ])
     }
 
@@ -90,7 +105,12 @@ impl Preset {
         let mut out = Vec::new();
         for (kind, range) in [(SweepKind::VertexKa0, &self.p0_ka0), (SweepKind::Vertex, &self.p0)] {
             for &k in &PREPARATION_LLOYD {
-                let mut sw = Sweep::new(kind, Some(ParamRange::parse(range)?), self.samples.min(4), self.cells_vertex)?;
+                let mut sw = Sweep::new(
+                    kind,
+                    Some(ParamRange::parse(range)?),
+                    self.samples.min(4),
+                    self.cells_vertex,
+                )?;
                 sw.lloyd = k;
                 out.push(sw);
             }
@@ -153,7 +173,10 @@ impl Obs<'_> {
         self.v["report"]["second_order"]["verdict"].as_str().unwrap_or("?")
     }
     fn spectrum(&self, key: &str) -> Vec<f64> {
-        self.v["spectra"][key].as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default()
+        self.v["spectra"][key]
+            .as_array()
+            .map(|a| a.iter().filter_map(Value::as_f64).collect())
+            .unwrap_or_default()
     }
 }
 
@@ -178,7 +201,11 @@ fn mean_std(x: &[f64]) -> (f64, f64) {
         return (f64::NAN, f64::NAN);
     }
     let m = x.iter().sum::<f64>() / n;
-    let v = if x.len() > 1 { x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    let v = if x.len() > 1 {
+        x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
     (m, v.sqrt())
 }
 
@@ -210,12 +237,27 @@ fn critical_points(obs: &[Obs<'_>]) -> Vec<f64> {
 const BLACK: RGBColor = RGBColor(0, 0, 0);
 const YELLOW: RGBColor = RGBColor(214, 160, 0);
 const RED: RGBColor = RGBColor(200, 30, 30);
-const PALETTE: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
 
 /// DOS curves (Appendix C: zero modes removed, 150 equiprobable bins, window 3) of pooled spectra;
 /// the prestress's negative eigenvalues as |lambda| on a dotted curve, normalised together.
-fn dos_series(pool: &[&Obs<'_>], key: &str, label: &str, color: RGBColor, dashed: bool, zero: f64) -> Vec<Series> {
-    let all: Vec<f64> = pool.iter().flat_map(|o| o.spectrum(key)).filter(|x| x.abs() > zero).collect();
+fn dos_series(
+    pool: &[&Obs<'_>],
+    key: &str,
+    label: &str,
+    color: RGBColor,
+    dashed: bool,
+    zero: f64,
+) -> Vec<Series> {
+    let all: Vec<f64> =
+        pool.iter().flat_map(|o| o.spectrum(key)).filter(|x| x.abs() > zero).collect();
     let pos: Vec<f64> = all.iter().copied().filter(|x| *x > 0.0).collect();
     let neg: Vec<f64> = all.iter().filter(|x| **x < 0.0).map(|x| -x).collect();
     let n = all.len().max(1) as f64;
@@ -225,7 +267,11 @@ fn dos_series(pool: &[&Obs<'_>], key: &str, label: &str, color: RGBColor, dashed
             continue;
         }
         let d = density_of_states(&vals, 150, 3, vals.len() as f64 / n);
-        let mut s = Series::line(format!("{label}{suffix}"), d.centers.iter().copied().zip(d.density.iter().copied()).collect(), color);
+        let mut s = Series::line(
+            format!("{label}{suffix}"),
+            d.centers.iter().copied().zip(d.density.iter().copied()).collect(),
+            color,
+        );
         s.dashed = dash;
         if !suffix.is_empty() {
             s.color = RGBColor(color.0 / 2 + 100, color.1 / 2, color.2 / 2 + 100);
@@ -242,7 +288,11 @@ fn dos_csv(path: &Path, series: &[Series]) -> Result<(), ModelError> {
             rows.push(vec![k as f64, x, y]);
         }
     }
-    let legend: Vec<String> = series.iter().enumerate().map(|(k, s)| format!("{k}={}", s.label.replace(',', ";"))).collect();
+    let legend: Vec<String> = series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| format!("{k}={}", s.label.replace(',', ";")))
+        .collect();
     let header = format!("series ({}),eigenvalue,density", legend.join(" "));
     write_csv(path, &[&header], &rows)
 }
@@ -254,7 +304,12 @@ fn network(o: &Obs<'_>, title: String) -> Option<Network> {
     let b = cfg.periodic_box?;
     let res: Vec<f64> = o.v["residuals"].as_array()?.iter().filter_map(Value::as_f64).collect();
     let p = &cfg.positions;
-    let at = |v: usize, s: [i32; 2]| [p[2 * v] + s[0] as f64 * b.lx + s[1] as f64 * b.gamma * b.ly, p[2 * v + 1] + s[1] as f64 * b.ly];
+    let at = |v: usize, s: [i32; 2]| {
+        [
+            p[2 * v] + s[0] as f64 * b.lx + s[1] as f64 * b.gamma * b.ly,
+            p[2 * v + 1] + s[1] as f64 * b.ly,
+        ]
+    };
     let mut segments = Vec::new();
     if !cfg.edges.is_empty() {
         for (e, t) in cfg.edges.iter().zip(&res) {
@@ -264,7 +319,8 @@ fn network(o: &Obs<'_>, title: String) -> Option<Network> {
         let n = cfg.cells.len();
         let offset = if res.len() == 2 * n { n } else { 0 };
         let c = (2.0 * cfg.param("k_p").ok()?).sqrt();
-        let mut edges: std::collections::BTreeMap<(usize, usize, [i32; 2]), (Segment, f64)> = Default::default();
+        let mut edges: std::collections::BTreeMap<(usize, usize, [i32; 2]), (Segment, f64)> =
+            Default::default();
         for (ci, cell) in cfg.cells.iter().enumerate() {
             let t = c * res.get(offset + ci).copied()?;
             for k in 0..cell.len() {
@@ -275,10 +331,13 @@ fn network(o: &Obs<'_>, title: String) -> Option<Network> {
                 edges.entry(key).or_insert((seg, 0.0)).1 += t;
             }
         }
-        segments = edges.into_values().map(|(mut s, t)| {
-            s.tension = t;
-            s
-        }).collect();
+        segments = edges
+            .into_values()
+            .map(|(mut s, t)| {
+                s.tension = t;
+                s
+            })
+            .collect();
     }
     Some(Network { title, size: [b.lx, b.ly], segments })
 }
@@ -304,28 +363,55 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         let s = run_sweep(sw, &dir, None, progress)?;
         let secs = t.elapsed().as_secs_f64();
         if progress {
-            eprintln!("{}: {} samples ({} run now, {} already done, {} failed) in {:.1} s", sw.kind.as_str(), s.total, s.ran, s.skipped, s.failed, secs);
+            eprintln!(
+                "{}: {} samples ({} run now, {} already done, {} failed) in {:.1} s",
+                sw.kind.as_str(),
+                s.total,
+                s.ran,
+                s.skipped,
+                s.failed,
+                secs
+            );
         }
         timings.push(json!({ "sweep": sw.kind.as_str(), "lloyd_steps": sw.lloyd, "samples": s.total, "ran": s.ran, "skipped": s.skipped, "failed": s.failed, "seconds": secs }));
     }
     let figs = out.join("figures");
-    std::fs::create_dir_all(&figs).map_err(|e| ModelError::Io { path: figs.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(&figs)
+        .map_err(|e| ModelError::Io { path: figs.display().to_string(), message: e.to_string() })?;
     let mut claims = Vec::new();
     let load = |k: SweepKind| collect(&[out.join("samples").join(k.as_str())]);
     let spring = load(SweepKind::Spring)?;
     let vertex = load(SweepKind::Vertex)?;
     let ka0 = load(SweepKind::VertexKa0)?;
     let disks = load(SweepKind::Disks)?;
-    let spring: Vec<Obs<'_>> = size_of(&spring, preset.cells_spring).into_iter().map(observe).collect();
-    let vertex: Vec<Obs<'_>> = size_of(&vertex, preset.cells_vertex).into_iter().map(observe).collect();
+    let spring: Vec<Obs<'_>> =
+        size_of(&spring, preset.cells_spring).into_iter().map(observe).collect();
+    let vertex: Vec<Obs<'_>> =
+        size_of(&vertex, preset.cells_vertex).into_iter().map(observe).collect();
     let ka0: Vec<Obs<'_>> = size_of(&ka0, preset.cells_vertex).into_iter().map(observe).collect();
     let disks: Vec<Obs<'_>> = size_of(&disks, preset.disks).into_iter().map(observe).collect();
 
     // Critical points.
     let models: [(&str, &str, &[Obs<'_>], f64, f64, usize, &str); 3] = [
         ("spring", "l0", &spring, 0.63, 0.03, preset.cells_spring, "fig4a_spring_shear_modulus"),
-        ("vertex k_a = 1", "p0", &vertex, 3.84, 0.03, preset.cells_vertex, "fig6a_vertex_shear_modulus"),
-        ("vertex k_a = 0", "p0", &ka0, 3.78, 0.03, preset.cells_vertex, "figA_vertex_ka0_shear_modulus"),
+        (
+            "vertex k_a = 1",
+            "p0",
+            &vertex,
+            3.84,
+            0.03,
+            preset.cells_vertex,
+            "fig6a_vertex_shear_modulus",
+        ),
+        (
+            "vertex k_a = 0",
+            "p0",
+            &ka0,
+            3.78,
+            0.03,
+            preset.cells_vertex,
+            "figA_vertex_ka0_shear_modulus",
+        ),
     ];
     for (name, param, obs, paper, tol, cells, stem) in models {
         let xs = critical_points(obs);
@@ -342,7 +428,11 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
                 let vs = collect(&[sample_dir(sw)])?;
                 let ys = critical_points_of(&vs);
                 let (pm, ps) = mean_std(&ys);
-                moves.push(format!("{} Lloyd steps: {pm:.4} +- {ps:.4} ({} seeds)", sw.lloyd, ys.len()));
+                moves.push(format!(
+                    "{} Lloyd steps: {pm:.4} +- {ps:.4} ({} seeds)",
+                    sw.lloyd,
+                    ys.len()
+                ));
             }
             format!(
                 "N_cell = {cells}, {} seeds, {} Lloyd steps of the Voronoi start (the paper: N_cell = 500). The critical point moves with the preparation: {}",
@@ -359,7 +449,11 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             measured: format!("{m:.4}"),
             spread: format!("{sd:.4}"),
             agree,
-            note: if agree { note } else { format!("differs by {:.3} (tolerance {tol}); {note}", m - paper) },
+            note: if agree {
+                note
+            } else {
+                format!("differs by {:.3} (tolerance {tol}); {note}", m - paper)
+            },
         });
         // G against the parameter.
         let mut values: Vec<f64> = obs.iter().map(|o| o.value).collect();
@@ -375,7 +469,11 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             pts.push((x, gm));
             errs.push(gsd);
         }
-        write_csv(&figs.join(format!("{stem}.csv")), &[param, "G_mean", "G_std", "samples"], &rows)?;
+        write_csv(
+            &figs.join(format!("{stem}.csv")),
+            &[param, "G_mean", "G_std", "samples"],
+            &rows,
+        )?;
         let mut s = Series::line("G (mean over seeds, ± s.d.)", pts, PALETTE[0]);
         s.markers = true;
         s.errors = errs;
@@ -383,12 +481,25 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         if m.is_finite() {
             vlines.push((m, format!("measured {param}* = {m:.3}")));
         }
-        let panel = Panel { title: format!("{name}: shear modulus, N_cell = {cells}"), x_label: param.into(), y_label: "G".into(), log_x: false, log_y: false, series: vec![s], vlines };
+        let panel = Panel {
+            title: format!("{name}: shear modulus, N_cell = {cells}"),
+            x_label: param.into(),
+            y_label: "G".into(),
+            log_x: false,
+            log_y: false,
+            series: vec![s],
+            vlines,
+        };
         save(&Panels(vec![panel]), &figs.join(stem))?;
     }
 
     // Counts on each side of each transition.
-    let count_claim = |claims: &mut Vec<Claim>, claim: String, paper: String, pool: Vec<&Obs<'_>>, ok: &dyn Fn(&Obs<'_>) -> bool, what: &str| {
+    let count_claim = |claims: &mut Vec<Claim>,
+                       claim: String,
+                       paper: String,
+                       pool: Vec<&Obs<'_>>,
+                       ok: &dyn Fn(&Obs<'_>) -> bool,
+                       what: &str| {
         let good = pool.iter().filter(|o| ok(o)).count();
         let agree = !pool.is_empty() && good == pool.len();
         let bad: Vec<String> = pool
@@ -432,23 +543,145 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         });
     };
     let (cs, cv) = (preset.cells_spring as i64, preset.cells_vertex as i64);
-    count_claim(&mut claims, "spring rigid: N0 = N/2 + 1, N_s = 1".into(), format!("N0 = {}, N_s = 1", cs + 1), spring.iter().filter(|o| o.rigid()).collect(), &|o| o.count("rigidity") == cs + 1 && o.count("self_stresses") == 1, "l0");
-    count_claim(&mut claims, "spring floppy: N0 = N/2, N_s = 0".into(), format!("N0 = {cs}, N_s = 0"), spring.iter().filter(|o| o.floppy()).collect(), &|o| o.count("rigidity") == cs && o.count("self_stresses") == 0, "l0");
-    count_claim(&mut claims, "vertex k_a = 1 rigid: N0 = 2 N_cell + 2, N_s = 2".into(), format!("N0 = {}, N_s = 2", 2 * cv + 2), vertex.iter().filter(|o| o.rigid()).collect(), &|o| o.count("rigidity") == 2 * cv + 2 && o.count("self_stresses") == 2, "p0");
-    count_claim(&mut claims, "vertex k_a = 1 floppy: N0 = 2 N_cell + 1, N_s = 1".into(), format!("N0 = {}, N_s = 1", 2 * cv + 1), vertex.iter().filter(|o| o.floppy()).collect(), &|o| o.count("rigidity") == 2 * cv + 1 && o.count("self_stresses") == 1, "p0");
-    count_claim(&mut claims, "vertex k_a = 0 rigid: N_s = 1".into(), "N_s = 1".into(), ka0.iter().filter(|o| o.rigid()).collect(), &|o| o.count("self_stresses") == 1 && o.count("rigidity") == 3 * cv + 1, "p0");
-    count_claim(&mut claims, "vertex k_a = 0 floppy: N0 = 3 N_cell".into(), format!("N0 = {}", 3 * cv), ka0.iter().filter(|o| o.floppy()).collect(), &|o| o.count("rigidity") == 3 * cv && o.count("self_stresses") == 0, "p0");
-    let rigid_all: Vec<&Obs<'_>> = spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.rigid()).collect();
-    count_claim(&mut claims, "two Hessian zero modes in every rigid phase (springs, both vertex models)".into(), "2".into(), rigid_all, &|o| o.count("hessian") == 2, "value");
-    count_claim(&mut claims, "spring rigid: energetic case 2B, prestress stable".into(), "2B".into(), spring.iter().filter(|o| o.rigid()).collect(), &|o| o.case() == "2B" && o.verdict() == "prestress-stable", "l0");
-    count_claim(&mut claims, "vertex k_a = 1 rigid: case 2C, second-order rigid".into(), "2C".into(), vertex.iter().filter(|o| o.rigid()).collect(), &|o| o.case() == "2C" && matches!(o.verdict(), "second-order-rigid" | "prestress-stable"), "p0");
-    count_claim(&mut claims, "vertex k_a = 0 rigid: case 2B (P positive semi-definite)".into(), "2B".into(), ka0.iter().filter(|o| o.rigid()).collect(), &|o| o.case() == "2B", "p0");
-    count_claim(&mut claims, "G = 0 in every floppy phase (|G| < 1e-10)".into(), "0".into(), spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.floppy()).collect(), &|o| o.g.abs() < 1e-10, "value");
-    count_claim(&mut claims, "disks: N_s = 1 after rattler removal".into(), "1".into(), disks.iter().collect(), &|o| o.count("self_stresses") == 1, "seed");
-    count_claim(&mut claims, "disks: two zero modes each in H and Gram".into(), "2, 2".into(), disks.iter().collect(), &|o| o.count("hessian") == 2 && o.count("gram") == 2, "seed");
-    count_claim(&mut claims, "disks: two zero modes in P (counted against P's own scale, P ~ pressure)".into(), "2".into(), disks.iter().collect(), &|o| o.count("prestress_relative") == 2, "seed");
-    count_claim(&mut claims, "disks: energetic case 2C (compressive prestress)".into(), "2C".into(), disks.iter().collect(), &|o| o.case() == "2C", "seed");
-    let unconverged: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).chain(&disks).filter(|o| !o.converged).map(|o| format!("{} {}={} seed {} (max force {:.1e})", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed, o.v["minimization"]["max_force"].as_f64().unwrap_or(f64::NAN))).collect();
+    count_claim(
+        &mut claims,
+        "spring rigid: N0 = N/2 + 1, N_s = 1".into(),
+        format!("N0 = {}, N_s = 1", cs + 1),
+        spring.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.count("rigidity") == cs + 1 && o.count("self_stresses") == 1,
+        "l0",
+    );
+    count_claim(
+        &mut claims,
+        "spring floppy: N0 = N/2, N_s = 0".into(),
+        format!("N0 = {cs}, N_s = 0"),
+        spring.iter().filter(|o| o.floppy()).collect(),
+        &|o| o.count("rigidity") == cs && o.count("self_stresses") == 0,
+        "l0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 1 rigid: N0 = 2 N_cell + 2, N_s = 2".into(),
+        format!("N0 = {}, N_s = 2", 2 * cv + 2),
+        vertex.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.count("rigidity") == 2 * cv + 2 && o.count("self_stresses") == 2,
+        "p0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 1 floppy: N0 = 2 N_cell + 1, N_s = 1".into(),
+        format!("N0 = {}, N_s = 1", 2 * cv + 1),
+        vertex.iter().filter(|o| o.floppy()).collect(),
+        &|o| o.count("rigidity") == 2 * cv + 1 && o.count("self_stresses") == 1,
+        "p0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 0 rigid: N_s = 1".into(),
+        "N_s = 1".into(),
+        ka0.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.count("self_stresses") == 1 && o.count("rigidity") == 3 * cv + 1,
+        "p0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 0 floppy: N0 = 3 N_cell".into(),
+        format!("N0 = {}", 3 * cv),
+        ka0.iter().filter(|o| o.floppy()).collect(),
+        &|o| o.count("rigidity") == 3 * cv && o.count("self_stresses") == 0,
+        "p0",
+    );
+    let rigid_all: Vec<&Obs<'_>> =
+        spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.rigid()).collect();
+    count_claim(
+        &mut claims,
+        "two Hessian zero modes in every rigid phase (springs, both vertex models)".into(),
+        "2".into(),
+        rigid_all,
+        &|o| o.count("hessian") == 2,
+        "value",
+    );
+    count_claim(
+        &mut claims,
+        "spring rigid: energetic case 2B, prestress stable".into(),
+        "2B".into(),
+        spring.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.case() == "2B" && o.verdict() == "prestress-stable",
+        "l0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 1 rigid: case 2C, second-order rigid".into(),
+        "2C".into(),
+        vertex.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.case() == "2C" && matches!(o.verdict(), "second-order-rigid" | "prestress-stable"),
+        "p0",
+    );
+    count_claim(
+        &mut claims,
+        "vertex k_a = 0 rigid: case 2B (P positive semi-definite)".into(),
+        "2B".into(),
+        ka0.iter().filter(|o| o.rigid()).collect(),
+        &|o| o.case() == "2B",
+        "p0",
+    );
+    count_claim(
+        &mut claims,
+        "G = 0 in every floppy phase (|G| < 1e-10)".into(),
+        "0".into(),
+        spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.floppy()).collect(),
+        &|o| o.g.abs() < 1e-10,
+        "value",
+    );
+    count_claim(
+        &mut claims,
+        "disks: N_s = 1 after rattler removal".into(),
+        "1".into(),
+        disks.iter().collect(),
+        &|o| o.count("self_stresses") == 1,
+        "seed",
+    );
+    count_claim(
+        &mut claims,
+        "disks: two zero modes each in H and Gram".into(),
+        "2, 2".into(),
+        disks.iter().collect(),
+        &|o| o.count("hessian") == 2 && o.count("gram") == 2,
+        "seed",
+    );
+    count_claim(
+        &mut claims,
+        "disks: two zero modes in P (counted against P's own scale, P ~ pressure)".into(),
+        "2".into(),
+        disks.iter().collect(),
+        &|o| o.count("prestress_relative") == 2,
+        "seed",
+    );
+    count_claim(
+        &mut claims,
+        "disks: energetic case 2C (compressive prestress)".into(),
+        "2C".into(),
+        disks.iter().collect(),
+        &|o| o.case() == "2C",
+        "seed",
+    );
+    let unconverged: Vec<String> = spring
+        .iter()
+        .chain(&vertex)
+        .chain(&ka0)
+        .chain(&disks)
+        .filter(|o| !o.converged)
+        .map(|o| {
+            format!(
+                "{} {}={} seed {} (max force {:.1e})",
+                o.v["sweep"].as_str().unwrap_or(""),
+                o.v["parameter"].as_str().unwrap_or(""),
+                o.value,
+                o.seed,
+                o.v["minimization"]["max_force"].as_f64().unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
     let n_all = spring.len() + vertex.len() + ka0.len() + disks.len();
     claims.push(Claim {
         claim: "samples minimised to the force tolerance (the others are in no phase)".into(),
@@ -456,9 +689,30 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         measured: format!("{}/{n_all} samples", n_all - unconverged.len()),
         spread: String::new(),
         agree: unconverged.is_empty(),
-        note: if unconverged.is_empty() { String::new() } else { format!("not converged (FIRE budget or Newton stalled near the transition): {}", unconverged.iter().take(8).cloned().collect::<Vec<_>>().join("; ")) },
+        note: if unconverged.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "not converged (FIRE budget or Newton stalled near the transition): {}",
+                unconverged.iter().take(8).cloned().collect::<Vec<_>>().join("; ")
+            )
+        },
     });
-    let stressed_floppy: Vec<String> = spring.iter().chain(&vertex).chain(&ka0).filter(|o| o.converged && o.stressed && !o.rigid()).map(|o| format!("{} {}={} seed {}", o.v["sweep"].as_str().unwrap_or(""), o.v["parameter"].as_str().unwrap_or(""), o.value, o.seed)).collect();
+    let stressed_floppy: Vec<String> = spring
+        .iter()
+        .chain(&vertex)
+        .chain(&ka0)
+        .filter(|o| o.converged && o.stressed && !o.rigid())
+        .map(|o| {
+            format!(
+                "{} {}={} seed {}",
+                o.v["sweep"].as_str().unwrap_or(""),
+                o.v["parameter"].as_str().unwrap_or(""),
+                o.value,
+                o.seed
+            )
+        })
+        .collect();
     if let Some(c) = claims.iter_mut().find(|c| c.claim.starts_with("G = 0")) {
         if !stressed_floppy.is_empty() {
             let shown: Vec<&str> = stressed_floppy.iter().take(6).map(String::as_str).collect();
@@ -472,11 +726,19 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     // A k_a = 1 cell with four sides cannot reach P = p0 < 4 at A = 1 (the unit square's perimeter,
     // 4, is the quadrilaterals' bound), so it stays stressed and adds a state of self stress of its
     // own: past the transition N_s = 1 + (four-sided cells).
-    let quads = |o: &Obs<'_>| o.v["configuration"]["cells"].as_array().map_or(0, |cs| cs.iter().filter(|c| c.as_array().is_some_and(|c| c.len() == 4)).count()) as i64;
-    let vertex_stressed: Vec<&Obs<'_>> = vertex.iter().filter(|o| o.converged && o.stressed && !o.rigid()).collect();
+    let quads = |o: &Obs<'_>| {
+        o.v["configuration"]["cells"].as_array().map_or(0, |cs| {
+            cs.iter().filter(|c| c.as_array().is_some_and(|c| c.len() == 4)).count()
+        }) as i64
+    };
+    let vertex_stressed: Vec<&Obs<'_>> =
+        vertex.iter().filter(|o| o.converged && o.stressed && !o.rigid()).collect();
     if !vertex_stressed.is_empty() {
         if let Some(c) = claims.iter_mut().find(|c| c.claim.starts_with("vertex k_a = 1 floppy")) {
-            let explained = vertex_stressed.iter().filter(|o| quads(o) > 0 && o.count("self_stresses") == 1 + quads(o)).count();
+            let explained = vertex_stressed
+                .iter()
+                .filter(|o| quads(o) > 0 && o.count("self_stresses") == 1 + quads(o))
+                .count();
             let extra = format!(
                 "{} samples are stressed with G ~ 0 instead (in neither phase); in {explained} of them N_s = 1 + the number of four-sided cells, which cannot reach P = p0 < 4 at A = 1 (a unit square's perimeter is 4)",
                 vertex_stressed.len()
@@ -506,7 +768,16 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         agree: !ps.is_empty() && pmax <= 1e-6,
         note: format!(
             "double precision, contact network exact, target p <= 5e-7; per packing: {}",
-            disks.iter().map(|o| format!("seed {} p = {:.2e} ({} minimisations)", o.seed, o.v["report"]["pressure"].as_f64().unwrap_or(f64::NAN), o.v["minimization"]["minimisations"])).collect::<Vec<_>>().join(", ")
+            disks
+                .iter()
+                .map(|o| format!(
+                    "seed {} p = {:.2e} ({} minimisations)",
+                    o.seed,
+                    o.v["report"]["pressure"].as_f64().unwrap_or(f64::NAN),
+                    o.v["minimization"]["minimisations"]
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     });
     let ratios: Vec<f64> = disks
@@ -516,7 +787,8 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
                 v.sort_by(f64::total_cmp);
                 v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
             };
-            med(o.spectrum("prestress").iter().map(|x| x.abs()).collect()) / med(o.spectrum("gram").into_iter().filter(|x| *x > 1e-10).collect())
+            med(o.spectrum("prestress").iter().map(|x| x.abs()).collect())
+                / med(o.spectrum("gram").into_iter().filter(|x| *x > 1e-10).collect())
         })
         .collect();
     let (rm, _) = mean_std(&ratios);
@@ -531,8 +803,11 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
 
     // DOS figures: floppy (largest parameter) and rigid (smallest) phases, pooled over seeds.
     let zero = 1e-10;
-    let dos_models: [(&str, &[Obs<'_>], &str, &str); 3] =
-        [("spring network", &spring, "fig3_spring_dos", "fig4bcd_spring_dos_across_l0"), ("vertex model k_a = 1", &vertex, "fig5_vertex_dos", "fig6bcd_vertex_dos_across_p0"), ("vertex model k_a = 0", &ka0, "figA_vertex_ka0_dos", "figA_vertex_ka0_dos_across_p0")];
+    let dos_models: [(&str, &[Obs<'_>], &str, &str); 3] = [
+        ("spring network", &spring, "fig3_spring_dos", "fig4bcd_spring_dos_across_l0"),
+        ("vertex model k_a = 1", &vertex, "fig5_vertex_dos", "fig6bcd_vertex_dos_across_p0"),
+        ("vertex model k_a = 0", &ka0, "figA_vertex_ka0_dos", "figA_vertex_ka0_dos_across_p0"),
+    ];
     for (name, obs, stem, across) in dos_models {
         let mut values: Vec<f64> = obs.iter().map(|o| o.value).collect();
         values.sort_by(f64::total_cmp);
@@ -547,12 +822,21 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             series.extend(dos_series(&pool, "gram", "Gram", YELLOW, true, zero));
             series.extend(dos_series(&pool, "prestress", "prestress", RED, true, zero));
             all.extend(series.clone());
-            panels.push(Panel { title: format!("{name}, {phase} ({param} = {x})"), x_label: "eigenvalue λ".into(), y_label: "D(λ)".into(), log_x: true, log_y: true, series, vlines: Vec::new() });
+            panels.push(Panel {
+                title: format!("{name}, {phase} ({param} = {x})"),
+                x_label: "eigenvalue λ".into(),
+                y_label: "D(λ)".into(),
+                log_x: true,
+                log_y: true,
+                series,
+                vlines: Vec::new(),
+            });
         }
         dos_csv(&figs.join(format!("{stem}.csv")), &all)?;
         save(&Panels(panels), &figs.join(stem))?;
         // Across the control parameter: up to five values.
-        let picks: Vec<f64> = (0..5).map(|k| values[(k * (values.len() - 1)) / 4]).collect::<Vec<_>>();
+        let picks: Vec<f64> =
+            (0..5).map(|k| values[(k * (values.len() - 1)) / 4]).collect::<Vec<_>>();
         let mut picks = picks;
         picks.dedup();
         let mut panels = Vec::new();
@@ -561,10 +845,25 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
             let mut series = Vec::new();
             for (k, &x) in picks.iter().enumerate() {
                 let pool: Vec<&Obs<'_>> = obs.iter().filter(|o| o.value == x).collect();
-                series.extend(dos_series(&pool, key, &format!("{param} = {x}"), PALETTE[k % PALETTE.len()], false, zero));
+                series.extend(dos_series(
+                    &pool,
+                    key,
+                    &format!("{param} = {x}"),
+                    PALETTE[k % PALETTE.len()],
+                    false,
+                    zero,
+                ));
             }
             all.extend(series.clone());
-            panels.push(Panel { title: format!("{name}: {label} DOS"), x_label: "eigenvalue λ".into(), y_label: "D(λ)".into(), log_x: true, log_y: true, series, vlines: Vec::new() });
+            panels.push(Panel {
+                title: format!("{name}: {label} DOS"),
+                x_label: "eigenvalue λ".into(),
+                y_label: "D(λ)".into(),
+                log_x: true,
+                log_y: true,
+                series,
+                vlines: Vec::new(),
+            });
         }
         dos_csv(&figs.join(format!("{across}.csv")), &all)?;
         save(&Panels(panels), &figs.join(across))?;
@@ -575,11 +874,22 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         series.extend(dos_series(&pool, "gram", "Gram", YELLOW, true, zero));
         series.extend(dos_series(&pool, "prestress", "prestress", RED, true, 0.0));
         dos_csv(&figs.join("fig8_disks_dos.csv"), &series)?;
-        let panel = Panel { title: format!("jammed disks, N = {}, one self stress", preset.disks), x_label: "eigenvalue λ".into(), y_label: "D(λ)".into(), log_x: true, log_y: true, series, vlines: Vec::new() };
+        let panel = Panel {
+            title: format!("jammed disks, N = {}, one self stress", preset.disks),
+            x_label: "eigenvalue λ".into(),
+            y_label: "D(λ)".into(),
+            log_x: true,
+            log_y: true,
+            series,
+            vlines: Vec::new(),
+        };
         save(&Panels(vec![panel]), &figs.join("fig8_disks_dos"))?;
     }
     // Fig. 1: rigid and floppy networks, seed 1.
-    for (obs, stem, name) in [(&spring, "fig1_spring_networks", "spring network"), (&vertex, "fig1_vertex_models", "vertex model")] {
+    for (obs, stem, name) in [
+        (&spring, "fig1_spring_networks", "spring network"),
+        (&vertex, "fig1_vertex_models", "vertex model"),
+    ] {
         let mut values: Vec<f64> = obs.iter().map(|o| o.value).collect();
         values.sort_by(f64::total_cmp);
         let (Some(&lo), Some(&hi)) = (values.first(), values.last()) else { continue };
@@ -588,27 +898,54 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
         for (phase, x) in [("rigid", lo), ("floppy", hi)] {
             if let Some(o) = obs.iter().find(|o| o.value == x && o.seed == 1) {
                 let param = o.v["parameter"].as_str().unwrap_or("x");
-                if let Some(n) = network(o, format!("{name}, {phase} ({param} = {x}), edges by tension")) {
+                if let Some(n) =
+                    network(o, format!("{name}, {phase} ({param} = {x}), edges by tension"))
+                {
                     for g in &n.segments {
-                        rows.push(vec![if phase == "rigid" { 0.0 } else { 1.0 }, g.a[0], g.a[1], g.b[0], g.b[1], g.tension]);
+                        rows.push(vec![
+                            if phase == "rigid" { 0.0 } else { 1.0 },
+                            g.a[0],
+                            g.a[1],
+                            g.b[0],
+                            g.b[1],
+                            g.tension,
+                        ]);
                     }
                     nets.push(n);
                 }
             }
         }
-        write_csv(&figs.join(format!("{stem}.csv")), &["phase (0 rigid 1 floppy)", "x_a", "y_a", "x_b", "y_b", "tension"], &rows)?;
+        write_csv(
+            &figs.join(format!("{stem}.csv")),
+            &["phase (0 rigid 1 floppy)", "x_a", "y_a", "x_b", "y_b", "tension"],
+            &rows,
+        )?;
         save(&Networks(nets), &figs.join(stem))?;
     }
 
     // The table.
     let mut md = format!("# Energetic rigidity II: paper against measurement ({} run)\n\n| claim | paper | measured | spread | agree | note |\n|---|---|---|---|---|---|\n", preset.name);
     for c in &claims {
-        md += &format!("| {} | {} | {} | {} | {} | {} |\n", c.claim, c.paper, c.measured, c.spread, if c.agree { "yes" } else { "**no**" }, c.note.replace('|', "/"));
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            c.claim,
+            c.paper,
+            c.measured,
+            c.spread,
+            if c.agree { "yes" } else { "**no**" },
+            c.note.replace('|', "/")
+        );
     }
     crate::io::write_atomic(&out.join("table.md"), md.as_bytes())?;
     let table: Vec<Value> = claims.iter().map(Claim::to_value).collect();
-    crate::io::write_atomic(&out.join("table.json"), serde_json::to_string_pretty(&table).expect("JSON").as_bytes())?;
+    crate::io::write_atomic(
+        &out.join("table.json"),
+        serde_json::to_string_pretty(&table).expect("JSON").as_bytes(),
+    )?;
     let summary = json!({ "preset": preset.name, "seconds": t0.elapsed().as_secs_f64(), "sweeps": timings, "threads": rayon::current_num_threads() });
-    crate::io::write_atomic(&out.join("summary.json"), serde_json::to_string_pretty(&summary).expect("JSON").as_bytes())?;
+    crate::io::write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&summary).expect("JSON").as_bytes(),
+    )?;
     Ok(claims)
 }

@@ -48,7 +48,11 @@ impl SweepKind {
             "vertex" => Self::Vertex,
             "vertex-ka0" => Self::VertexKa0,
             "disks" => Self::Disks,
-            _ => return Err(ModelError::Invalid(format!("unknown sweep kind \"{s}\" (spring, vertex, vertex-ka0 or disks)"))),
+            _ => {
+                return Err(ModelError::Invalid(format!(
+                    "unknown sweep kind \"{s}\" (spring, vertex, vertex-ka0 or disks)"
+                )))
+            }
         })
     }
 
@@ -75,12 +79,19 @@ impl ParamRange {
     /// Parse `name=start:stop:step`.
     pub fn parse(text: &str) -> Result<Self, ModelError> {
         let bad = |m: String| ModelError::Invalid(format!("--param {text}: {m}"));
-        let (name, range) = text.split_once('=').ok_or_else(|| bad("expected name=start:stop:step".into()))?;
+        let (name, range) =
+            text.split_once('=').ok_or_else(|| bad("expected name=start:stop:step".into()))?;
         let parts: Vec<&str> = range.split(':').collect();
         if parts.len() != 3 {
             return Err(bad("expected three numbers start:stop:step".into()));
         }
-        let num = |s: &str| s.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad(format!("\"{s}\" is not a finite number")));
+        let num = |s: &str| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad(format!("\"{s}\" is not a finite number")))
+        };
         let (a, b, h) = (num(parts[0])?, num(parts[1])?, num(parts[2])?);
         if !(h > 0.0) {
             return Err(bad(format!("the step must be positive, got {h}")));
@@ -140,9 +151,18 @@ impl Sample {
     /// The result's file name: kind, value, seed, size.
     pub fn file_name(&self) -> String {
         // The preparation enters the name only when it is not the default.
-        let prep = if self.lloyd == DEFAULT_LLOYD || self.kind == SweepKind::Disks { String::new() } else { format!("_lloyd{}", self.lloyd) };
+        let prep = if self.lloyd == DEFAULT_LLOYD || self.kind == SweepKind::Disks {
+            String::new()
+        } else {
+            format!("_lloyd{}", self.lloyd)
+        };
         match (self.kind.parameter(), self.value) {
-            (Some(p), Some(v)) => format!("{}_n{}{prep}_{p}{v:.6}_seed{}.json", self.kind.as_str(), self.size, self.seed),
+            (Some(p), Some(v)) => format!(
+                "{}_n{}{prep}_{p}{v:.6}_seed{}.json",
+                self.kind.as_str(),
+                self.size,
+                self.seed
+            ),
             _ => format!("{}_n{}_seed{}.json", self.kind.as_str(), self.size, self.seed),
         }
     }
@@ -165,15 +185,35 @@ pub struct Sweep {
 
 impl Sweep {
     /// Check the parameter name against the kind; build the sweep.
-    pub fn new(kind: SweepKind, param: Option<ParamRange>, samples: usize, size: usize) -> Result<Self, ModelError> {
+    pub fn new(
+        kind: SweepKind,
+        param: Option<ParamRange>,
+        samples: usize,
+        size: usize,
+    ) -> Result<Self, ModelError> {
         if samples == 0 {
             return Err(ModelError::Invalid("--samples must be at least 1".into()));
         }
         let values = match (kind.parameter(), param) {
             (Some(p), Some(r)) if r.name == p => r.values,
-            (Some(p), Some(r)) => return Err(ModelError::Invalid(format!("a {} sweep varies {p}, not {}", kind.as_str(), r.name))),
-            (Some(p), None) => return Err(ModelError::Invalid(format!("a {} sweep needs --param {p}=start:stop:step", kind.as_str()))),
-            (None, Some(_)) => return Err(ModelError::Invalid("a disks sweep has no parameter; its samples are seeds".into())),
+            (Some(p), Some(r)) => {
+                return Err(ModelError::Invalid(format!(
+                    "a {} sweep varies {p}, not {}",
+                    kind.as_str(),
+                    r.name
+                )))
+            }
+            (Some(p), None) => {
+                return Err(ModelError::Invalid(format!(
+                    "a {} sweep needs --param {p}=start:stop:step",
+                    kind.as_str()
+                )))
+            }
+            (None, Some(_)) => {
+                return Err(ModelError::Invalid(
+                    "a disks sweep has no parameter; its samples are seeds".into(),
+                ))
+            }
             (None, None) => Vec::new(),
         };
         Ok(Self { kind, values, samples, size, lloyd: DEFAULT_LLOYD })
@@ -183,11 +223,27 @@ impl Sweep {
     pub fn samples(&self) -> Vec<Sample> {
         let seeds = 1..=self.samples as u64;
         if self.values.is_empty() {
-            seeds.map(|seed| Sample { kind: self.kind, value: None, seed, size: self.size, lloyd: self.lloyd }).collect()
+            seeds
+                .map(|seed| Sample {
+                    kind: self.kind,
+                    value: None,
+                    seed,
+                    size: self.size,
+                    lloyd: self.lloyd,
+                })
+                .collect()
         } else {
             self.values
                 .iter()
-                .flat_map(|&v| seeds.clone().map(move |seed| Sample { kind: self.kind, value: Some(v), seed, size: self.size, lloyd: self.lloyd }))
+                .flat_map(|&v| {
+                    seeds.clone().map(move |seed| Sample {
+                        kind: self.kind,
+                        value: Some(v),
+                        seed,
+                        size: self.size,
+                        lloyd: self.lloyd,
+                    })
+                })
                 .collect()
         }
     }
@@ -205,7 +261,10 @@ pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
             let mut model = crate::build_system(&cfg)?;
             let r = minimize(&mut model.system, &opts)?;
             cfg.positions = model.system.coordinates().to_vec();
-            (cfg, json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }))
+            (
+                cfg,
+                json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
+            )
         }
         SweepKind::Vertex | SweepKind::VertexKa0 => {
             let k_a = if s.kind == SweepKind::Vertex { 1.0 } else { 0.0 };
@@ -230,7 +289,12 @@ pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
     analyse_into(s, &cfg, minimization, t)
 }
 
-fn analyse_into(s: &Sample, cfg: &Configuration, minimization: Value, t: std::time::Instant) -> Result<Value, ModelError> {
+fn analyse_into(
+    s: &Sample,
+    cfg: &Configuration,
+    minimization: Value,
+    t: std::time::Instant,
+) -> Result<Value, ModelError> {
     let mut model = crate::build_system(cfg)?;
     let opts = AnalysisOptions { volume: model.volume, dim: model.dim, ..Default::default() };
     let a = analyze(&mut model.system, &opts)?;
@@ -259,7 +323,10 @@ fn analyse_into(s: &Sample, cfg: &Configuration, minimization: Value, t: std::ti
 /// Check that `dir` can hold results: a folder, or a path that does not exist yet.
 pub fn check_output_dir(dir: &Path) -> Result<(), ModelError> {
     if dir.exists() && !dir.is_dir() {
-        return Err(ModelError::Io { path: dir.display().to_string(), message: "the output folder is a file".into() });
+        return Err(ModelError::Io {
+            path: dir.display().to_string(),
+            message: "the output folder is a file".into(),
+        });
     }
     Ok(())
 }
@@ -267,7 +334,10 @@ pub fn check_output_dir(dir: &Path) -> Result<(), ModelError> {
 /// Whether a finished result for `s` is in `dir`.
 fn finished(dir: &Path, s: &Sample) -> bool {
     let p = dir.join(s.file_name());
-    std::fs::read_to_string(&p).ok().and_then(|t| serde_json::from_str::<Value>(&t).ok()).is_some_and(|v| v["format"] == "rigidity-sample/1")
+    std::fs::read_to_string(&p)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .is_some_and(|v| v["format"] == "rigidity-sample/1")
 }
 
 /// What a sweep run did.
@@ -286,20 +356,37 @@ pub struct SweepSummary {
 /// Run the samples of `sweep` in shard `shard` into `dir`, in parallel, with a progress bar
 /// (on a terminal) and ETA. A failing sample leaves an error record `<name>.error.json` and the
 /// sweep goes on; a rerun retries it.
-pub fn run_sweep(sweep: &Sweep, dir: &Path, shard: Option<Shard>, progress: bool) -> Result<SweepSummary, ModelError> {
+pub fn run_sweep(
+    sweep: &Sweep,
+    dir: &Path,
+    shard: Option<Shard>,
+    progress: bool,
+) -> Result<SweepSummary, ModelError> {
     check_output_dir(dir)?;
-    std::fs::create_dir_all(dir).map_err(|e| ModelError::Io { path: dir.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| ModelError::Io { path: dir.display().to_string(), message: e.to_string() })?;
     let all = sweep.samples();
     let mine: Vec<Sample> = match shard {
-        Some(sh) => all.into_iter().enumerate().filter(|(i, _)| i % sh.n == sh.k - 1).map(|(_, s)| s).collect(),
+        Some(sh) => all
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % sh.n == sh.k - 1)
+            .map(|(_, s)| s)
+            .collect(),
         None => all,
     };
     let todo: Vec<Sample> = mine.iter().copied().filter(|s| !finished(dir, s)).collect();
-    let bar = if progress { indicatif::ProgressBar::new(todo.len() as u64) } else { indicatif::ProgressBar::hidden() };
+    let bar = if progress {
+        indicatif::ProgressBar::new(todo.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} samples, {elapsed} elapsed, ETA {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} samples, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
     );
     bar.set_prefix(format!("{} n={}", sweep.kind.as_str(), sweep.size));
     let failed = std::sync::atomic::AtomicUsize::new(0);
@@ -321,7 +408,12 @@ pub fn run_sweep(sweep: &Sweep, dir: &Path, shard: Option<Shard>, progress: bool
     bar.finish_and_clear();
     result?;
     let failed = failed.into_inner();
-    Ok(SweepSummary { total: mine.len(), skipped: mine.len() - todo.len(), ran: todo.len() - failed, failed })
+    Ok(SweepSummary {
+        total: mine.len(),
+        skipped: mine.len() - todo.len(),
+        ran: todo.len() - failed,
+        failed,
+    })
 }
 
 /// Every sample result in `dirs` (files `*.json` of format rigidity-sample/1), one per sample
@@ -330,8 +422,14 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Value>, ModelError> {
     let mut out: Vec<Value> = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for d in dirs {
-        let rd = std::fs::read_dir(d).map_err(|e| ModelError::Io { path: d.display().to_string(), message: e.to_string() })?;
-        let mut names: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "json")).collect();
+        let rd = std::fs::read_dir(d).map_err(|e| ModelError::Io {
+            path: d.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let mut names: Vec<PathBuf> = rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
         names.sort();
         for p in names {
             let Ok(text) = std::fs::read_to_string(&p) else { continue };
@@ -339,14 +437,27 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Value>, ModelError> {
             if v["format"] != "rigidity-sample/1" {
                 continue;
             }
-            let key = (v["sweep"].to_string(), v["size"].to_string(), v["value"].to_string(), v["seed"].to_string(), v["lloyd_steps"].to_string());
+            let key = (
+                v["sweep"].to_string(),
+                v["size"].to_string(),
+                v["value"].to_string(),
+                v["seed"].to_string(),
+                v["lloyd_steps"].to_string(),
+            );
             if seen.insert(key) {
                 out.push(v);
             }
         }
     }
     out.sort_by(|a, b| {
-        let k = |v: &Value| (v["sweep"].as_str().unwrap_or("").to_string(), v["size"].as_u64().unwrap_or(0), v["value"].as_f64().unwrap_or(0.0), v["seed"].as_u64().unwrap_or(0));
+        let k = |v: &Value| {
+            (
+                v["sweep"].as_str().unwrap_or("").to_string(),
+                v["size"].as_u64().unwrap_or(0),
+                v["value"].as_f64().unwrap_or(0.0),
+                v["seed"].as_u64().unwrap_or(0),
+            )
+        };
         let (ka, kb) = (k(a), k(b));
         ka.0.cmp(&kb.0).then(ka.1.cmp(&kb.1)).then(ka.2.total_cmp(&kb.2)).then(ka.3.cmp(&kb.3))
     });
@@ -372,7 +483,10 @@ pub fn summary_row(v: &Value) -> Value {
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, ModelError> {
     for d in dirs {
         if !d.is_dir() {
-            return Err(ModelError::Io { path: d.display().to_string(), message: "not a folder of sweep results".into() });
+            return Err(ModelError::Io {
+                path: d.display().to_string(),
+                message: "not a folder of sweep results".into(),
+            });
         }
     }
     let all = collect(dirs)?;

@@ -36,25 +36,47 @@ pub fn edge_lengths(cfg: &Configuration) -> Vec<(usize, usize, f64)> {
 /// Perform the T1 transition on the edge from corner `k` of cell `a` to the next corner; the new
 /// edge has length `new_length`. Returns `Ok(false)` when the transition is not possible (a cell
 /// on the edge has only three sides, or the four cells are not distinct).
-pub fn t1(cfg: &mut Configuration, a: usize, k: usize, new_length: f64) -> Result<bool, ModelError> {
+pub fn t1(
+    cfg: &mut Configuration,
+    a: usize,
+    k: usize,
+    new_length: f64,
+) -> Result<bool, ModelError> {
     let m = cfg.cells[a].len();
     let (cu, cv) = (cfg.cells[a][k], cfg.cells[a][(k + 1) % m]);
     let (u, v) = (cu.v, cv.v);
     let d = [cv.shift[0] - cu.shift[0], cv.shift[1] - cu.shift[1]];
     // B: the cell with v -> u and the opposite relative shift.
-    let find = |cells: &Vec<Vec<Corner>>, from: usize, to: usize, rel: [i32; 2], skip: usize| -> Option<(usize, usize)> {
+    let find = |cells: &Vec<Vec<Corner>>,
+                from: usize,
+                to: usize,
+                rel: [i32; 2],
+                skip: usize|
+     -> Option<(usize, usize)> {
         cells.iter().enumerate().filter(|(i, _)| *i != skip).find_map(|(i, c)| {
             let n = c.len();
-            (0..n).find(|&j| {
-                let (x, y) = (c[j], c[(j + 1) % n]);
-                x.v == from && y.v == to && [y.shift[0] - x.shift[0], y.shift[1] - x.shift[1]] == rel
-            }).map(|j| (i, j))
+            (0..n)
+                .find(|&j| {
+                    let (x, y) = (c[j], c[(j + 1) % n]);
+                    x.v == from
+                        && y.v == to
+                        && [y.shift[0] - x.shift[0], y.shift[1] - x.shift[1]] == rel
+                })
+                .map(|j| (i, j))
         })
     };
     let Some((b, _)) = find(&cfg.cells, v, u, [-d[0], -d[1]], a) else {
-        return Err(ModelError::Invalid(format!("edge {u}-{v} of cell {a} has no neighbouring cell")));
+        return Err(ModelError::Invalid(format!(
+            "edge {u}-{v} of cell {a} has no neighbouring cell"
+        )));
     };
-    let third = |vert: usize| cfg.cells.iter().enumerate().find(|(i, c)| *i != a && *i != b && c.iter().any(|x| x.v == vert)).map(|(i, _)| i);
+    let third = |vert: usize| {
+        cfg.cells
+            .iter()
+            .enumerate()
+            .find(|(i, c)| *i != a && *i != b && c.iter().any(|x| x.v == vert))
+            .map(|(i, _)| i)
+    };
     let (Some(c), Some(dd)) = (third(u), third(v)) else { return Ok(false) };
     if c == dd || cfg.cells[a].len() <= 3 || cfg.cells[b].len() <= 3 {
         return Ok(false);
@@ -87,7 +109,9 @@ pub fn t1(cfg: &mut Configuration, a: usize, k: usize, new_length: f64) -> Resul
     let off_c = [cfg.cells[c][jc].shift[0] - cu.shift[0], cfg.cells[c][jc].shift[1] - cu.shift[1]];
     cfg.cells[c].insert(jc, Corner { v, shift: [cv.shift[0] + off_c[0], cv.shift[1] + off_c[1]] });
     let jd = cfg.cells[dd].iter().position(|x| x.v == v).expect("v is in D");
-    let off_d = [cfg.cells[dd][jd].shift[0] - cv.shift[0], cfg.cells[dd][jd].shift[1] - cv.shift[1]];
-    cfg.cells[dd].insert(jd, Corner { v: u, shift: [cu.shift[0] + off_d[0], cu.shift[1] + off_d[1]] });
+    let off_d =
+        [cfg.cells[dd][jd].shift[0] - cv.shift[0], cfg.cells[dd][jd].shift[1] - cv.shift[1]];
+    cfg.cells[dd]
+        .insert(jd, Corner { v: u, shift: [cu.shift[0] + off_d[0], cu.shift[1] + off_d[1]] });
     Ok(true)
 }

@@ -24,9 +24,16 @@ pub fn corners(cfg: &Configuration, cell: &[Corner]) -> Vec<(f64, f64)> {
 }
 
 fn segments_cross(p: (f64, f64), q: (f64, f64), r: (f64, f64), s: (f64, f64)) -> bool {
-    let o = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+    let o = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| {
+        (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0)
+    };
     let (d1, d2, d3, d4) = (o(r, s, p), o(r, s, q), o(p, q, r), o(p, q, s));
-    (d1 > 0.0) != (d2 > 0.0) && (d3 > 0.0) != (d4 > 0.0) && d1 != 0.0 && d2 != 0.0 && d3 != 0.0 && d4 != 0.0
+    (d1 > 0.0) != (d2 > 0.0)
+        && (d3 > 0.0) != (d4 > 0.0)
+        && d1 != 0.0
+        && d2 != 0.0
+        && d3 != 0.0
+        && d4 != 0.0
 }
 
 /// The first cell that is not a simple counterclockwise polygon, if any (the geometric part of
@@ -35,9 +42,15 @@ pub fn first_bad_cell(cfg: &Configuration) -> Option<(usize, String)> {
     for (ci, cell) in cfg.cells.iter().enumerate() {
         let pts = corners(cfg, cell);
         let m = pts.len();
-        let area: f64 = (0..m).map(|k| pts[k].0 * pts[(k + 1) % m].1 - pts[(k + 1) % m].0 * pts[k].1).sum::<f64>() / 2.0;
+        let area: f64 = (0..m)
+            .map(|k| pts[k].0 * pts[(k + 1) % m].1 - pts[(k + 1) % m].0 * pts[k].1)
+            .sum::<f64>()
+            / 2.0;
         if area <= 0.0 {
-            return Some((ci, format!("cell {ci} is not counterclockwise (signed area {area:.6e})")));
+            return Some((
+                ci,
+                format!("cell {ci} is not counterclockwise (signed area {area:.6e})"),
+            ));
         }
         for a in 0..m {
             for b in a + 2..m {
@@ -45,7 +58,10 @@ pub fn first_bad_cell(cfg: &Configuration) -> Option<(usize, String)> {
                     continue;
                 }
                 if segments_cross(pts[a], pts[(a + 1) % m], pts[b], pts[(b + 1) % m]) {
-                    return Some((ci, format!("cell {ci} is not simple: its edges {a} and {b} cross")));
+                    return Some((
+                        ci,
+                        format!("cell {ci} is not simple: its edges {a} and {b} cross"),
+                    ));
                 }
             }
         }
@@ -93,10 +109,14 @@ pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
 pub fn vertex_system(cfg: &Configuration) -> Result<System, ModelError> {
     validate(cfg)?;
     let b = cfg.periodic_box.expect("validated");
-    let (k_a, k_p, a0, p0) = (cfg.param("k_a")?, cfg.param("k_p")?, cfg.param("a0")?, cfg.param("p0")?);
+    let (k_a, k_p, a0, p0) =
+        (cfg.param("k_a")?, cfg.param("k_p")?, cfg.param("a0")?, cfg.param("p0")?);
     for (k, v) in [("params.k_a", k_a), ("params.k_p", k_p)] {
         if v < 0.0 {
-            return Err(ModelError::Key { key: k.into(), message: format!("stiffness must be non-negative, found {v}") });
+            return Err(ModelError::Key {
+                key: k.into(),
+                message: format!("stiffness must be non-negative, found {v}"),
+            });
         }
     }
     let n = cfg.n_points();
@@ -108,11 +128,24 @@ pub fn vertex_system(cfg: &Configuration) -> Result<System, ModelError> {
     for cell in &cfg.cells {
         let mut st: Vec<usize> = cell.iter().flat_map(|c| [2 * c.v, 2 * c.v + 1]).collect();
         st.extend([gv, ev]);
-        let shifts: Vec<[f64; 2]> = cell.iter().map(|c| [c.shift[0] as f64, c.shift[1] as f64]).collect();
+        let shifts: Vec<[f64; 2]> =
+            cell.iter().map(|c| [c.shift[0] as f64, c.shift[1] as f64]).collect();
         if k_a > 0.0 {
-            area.push(&st, CellAreaParams { shifts: shifts.clone(), lx: b.lx, ly: b.ly, a0, c: (2.0 * k_a).sqrt() })?;
+            area.push(
+                &st,
+                CellAreaParams {
+                    shifts: shifts.clone(),
+                    lx: b.lx,
+                    ly: b.ly,
+                    a0,
+                    c: (2.0 * k_a).sqrt(),
+                },
+            )?;
         }
-        per.push(&st, CellPerimeterParams { shifts, lx: b.lx, ly: b.ly, p0, c: (2.0 * k_p).sqrt() })?;
+        per.push(
+            &st,
+            CellPerimeterParams { shifts, lx: b.lx, ly: b.ly, p0, c: (2.0 * k_p).sqrt() },
+        )?;
     }
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
     if k_a > 0.0 {

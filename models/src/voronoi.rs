@@ -71,7 +71,9 @@ pub fn tessellate(points: &[f64], side: f64) -> Result<Tessellation, ModelError>
 pub fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessellation, ModelError> {
     let n = points.len() / 2;
     if n < 4 {
-        return Err(ModelError::Invalid(format!("a periodic tessellation needs at least 4 cells, got {n}")));
+        return Err(ModelError::Invalid(format!(
+            "a periodic tessellation needs at least 4 cells, got {n}"
+        )));
     }
     // (A margin that is not positive could not grow: all eight images.)
     let mut margin = if margin > 0.0 { margin.min(side) } else { side };
@@ -91,28 +93,38 @@ type Triangle = [(usize, [i32; 2]); 3];
 /// The triangles of the periodic Delaunay triangulation, each once and sorted, from the points and
 /// their images within `margin` of the box; None if a triangle's circumdisk leaves the margin
 /// (unless the margin is the whole box, every image).
-fn periodic_triangles(points: &[f64], side: f64, margin: f64) -> Result<Option<Vec<Triangle>>, ModelError> {
+fn periodic_triangles(
+    points: &[f64],
+    side: f64,
+    margin: f64,
+) -> Result<Option<Vec<Triangle>>, ModelError> {
     let n = points.len() / 2;
     let all = margin >= side;
-    let mut sites = Vec::with_capacity(if all { 9 * n } else { n + (4.0 * margin * (side + margin)) as usize + 64 });
+    let mut sites = Vec::with_capacity(if all {
+        9 * n
+    } else {
+        n + (4.0 * margin * (side + margin)) as usize + 64
+    });
     for iy in -1..=1 {
         for ix in -1..=1 {
             for i in 0..n {
-                let (x, y) = (points[2 * i] + ix as f64 * side, points[2 * i + 1] + iy as f64 * side);
+                let (x, y) =
+                    (points[2 * i] + ix as f64 * side, points[2 * i + 1] + iy as f64 * side);
                 if all || (x >= -margin && x < side + margin && y >= -margin && y < side + margin) {
                     sites.push(Site { pos: Point2::new(x, y), id: i, image: [ix, iy] });
                 }
             }
         }
     }
-    let tri: DelaunayTriangulation<Site> =
-        DelaunayTriangulation::bulk_load(sites).map_err(|e| ModelError::Invalid(format!("Delaunay triangulation failed: {e:?}")))?;
+    let tri: DelaunayTriangulation<Site> = DelaunayTriangulation::bulk_load(sites)
+        .map_err(|e| ModelError::Invalid(format!("Delaunay triangulation failed: {e:?}")))?;
     let mut triangles: Vec<Triangle> = Vec::with_capacity(2 * n);
     for face in tri.inner_faces() {
         let v = face.vertices();
         let mut s = [*v[0].data(), *v[1].data(), *v[2].data()];
         // Counterclockwise.
-        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y) - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
+        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y)
+            - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
         if cross < 0.0 {
             s.swap(1, 2);
         }
@@ -125,12 +137,18 @@ fn periodic_triangles(points: &[f64], side: f64, margin: f64) -> Result<Option<V
         if !all {
             let (a, b, c) = (s[0].pos, s[1].pos, s[2].pos);
             let Some((ux, uy)) = circumcentre((a.x, a.y), (b.x, b.y), (c.x, c.y)) else {
-                return Err(ModelError::Invalid("a degenerate (collinear) Delaunay triangle".into()));
+                return Err(ModelError::Invalid(
+                    "a degenerate (collinear) Delaunay triangle".into(),
+                ));
             };
             let radius = (ux - a.x).hypot(uy - a.y);
             // A little slack for the rounding of the centre and radius.
             let reach = radius * (1.0 + 1e-9) + 1e-9 * side;
-            if ux - reach < -margin || ux + reach > side + margin || uy - reach < -margin || uy + reach > side + margin {
+            if ux - reach < -margin
+                || ux + reach > side + margin
+                || uy - reach < -margin
+                || uy + reach > side + margin
+            {
                 return Ok(None);
             }
         }
@@ -167,14 +185,21 @@ fn circumcentre(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64
 }
 
 /// The tessellation dual to the periodic triangulation `triangles` of `points`.
-fn tessellation_of(points: &[f64], side: f64, triangles: Vec<Triangle>) -> Result<Tessellation, ModelError> {
+fn tessellation_of(
+    points: &[f64],
+    side: f64,
+    triangles: Vec<Triangle>,
+) -> Result<Tessellation, ModelError> {
     let n = points.len() / 2;
     // Circumcentres, wrapped; remember the wrap.
-    let p = |i: usize, s: [i32; 2]| (points[2 * i] + s[0] as f64 * side, points[2 * i + 1] + s[1] as f64 * side);
+    let p = |i: usize, s: [i32; 2]| {
+        (points[2 * i] + s[0] as f64 * side, points[2 * i + 1] + s[1] as f64 * side)
+    };
     let mut vertices = Vec::with_capacity(4 * n);
     let mut wraps = Vec::with_capacity(2 * n);
     for t in &triangles {
-        let Some((ux, uy)) = circumcentre(p(t[0].0, t[0].1), p(t[1].0, t[1].1), p(t[2].0, t[2].1)) else {
+        let Some((ux, uy)) = circumcentre(p(t[0].0, t[0].1), p(t[1].0, t[1].1), p(t[2].0, t[2].1))
+        else {
             return Err(ModelError::Invalid("a degenerate (collinear) Delaunay triangle".into()));
         };
         let (wx, kx) = wrap(ux, side);
@@ -187,10 +212,13 @@ fn tessellation_of(points: &[f64], side: f64, triangles: Vec<Triangle>) -> Resul
     // near in memory: evaluation and assembly read each spring's ends from nearby entries (at
     // 2 x 10^5 vertices a FIRE step took a third less time than in the Delaunay faces' order).
     let mut order: Vec<usize> = (0..triangles.len()).collect();
-    let keys: Vec<u64> = (0..triangles.len()).map(|t| hilbert_index(vertices[2 * t], vertices[2 * t + 1], side)).collect();
+    let keys: Vec<u64> = (0..triangles.len())
+        .map(|t| hilbert_index(vertices[2 * t], vertices[2 * t + 1], side))
+        .collect();
     order.sort_by_key(|&t| keys[t]);
     let triangles: Vec<_> = order.iter().map(|&t| triangles[t]).collect();
-    let vertices: Vec<f64> = order.iter().flat_map(|&t| [vertices[2 * t], vertices[2 * t + 1]]).collect();
+    let vertices: Vec<f64> =
+        order.iter().flat_map(|&t| [vertices[2 * t], vertices[2 * t + 1]]).collect();
     let wraps: Vec<[i32; 2]> = order.iter().map(|&t| wraps[t]).collect();
     // Cells: the triangles around each point, unwrapped next to it, sorted by angle.
     let mut around: Vec<Vec<(f64, Corner)>> = vec![Vec::new(); n];
@@ -210,7 +238,11 @@ fn tessellation_of(points: &[f64], side: f64, triangles: Vec<Triangle>) -> Resul
     }
     let edges = cell_edges(&cells);
     if edges.len() != 3 * n {
-        return Err(ModelError::Invalid(format!("the tessellation has {} edges, expected 3 N_cell = {}", edges.len(), 3 * n)));
+        return Err(ModelError::Invalid(format!(
+            "the tessellation has {} edges, expected 3 N_cell = {}",
+            edges.len(),
+            3 * n
+        )));
     }
     Ok(Tessellation { side, points: points.to_vec(), vertices, edges, cells })
 }
@@ -245,7 +277,8 @@ fn hilbert_index(x: f64, y: f64, side: f64) -> u64 {
 /// `[u, v, s_v - s_u]` with u <= v, sorted by (u, v, shift) so that consecutive springs read
 /// neighbouring vertices.
 pub fn cell_edges(cells: &[Vec<Corner>]) -> Vec<Edge> {
-    let mut keys: Vec<(usize, usize, [i32; 2])> = Vec::with_capacity(cells.iter().map(Vec::len).sum());
+    let mut keys: Vec<(usize, usize, [i32; 2])> =
+        Vec::with_capacity(cells.iter().map(Vec::len).sum());
     for cell in cells {
         let m = cell.len();
         for k in 0..m {
@@ -271,7 +304,12 @@ fn centroids(t: &Tessellation) -> Vec<f64> {
     for cell in &t.cells {
         let pts: Vec<(f64, f64)> = cell
             .iter()
-            .map(|c| (t.vertices[2 * c.v] + c.shift[0] as f64 * side, t.vertices[2 * c.v + 1] + c.shift[1] as f64 * side))
+            .map(|c| {
+                (
+                    t.vertices[2 * c.v] + c.shift[0] as f64 * side,
+                    t.vertices[2 * c.v + 1] + c.shift[1] as f64 * side,
+                )
+            })
             .collect();
         let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
         for k in 0..pts.len() {
@@ -289,7 +327,11 @@ fn centroids(t: &Tessellation) -> Vec<f64> {
 
 /// N_cell uniform random points in a periodic square of side sqrt(N_cell), `lloyd` Lloyd steps
 /// (each point moved to its cell's centroid), then the tessellation. Reproducible from `seed`.
-pub fn random_tessellation(n_cells: usize, seed: u64, lloyd: usize) -> Result<Tessellation, ModelError> {
+pub fn random_tessellation(
+    n_cells: usize,
+    seed: u64,
+    lloyd: usize,
+) -> Result<Tessellation, ModelError> {
     let side = (n_cells as f64).sqrt();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut points: Vec<f64> = (0..2 * n_cells).map(|_| rng.random_range(0.0..side)).collect();
@@ -313,14 +355,21 @@ mod tests {
             for ix in 0..n {
                 for iy in 0..n {
                     // The centre of grid cell (ix, iy) in box units.
-                    let (x, y) = ((ix as f64 + 0.5) * side / n as f64, (iy as f64 + 0.5) * side / n as f64);
+                    let (x, y) =
+                        ((ix as f64 + 0.5) * side / n as f64, (iy as f64 + 0.5) * side / n as f64);
                     let d = hilbert_index(x, y, side) as usize;
                     assert!(at[d].replace((ix, iy)).is_none(), "side {side}: index {d} twice");
                 }
             }
             for w in at.windows(2) {
                 let ((x0, y0), (x1, y1)) = (w[0].unwrap(), w[1].unwrap());
-                assert_eq!(x0.abs_diff(x1) + y0.abs_diff(y1), 1, "side {side}: a jump from {:?} to {:?}", w[0], w[1]);
+                assert_eq!(
+                    x0.abs_diff(x1) + y0.abs_diff(y1),
+                    1,
+                    "side {side}: a jump from {:?} to {:?}",
+                    w[0],
+                    w[1]
+                );
             }
         }
     }
@@ -329,8 +378,17 @@ mod tests {
     fn assert_same(a: &Tessellation, b: &Tessellation, what: &str) {
         assert_eq!(a.points, b.points, "{what}: points");
         assert_eq!(a.vertices, b.vertices, "{what}: vertices");
-        assert_eq!(a.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(), b.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(), "{what}: edges");
-        let corners = |t: &Tessellation| t.cells.iter().map(|c| c.iter().map(|k| (k.v, k.shift)).collect::<Vec<_>>()).collect::<Vec<_>>();
+        assert_eq!(
+            a.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(),
+            b.edges.iter().map(|e| (e.i, e.j, e.shift)).collect::<Vec<_>>(),
+            "{what}: edges"
+        );
+        let corners = |t: &Tessellation| {
+            t.cells
+                .iter()
+                .map(|c| c.iter().map(|k| (k.v, k.shift)).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
         assert_eq!(corners(a), corners(b), "{what}: cells");
     }
 
@@ -342,12 +400,25 @@ mod tests {
         for (cells, seed) in [(4usize, 1u64), (9, 2), (40, 3), (500, 4), (3000, 5)] {
             let side = (cells as f64).sqrt();
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut points: Vec<f64> = (0..2 * cells).map(|_| rng.random_range(0.0..side)).collect();
+            let mut points: Vec<f64> =
+                (0..2 * cells).map(|_| rng.random_range(0.0..side)).collect();
             for step in 0..3 {
                 let every = tessellate_from(&points, side, side).unwrap();
-                assert_same(&tessellate(&points, side).unwrap(), &every, &format!("{cells} cells, step {step}"));
-                assert_same(&tessellate_from(&points, side, 0.25).unwrap(), &every, &format!("{cells} cells, step {step}, margin 0.25"));
-                assert_same(&tessellate_from(&points, side, 0.0).unwrap(), &every, &format!("{cells} cells, step {step}, margin 0"));
+                assert_same(
+                    &tessellate(&points, side).unwrap(),
+                    &every,
+                    &format!("{cells} cells, step {step}"),
+                );
+                assert_same(
+                    &tessellate_from(&points, side, 0.25).unwrap(),
+                    &every,
+                    &format!("{cells} cells, step {step}, margin 0.25"),
+                );
+                assert_same(
+                    &tessellate_from(&points, side, 0.0).unwrap(),
+                    &every,
+                    &format!("{cells} cells, step {step}, margin 0"),
+                );
                 points = centroids(&every);
             }
         }
@@ -361,7 +432,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let points: Vec<f64> = (0..800).map(|_| rng.random_range(0.0..side)).collect();
         assert!(periodic_triangles(&points, side, 0.1).unwrap().is_none());
-        assert_eq!(periodic_triangles(&points, side, 8.0).unwrap().unwrap(), periodic_triangles(&points, side, side).unwrap().unwrap());
+        assert_eq!(
+            periodic_triangles(&points, side, 8.0).unwrap().unwrap(),
+            periodic_triangles(&points, side, side).unwrap().unwrap()
+        );
     }
 
     #[test]
@@ -372,6 +446,9 @@ mod tests {
         let mut gaps: Vec<usize> = t.edges.iter().map(|e| e.i.abs_diff(e.j)).collect();
         gaps.sort_unstable();
         assert!(gaps[gaps.len() / 2] <= 16, "median index gap {}", gaps[gaps.len() / 2]);
-        assert!(t.edges.windows(2).all(|w| (w[0].i, w[0].j, w[0].shift) < (w[1].i, w[1].j, w[1].shift)));
+        assert!(t
+            .edges
+            .windows(2)
+            .all(|w| (w[0].i, w[0].j, w[0].shift) < (w[1].i, w[1].j, w[1].shift)));
     }
 }

@@ -24,7 +24,11 @@ fn analyze(name: &str, text: &str, json: bool) -> (bool, String, String) {
         c.arg("--json");
     }
     let out = c.output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 const SQUARE: &str = r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0],[1,1],[0,1]],"params":{},"edges":[[0,1],[1,2],[2,3],[3,0],[0,2],[1,3]]}"#;
@@ -45,7 +49,15 @@ fn analyze_prints_a_summary_and_a_report() {
     assert_eq!(v["energetic_case"], "1");
     assert!(v["shear_modulus"].is_null() && v["pressure"].is_null());
     assert_eq!(v["self_stress_positive"], false);
-    for key in ["energy", "max_force", "tolerances", "lowest_eigenvalues", "n_dof", "n_constraints", "kind"] {
+    for key in [
+        "energy",
+        "max_force",
+        "tolerances",
+        "lowest_eigenvalues",
+        "n_dof",
+        "n_constraints",
+        "kind",
+    ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
 }
@@ -54,18 +66,66 @@ fn analyze_prints_a_summary_and_a_report() {
 fn bad_input_exits_nonzero_with_one_clear_message() {
     let cases: &[(&str, &str, &str)] = &[
         ("malformed", r#"{"format": "rigidity/1", "kind": "#, "malformed JSON at line 1"),
-        ("missing", r#"{"format":"rigidity/1","kind":"framework","params":{},"edges":[]}"#, "key `positions`: missing required key"),
-        ("mistyped", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,"a"]],"edges":[]}"#, "key `positions[0][1]`: expected a number"),
-        ("range", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,2]]}"#, "key `edges[0][1]`: position index 2 is out of range"),
-        ("shift", r#"{"format":"rigidity/1","kind":"spring","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_l":1,"l0":1},"edges":[[0,1,0.5,0]]}"#, "key `edges[0][2]`: image shift must be an integer"),
-        ("cell", r#"{"format":"rigidity/1","kind":"vertex","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_a":1,"k_p":1,"a0":1,"p0":3.8},"cells":[[[0,0,0],[1,0,0]]]}"#, "key `cells[0]`: a cell needs at least 3 corners"),
-        ("radius", r#"{"format":"rigidity/1","kind":"disks","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k":1},"radii":[0.5,-0.1]}"#, "key `radii[1]`: radius must be positive"),
-        ("nonfinite", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,1e999]],"edges":[]}"#, "malformed JSON"),
-        ("pinned", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,1]],"pinned":[3]}"#, "key `pinned[0]`: position index 3 is out of range"),
-        ("format", r#"{"format":"rigidity/2","kind":"framework","positions":[],"edges":[]}"#, "key `format`"),
-        ("kind", r#"{"format":"rigidity/1","kind":"foam","positions":[],"edges":[]}"#, "unknown kind \"foam\""),
-        ("box", r#"{"format":"rigidity/1","kind":"spring","positions":[[0,0]],"params":{"k_l":1,"l0":1},"edges":[]}"#, "key `box`: a periodic box is required"),
-        ("zero-bar", r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[0,0]],"edges":[[0,1]],"params":{"lengths":[1]}}"#, "bar[0]"),
+        (
+            "missing",
+            r#"{"format":"rigidity/1","kind":"framework","params":{},"edges":[]}"#,
+            "key `positions`: missing required key",
+        ),
+        (
+            "mistyped",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,"a"]],"edges":[]}"#,
+            "key `positions[0][1]`: expected a number",
+        ),
+        (
+            "range",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,2]]}"#,
+            "key `edges[0][1]`: position index 2 is out of range",
+        ),
+        (
+            "shift",
+            r#"{"format":"rigidity/1","kind":"spring","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_l":1,"l0":1},"edges":[[0,1,0.5,0]]}"#,
+            "key `edges[0][2]`: image shift must be an integer",
+        ),
+        (
+            "cell",
+            r#"{"format":"rigidity/1","kind":"vertex","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_a":1,"k_p":1,"a0":1,"p0":3.8},"cells":[[[0,0,0],[1,0,0]]]}"#,
+            "key `cells[0]`: a cell needs at least 3 corners",
+        ),
+        (
+            "radius",
+            r#"{"format":"rigidity/1","kind":"disks","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k":1},"radii":[0.5,-0.1]}"#,
+            "key `radii[1]`: radius must be positive",
+        ),
+        (
+            "nonfinite",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,1e999]],"edges":[]}"#,
+            "malformed JSON",
+        ),
+        (
+            "pinned",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"edges":[[0,1]],"pinned":[3]}"#,
+            "key `pinned[0]`: position index 3 is out of range",
+        ),
+        (
+            "format",
+            r#"{"format":"rigidity/2","kind":"framework","positions":[],"edges":[]}"#,
+            "key `format`",
+        ),
+        (
+            "kind",
+            r#"{"format":"rigidity/1","kind":"foam","positions":[],"edges":[]}"#,
+            "unknown kind \"foam\"",
+        ),
+        (
+            "box",
+            r#"{"format":"rigidity/1","kind":"spring","positions":[[0,0]],"params":{"k_l":1,"l0":1},"edges":[]}"#,
+            "key `box`: a periodic box is required",
+        ),
+        (
+            "zero-bar",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[0,0]],"edges":[[0,1]],"params":{"lengths":[1]}}"#,
+            "bar[0]",
+        ),
     ];
     for (name, text, expected) in cases {
         let (ok, out, err) = analyze(&format!("{name}.json"), text, false);
@@ -109,10 +169,13 @@ fn analyze_sparse_agrees_with_dense() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         String::from_utf8_lossy(&out.stdout).into_owned()
     };
-    ok(bin().args(["generate", "spring", "--cells", "64", "--seed", "2", "--l0", "0.58", "-o"]).arg(&g));
+    ok(bin()
+        .args(["generate", "spring", "--cells", "64", "--seed", "2", "--l0", "0.58", "-o"])
+        .arg(&g));
     ok(bin().arg("minimize").arg(&g).arg("-o").arg(&m));
     let report = |method: &str| -> serde_json::Value {
-        serde_json::from_str(&ok(bin().arg("analyze").arg(&m).args(["--json", "--method", method]))).unwrap()
+        serde_json::from_str(&ok(bin().arg("analyze").arg(&m).args(["--json", "--method", method])))
+            .unwrap()
     };
     let (d, s) = (report("dense"), report("sparse"));
     assert_eq!(s["method"], "sparse");
@@ -128,10 +191,14 @@ fn analyze_sparse_agrees_with_dense() {
     let (ls, ld) = (&s["lowest_eigenvalues"]["hessian"], &d["lowest_eigenvalues"]["hessian"]);
     for j in 0..5 {
         let (a, b) = (ls[j].as_f64().unwrap(), ld[j].as_f64().unwrap());
-        assert!((a - b).abs() < 1e-9 * b.abs().max(1e-3), "lowest Hessian eigenvalue {j}: {a} vs {b}");
+        assert!(
+            (a - b).abs() < 1e-9 * b.abs().max(1e-3),
+            "lowest Hessian eigenvalue {j}: {a} vs {b}"
+        );
     }
     // --npy needs the dense method.
-    let out = bin().arg("analyze").arg(&m).args(["--method", "sparse", "--npy", "x"]).output().unwrap();
+    let out =
+        bin().arg("analyze").arg(&m).args(["--method", "sparse", "--npy", "x"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--npy needs the dense analysis"));
 }

@@ -21,24 +21,39 @@ fn check_packing(n: usize, seed: u64) {
     let st = j.last().clone();
     let cfg = &j.config;
     // The written file reads back to the same packing.
-    let path = std::env::temp_dir().join(format!("rigidity-disks-{}-{n}-{seed}.json", std::process::id()));
+    let path =
+        std::env::temp_dir().join(format!("rigidity-disks-{}-{n}-{seed}.json", std::process::id()));
     cfg.write(&path).unwrap();
     let back = Configuration::read(&path).unwrap();
     assert_eq!(back.positions, cfg.positions);
     assert_eq!(back.radii, cfg.radii);
 
     let mut model = build_system(&back).unwrap();
-    assert_eq!(model.rattlers, st.rattlers, "seed {seed}: rattlers of the analysis and of the protocol");
+    assert_eq!(
+        model.rattlers, st.rattlers,
+        "seed {seed}: rattlers of the analysis and of the protocol"
+    );
     let n_live = n - model.rattlers.len();
     let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
     let a = analyze(&mut model.system, &opts).unwrap();
     let m = &a.modes;
     // The sparse path agrees: N_s, N0, the lowest Hessian eigenvalues, G, and the verdict.
-    let s = analyze_sparse(&model.system, &SparseAnalysisOptions { volume: model.volume, dim: 2, lowest: 10, ..Default::default() }).unwrap();
-    assert_eq!((s.self_stress.count, s.n0), (m.self_stress.count, m.rigidity.count), "seed {seed}: sparse counts");
+    let s = analyze_sparse(
+        &model.system,
+        &SparseAnalysisOptions { volume: model.volume, dim: 2, lowest: 10, ..Default::default() },
+    )
+    .unwrap();
+    assert_eq!(
+        (s.self_stress.count, s.n0),
+        (m.self_stress.count, m.rigidity.count),
+        "seed {seed}: sparse counts"
+    );
     let h_scale = a.hessian.values.last().unwrap().abs();
     for (j, v) in s.hessian.values.iter().enumerate() {
-        assert!((v - a.hessian.values[j]).abs() < 1e-9 * h_scale, "seed {seed}: Hessian eigenvalue {j}");
+        assert!(
+            (v - a.hessian.values[j]).abs() < 1e-9 * h_scale,
+            "seed {seed}: Hessian eigenvalue {j}"
+        );
     }
     let (gs, gd) = (s.shear.unwrap().g, a.shear.unwrap().g);
     assert!(((gs - gd) / gd).abs() < 1e-6, "seed {seed}: sparse G {gs}, dense G {gd}");
@@ -50,7 +65,11 @@ fn check_packing(n: usize, seed: u64) {
     assert!(m.maxwell_calladine);
     // Exactly two zero modes in H and Gram (translations); P's two, counted against its own scale
     // since P vanishes with the pressure.
-    assert_eq!(a.hessian.zeros.count, 2, "seed {seed}: Hessian zeros, gap {:?}", a.hessian.zeros.gap);
+    assert_eq!(
+        a.hessian.zeros.count, 2,
+        "seed {seed}: Hessian zeros, gap {:?}",
+        a.hessian.zeros.gap
+    );
     assert_eq!(a.gram.zeros.count, 2, "seed {seed}: Gram zeros");
     let pz = a.prestress.zeros_relative(1e-10, 1e3);
     assert_eq!(pz.count, 2, "seed {seed}: prestress zeros relative to its scale, gap {:?}", pz.gap);
@@ -67,7 +86,8 @@ fn check_packing(n: usize, seed: u64) {
     assert!((0.80..0.88).contains(&st.phi), "seed {seed}: phi_J {}", st.phi);
     // The Hessian's spectrum is the Gram's: P's eigenvalues are orders of magnitude smaller.
     let nz = |v: &[f64]| v.iter().map(|x| x.abs()).filter(|x| *x > 1e-10).collect::<Vec<_>>();
-    let ratio = median(a.prestress.values.iter().map(|x| x.abs()).collect()) / median(nz(&a.gram.values));
+    let ratio =
+        median(a.prestress.values.iter().map(|x| x.abs()).collect()) / median(nz(&a.gram.values));
     assert!(ratio < 1e-4, "seed {seed}: median |P| / median Gram = {ratio}");
 }
 
@@ -95,7 +115,9 @@ fn brute(d: &Disks<'_>, skin: f64) -> Vec<Pair> {
         for j in i + 1..d.len() {
             for sy in -4..=4 {
                 for sx in -4..=4 {
-                    let dx = d.positions[2 * j] - d.positions[2 * i] + sx as f64 * lx + sy as f64 * gamma * ly;
+                    let dx = d.positions[2 * j] - d.positions[2 * i]
+                        + sx as f64 * lx
+                        + sy as f64 * gamma * ly;
                     let dy = d.positions[2 * j + 1] - d.positions[2 * i + 1] + sy as f64 * ly;
                     if dx.hypot(dy) < (d.radii[i] + d.radii[j]) * (1.0 + skin) {
                         out.push(Pair { i, j, shift: [sx, sy] });
@@ -127,7 +149,9 @@ proptest! {
 }
 
 fn disks_cfg(positions: &str, radii: &str, lx: f64) -> Result<Configuration, String> {
-    let text = format!(r#"{{"format":"rigidity/1","kind":"disks","box":{{"lx":{lx},"ly":{lx},"gamma":0}},"positions":{positions},"radii":{radii},"params":{{"k":1}}}}"#);
+    let text = format!(
+        r#"{{"format":"rigidity/1","kind":"disks","box":{{"lx":{lx},"ly":{lx},"gamma":0}},"positions":{positions},"radii":{radii},"params":{{"k":1}}}}"#
+    );
     Configuration::parse(&text).map_err(|e| e.to_string())
 }
 

@@ -1,13 +1,15 @@
 //! The minimiser takes vertex models to the limit of double precision, including the samples near
-//! p0* where an undamped Newton polish used to stop short (the force fell to ~1e-9 and no step
-//! lowered the energy by more than its rounding).
+//! p0* where an undamped Newton polish stops short (the force falls to ~1e-9 and no step lowers
+//! the energy by more than its rounding).
 
 use rigidity_models::generate::{vertex_model, Preparation, DEFAULT_LLOYD};
 use rigidity_models::minimize::{minimize_vertex, MinimizeOptions, T1Options};
 use rigidity_models::vertex::validate;
 
 fn minimised(seed: u64, p0: f64) -> (f64, f64, usize) {
-    let mut cfg = vertex_model(&Preparation { cells: 100, seed, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, p0).unwrap();
+    let mut cfg =
+        vertex_model(&Preparation { cells: 100, seed, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, p0)
+            .unwrap();
     let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     // The reported force is the configuration's own.
@@ -21,7 +23,7 @@ fn minimised(seed: u64, p0: f64) -> (f64, f64, usize) {
 
 #[test]
 fn rigid_vertex_model_near_the_transition_reaches_double_precision() {
-    // Used to stall at max force 8.3e-10 after 4 Newton steps.
+    // An undamped Newton polish stalls here at max force 8.3e-10 after 4 steps.
     let (f, e, steps) = minimised(2, 3.77);
     assert!(f <= 1e-13, "max force {f}");
     assert!(e > 0.1, "a rigid sample has energy {e}");
@@ -56,8 +58,16 @@ fn newton_polishes_after_fire_runs_out_of_steps() {
     // the cutoff from there either: the minimiser must still end with a Newton polish from FIRE's
     // last point (it used to return FIRE's point unpolished whenever FIRE ran out of steps), and
     // its report must describe the configuration it returns.
-    let mut cfg = vertex_model(&Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.70).unwrap();
-    let opts = MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
+    let mut cfg = vertex_model(
+        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD },
+        1.0,
+        1.0,
+        1.0,
+        3.70,
+    )
+    .unwrap();
+    let opts =
+        MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
     let r = minimize_vertex(&mut cfg, &opts, &T1Options::default()).unwrap().minimize;
     validate(&cfg).unwrap();
     let model = rigidity_models::build_system(&cfg).unwrap();
@@ -65,33 +75,54 @@ fn newton_polishes_after_fire_runs_out_of_steps() {
     let f = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     assert_eq!(f, r.max_force, "report and configuration disagree");
     assert!(r.newton_steps >= 2, "{} Newton steps: no polish after FIRE ran out", r.newton_steps);
-    assert!(r.max_force < r.fire_force, "the polish did not lower FIRE's force {:.3e} (now {:.3e})", r.fire_force, r.max_force);
+    assert!(
+        r.max_force < r.fire_force,
+        "the polish did not lower FIRE's force {:.3e} (now {:.3e})",
+        r.fire_force,
+        r.max_force
+    );
 }
 
 #[test]
 fn a_tiling_met_again_refuses_the_transitions_that_cycled() {
-    // At N_cell = 500, p0 = 3.87, seed 6, four neighbouring cells used to cycle forever: a T1 that
-    // lowered E, a neighbour folding, the unfolding flip, the next T1, and back to the same tiling
-    // and the same energy (8 x 10^5 FIRE steps, 207 T1s, max force 2.5e-5, unconverged). A
-    // restart at a tiling met before now refuses the T1s taken from it last time, and the
-    // minimisation reaches double precision.
-    let mut cfg = vertex_model(&Preparation { cells: 500, seed: 6, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.87).unwrap();
+    // At N_cell = 500, p0 = 3.87, seed 6, four neighbouring cells cycle when T1s are taken
+    // greedily: a T1 that lowers E, a neighbour folding, the unfolding flip, the next T1, and back
+    // to the same tiling and the same energy. A restart at a tiling met before refuses the T1s
+    // taken from it last time, and the minimisation reaches double precision.
+    let mut cfg = vertex_model(
+        &Preparation { cells: 500, seed: 6, lloyd: DEFAULT_LLOYD },
+        1.0,
+        1.0,
+        1.0,
+        3.87,
+    )
+    .unwrap();
     let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     assert!(r.minimize.converged, "{r:?}");
     assert!(r.minimize.max_force < 1e-12, "{r:?}");
-    assert!(r.revisits > 0, "no tiling was met twice: the case no longer exercises the rule ({r:?})");
+    assert!(
+        r.revisits > 0,
+        "no tiling was met twice: the case no longer exercises the rule ({r:?})"
+    );
 }
 
 #[test]
 fn rounds_of_fire_and_newton_go_on_while_the_budget_lasts() {
-    // Budgets far too small for one pass: 100 FIRE steps per run, 1 Newton step per polish. The
-    // minimiser used to return after the first fallback (FIRE to the handover, one Newton step,
-    // FIRE alone, one polish: 2 Newton steps, unconverged). Now it goes on with rounds of FIRE
-    // alone and a polish while the total FIRE budget (four runs, 400 steps) lasts, and here that
-    // reaches the tolerance.
-    let mut cfg = vertex_model(&Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, 3.70).unwrap();
-    let opts = MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
+    // Budgets far too small for one pass: 100 FIRE steps per run, 1 Newton step per polish. One
+    // fallback (FIRE to the handover, one Newton step, FIRE alone, one polish: 2 Newton steps)
+    // does not converge; the minimiser goes on with rounds of FIRE alone and a polish while the
+    // total FIRE budget (four runs, 400 steps) lasts, and here that reaches the tolerance.
+    let mut cfg = vertex_model(
+        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD },
+        1.0,
+        1.0,
+        1.0,
+        3.70,
+    )
+    .unwrap();
+    let opts =
+        MinimizeOptions { fire_steps: 100, newton_steps: 1, handover: 1e-3, ..Default::default() };
     let r = minimize_vertex(&mut cfg, &opts, &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     assert!(r.minimize.newton_steps >= 3, "{r:?}");
@@ -107,10 +138,10 @@ fn rounds_of_fire_and_newton_go_on_while_the_budget_lasts() {
 fn fold_no_transition_undoes_restarts_fire_from_the_last_valid_tiling() {
     // k_a = 0, 20 Lloyd steps, N_cell = 100, p0 = 3.85, seed 4: FIRE's inertia carries a vertex
     // of a four-sided cell across the opposite edge (a bow tie, which no area term resists) and
-    // no T1 of the cell's edges unfolds it. The minimisation used to end there with an error;
-    // now FIRE restarts at rest from the last valid configuration and reaches the floppy
-    // minimum (E = 0).
-    let mut cfg = vertex_model(&Preparation { cells: 100, seed: 4, lloyd: 20 }, 0.0, 1.0, 1.0, 3.85).unwrap();
+    // no T1 of the cell's edges unfolds it. FIRE restarts at rest from the last valid
+    // configuration and reaches the floppy minimum (E = 0).
+    let mut cfg =
+        vertex_model(&Preparation { cells: 100, seed: 4, lloyd: 20 }, 0.0, 1.0, 1.0, 3.85).unwrap();
     let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     assert!(r.minimize.converged && r.minimize.max_force < 1e-12, "{r:?}");

@@ -16,7 +16,11 @@ fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
     let mut model = build_system(cfg).unwrap();
     assert_eq!(model.system.n_dof(), dofs);
     let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
-    let sparse = analyze_sparse(&model.system, &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() }).unwrap();
+    let sparse = analyze_sparse(
+        &model.system,
+        &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
+    )
+    .unwrap();
     let a = analyze(&mut model.system, &opts).unwrap();
     assert_eq!(sparse.self_stress.count, a.modes.self_stress.count, "N_s");
     assert!(sparse.self_stress.clear);
@@ -25,11 +29,19 @@ fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
     assert!(sparse.hessian.converged && sparse.prestress.converged, "H: {} iterations, residuals {:?}, values {:?}; P: {} iterations, residuals {:?}, values {:?}", sparse.hessian.iterations, sparse.hessian.residuals, sparse.hessian.values, sparse.prestress.iterations, sparse.prestress.residuals, sparse.prestress.values);
     let h_scale = a.hessian.values.last().unwrap().abs();
     for (j, v) in sparse.hessian.values.iter().enumerate() {
-        assert!((v - a.hessian.values[j]).abs() < 1e-9 * h_scale, "Hessian eigenvalue {j}: {v} vs {}", a.hessian.values[j]);
+        assert!(
+            (v - a.hessian.values[j]).abs() < 1e-9 * h_scale,
+            "Hessian eigenvalue {j}: {v} vs {}",
+            a.hessian.values[j]
+        );
     }
     let p_scale = a.prestress.values.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     for (j, v) in sparse.prestress.values.iter().enumerate() {
-        assert!((v - a.prestress.values[j]).abs() < 1e-9 * p_scale, "prestress eigenvalue {j}: {v} vs {}", a.prestress.values[j]);
+        assert!(
+            (v - a.prestress.values[j]).abs() < 1e-9 * p_scale,
+            "prestress eigenvalue {j}: {v} vs {}",
+            a.prestress.values[j]
+        );
     }
     let (gd, gs) = (a.shear.unwrap().g, sparse.shear.unwrap().g);
     if gd > 1e-3 {
@@ -53,7 +65,8 @@ fn spring(l0: f64) -> Configuration {
 }
 
 fn vertex(k_a: f64, p0: f64) -> Configuration {
-    let mut cfg = vertex_model(&Preparation { cells: 500, seed: 3, lloyd: 5 }, k_a, 1.0, 1.0, p0).unwrap();
+    let mut cfg =
+        vertex_model(&Preparation { cells: 500, seed: 3, lloyd: 5 }, k_a, 1.0, 1.0, p0).unwrap();
     minimize_vertex(&mut cfg, &MinimizeOptions::default(), &Default::default()).unwrap();
     cfg
 }
@@ -83,7 +96,11 @@ fn sparse_shear_modulus_with_one_point_held() {
     // The lower-level entry point on its own: hold point 0's two coordinates.
     let cfg = spring(0.58);
     let mut model = build_system(&cfg).unwrap();
-    let a = analyze(&mut model.system, &AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() }).unwrap();
+    let a = analyze(
+        &mut model.system,
+        &AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
+    )
+    .unwrap();
     let asm = model.system.assemble().unwrap();
     let gamma = model.system.parameter_index("gamma").unwrap();
     let s = shear_modulus_sparse(&asm, gamma, model.volume.unwrap(), &[0, 1]).unwrap();
@@ -107,12 +124,19 @@ fn an_unstressed_dangling_bond_is_a_mode_no_self_stress_detects() {
     let (_, verdict) = compare(&cfg, 2002);
     assert_eq!(verdict, Verdict::NotSecondOrderRigid);
     let model = build_system(&cfg).unwrap();
-    let sparse = analyze_sparse(&model.system, &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() }).unwrap();
+    let sparse = analyze_sparse(
+        &model.system,
+        &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
+    )
+    .unwrap();
     assert_eq!(sparse.hessian_zeros, 3);
     let (u, q) = sparse.witness.expect("a witness");
     assert!(q < 1e-12, "u^T Q_S u relative {q}");
     // The witness is the new point moving across its bond, (-0.8, 0.6) up to sign and the
     // component along the trivial motions already removed.
     let (ux, uy) = (u[2 * n], u[2 * n + 1]);
-    assert!((ux * 0.6 + uy * 0.8).abs() < 1e-8 && (ux * ux + uy * uy).sqrt() > 0.9, "witness at the new point: ({ux}, {uy})");
+    assert!(
+        (ux * 0.6 + uy * 0.8).abs() < 1e-8 && (ux * ux + uy * uy).sqrt() > 0.9,
+        "witness at the new point: ({ux}, {uy})"
+    );
 }

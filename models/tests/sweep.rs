@@ -16,7 +16,8 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-const ARGS: [&str; 8] = ["sweep", "spring", "--param", "l0=0.58:0.66:0.01", "--samples", "3", "--cells", "100"];
+const ARGS: [&str; 8] =
+    ["sweep", "spring", "--param", "l0=0.58:0.66:0.01", "--samples", "3", "--cells", "100"];
 
 /// Sample results by file name, without the wall-clock time.
 fn results(dir: &Path) -> Vec<(String, Value)> {
@@ -39,10 +40,17 @@ fn results(dir: &Path) -> Vec<(String, Value)> {
 fn a_killed_sweep_resumes_to_the_uninterrupted_result() {
     let (a, b) = (scratch("killed"), scratch("whole"));
     // Kill the sweep once a few samples are written.
-    let mut child = bin().args(ARGS).arg("-o").arg(&a).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let mut child =
+        bin().args(ARGS).arg("-o").arg(&a).stderr(std::process::Stdio::null()).spawn().unwrap();
     let t = Instant::now();
     loop {
-        let n = std::fs::read_dir(&a).map(|d| d.filter_map(|e| e.ok()).filter(|e| e.path().extension().is_some_and(|x| x == "json")).count()).unwrap_or(0);
+        let n = std::fs::read_dir(&a)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            })
+            .unwrap_or(0);
         if n >= 3 || t.elapsed() > Duration::from_secs(120) {
             break;
         }
@@ -69,7 +77,23 @@ fn shards_partition_a_sweep_and_merge_joins_them() {
     let dirs: Vec<PathBuf> = (1..=3).map(|k| scratch(&format!("shard{k}"))).collect();
     let mut total = 0;
     for (k, d) in dirs.iter().enumerate() {
-        let out = bin().args(["sweep", "vertex", "--param", "p0=3.80:3.90:0.05", "--samples", "2", "--cells", "64", "--shard", &format!("{}/3", k + 1), "-o"]).arg(d).output().unwrap();
+        let out = bin()
+            .args([
+                "sweep",
+                "vertex",
+                "--param",
+                "p0=3.80:3.90:0.05",
+                "--samples",
+                "2",
+                "--cells",
+                "64",
+                "--shard",
+                &format!("{}/3", k + 1),
+                "-o",
+            ])
+            .arg(d)
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         total += results(d).len();
     }
@@ -80,7 +104,8 @@ fn shards_partition_a_sweep_and_merge_joins_them() {
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
     let samples = v["samples"].as_array().unwrap();
     assert_eq!(samples.len(), 6);
-    let keys: std::collections::BTreeSet<(String, u64)> = samples.iter().map(|s| (s["value"].to_string(), s["seed"].as_u64().unwrap())).collect();
+    let keys: std::collections::BTreeSet<(String, u64)> =
+        samples.iter().map(|s| (s["value"].to_string(), s["seed"].as_u64().unwrap())).collect();
     assert_eq!(keys.len(), 6, "no sample twice");
 }
 
@@ -104,7 +129,11 @@ fn bad_sweep_arguments_fail_before_any_work() {
         assert!(!out.status.success() && err.contains(expect), "{args:?}: {err}");
     }
     assert!(!dir.exists(), "no work started for bad arguments");
-    let out = bin().args(["sweep", "spring", "--param", "l0=0.55:0.70:0.01", "-o"]).arg(&file).output().unwrap();
+    let out = bin()
+        .args(["sweep", "spring", "--param", "l0=0.55:0.70:0.01", "-o"])
+        .arg(&file)
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("is a file"), "{err}");
     let out = bin().args(["reproduce", "-o"]).arg(&file).output().unwrap();

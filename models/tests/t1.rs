@@ -7,7 +7,8 @@ use rigidity_models::vertex::validate;
 #[test]
 fn t1_on_every_edge_keeps_the_tiling_valid() {
     for seed in 0..3 {
-        let base = vertex_model(&Preparation { cells: 36, seed, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+        let base =
+            vertex_model(&Preparation { cells: 36, seed, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
         validate(&base).unwrap();
         let mut done = 0;
         for (a, k, _) in edge_lengths(&base) {
@@ -17,7 +18,10 @@ fn t1_on_every_edge_keeps_the_tiling_valid() {
                 if let Err(e) = validate(&cfg) {
                     panic!("seed {seed}, T1 on cell {a} corner {k}: {e}");
                 }
-                assert_eq!(cfg.cells.iter().map(|c| c.len()).sum::<usize>(), base.cells.iter().map(|c| c.len()).sum::<usize>());
+                assert_eq!(
+                    cfg.cells.iter().map(|c| c.len()).sum::<usize>(),
+                    base.cells.iter().map(|c| c.len()).sum::<usize>()
+                );
             }
         }
         assert!(done > 50, "only {done} transitions possible");

@@ -6,12 +6,16 @@ use rigidity_models::reproduce::critical_points_of;
 use rigidity_models::sweep::{collect, run_sweep, ParamRange, Sweep, SweepKind};
 
 fn mean_critical(kind: SweepKind, range: &str, seeds: usize) -> (f64, usize) {
-    let dir = std::env::temp_dir().join(format!("rigidity-transition-{}-{}", kind.as_str(), std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "rigidity-transition-{}-{}",
+        kind.as_str(),
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     let sweep = Sweep::new(kind, Some(ParamRange::parse(range).unwrap()), seeds, 100).unwrap();
     let s = run_sweep(&sweep, &dir, None, false).unwrap();
     assert_eq!(s.failed, 0);
-    let xs = critical_points_of(&collect(&[dir.clone()]).unwrap());
+    let xs = critical_points_of(&collect(std::slice::from_ref(&dir)).unwrap());
     let _ = std::fs::remove_dir_all(&dir);
     (xs.iter().sum::<f64>() / xs.len() as f64, xs.len())
 }

@@ -23,7 +23,12 @@ fn agree(a: &LocalBuffers, b: &LocalBuffers, tol: f64, what: &str) {
     let scale = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let gs = scale(&b.gradient).max(b.value.abs()).max(1e-300);
     let hs = scale(&b.hessian).max(gs);
-    assert!((a.value - b.value).abs() <= tol * b.value.abs().max(gs), "{what}: value {} vs {}", a.value, b.value);
+    assert!(
+        (a.value - b.value).abs() <= tol * b.value.abs().max(gs),
+        "{what}: value {} vs {}",
+        a.value,
+        b.value
+    );
     for (k, (x, y)) in a.gradient.iter().zip(&b.gradient).enumerate() {
         assert!((x - y).abs() <= tol * gs, "{what}: gradient[{k}] {x} vs {y}");
     }
@@ -96,7 +101,10 @@ fn cell_case<const N: usize>(radii: &[f64], shifts_in: &[i32], gamma: f64, eps: 
     for k in 0..n {
         let t = std::f64::consts::TAU * k as f64 / n as f64;
         let r = radii[k % radii.len()];
-        let sh = [shifts_in[(2 * k) % shifts_in.len()] as f64, shifts_in[(2 * k + 1) % shifts_in.len()] as f64];
+        let sh = [
+            shifts_in[(2 * k) % shifts_in.len()] as f64,
+            shifts_in[(2 * k + 1) % shifts_in.len()] as f64,
+        ];
         let (px, py) = (1.0 + r * t.cos(), 1.0 + r * t.sin());
         coords.push(px - sh[0] * lx - sh[1] * gamma * ly);
         coords.push(py - sh[1] * ly);
@@ -105,29 +113,52 @@ fn cell_case<const N: usize>(radii: &[f64], shifts_in: &[i32], gamma: f64, eps: 
     let stencil: Vec<usize> = (0..N).collect();
     for which in [Cell::Area, Cell::Perimeter, Cell::ShapeIndex] {
         let build = |set: Box<dyn ConstraintSet>| {
-            System::builder(coords.clone(), 2).parameter("gamma", gamma).parameter("dilation", eps).boxed_constraints(set).build().unwrap()
+            System::builder(coords.clone(), 2)
+                .parameter("gamma", gamma)
+                .parameter("dilation", eps)
+                .boxed_constraints(set)
+                .build()
+                .unwrap()
         };
         let (target, c) = (0.7, 1.3);
         let dsl: Box<dyn ConstraintSet> = match which {
             Cell::Area => {
                 let mut s = KernelSet::<CellArea>::new();
-                s.push(&stencil, CellAreaParams { shifts: shifts.clone(), lx, ly, a0: target, c }).unwrap();
+                s.push(&stencil, CellAreaParams { shifts: shifts.clone(), lx, ly, a0: target, c })
+                    .unwrap();
                 Box::new(s)
             }
             Cell::Perimeter => {
                 let mut s = KernelSet::<CellPerimeter>::new();
-                s.push(&stencil, CellPerimeterParams { shifts: shifts.clone(), lx, ly, p0: target, c }).unwrap();
+                s.push(
+                    &stencil,
+                    CellPerimeterParams { shifts: shifts.clone(), lx, ly, p0: target, c },
+                )
+                .unwrap();
                 Box::new(s)
             }
             Cell::ShapeIndex => {
                 let mut s = KernelSet::<CellShapeIndex>::new();
-                s.push(&stencil, CellShapeIndexParams { shifts: shifts.clone(), lx, ly, s0: target }).unwrap();
+                s.push(
+                    &stencil,
+                    CellShapeIndexParams { shifts: shifts.clone(), lx, ly, s0: target },
+                )
+                .unwrap();
                 Box::new(s)
             }
         };
-        let reference = DualSet::new(CellRef::<N> { stencil: core::array::from_fn(|i| i), which, shifts: shifts.clone(), lx, ly, target, c });
+        let reference = DualSet::new(CellRef::<N> {
+            stencil: core::array::from_fn(|i| i),
+            which,
+            shifts: shifts.clone(),
+            lx,
+            ly,
+            target,
+            c,
+        });
         let (sd, sr) = (build(dsl), build(Box::new(reference)));
-        let name = format!("{} corners, {}", n, ["area", "perimeter", "shape index"][which as usize]);
+        let name =
+            format!("{} corners, {}", n, ["area", "perimeter", "shape index"][which as usize]);
         agree(&local(&sd), &local(&sr), 1e-13, &name);
         fd_ok(&sd, &name);
     }
@@ -231,10 +262,21 @@ proptest! {
 /// Every function of the language in one constraint.
 #[constraint]
 fn every_function(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {
-    sqrt(x * x + 1.0) + exp(-y * y) + ln(sin(x) + 2.0) + cos(y) * tan(w * x)
-        + atan2(y, x + 3.0) + hypot(x, y) + abs(x - 0.1 * y) + powi(x, 3)
-        + powf(y * y + 1.5, 1.7) + dot(u, u) + cross(u, vec2(x, y))
-        + norm(u) + norm2(u) / 2.0 - x / (y * y + 2.0) + (x * x + 1.0).powf(0.5 * y)
+    sqrt(x * x + 1.0)
+        + exp(-y * y)
+        + ln(sin(x) + 2.0)
+        + cos(y) * tan(w * x)
+        + atan2(y, x + 3.0)
+        + hypot(x, y)
+        + abs(x - 0.1 * y)
+        + powi(x, 3)
+        + powf(y * y + 1.5, 1.7)
+        + dot(u, u)
+        + cross(u, vec2(x, y))
+        + norm(u)
+        + norm2(u) / 2.0
+        - x / (y * y + 2.0)
+        + (x * x + 1.0).powf(0.5 * y)
 }
 
 #[test]
@@ -247,8 +289,17 @@ fn kernel_metadata() {
     assert!(s.push(&[0, 1, 2], DiskOverlapParams::default()).is_err());
     // A per-corner parameter of the wrong length is an error at evaluation, not a panic.
     let mut a = KernelSet::<CellArea>::new();
-    a.push(&[0, 1, 2, 3, 4, 5, 6, 7], CellAreaParams { shifts: vec![[0.0, 0.0]; 2], lx: 1.0, ly: 1.0, a0: 1.0, c: 1.0 }).unwrap();
-    let sys = System::builder(vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0], 2).parameter("gamma", 0.0).parameter("dilation", 0.0).constraints(a).build().unwrap();
+    a.push(
+        &[0, 1, 2, 3, 4, 5, 6, 7],
+        CellAreaParams { shifts: vec![[0.0, 0.0]; 2], lx: 1.0, ly: 1.0, a0: 1.0, c: 1.0 },
+    )
+    .unwrap();
+    let sys = System::builder(vec![0.0, 0.0, 1.0, 0.0, 0.0, 1.0], 2)
+        .parameter("gamma", 0.0)
+        .parameter("dilation", 0.0)
+        .constraints(a)
+        .build()
+        .unwrap();
     let e = sys.assemble().unwrap_err().to_string();
     assert!(e.contains("parameter `shifts` has 2 entries for a polygon of 3 corners"), "{e}");
 }

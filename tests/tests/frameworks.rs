@@ -13,11 +13,19 @@ fn run(doc: serde_json::Value) -> Analysis {
     let opts = AnalysisOptions { volume: model.volume, dim: model.dim, ..Default::default() };
     let a = analyze(&mut model.system, &opts).unwrap();
     assert!(a.modes.maxwell_calladine, "Maxwell-Calladine fails on {doc}");
-    assert!(a.modes.rigidity.clear && a.modes.self_stress.clear, "zero counts without a clear gap on {doc}");
+    assert!(
+        a.modes.rigidity.clear && a.modes.self_stress.clear,
+        "zero counts without a clear gap on {doc}"
+    );
     a
 }
 
-fn framework(positions: serde_json::Value, edges: serde_json::Value, pinned: &[usize], lengths: Option<Vec<f64>>) -> serde_json::Value {
+fn framework(
+    positions: serde_json::Value,
+    edges: serde_json::Value,
+    pinned: &[usize],
+    lengths: Option<Vec<f64>>,
+) -> serde_json::Value {
     let mut params = json!({});
     if let Some(l) = lengths {
         params["lengths"] = json!(l);
@@ -35,7 +43,12 @@ fn witness_extends(a: &Analysis) -> bool {
 
 #[test]
 fn triangle_is_first_order_rigid() {
-    let a = run(framework(json!([[0, 0], [1, 0], [0.5, 0.9]]), json!([[0, 1], [1, 2], [2, 0]]), &[], None));
+    let a = run(framework(
+        json!([[0, 0], [1, 0], [0.5, 0.9]]),
+        json!([[0, 1], [1, 2], [2, 0]]),
+        &[],
+        None,
+    ));
     assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count, a.modes.trivial), (3, 0, 3));
     assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
     assert_eq!(a.energetic_rigidity, EnergeticRigidity::Quadratic);
@@ -43,8 +56,16 @@ fn triangle_is_first_order_rigid() {
 
 #[test]
 fn square_is_not_second_order_rigid() {
-    let a = run(framework(json!([[0, 0], [1, 0], [1, 1], [0, 1]]), json!([[0, 1], [1, 2], [2, 3], [3, 0]]), &[], None));
-    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count, a.modes.nontrivial.ncols()), (4, 0, 1));
+    let a = run(framework(
+        json!([[0, 0], [1, 0], [1, 1], [0, 1]]),
+        json!([[0, 1], [1, 2], [2, 3], [3, 0]]),
+        &[],
+        None,
+    ));
+    assert_eq!(
+        (a.modes.rigidity.count, a.modes.self_stress.count, a.modes.nontrivial.ncols()),
+        (4, 0, 1)
+    );
     assert_eq!(a.second_order.decision.verdict, Verdict::NotSecondOrderRigid);
     assert!(witness_extends(&a));
     assert!(matches!(a.energetic_rigidity, EnergeticRigidity::NotEstablished { .. }));
@@ -52,7 +73,12 @@ fn square_is_not_second_order_rigid() {
 
 #[test]
 fn braced_square_is_first_order_rigid_with_one_self_stress() {
-    let a = run(framework(json!([[0, 0], [1, 0], [1, 1], [0, 1]]), json!([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]]), &[], None));
+    let a = run(framework(
+        json!([[0, 0], [1, 0], [1, 1], [0, 1]]),
+        json!([[0, 1], [1, 2], [2, 3], [3, 0], [0, 2], [1, 3]]),
+        &[],
+        None,
+    ));
     assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count), (3, 1));
     assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
     // Sides and diagonals carry opposite signs.
@@ -76,7 +102,9 @@ fn collinear_bars_between_pinned_ends_are_prestress_stable() {
         assert_eq!(a.case, EnergeticCase::One);
         // Unstressed and second-order rigid: the energy grows at quartic order.
         match a.energetic_rigidity {
-            EnergeticRigidity::Quartic { exponent, .. } => assert!((exponent - 4.0).abs() < 0.05, "exponent {exponent}"),
+            EnergeticRigidity::Quartic { exponent, .. } => {
+                assert!((exponent - 4.0).abs() < 0.05, "exponent {exponent}")
+            }
             ref other => panic!("expected quartic, got {other:?}"),
         }
     }
@@ -143,7 +171,12 @@ fn frameworks_in_three_dimensions() {
     ));
     assert_eq!((a.modes.trivial, a.modes.rigidity.count), (6, 6));
     assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
-    let line = run(framework(json!([[0, 0, 0], [1, 0, 0], [2.5, 0, 0]]), json!([[0, 1], [1, 2]]), &[], None));
+    let line = run(framework(
+        json!([[0, 0, 0], [1, 0, 0], [2.5, 0, 0]]),
+        json!([[0, 1], [1, 2]]),
+        &[],
+        None,
+    ));
     assert_eq!(line.modes.trivial, 5);
     // 9 dofs, 2 bars, rank 2: 7 zero modes, 5 trivial, 2 nontrivial (the middle point's bending).
     assert_eq!(line.modes.nontrivial.ncols(), 2);
@@ -158,8 +191,21 @@ fn frameworks_in_three_dimensions() {
 fn second_order_rigid_but_not_prestress_stable() {
     let pos = json!([[0, 0, 0], [0, 1, 0], [0, 0, 1], [1, 0, 0], [1, 1, 0], [0, 1, 0], [1, 0, 0]]);
     let edges = json!([
-        [0, 1], [0, 2], [0, 3], [0, 5], [0, 6], [1, 2], [1, 4], [1, 6],
-        [2, 3], [2, 4], [3, 4], [3, 5], [4, 5], [4, 6], [5, 6]
+        [0, 1],
+        [0, 2],
+        [0, 3],
+        [0, 5],
+        [0, 6],
+        [1, 2],
+        [1, 4],
+        [1, 6],
+        [2, 3],
+        [2, 4],
+        [3, 4],
+        [3, 5],
+        [4, 5],
+        [4, 6],
+        [5, 6]
     ]);
     let a = run(framework(pos, edges, &[], None));
     assert_eq!(a.modes.trivial, 6);

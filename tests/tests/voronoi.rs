@@ -15,7 +15,10 @@ fn analyse(cfg: &Configuration) -> Analysis {
     let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
     let a = analyze(&mut model.system, &opts).unwrap();
     assert!(a.modes.maxwell_calladine);
-    assert!(a.modes.rigidity.clear && a.modes.self_stress.clear && a.hessian.zeros.clear, "counts without a clear gap");
+    assert!(
+        a.modes.rigidity.clear && a.modes.self_stress.clear && a.hessian.zeros.clear,
+        "counts without a clear gap"
+    );
     a
 }
 
@@ -43,7 +46,8 @@ fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
     for seed in 0..3 {
         let cfg = spring_network(&Preparation { cells: CELLS, seed, lloyd: 5 }, 2.0, 0.6).unwrap();
         assert_eq!((cfg.n_points(), cfg.edges.len()), (2 * CELLS, 3 * CELLS));
-        let v = vertex_model(&Preparation { cells: CELLS, seed, lloyd: 5 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+        let v = vertex_model(&Preparation { cells: CELLS, seed, lloyd: 5 }, 1.0, 1.0, 1.0, 3.8)
+            .unwrap();
         assert_eq!(v.cells.len(), CELLS);
         rigidity_models::vertex::validate(&v).unwrap();
         // Maxwell-Cremona: a raw Voronoi network has exactly one self stress (the bond tensions
@@ -138,7 +142,8 @@ fn vertex_model_without_area_terms_rigid() {
 
 #[test]
 fn bad_vertex_models_are_named() {
-    let base = vertex_model(&Preparation { cells: 16, seed: 1, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+    let base =
+        vertex_model(&Preparation { cells: 16, seed: 1, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
     // Reversed corner order: not counterclockwise.
     let mut c = base.clone();
     c.cells[3].reverse();
@@ -161,7 +166,7 @@ fn bad_vertex_models_are_named() {
     assert!(e.contains("cell 7"), "{e}");
 }
 
-/// DESIGN.md: above p0* some cells cannot reach their preferred perimeter at their area, leaving a
+/// Above p0* some cells cannot reach their preferred perimeter at their area, leaving a
 /// floppy (G = 0) tissue with E > 0. The report must flag it and say which constraints are stressed.
 #[test]
 fn locally_stressed_floppy_states_are_reported() {
@@ -169,13 +174,19 @@ fn locally_stressed_floppy_states_are_reported() {
     // FIRE alone to 1e-12: in a stressed floppy state Newton's Hessian has ~200 zero modes and
     // converges slowly.
     let fire = MinimizeOptions { newton_steps: 0, ..Default::default() };
-    let cfg = minimised_with(vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap(), &fire);
+    let cfg = minimised_with(
+        vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap(),
+        &fire,
+    );
     let a = analyse(&cfg);
     assert!(a.shear.unwrap().g.abs() < 1e-10);
     assert!(a.energy > 1e-6);
     let stressed = rigidity_models::report::stressed_floppy(&a).expect("flagged");
     // Rows 0..cells are areas, cells..2 cells perimeters: one cell misses its perimeter.
-    let perimeters: Vec<usize> = stressed.iter().copied().filter(|&r| r >= cells).map(|r| r - cells).collect();
+    let perimeters: Vec<usize> =
+        stressed.iter().copied().filter(|&r| r >= cells).map(|r| r - cells).collect();
     assert_eq!(perimeters.len(), 1, "{perimeters:?}");
-    assert!(rigidity_models::report::flags(&a).iter().any(|f| f.contains("locally stressed floppy")));
+    assert!(rigidity_models::report::flags(&a)
+        .iter()
+        .any(|f| f.contains("locally stressed floppy")));
 }

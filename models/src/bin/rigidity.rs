@@ -14,7 +14,11 @@ use rigidity_models::{build_system, Configuration, ModelError};
 static ALLOCATOR: rigidity_models::huge_pages::HugePages = rigidity_models::huge_pages::HugePages;
 
 #[derive(Parser)]
-#[command(name = "rigidity", version, about = "Energetic rigidity of spring networks, vertex models, disk packings and frameworks")]
+#[command(
+    name = "rigidity",
+    version,
+    about = "Energetic rigidity of spring networks, vertex models, disk packings and frameworks"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -217,9 +221,10 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 Generate::Spring { cells, seed, l0, k_l, relax, output } => {
                     (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
                 }
-                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
-                    (vertex_model(&Preparation { cells, seed, lloyd: relax }, k_a, k_p, a0, p0)?, output)
-                }
+                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => (
+                    vertex_model(&Preparation { cells, seed, lloyd: relax }, k_a, k_p, a0, p0)?,
+                    output,
+                ),
                 Generate::Disks { n, seed, polydispersity, verbose, output } => {
                     use rigidity_models::jamming::{jam, JammingOptions};
                     let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
@@ -247,17 +252,24 @@ fn run(cli: Cli) -> Result<(), ModelError> {
         Command::Minimize { config, output, fire_only, handover } => {
             use rigidity_models::minimize::{minimize_observed, MinimizeOptions};
             if let Some(h) = handover.filter(|h| !(*h > 0.0 && h.is_finite())) {
-                return Err(ModelError::Invalid(format!("--handover must be a positive number, got {h}")));
+                return Err(ModelError::Invalid(format!(
+                    "--handover must be a positive number, got {h}"
+                )));
             }
             let mut cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
-            let handover = handover.unwrap_or_else(|| rigidity_models::minimize::handover_for(model.system.n_dof()));
+            let handover = handover
+                .unwrap_or_else(|| rigidity_models::minimize::handover_for(model.system.n_dof()));
             let mut opts = MinimizeOptions { handover, ..Default::default() };
             if fire_only {
                 opts.newton_steps = 0;
             }
             let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
-                let v = rigidity_models::minimize::minimize_vertex(&mut cfg, &opts, &Default::default())?;
+                let v = rigidity_models::minimize::minimize_vertex(
+                    &mut cfg,
+                    &opts,
+                    &Default::default(),
+                )?;
                 (v.minimize, Some((v.transitions, v.refused, v.revisits)))
             } else {
                 let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
@@ -297,7 +309,9 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             Ok(())
         }
         Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
-            use rigidity_models::sweep::{check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind};
+            use rigidity_models::sweep::{
+                check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind,
+            };
             // Every argument is checked before any work starts.
             let kind = SweepKind::parse(&kind)?;
             let param = param.as_deref().map(ParamRange::parse).transpose()?;
@@ -309,10 +323,18 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             let s = run_sweep(&sweep, &output, shard, true)?;
             eprintln!(
                 "{} samples: {} run, {} already done, {} failed, in {:.1} s",
-                s.total, s.ran, s.skipped, s.failed, t.elapsed().as_secs_f64()
+                s.total,
+                s.ran,
+                s.skipped,
+                s.failed,
+                t.elapsed().as_secs_f64()
             );
             if s.failed > 0 {
-                return Err(ModelError::Invalid(format!("{} samples failed; their error records are in {}", s.failed, output.display())));
+                return Err(ModelError::Invalid(format!(
+                    "{} samples failed; their error records are in {}",
+                    s.failed,
+                    output.display()
+                )));
             }
             Ok(())
         }
@@ -337,7 +359,16 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             );
             Ok(())
         }
-        Command::Analyze { config, json, zero_tol, npy, method, lowest, lowest_prestress, eigensolver } => {
+        Command::Analyze {
+            config,
+            json,
+            zero_tol,
+            npy,
+            method,
+            lowest,
+            lowest_prestress,
+            eigensolver,
+        } => {
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
             let sparse = match method {
@@ -347,27 +378,52 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             };
             if sparse {
                 if npy.is_some() {
-                    return Err(ModelError::Invalid("--npy needs the dense analysis (--method dense)".into()));
+                    return Err(ModelError::Invalid(
+                        "--npy needs the dense analysis (--method dense)".into(),
+                    ));
                 }
+                use rigidity_core::partial::{PartialMethod, PartialOptions};
                 use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
                 use rigidity_models::report::{sparse_report_json, sparse_summary};
-                use rigidity_core::partial::{PartialMethod, PartialOptions};
                 let method = match eigensolver {
                     Eigensolver::Auto => PartialMethod::Auto,
                     Eigensolver::Lanczos => PartialMethod::Lanczos,
                     Eigensolver::Subspace => PartialMethod::SubspaceIteration,
                 };
                 let partial = PartialOptions { method, ..Default::default() };
-                let opts = SparseAnalysisOptions { zero_tol, lowest, lowest_prestress, partial, volume: model.volume, dim: model.dim, verbose: true, ..Default::default() };
+                let opts = SparseAnalysisOptions {
+                    zero_tol,
+                    lowest,
+                    lowest_prestress,
+                    partial,
+                    volume: model.volume,
+                    dim: model.dim,
+                    verbose: true,
+                    ..Default::default()
+                };
                 let s = analyze_sparse(&model.system, &opts)?;
                 if json {
-                    println!("{}", serde_json::to_string_pretty(&sparse_report_json(cfg.kind, &s, &opts, &model.rattlers)).expect("JSON value"));
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&sparse_report_json(
+                            cfg.kind,
+                            &s,
+                            &opts,
+                            &model.rattlers
+                        ))
+                        .expect("JSON value")
+                    );
                 } else {
                     print!("{}", sparse_summary(cfg.kind, &s, &model.rattlers));
                 }
                 return Ok(());
             }
-            let opts = AnalysisOptions { zero_tol, volume: model.volume, dim: model.dim, ..Default::default() };
+            let opts = AnalysisOptions {
+                zero_tol,
+                volume: model.volume,
+                dim: model.dim,
+                ..Default::default()
+            };
             let a = analyze(&mut model.system, &opts)?;
             if let Some(prefix) = npy {
                 use rigidity_models::npy::write_npy;
@@ -383,7 +439,16 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
             }
             if json {
-                println!("{}", serde_json::to_string_pretty(&report_json(cfg.kind, &a, &opts, &model.rattlers)).expect("JSON value"));
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report_json(
+                        cfg.kind,
+                        &a,
+                        &opts,
+                        &model.rattlers
+                    ))
+                    .expect("JSON value")
+                );
             } else {
                 print!("{}", summary(cfg.kind, &a, &model.rattlers));
             }
@@ -412,7 +477,11 @@ fn minimize_progress() -> impl FnMut(rigidity_models::minimize::Progress) {
     use rigidity_models::minimize::Progress;
     use std::io::IsTerminal;
     let terminal = std::io::stderr().is_terminal();
-    let bar = if terminal { indicatif::ProgressBar::new_spinner() } else { indicatif::ProgressBar::hidden() };
+    let bar = if terminal {
+        indicatif::ProgressBar::new_spinner()
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let start = std::time::Instant::now();
     move |p: Progress| {

@@ -1,0 +1,69 @@
+//! Every `json` example of docs/FORMAT.md is a complete configuration that `rigidity analyze`
+//! reads and analyses, with the counts and verdict the page states for it.
+
+use std::process::Command;
+
+/// The fenced `json` blocks of a Markdown text, in order.
+fn json_blocks(markdown: &str) -> Vec<String> {
+    let mut blocks = Vec::new();
+    let mut current: Option<String> = None;
+    for line in markdown.lines() {
+        match (&mut current, line.trim_end()) {
+            (None, "```json") => current = Some(String::new()),
+            (Some(b), "```") => {
+                blocks.push(std::mem::take(b));
+                current = None;
+            }
+            (Some(b), l) => {
+                b.push_str(l);
+                b.push('\n');
+            }
+            (None, _) => {}
+        }
+    }
+    blocks
+}
+
+#[test]
+fn every_example_of_the_format_page_is_analysed() {
+    let page = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/FORMAT.md");
+    let text = std::fs::read_to_string(page).unwrap();
+    let blocks = json_blocks(&text);
+    // (kind, N0, N_s, trivial, verdict) as the page describes each example.
+    let expected = [
+        ("framework", 3, 1, 3, "first-order-rigid"),
+        ("framework", 6, 0, 6, "first-order-rigid"),
+        ("framework", 0, 1, 0, "first-order-rigid"),
+        ("spring", 2, 6, 2, "first-order-rigid"),
+        ("vertex", 9, 1, 2, "not-second-order-rigid"),
+        ("disks", 2, 1, 2, "first-order-rigid"),
+    ];
+    assert_eq!(blocks.len(), expected.len(), "docs/FORMAT.md has {} json examples", blocks.len());
+    let dir = std::env::temp_dir().join(format!("rigidity-format-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (i, (block, want)) in blocks.iter().zip(expected).enumerate() {
+        let path = dir.join(format!("example{i}.json"));
+        std::fs::write(&path, block).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_rigidity"))
+            .arg("analyze")
+            .arg(&path)
+            .arg("--json")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "example {i}: {stderr}");
+        let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let z = &r["zero_modes"];
+        let got = (
+            r["kind"].as_str().unwrap(),
+            z["rigidity"].as_u64().unwrap(),
+            z["self_stresses"].as_u64().unwrap(),
+            z["trivial"].as_u64().unwrap(),
+            r["second_order"]["verdict"].as_str().unwrap(),
+        );
+        assert_eq!(got, want, "example {i}");
+        assert_eq!(r["format"], "rigidity-report/1");
+        assert_eq!(r["method"], "dense", "example {i}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
