@@ -404,9 +404,9 @@ impl Configuration {
                     }
                 }
                 if self.kind == Kind::Spring {
-                    self.param("k_l")?;
+                    self.non_negative_param("k_l", "a stiffness")?;
                     if self.params.get("rest_lengths").is_none() {
-                        self.param("l0")?;
+                        self.non_negative_param("l0", "a rest length")?;
                     }
                 }
                 for key in ["rest_lengths", "lengths"] {
@@ -424,7 +424,13 @@ impl Configuration {
                             ));
                         }
                         for (i, x) in xs.iter().enumerate() {
-                            number(x, &format!("{k}[{i}]"))?;
+                            let key = format!("{k}[{i}]");
+                            if number(x, &key)? < 0.0 {
+                                return Err(bad(
+                                    key,
+                                    format!("a length cannot be negative, found {x}"),
+                                ));
+                            }
                         }
                     }
                 }
@@ -433,8 +439,13 @@ impl Configuration {
                 if self.cells.is_empty() {
                     return Err(bad("cells", "a vertex model needs at least one cell"));
                 }
-                for k in ["k_a", "k_p", "a0", "p0"] {
-                    self.param(k)?;
+                for (k, what) in [
+                    ("k_a", "a stiffness"),
+                    ("k_p", "a stiffness"),
+                    ("a0", "an area"),
+                    ("p0", "a perimeter"),
+                ] {
+                    self.non_negative_param(k, what)?;
                 }
             }
             Kind::Disks => {
@@ -448,8 +459,11 @@ impl Configuration {
                         ),
                     ));
                 }
-                self.param("k")?;
+                self.non_negative_param("k", "a stiffness")?;
             }
+        }
+        if self.n_points() == 0 {
+            return Err(bad("positions", "no points: there is nothing to analyse"));
         }
         if !self.pinned.is_empty() && self.kind != Kind::Framework {
             return Err(bad("pinned", "pinned positions are only for frameworks"));
@@ -460,6 +474,18 @@ impl Configuration {
     /// Number of points.
     pub fn n_points(&self) -> usize {
         self.positions.len() / self.dim
+    }
+
+    /// A required numeric parameter `params.<key>` that cannot be negative (`what` it is).
+    fn non_negative_param(&self, key: &str, what: &str) -> Result<f64, ModelError> {
+        let x = self.param(key)?;
+        if x < 0.0 {
+            return Err(bad(
+                format!("params.{key}"),
+                format!("{what} cannot be negative, found {x}"),
+            ));
+        }
+        Ok(x)
     }
 
     /// A required numeric parameter `params.<key>`.

@@ -33,7 +33,37 @@ fn tessellation(prep: &Preparation) -> Result<Tessellation, ModelError> {
     if prep.cells < 4 {
         return Err(ModelError::Invalid(format!("--cells must be at least 4, got {}", prep.cells)));
     }
+    check_memory(prep.cells, GENERATE_BYTES_PER_CELL, "generate")?;
     random_tessellation(prep.cells, prep.seed, prep.lloyd)
+}
+
+/// Bytes per cell that generating a network takes at most (0.74 GB for the 5 x 10^5 cells of a
+/// 10^6-vertex network, docs/benchmarks.md).
+pub const GENERATE_BYTES_PER_CELL: f64 = 2e3;
+
+/// Bytes per cell that generating, minimising and analysing a network take at most (7.6 GB for
+/// 5 x 10^5 cells).
+pub const PIPELINE_BYTES_PER_CELL: f64 = 16e3;
+
+/// Refuse a size whose work (`bytes_per_cell` each, for `what`) would not fit in this machine's
+/// memory (Linux: `MemTotal` of `/proc/meminfo`; elsewhere nothing is checked), before any
+/// allocation.
+pub fn check_memory(cells: usize, bytes_per_cell: f64, what: &str) -> Result<(), ModelError> {
+    let Ok(info) = std::fs::read_to_string("/proc/meminfo") else { return Ok(()) };
+    let total_kb = info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemTotal:"))
+        .and_then(|r| r.trim().trim_end_matches("kB").trim().parse::<f64>().ok());
+    let Some(total) = total_kb.map(|kb| kb * 1024.0) else { return Ok(()) };
+    let need = bytes_per_cell * cells as f64;
+    if need > total {
+        return Err(ModelError::Invalid(format!(
+            "{cells} cells would need about {:.0} GB to {what}; this machine has {:.0} GB",
+            need / 1e9,
+            total / 1e9
+        )));
+    }
+    Ok(())
 }
 
 /// A spring network on the Voronoi edges (2 N_cell vertices, 3 N_cell springs), unminimised.

@@ -99,6 +99,11 @@ impl ParamRange {
         if b < a {
             return Err(bad(format!("the range is reversed: stop {b} is below start {a}")));
         }
+        if h < 1e-9 {
+            return Err(bad(format!(
+                "the step {h:e} is below 1e-9, the resolution to which values are recorded"
+            )));
+        }
         let n = ((b - a) / h + 0.01).floor() as usize + 1;
         if n > 100_000 {
             return Err(bad(format!("{n} values is more than a sweep should hold")));
@@ -194,6 +199,13 @@ impl Sweep {
         if samples == 0 {
             return Err(ModelError::Invalid("--samples must be at least 1".into()));
         }
+        if size < 4 {
+            return Err(ModelError::Invalid(format!(
+                "--cells must be at least 4 (the number of cells, or of disks), got {size}"
+            )));
+        }
+        use crate::generate::{check_memory, PIPELINE_BYTES_PER_CELL};
+        check_memory(size, PIPELINE_BYTES_PER_CELL, "generate, minimise and analyse")?;
         let values = match (kind.parameter(), param) {
             (Some(p), Some(r)) if r.name == p => r.values,
             (Some(p), Some(r)) => {
@@ -432,8 +444,13 @@ pub fn collect(dirs: &[PathBuf]) -> Result<Vec<Value>, ModelError> {
             .collect();
         names.sort();
         for p in names {
-            let Ok(text) = std::fs::read_to_string(&p) else { continue };
-            let Ok(v) = serde_json::from_str::<Value>(&text) else { continue };
+            let bad = |m: String| ModelError::Io { path: p.display().to_string(), message: m };
+            let text = std::fs::read_to_string(&p).map_err(|e| bad(e.to_string()))?;
+            let v = serde_json::from_str::<Value>(&text).map_err(|e| {
+                bad(format!(
+                    "not a readable sweep result ({e}); remove it, or rerun the sweep to write it"
+                ))
+            })?;
             if v["format"] != "rigidity-sample/1" {
                 continue;
             }

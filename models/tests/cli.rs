@@ -202,3 +202,149 @@ fn analyze_sparse_agrees_with_dense() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--npy needs the dense analysis"));
 }
+
+/// Run the binary with `args`; returns (exit code, stdout, stderr).
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = bin().args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn options_and_parameters_are_checked_before_any_work() {
+    let square = write("checked.json", SQUARE);
+    let sq = square.to_str().unwrap();
+    let out = std::env::temp_dir().join(format!("rigidity-cli-never-{}.json", std::process::id()));
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["analyze", sq, "--zero-tol", "nan"], "--zero-tol must be a finite positive number"),
+        (&["analyze", sq, "--zero-tol", "-1e-10"], "--zero-tol must be a finite positive number"),
+        (&["analyze", sq, "--zero-tol", "0"], "--zero-tol must be a finite positive number"),
+        (&["generate", "spring", "--cells", "9", "--seed", "1", "--l0", "nan", "-o", o], "--l0"),
+        (&["generate", "spring", "--cells", "9", "--seed", "1", "--l0", "-1", "-o", o], "--l0"),
+        (&["generate", "spring", "--cells", "9", "--seed", "1", "--k-l=-1", "-o", o], "--k-l"),
+        (&["generate", "vertex", "--cells", "9", "--seed", "1", "--p0", "inf", "-o", o], "--p0"),
+        (&["generate", "vertex", "--cells", "9", "--seed", "1", "--a0", "-1", "-o", o], "--a0"),
+        (
+            &["generate", "spring", "--cells", "1000000000", "--seed", "1", "-o", o],
+            "1000000000 cells would need about",
+        ),
+        (&["minimize", sq, "--handover", "-1", "-o", o], "--handover must be a finite positive"),
+        (
+            &["sweep", "spring", "--param", "l0=0.6:0.7:0.05", "--cells", "0", "-o", o],
+            "--cells must be at least 4",
+        ),
+        (
+            &["sweep", "spring", "--param", "l0=0.6:0.6:1e-21", "-o", o],
+            "the step 1e-21 is below 1e-9",
+        ),
+    ];
+    for (args, expected) in cases {
+        let (code, _, err) = run(args);
+        assert_eq!(code, 1, "{args:?}: exit {code}, {err}");
+        assert!(err.contains(expected), "{args:?}: expected `{expected}` in: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!out.exists(), "a refused command wrote {o}");
+}
+
+#[test]
+fn negative_and_empty_physical_inputs_are_refused_by_key() {
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "neg-l0",
+            r#"{"format":"rigidity/1","kind":"spring","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_l":1,"l0":-1},"edges":[[0,1]]}"#,
+            "key `params.l0`: a rest length cannot be negative",
+        ),
+        (
+            "neg-rest",
+            r#"{"format":"rigidity/1","kind":"spring","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k_l":1,"rest_lengths":[-0.5]},"edges":[[0,1]]}"#,
+            "key `params.rest_lengths[0]`: a length cannot be negative",
+        ),
+        (
+            "neg-length",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1,0]],"params":{"lengths":[-1]},"edges":[[0,1]]}"#,
+            "key `params.lengths[0]`: a length cannot be negative",
+        ),
+        (
+            "neg-a0",
+            r#"{"format":"rigidity/1","kind":"vertex","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0],[1,1]],"params":{"k_a":1,"k_p":1,"a0":-1,"p0":3.8},"cells":[[[0,0,0],[1,0,0],[2,0,0]]]}"#,
+            "key `params.a0`: an area cannot be negative",
+        ),
+        (
+            "neg-k",
+            r#"{"format":"rigidity/1","kind":"disks","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0]],"params":{"k":-1},"radii":[0.5,0.5]}"#,
+            "key `params.k`: a stiffness cannot be negative",
+        ),
+        (
+            "no-points",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[],"params":{},"edges":[]}"#,
+            "key `positions`: no points",
+        ),
+    ];
+    for (name, text, expected) in cases {
+        let (ok, out, err) = analyze(&format!("{name}.json"), text, false);
+        assert!(!ok, "{name}: expected failure, got {out}");
+        assert!(err.contains(expected), "{name}: expected `{expected}` in: {err}");
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn outputs_refuse_devices_and_folders_and_accept_standard_output() {
+    let square = write("out.json", SQUARE);
+    let sq = square.to_str().unwrap();
+    let (code, _, err) = run(&["minimize", sq, "-o", "/dev/null"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("/dev/null") && err.contains("not a regular file"), "{err}");
+    assert!(!std::fs::metadata("/dev/null").unwrap().is_file(), "the device was replaced");
+    let dir = std::env::temp_dir();
+    let (code, _, err) = run(&["minimize", sq, "-o", dir.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    // `-o -` writes the configuration to standard output.
+    let (code, out, err) = run(&["minimize", sq, "-o", "-"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["format"], "rigidity/1");
+    // A full standard output is an error with a message, not a panic.
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let out = bin().args(["analyze", sq]).stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("standard output") && !err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn a_minimisation_that_does_not_converge_is_written_with_exit_code_3() {
+    // A square whose bars all want other lengths, given ten FIRE steps and no Newton.
+    let text = SQUARE.replace(r#""params":{}"#, r#""params":{"lengths":[1.2,1,1,1,1.5,1.4]}"#);
+    let cfg = write("tiny-budget.json", &text);
+    let out = cfg.with_extension("min.json");
+    let (c, o) = (cfg.to_str().unwrap(), out.to_str().unwrap());
+    let (code, _, err) = run(&["minimize", c, "--fire-only", "--fire-steps", "10", "-o", o]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("NOT converged"), "{err}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(written["minimization"]["converged"], false);
+    // With the default budget the same square converges: exit 0.
+    let (code, _, err) = run(&["minimize", c, "-o", o]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn merge_names_a_corrupt_sample_file() {
+    let dir = std::env::temp_dir().join(format!("rigidity-cli-merge-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("spring_n4_l00.6_seed1.json"), r#"{"format": "rigidity-sam"#).unwrap();
+    let out = dir.join("merged.json");
+    let (code, _, err) = run(&["merge", dir.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("spring_n4_l00.6_seed1.json") && err.contains("not a readable"), "{err}");
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

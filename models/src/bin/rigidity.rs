@@ -17,7 +17,10 @@ static ALLOCATOR: rigidity_models::huge_pages::HugePages = rigidity_models::huge
 #[command(
     name = "rigidity",
     version,
-    about = "Energetic rigidity of spring networks, vertex models, disk packings and frameworks"
+    about = "Energetic rigidity of spring networks, vertex models, disk packings and frameworks",
+    after_help = "Exit codes: 0 done; 1 an error, named in the message (nothing is written); \
+                  2 a command line that cannot be parsed; 3 written, but the minimisation did \
+                  not reach its force tolerance. `-o -` writes to standard output."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -35,10 +38,10 @@ enum Generate {
         #[arg(long)]
         seed: u64,
         /// Rest length l0.
-        #[arg(long, default_value_t = 0.61)]
+        #[arg(long, default_value_t = 0.61, allow_hyphen_values = true)]
         l0: f64,
         /// Spring constant k_l (E = k_l sum (L - l0)^2).
-        #[arg(long = "k-l", default_value_t = 2.0)]
+        #[arg(long = "k-l", default_value_t = 2.0, allow_hyphen_values = true)]
         k_l: f64,
         /// Lloyd steps making the cells more uniform.
         #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
@@ -56,16 +59,16 @@ enum Generate {
         #[arg(long)]
         seed: u64,
         /// Preferred perimeter p0.
-        #[arg(long, default_value_t = 3.8)]
+        #[arg(long, default_value_t = 3.8, allow_hyphen_values = true)]
         p0: f64,
         /// Preferred area a0.
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         a0: f64,
         /// Area stiffness k_a (0 drops the area constraints).
-        #[arg(long = "k-a", default_value_t = 1.0)]
+        #[arg(long = "k-a", default_value_t = 1.0, allow_hyphen_values = true)]
         k_a: f64,
         /// Perimeter stiffness k_p.
-        #[arg(long = "k-p", default_value_t = 1.0)]
+        #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
         k_p: f64,
         /// Lloyd steps making the cells more uniform.
         #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
@@ -83,7 +86,7 @@ enum Generate {
         #[arg(long)]
         seed: u64,
         /// Standard deviation of the radii over their mean.
-        #[arg(long, default_value_t = 0.2)]
+        #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
         polydispersity: f64,
         /// Print every minimisation of the protocol.
         #[arg(long)]
@@ -112,8 +115,11 @@ enum Command {
         /// FIRE hands over to Newton once max |F| is below this [default: 1e-6, or 1e-3 above
         /// 10^5 dofs: large systems converge fastest with an early handover, and Newton's damping
         /// keeps the steps safe far from the minimum].
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         handover: Option<f64>,
+        /// FIRE's step budget per run [default: 200000].
+        #[arg(long)]
+        fire_steps: Option<usize>,
     },
     /// Run a parameter sweep: every sample generated, minimised, analysed and written as its own
     /// JSON file; a rerun skips finished samples.
@@ -166,7 +172,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Zero tolerance on eigenvalues.
-        #[arg(long, default_value_t = 1e-10)]
+        #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
         zero_tol: f64,
         /// Also write NPY arrays PREFIX_hessian.npy, _gram.npy, _prestress.npy (eigenvalues),
         /// _zero_modes.npy (N_dof x m) and _self_stresses.npy (M x N_s).
@@ -213,18 +219,61 @@ enum Method {
 /// few minutes and 2 GB here).
 const DENSE_LIMIT: usize = 6000;
 
-fn run(cli: Cli) -> Result<(), ModelError> {
+/// What `run` reports besides an error: every requested output was written; or it was, but the
+/// minimisation it holds did not converge (exit code [`NOT_CONVERGED`]).
+#[derive(Debug, PartialEq, Eq)]
+enum Outcome {
+    Done,
+    NotConverged,
+}
+
+/// The exit code of a command that wrote its output but whose minimisation did not reach the
+/// force tolerance. (1 is an error with nothing written, 2 a command line clap refuses.)
+const NOT_CONVERGED: u8 = 3;
+
+/// `--name` must be a finite number that is not negative (`what` it is).
+fn non_negative(name: &str, x: f64, what: &str) -> Result<f64, ModelError> {
+    if !(x.is_finite() && x >= 0.0) {
+        return Err(ModelError::Invalid(format!(
+            "--{name} must be a finite number, not negative ({what}), got {x}"
+        )));
+    }
+    Ok(x)
+}
+
+/// `--name` must be a finite positive number.
+fn positive(name: &str, x: f64) -> Result<f64, ModelError> {
+    if !(x.is_finite() && x > 0.0) {
+        return Err(ModelError::Invalid(format!(
+            "--{name} must be a finite positive number, got {x}"
+        )));
+    }
+    Ok(x)
+}
+
+/// Write `text` to standard output, an error (not a panic) when that fails.
+fn emit(text: &str) -> Result<(), ModelError> {
+    rigidity_models::io::write_stdout(text.as_bytes())
+}
+
+fn run(cli: Cli) -> Result<Outcome, ModelError> {
     use rigidity_models::generate::{spring_network, vertex_model, Preparation};
     match cli.command {
         Command::Generate(g) => {
             let (cfg, out) = match g {
                 Generate::Spring { cells, seed, l0, k_l, relax, output } => {
+                    non_negative("l0", l0, "a rest length")?;
+                    non_negative("k-l", k_l, "a stiffness")?;
                     (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
                 }
-                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => (
-                    vertex_model(&Preparation { cells, seed, lloyd: relax }, k_a, k_p, a0, p0)?,
-                    output,
-                ),
+                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
+                    non_negative("p0", p0, "a perimeter")?;
+                    non_negative("a0", a0, "an area")?;
+                    non_negative("k-a", k_a, "a stiffness")?;
+                    non_negative("k-p", k_p, "a stiffness")?;
+                    let prep = Preparation { cells, seed, lloyd: relax };
+                    (vertex_model(&prep, k_a, k_p, a0, p0)?, output)
+                }
                 Generate::Disks { n, seed, polydispersity, verbose, output } => {
                     use rigidity_models::jamming::{jam, JammingOptions};
                     let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
@@ -247,14 +296,12 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             };
             cfg.write(&out)?;
             eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
-            Ok(())
+            Ok(Outcome::Done)
         }
-        Command::Minimize { config, output, fire_only, handover } => {
+        Command::Minimize { config, output, fire_only, handover, fire_steps } => {
             use rigidity_models::minimize::{minimize_observed, MinimizeOptions};
-            if let Some(h) = handover.filter(|h| !(*h > 0.0 && h.is_finite())) {
-                return Err(ModelError::Invalid(format!(
-                    "--handover must be a positive number, got {h}"
-                )));
+            if let Some(h) = handover {
+                positive("handover", h)?;
             }
             let mut cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
@@ -263,6 +310,9 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             let mut opts = MinimizeOptions { handover, ..Default::default() };
             if fire_only {
                 opts.newton_steps = 0;
+            }
+            if let Some(steps) = fire_steps {
+                opts.fire_steps = steps;
             }
             let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
                 let v = rigidity_models::minimize::minimize_vertex(
@@ -306,7 +356,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                     " (NOT converged)"
                 }
             );
-            Ok(())
+            Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
         }
         Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
             use rigidity_models::sweep::{
@@ -336,12 +386,12 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                     output.display()
                 )));
             }
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Merge { dirs, output } => {
             let n = rigidity_models::sweep::merge(&dirs, &output)?;
             eprintln!("merged {n} samples into {}", output.display());
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Reproduce { output, paper } => {
             use rigidity_models::reproduce::{reproduce, Preset};
@@ -349,7 +399,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             let t = std::time::Instant::now();
             let claims = reproduce(&preset, &output, true)?;
             let agree = claims.iter().filter(|c| c.agree).count();
-            print!("{}", std::fs::read_to_string(output.join("table.md")).unwrap_or_default());
+            emit(&std::fs::read_to_string(output.join("table.md")).unwrap_or_default())?;
             eprintln!(
                 "{} run in {:.1} s: {agree}/{} claims agree; figures in {}",
                 preset.name,
@@ -357,7 +407,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 claims.len(),
                 output.join("figures").display()
             );
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Analyze {
             config,
@@ -369,6 +419,7 @@ fn run(cli: Cli) -> Result<(), ModelError> {
             lowest_prestress,
             eigensolver,
         } => {
+            positive("zero-tol", zero_tol)?;
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
             let sparse = match method {
@@ -403,20 +454,12 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 };
                 let s = analyze_sparse(&model.system, &opts)?;
                 if json {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(&sparse_report_json(
-                            cfg.kind,
-                            &s,
-                            &opts,
-                            &model.rattlers
-                        ))
-                        .expect("JSON value")
-                    );
+                    let r = sparse_report_json(cfg.kind, &s, &opts, &model.rattlers);
+                    emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
                 } else {
-                    print!("{}", sparse_summary(cfg.kind, &s, &model.rattlers));
+                    emit(&sparse_summary(cfg.kind, &s, &model.rattlers))?;
                 }
-                return Ok(());
+                return Ok(Outcome::Done);
             }
             let opts = AnalysisOptions {
                 zero_tol,
@@ -439,20 +482,12 @@ fn run(cli: Cli) -> Result<(), ModelError> {
                 write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
             }
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&report_json(
-                        cfg.kind,
-                        &a,
-                        &opts,
-                        &model.rattlers
-                    ))
-                    .expect("JSON value")
-                );
+                let r = report_json(cfg.kind, &a, &opts, &model.rattlers);
+                emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
             } else {
-                print!("{}", summary(cfg.kind, &a, &model.rattlers));
+                emit(&summary(cfg.kind, &a, &model.rattlers))?;
             }
-            Ok(())
+            Ok(Outcome::Done)
         }
     }
 }
@@ -462,7 +497,8 @@ fn main() -> ExitCode {
     rigidity_core::subnormal::flush_subnormals_to_zero();
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::NotConverged) => ExitCode::from(NOT_CONVERGED),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
