@@ -11,8 +11,8 @@
 //! The numeric factorisation runs on the rayon pool (its dense supernode updates are large enough
 //! to share); the solves run on the calling thread, which is faster for them: on the Hessian of a
 //! 2 x 10^5-vertex network (4 x 10^5 dofs, 3.1 x 10^7 entries in L) a solve with a block of 4
-//! right-hand sides took 33.5 ms per vector sequentially against 56.8 ms on the two-thread pool,
-//! and a factorisation 0.84 s on the pool against 1.53 s sequentially.
+//! right-hand sides is 1.7x faster sequentially than on the two-thread pool, and a factorisation
+//! 1.8x faster on the pool (docs/benchmarks.md).
 
 use std::sync::Arc;
 

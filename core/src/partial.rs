@@ -684,8 +684,8 @@ fn subspace_iteration(
 /// a thin block are too small for the synchronisation of a parallel product to pay (measured: the
 /// Lanczos iteration on 8 x 10^4 dofs, 3.6 x 10^7 multiply-adds a projection, ran 3x faster
 /// sequentially). Above it they are bound by memory, which two threads read faster than one: on
-/// 4 x 10^5 dofs a basis of 112 vectors times a block of 4 (1.8 x 10^8) took 38 ms on the
-/// two-thread pool against 113 ms on one.
+/// 4 x 10^5 dofs a basis of 112 vectors times a block of 4 (1.8 x 10^8) is 3x faster on the
+/// two-thread pool than on one.
 const PARALLEL_FLOPS: usize = 50_000_000;
 
 fn par_for(flops: usize) -> faer::Par {

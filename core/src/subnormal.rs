@@ -5,8 +5,8 @@
 //! Newton step damped by 1e-11 of the Hessian's scale) produces entries below 2.2e-308 in its
 //! updates. The processor handles such subnormal numbers in microcode, tens of times slower than
 //! normal ones. On a 10^6-vertex network's prestress matrix the factorisation of P - sigma I just
-//! below its lowest eigenvalue took 37.8 s with subnormals and 12.7 s without, and the whole
-//! search for P's lowest eigenvalue 105 s against 56 s.
+//! below its lowest eigenvalue is 3x faster without subnormals, and the whole search for P's
+//! lowest eigenvalue 1.9x (docs/benchmarks.md).
 //!
 //! [`flush_subnormals_to_zero`] sets the processor's flush-to-zero and denormals-are-zero modes
 //! (the FTZ and DAZ bits of MXCSR on x86-64; nothing elsewhere) on the calling thread and on every

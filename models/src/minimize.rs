@@ -46,9 +46,8 @@ pub const EARLY_HANDOVER: f64 = 1e-3;
 
 /// The handover the `minimize` command uses for a system of `ndof` dofs unless told: the default
 /// 1e-6 up to [`LARGE_SYSTEM_DOFS`], [`EARLY_HANDOVER`] above. FIRE's steps grow with the system
-/// (its slowest modes soften), Newton's do not; measured on a 2 x 10^5-vertex spring network,
-/// minimisation takes 68 s with the early handover and over 200 s without, while at 4 x 10^4
-/// vertices both take 26-30 s.
+/// (its slowest modes soften), Newton's do not: on a 2 x 10^5-vertex spring network the early
+/// handover makes the minimisation 3x faster, while at 4 x 10^4 vertices both take about as long.
 pub fn handover_for(ndof: usize) -> f64 {
     if ndof > LARGE_SYSTEM_DOFS {
         EARLY_HANDOVER
