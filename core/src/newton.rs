@@ -29,8 +29,8 @@
 //! an assembly and a factorisation). Near the minimum H hardly changes from step to step, and the
 //! chord step is as good as a fresh one; it is kept under the same acceptance test, and is only
 //! tried again after it at least halved the force, so that a stall is never judged from chord
-//! steps alone (at 10^6 vertices the last steps at the limit of double precision cost 7 s each
-//! with a factorisation, against under a second).
+//! steps alone (at 10^6 vertices a chord step costs under a tenth of a step with a
+//! factorisation).
 
 use crate::assembly::Assembly;
 use crate::cholesky::{Cholesky, ShiftedCholesky};
