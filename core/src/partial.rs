@@ -290,6 +290,22 @@ pub(crate) fn lowest_eigenpairs_with(
             inertia: None,
         });
     }
+    if a.val().iter().all(|v| *v == 0.0) {
+        // The zero matrix (the prestress of a framework at its own lengths): every eigenvalue is
+        // exactly 0 and any orthonormal vectors are eigenvectors. No shift separates anything
+        // (sigma would be -1e-8 of a zero scale, and A - sigma I as singular as A).
+        return Ok(PartialSpectrum {
+            values: vec![0.0; k],
+            vectors: Mat::from_fn(n, k, |i, j| if i == j { 1.0 } else { 0.0 }),
+            residuals: vec![0.0; k],
+            scale,
+            shift: 0.0,
+            iterations: 0,
+            solves: 0,
+            converged: true,
+            inertia: None,
+        });
+    }
     // Factorise A - sigma I, moving sigma down until it is positive definite.
     let mut own;
     let chol = match chol {

@@ -348,3 +348,61 @@ fn merge_names_a_corrupt_sample_file() {
     assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A pinned triangulated patch of n x n points at its own bar lengths: P = 0 exactly.
+fn pinned_patch(n: usize) -> String {
+    let h = 3f64.sqrt() / 2.0;
+    let idx = |i: usize, j: usize| j * n + i;
+    let pos: Vec<String> = (0..n * n)
+        .map(|p| {
+            let (i, j) = (p % n, p / n);
+            format!("[{}, {}]", i as f64 + 0.5 * (j % 2) as f64, j as f64 * h)
+        })
+        .collect();
+    let mut edges = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            if i + 1 < n {
+                edges.push(format!("[{}, {}]", idx(i, j), idx(i + 1, j)));
+            }
+            if j + 1 < n {
+                edges.push(format!("[{}, {}]", idx(i, j), idx(i, j + 1)));
+                if j % 2 == 0 && i > 0 {
+                    edges.push(format!("[{}, {}]", idx(i, j), idx(i - 1, j + 1)));
+                }
+                if j % 2 == 1 && i + 1 < n {
+                    edges.push(format!("[{}, {}]", idx(i, j), idx(i + 1, j + 1)));
+                }
+            }
+        }
+    }
+    format!(
+        r#"{{"format":"rigidity/1","kind":"framework","positions":[{}],"params":{{}},"edges":[{}],"pinned":[0,1]}}"#,
+        pos.join(","),
+        edges.join(",")
+    )
+}
+
+#[test]
+fn the_sparse_analysis_of_an_unstressed_framework_matches_the_dense_one() {
+    // At its own lengths a framework has P = 0 exactly: no shift separates P's spectrum, which
+    // is all zeros. The sparse analysis reports that, with the dense analysis's counts.
+    for (name, text) in [("square", SQUARE.to_string()), ("patch", pinned_patch(8))] {
+        let p = write(&format!("unstressed-{name}.json"), &text);
+        let report = |method: &str| -> serde_json::Value {
+            let (code, out, err) =
+                run(&["analyze", p.to_str().unwrap(), "--json", "--method", method]);
+            assert_eq!(code, 0, "{name} {method}: {err}");
+            serde_json::from_str(&out).unwrap()
+        };
+        let (d, s) = (report("dense"), report("sparse"));
+        assert_eq!(s["method"], "sparse");
+        for key in ["rigidity", "self_stresses", "trivial"] {
+            assert_eq!(d["zero_modes"][key], s["zero_modes"][key], "{name}: {key}");
+        }
+        assert_eq!(d["second_order"]["verdict"], s["second_order"]["verdict"], "{name}");
+        assert_eq!(s["energetic_case"], "1", "{name}");
+        let p_lowest = s["lowest_eigenvalues"]["prestress"].as_array().unwrap();
+        assert!(!p_lowest.is_empty() && p_lowest.iter().all(|v| v == 0.0), "{name}: {p_lowest:?}");
+    }
+}
