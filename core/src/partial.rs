@@ -277,23 +277,11 @@ pub(crate) fn lowest_eigenpairs_with(
     }
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
-    if n == 0 || k == 0 {
-        return Ok(PartialSpectrum {
-            values: vec![],
-            vectors: Mat::zeros(n, 0),
-            residuals: vec![],
-            scale,
-            shift: 0.0,
-            iterations: 0,
-            solves: 0,
-            converged: true,
-            inertia: None,
-        });
-    }
-    if a.val().iter().all(|v| *v == 0.0) {
-        // The zero matrix (the prestress of a framework at its own lengths): every eigenvalue is
-        // exactly 0 and any orthonormal vectors are eigenvectors. No shift separates anything
-        // (sigma would be -1e-8 of a zero scale, and A - sigma I as singular as A).
+    if k == 0 || a.val().iter().all(|v| *v == 0.0) {
+        // Nothing asked for, or the zero matrix (the prestress of a framework at its own
+        // lengths): every eigenvalue is exactly 0 and any orthonormal vectors are eigenvectors. No
+        // shift separates anything (sigma would be -1e-8 of a zero scale, and A - sigma I as
+        // singular as A).
         return Ok(PartialSpectrum {
             values: vec![0.0; k],
             vectors: Mat::from_fn(n, k, |i, j| if i == j { 1.0 } else { 0.0 }),
