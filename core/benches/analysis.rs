@@ -1,13 +1,12 @@
 //! The full analysis (three spectra, modes, G, the second-order test) of a 2000-dof system, with
-//! the dense symmetric eigendecomposition of its Hessian alone beside it (ours: the blocked
-//! tridiagonal reduction of `tridiagonal.rs`; faer's own `self_adjoint_eigen` as the baseline), and
-//! the shear modulus by the dense and by the sparse path.
+//! the dense symmetric eigendecomposition of its Hessian alone beside it, and the shear modulus by
+//! the dense and by the sparse path.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::eigen::eigh;
-use rigidity_core::motions::translations;
-use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::linalg::eigen::eigh;
+use rigidity_core::system::motions::translations;
 use rigidity_core::System;
 
 fn network() -> (System, f64) {
@@ -36,13 +35,7 @@ fn analysis(c: &mut Criterion) {
     g.bench_function("eigh of H (values and vectors)", |b| {
         b.iter(|| eigh(h.as_ref(), true, "H").unwrap())
     });
-    g.bench_function("faer self_adjoint_eigen of H (values and vectors)", |b| {
-        b.iter(|| h.self_adjoint_eigen(faer::Side::Lower).unwrap())
-    });
     g.bench_function("eigh of H (values)", |b| b.iter(|| eigh(h.as_ref(), false, "H").unwrap()));
-    g.bench_function("faer self_adjoint_eigenvalues of H", |b| {
-        b.iter(|| h.self_adjoint_eigenvalues(faer::Side::Lower).unwrap())
-    });
     g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
     // G by Eq. 1 from the eigenpairs against G by a sparse Cholesky solve with one point held.
     let asm = sys.assemble().unwrap();
@@ -50,11 +43,14 @@ fn analysis(c: &mut Criterion) {
     g.bench_function("shear modulus, dense (eigh with vectors + Eq. 1)", |b| {
         b.iter(|| {
             let e = eigh(asm.hessian.to_dense().as_ref(), true, "H").unwrap();
-            rigidity_core::shear::shear_modulus(&asm, &e, gamma, volume, 1e-10)
+            rigidity_core::analysis::shear::shear_modulus(&asm, &e, gamma, volume, 1e-10)
         })
     });
     g.bench_function("shear modulus, sparse (Cholesky, one point held)", |b| {
-        b.iter(|| rigidity_core::shear::shear_modulus_sparse(&asm, gamma, volume, &[0, 1]).unwrap())
+        b.iter(|| {
+            rigidity_core::analysis::shear::shear_modulus_sparse(&asm, gamma, volume, &[0, 1])
+                .unwrap()
+        })
     });
     g.finish();
 }

@@ -1,7 +1,7 @@
 //! Assembly of R and H (with Gram, P and the parameter blocks) for large spring networks.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
 use rigidity_core::{Order, System};
 
 fn network(n: usize) -> System {

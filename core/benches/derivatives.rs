@@ -1,8 +1,10 @@
 //! Value + gradient + Hessian of one spring: hand-written against num-dual (ns per constraint).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rigidity_core::dual::DualSet;
-use rigidity_core::spring::{triangulated_lattice, DualSpring, HandSpringSet, LeesEdwards};
+use rigidity_core::constraint::dual::DualSet;
+use rigidity_core::constraint::spring::{
+    triangulated_lattice, DualSpring, HandSpringSet, LeesEdwards,
+};
 use rigidity_core::{ConstraintSet, Local, Order};
 
 fn bench_set(c: &mut Criterion, group: &str, sets: &[(&str, &dyn ConstraintSet)], vars: &[f64]) {
@@ -46,7 +48,7 @@ fn springs(c: &mut Criterion) {
     let mut vars = coords.clone();
     vars.extend([0.01, 0.0]);
     let hand = HandSpringSet::new(springs.clone(), le, 2.0);
-    let dsl = rigidity_core::spring::dsl_spring_set(&springs, le, 2.0);
+    let dsl = rigidity_core::constraint::spring::dsl_spring_set(&springs, le, 2.0);
     let dual = DualSet::new(DualSpring::new(springs, le, 2.0));
     bench_set(c, "spring", &[("hand-written", &hand), ("DSL", &dsl), ("num-dual", &dual)], &vars);
 }

@@ -3,8 +3,8 @@
 //! lambda_j ~ j lambda_1) above the two exact zeros of the translations.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rigidity_core::partial::{lowest_eigenpairs, PartialMethod, PartialOptions};
-use rigidity_core::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::linalg::partial::{lowest_eigenpairs, PartialMethod, PartialOptions};
 use rigidity_core::System;
 
 fn hessian(n: usize) -> rigidity_core::faer::sparse::SparseColMat<usize, f64> {

@@ -4,8 +4,9 @@
 
 use num_dual::{Dual2SVec64, DualNum};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::motions::euclidean_motions;
-use rigidity_core::{dual::FnSet, fd, System};
+use rigidity_core::constraint::{dual::FnSet, fd};
+use rigidity_core::system::motions::euclidean_motions;
+use rigidity_core::System;
 
 fn main() -> Result<(), rigidity_core::RigidityError> {
     // Bars f = |x_j - x_i| - 1 on a unit triangle's sides; point p at coords[2p], coords[2p + 1].

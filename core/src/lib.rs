@@ -16,12 +16,12 @@
 //! as faer sparse matrices, with the parameter blocks dE/dp, d2E/dp dx, d2E/dp dq beside them.
 //!
 //! Three back-ends produce the local derivatives behind one trait, [`ConstraintSet`]:
-//! closures and generic functions over [`num_dual`]'s dual numbers ([`dual`]), hand-written
-//! implementations ([`spring`]), and the constraint DSL of the `rigidity-macros` crate.
-//! [`fd`] checks any of them against finite differences.
+//! closures and generic functions over [`num_dual`]'s dual numbers ([`constraint::dual`]),
+//! hand-written implementations ([`constraint::spring`]), and the constraint DSL of the
+//! `rigidity-macros` crate. [`constraint::fd`] checks any of them against finite differences.
 //!
 //! ```
-//! use rigidity_core::{dual::FnSet, System};
+//! use rigidity_core::{constraint::dual::FnSet, System};
 //! use num_dual::DualNum;
 //! // Three points on a line, x0 pinned; two bars of rest length 1 (f = x_{i+1} - x_i - 1).
 //! let bars = FnSet::new("bar", vec![[0, 1], [1, 2]], |_a, [xa, xb]| (xb - xa) - 1.0);
@@ -36,36 +36,17 @@
 //! ```
 
 pub mod analysis;
-pub mod assembly;
-pub mod cholesky;
-pub mod classify;
 pub mod constraint;
-pub mod dsl;
-pub mod dual;
-pub mod eigen;
 pub mod error;
-pub mod fd;
-pub mod fire;
-pub mod ldlt;
-pub mod modes;
-pub mod motions;
-pub mod newton;
-pub mod one_sided;
-pub mod partial;
+pub mod linalg;
 pub mod random;
-pub mod second_order;
-pub mod shear;
-pub mod sparse_analysis;
-pub mod spectrum;
-pub mod spring;
-pub mod subnormal;
+pub mod relax;
 pub mod system;
-pub mod tridiagonal;
 
 pub use analysis::{analyze, Analysis, AnalysisOptions};
-pub use assembly::{Assembly, Evaluation, ParameterBlocks};
 pub use constraint::{ConstraintSet, Local, LocalBuffers, Order, Stencils};
 pub use error::{LocalError, Result, RigidityError};
+pub use system::assembly::{Assembly, Evaluation, ParameterBlocks};
 pub use system::{Parameter, System, SystemBuilder};
 
 pub use rigidity_macros::constraint;

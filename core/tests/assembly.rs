@@ -4,9 +4,9 @@ mod common;
 
 use nalgebra::SVector;
 use num_dual::{hessian, Dual2SVec64, DualNum};
-use rigidity_core::dual::DualSet;
-use rigidity_core::fd::{check_energy, FdOptions};
-use rigidity_core::spring::{DualSpring, HandSpringSet, Spring};
+use rigidity_core::constraint::dual::DualSet;
+use rigidity_core::constraint::fd::{check_energy, FdOptions};
+use rigidity_core::constraint::spring::{DualSpring, HandSpringSet, Spring};
 use rigidity_core::{RigidityError, System};
 
 /// 3 x 3 lattice: 9 points, 18 dofs, 27 springs; plus gamma and dilation: 20 variables.
@@ -134,8 +134,12 @@ fn check_thread_counts(side: usize) {
 
 fn spring_system(coords: Vec<f64>, springs: Vec<Spring>) -> Result<System, RigidityError> {
     let n = coords.len();
-    let le =
-        rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    let le = rigidity_core::constraint::spring::LeesEdwards {
+        lx: 5.0,
+        ly: 5.0,
+        gamma_var: n,
+        dilation_var: n + 1,
+    };
     System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -173,7 +177,12 @@ fn bad_input_gives_named_errors() {
     assert_eq!(sys.energy().unwrap(), 2.0 * (2f64.sqrt() - 1.0).powi(2) + 2.0);
 
     let coords = vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
-    let le = rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: 6, dilation_var: 7 };
+    let le = rigidity_core::constraint::spring::LeesEdwards {
+        lx: 5.0,
+        ly: 5.0,
+        gamma_var: 6,
+        dilation_var: 7,
+    };
     let sys = System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -195,8 +204,12 @@ fn bad_input_gives_named_errors() {
 fn pinned_points_are_not_dofs() {
     let s = |i, j| Spring { i, j, shift: [0, 0], rest_length: 1.0 };
     let n = 6;
-    let le =
-        rigidity_core::spring::LeesEdwards { lx: 5.0, ly: 5.0, gamma_var: n, dilation_var: n + 1 };
+    let le = rigidity_core::constraint::spring::LeesEdwards {
+        lx: 5.0,
+        ly: 5.0,
+        gamma_var: n,
+        dilation_var: n + 1,
+    };
     let sys = System::builder(vec![0.0, 0.0, 1.2, 0.1, 0.5, 0.9], 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)
@@ -216,7 +229,7 @@ fn pinned_points_are_not_dofs() {
 
 #[test]
 fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_nothing() {
-    use rigidity_core::dual::FnSet;
+    use rigidity_core::constraint::dual::FnSet;
     use rigidity_core::Order;
     // Springs, plus a constraint whose stencil reads one dof twice (two contributions to one
     // entry of R) and one that reads the parameter gamma; and without the first (every entry of

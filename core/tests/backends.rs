@@ -4,9 +4,9 @@ mod common;
 
 use num_dual::DualNum;
 use proptest::prelude::*;
-use rigidity_core::dual::{DualConstraint, DualSet, FnSet, Scalar};
-use rigidity_core::fd::{check_constraints, FdOptions};
-use rigidity_core::spring::{DualSpring, HandSpringSet, LeesEdwards, Spring};
+use rigidity_core::constraint::dual::{DualConstraint, DualSet, FnSet, Scalar};
+use rigidity_core::constraint::fd::{check_constraints, FdOptions};
+use rigidity_core::constraint::spring::{DualSpring, HandSpringSet, LeesEdwards, Spring};
 use rigidity_core::{ConstraintSet, LocalBuffers, Order, System};
 
 const FD_TOL: f64 = 1e-7;
@@ -26,7 +26,7 @@ fn three_springs(q: [f64; 4], shift: [i32; 2], gamma: f64, eps: f64) -> (System,
     (
         build(Box::new(HandSpringSet::new(springs.clone(), lattice, 2.0))),
         build(Box::new(DualSet::new(DualSpring::new(springs.clone(), lattice, 2.0)))),
-        build(Box::new(rigidity_core::spring::dsl_spring_set(&springs, lattice, 2.0))),
+        build(Box::new(rigidity_core::constraint::spring::dsl_spring_set(&springs, lattice, 2.0))),
     )
 }
 

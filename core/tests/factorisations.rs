@@ -4,9 +4,9 @@
 mod common;
 
 use faer::Mat;
-use rigidity_core::cholesky::ShiftedCholesky;
-use rigidity_core::ldlt::ShiftedLdlt;
-use rigidity_core::spring::HandSpringSet;
+use rigidity_core::constraint::spring::HandSpringSet;
+use rigidity_core::linalg::cholesky::ShiftedCholesky;
+use rigidity_core::linalg::ldlt::ShiftedLdlt;
 use rigidity_core::System;
 
 fn hessian(side: usize) -> faer::sparse::SparseColMat<usize, f64> {
@@ -37,7 +37,7 @@ fn reused_storage_gives_the_factor_fresh_storage_gives() {
     for side in [4, 60] {
         let h = hessian(side);
         let n = h.nrows();
-        let scale = rigidity_core::eigen::max_abs_diagonal(&h);
+        let scale = rigidity_core::linalg::eigen::max_abs_diagonal(&h);
         let b = Mat::from_fn(n, 2, |i, j| ((i * 13 + j * 7) % 17) as f64 - 8.0);
         let (below, above) = (-1e-3 * scale, 0.5 * scale);
         let fresh = ShiftedCholesky::new(&h, None)

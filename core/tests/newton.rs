@@ -5,8 +5,8 @@
 //! gradient, slides into the saddle; the curvature step leaves it.
 
 use num_dual::DualNum;
-use rigidity_core::dual::FnSet;
-use rigidity_core::newton::{Newton, NewtonOptions, NewtonStatus};
+use rigidity_core::constraint::dual::FnSet;
+use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
 use rigidity_core::System;
 
 mod common;
@@ -123,8 +123,8 @@ fn sparse_curvature_steps_leave_many_saddles_from_a_short_krylov_space() {
 /// A jittered triangulated lattice of `side`^2 points with springs under tension (rest lengths
 /// 0.9 +- 10% against a spacing of 1), brought by FIRE to max |F| <= 1e-4.
 fn stretched_lattice(side: usize) -> System {
-    use rigidity_core::fire::{Fire, FireOptions};
-    use rigidity_core::spring::HandSpringSet;
+    use rigidity_core::constraint::spring::HandSpringSet;
+    use rigidity_core::relax::fire::{Fire, FireOptions};
     let l = common::lattice(side, 0.2, 0.9, 11);
     let le = common::lees_edwards(&l);
     let mut sys = System::builder(l.coords.clone(), 2)

@@ -2,10 +2,10 @@
 //! in closed form: every test runs each method.
 
 use faer::sparse::{SparseColMat, Triplet};
-use rigidity_core::eigen::{
+use rigidity_core::linalg::eigen::{
     sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec,
 };
-use rigidity_core::partial::{
+use rigidity_core::linalg::partial::{
     count_lowest_zeros, lowest_eigenpairs, sparse_outer_gram, PartialMethod, PartialOptions,
 };
 
@@ -271,7 +271,7 @@ fn grid(s: usize) -> (SparseColMat<usize, f64>, Vec<f64>) {
 
 #[test]
 fn ldlt_inertia_counts_the_eigenvalues_below_the_shift_and_solves() {
-    use rigidity_core::ldlt::ShiftedLdlt;
+    use rigidity_core::linalg::ldlt::ShiftedLdlt;
     // A 1D ring (a simplicial factor) and a 200 x 200 grid (supernodal), at shifts between
     // eigenvalues across the spectrum.
     let mut cases = vec![(ring(500), ring_spectrum(500)), grid(200)];

@@ -1,7 +1,7 @@
 //! The second-order decision on hand-built forms whose answers are known exactly.
 
 use faer::Mat;
-use rigidity_core::second_order::{decide, SecondOrderOptions, Verdict};
+use rigidity_core::analysis::second_order::{decide, SecondOrderOptions, Verdict};
 
 fn m(rows: &[&[f64]]) -> Mat<f64> {
     Mat::from_fn(rows.len(), rows.len(), |i, j| rows[i][j])
@@ -21,7 +21,7 @@ fn residual(forms: &[Mat<f64>], z: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn run(forms: &[Mat<f64>]) -> rigidity_core::second_order::FormDecision {
+fn run(forms: &[Mat<f64>]) -> rigidity_core::analysis::second_order::FormDecision {
     let scales = vec![1.0; forms.len()];
     decide(forms, &scales, forms.first().map_or(0, |f| f.nrows()), &SecondOrderOptions::default())
         .unwrap()
@@ -156,7 +156,7 @@ fn rotated_diagonal(points: &[[f64; 2]], seed: u64) -> Vec<Mat<f64>> {
     };
     let mut a = Mat::from_fn(n, n, |_, _| next());
     a = &a + a.transpose();
-    let v = rigidity_core::eigen::eigh(a.as_ref(), true, "test").unwrap().vectors.unwrap();
+    let v = rigidity_core::linalg::eigen::eigh(a.as_ref(), true, "test").unwrap().vectors.unwrap();
     (0..2)
         .map(|j| {
             let d = Mat::from_fn(n, n, |r, c| if r == c { points[r][j] } else { 0.0 });
@@ -202,7 +202,7 @@ fn many_zero_modes_prestress_stability_by_cutting_planes() {
     );
     // The certificate is verified: lambda_min of the combination is lmin.
     let combo = Mat::from_fn(60, 60, |i, j| c[0] * forms[0][(i, j)] + c[1] * forms[1][(i, j)]);
-    let e = rigidity_core::eigen::eigh(combo.as_ref(), false, "test").unwrap();
+    let e = rigidity_core::linalg::eigen::eigh(combo.as_ref(), false, "test").unwrap();
     assert!((e.values[0] - lmin).abs() < 1e-9);
 }
 

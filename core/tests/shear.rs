@@ -4,9 +4,9 @@
 mod common;
 
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::motions::translations;
-use rigidity_core::newton::{Newton, NewtonOptions, NewtonStatus};
-use rigidity_core::spring::HandSpringSet;
+use rigidity_core::constraint::spring::HandSpringSet;
+use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
+use rigidity_core::system::motions::translations;
 use rigidity_core::System;
 
 fn network(gamma: f64) -> (System, f64) {

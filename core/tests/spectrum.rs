@@ -1,7 +1,7 @@
 //! Densities of states and zero counts.
 
-use rigidity_core::modes::count_zeros;
-use rigidity_core::spectrum::{density_of_states, moving_average};
+use rigidity_core::analysis::modes::count_zeros;
+use rigidity_core::analysis::spectrum::{density_of_states, moving_average};
 
 #[test]
 fn equiprobable_bins_hold_equal_counts_and_integrate_to_one() {

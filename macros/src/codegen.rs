@@ -108,7 +108,7 @@ fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
             #(#fields,)*
         }
 
-        impl ::rigidity_core::dsl::LocalKernel for #ty {
+        impl ::rigidity_core::constraint::dsl::LocalKernel for #ty {
             type Params = #params_ty;
             const NAME: &'static str = #name;
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;

@@ -30,7 +30,7 @@
 //!
 //! The macro generates a unit struct named after the function in UpperCamelCase (`spring` ->
 //! `Spring`), a parameter struct (`SpringParams`, one public field per `#[param]`), and an impl of
-//! `rigidity_core::dsl::LocalKernel`; `rigidity_core::dsl::KernelSet` makes a constraint set of it.
+//! `rigidity_core::constraint::dsl::LocalKernel`; `rigidity_core::constraint::dsl::KernelSet` makes a constraint set of it.
 //! To read the generated code, run `cargo expand` on the crate that uses the macro, or see the
 //! snapshots under `macros/src/snapshots/`.
 

@@ -2,11 +2,13 @@
 //! against the hand-written baseline and num-dual, ns per cell.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rigidity_core::dsl::KernelSet;
-use rigidity_core::dual::{DualConstraint, DualSet, Scalar};
+use rigidity_core::constraint::dsl::KernelSet;
+use rigidity_core::constraint::dual::{DualConstraint, DualSet, Scalar};
 use rigidity_core::{ConstraintSet, Local, Order};
-use rigidity_models::baseline::{CellKind, HandCells};
-use rigidity_models::constraints::{CellArea, CellAreaParams, CellPerimeter, CellPerimeterParams};
+use rigidity_models::model::baseline::{CellKind, HandCells};
+use rigidity_models::model::constraints::{
+    CellArea, CellAreaParams, CellPerimeter, CellPerimeterParams,
+};
 
 const N: usize = 14; // 6 corners, gamma, eps
 const CELLS: usize = 1000;

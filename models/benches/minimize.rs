@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use rigidity_models::build_system;
 use rigidity_models::generate::{spring_network, Preparation};
-use rigidity_models::minimize::{minimize, MinimizeOptions};
+use rigidity_models::model::minimize::{minimize, MinimizeOptions};
 
 fn bench(c: &mut Criterion) {
     let cfg = spring_network(&Preparation { cells: 500, seed: 1, lloyd: 5 }, 2.0, 0.61).unwrap();

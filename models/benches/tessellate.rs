@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rigidity_models::voronoi::{tessellate, tessellate_from};
+use rigidity_models::generate::voronoi::{tessellate, tessellate_from};
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("periodic Voronoi tessellation");

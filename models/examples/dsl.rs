@@ -3,8 +3,8 @@
 //! this file's code.
 
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::dsl::KernelSet;
-use rigidity_core::motions::euclidean_motions;
+use rigidity_core::constraint::dsl::KernelSet;
+use rigidity_core::system::motions::euclidean_motions;
 use rigidity_core::{constraint, System};
 
 /// A bar of length l: f = |x_j - x_i| - l.
@@ -30,7 +30,7 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
     println!("N0 = {n0}, N_s = {ns}, {verdict}, case {}", a.case.as_str());
     assert_eq!((n0, ns, verdict), (3, 1, "first-order-rigid"));
 
-    let fd = rigidity_core::fd::check_constraints(&system, &Default::default())?;
+    let fd = rigidity_core::constraint::fd::check_constraints(&system, &Default::default())?;
     assert!(fd.worst_error() < 1e-7, "{fd}");
     Ok(())
 }

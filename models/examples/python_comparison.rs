@@ -8,7 +8,7 @@
 //!   dense analysis (the paper's method: every eigenvalue of H, R^T R, R R^T and P) and sparse
 //!   analysis (the same N0, N_s, G, energetic case and second-order verdict, with the lowest 20
 //!   eigenvalues of H and P instead of the whole spectra; the example stops if the two disagree);
-//!   the dense eigh of H (with vectors; rigidity_core::eigen::eigh); the assembled Hessian by the hand-written, DSL and
+//!   the dense eigh of H (with vectors; rigidity_core::linalg::eigen::eigh); the assembled Hessian by the hand-written, DSL and
 //!   num-dual springs.
 //!
 //! `cargo run --release -p rigidity-models --example python_comparison -- OUTDIR`
@@ -16,16 +16,18 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::constraint::dual::DualSet;
+use rigidity_core::constraint::spring::{
+    dsl_spring_set, DualSpring, HandSpringSet, LeesEdwards, Spring,
+};
 use rigidity_core::constraint::{ConstraintSet, Order};
-use rigidity_core::dual::DualSet;
-use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
-use rigidity_core::spring::{dsl_spring_set, DualSpring, HandSpringSet, LeesEdwards, Spring};
 use rigidity_core::System;
 use rigidity_models::build_system;
+use rigidity_models::format::npy::write_npy;
 use rigidity_models::generate::{spring_network, Preparation, DEFAULT_LLOYD};
-use rigidity_models::minimize::{minimize, MinimizeOptions};
-use rigidity_models::npy::write_npy;
+use rigidity_models::model::minimize::{minimize, MinimizeOptions};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -104,7 +106,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     write_npy(&dir.join("hessian.npy"), &[nd, nd], &rows)?;
 
     let eigh = time(3, || {
-        rigidity_core::eigen::eigh(h.as_ref(), true, "H").expect("eigh");
+        rigidity_core::linalg::eigen::eigh(h.as_ref(), true, "H").expect("eigh");
     });
 
     // The same springs through each back-end, assembled at the minimised configuration.

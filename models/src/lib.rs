@@ -4,28 +4,13 @@
 //! disk packings; the `rigidity/1` configuration format; the analysis report `rigidity-report/1`;
 //! and the `rigidity` command.
 
-pub mod baseline;
-pub mod config;
-pub mod constraints;
-pub mod disks;
 pub mod error;
-pub mod framework;
+pub mod format;
 pub mod generate;
 pub mod huge_pages;
-pub mod io;
-pub mod jamming;
-pub mod minimize;
 pub mod model;
-pub mod npy;
-pub mod plot;
-pub mod report;
-pub mod reproduce;
-pub mod spring;
-pub mod sweep;
-pub mod t1;
-pub mod vertex;
-pub mod voronoi;
+pub mod study;
 
-pub use config::{Configuration, Kind};
 pub use error::ModelError;
+pub use format::config::{Configuration, Kind};
 pub use model::{build_system, Model};

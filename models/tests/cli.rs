@@ -126,6 +126,16 @@ fn bad_input_exits_nonzero_with_one_clear_message() {
             r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[0,0]],"edges":[[0,1]],"params":{"lengths":[1]}}"#,
             "bar[0]",
         ),
+        (
+            "huge-position",
+            r#"{"format":"rigidity/1","kind":"framework","positions":[[0,0],[1e300,0]],"edges":[[0,1]]}"#,
+            "key `positions[1][0]`: 1e300 is beyond the supported magnitude 1e50",
+        ),
+        (
+            "tiny-box",
+            r#"{"format":"rigidity/1","kind":"spring","box":{"lx":1e-300,"ly":1},"positions":[[0,0],[0.5,0.5]],"params":{"k_l":1,"l0":1},"edges":[[0,1]]}"#,
+            "key `box.lx`: box side 1e-300 is below the supported 1e-50",
+        ),
     ];
     for (name, text, expected) in cases {
         let (ok, out, err) = analyze(&format!("{name}.json"), text, false);
@@ -405,4 +415,67 @@ fn the_sparse_analysis_of_an_unstressed_framework_matches_the_dense_one() {
         let p_lowest = s["lowest_eigenvalues"]["prestress"].as_array().unwrap();
         assert!(!p_lowest.is_empty() && p_lowest.iter().all(|v| v == 0.0), "{name}: {p_lowest:?}");
     }
+}
+
+/// A framework on `points` with `edges`, as rigidity/1 text.
+fn framework_text(points: &[[f64; 2]], edges: &[(usize, usize)]) -> String {
+    let p: Vec<String> = points.iter().map(|[x, y]| format!("[{x},{y}]")).collect();
+    let e: Vec<String> = edges.iter().map(|(i, j)| format!("[{i},{j}]")).collect();
+    format!(
+        r#"{{"format":"rigidity/1","kind":"framework","positions":[{}],"params":{{}},"edges":[{}]}}"#,
+        p.join(","),
+        e.join(",")
+    )
+}
+
+/// Points in general position (no three on a line, no four on a circle, for these sizes).
+fn generic_points(n: usize) -> Vec<[f64; 2]> {
+    (0..n).map(|i| [(i as f64 * 0.7548776662).fract(), (i as f64 * 0.5698402910).fract()]).collect()
+}
+
+#[test]
+fn many_duplicate_bars_on_few_points_are_analysed_densely() {
+    // 4 points, every pair joined 16667 times: 100002 bars, rank 5, N_s = 100002 - 5. The dense
+    // analysis decomposes only the 8 x 8 R^T R and forms no M x M matrix. R^T R has entries of
+    // order 10^5, so its rounding (~1e-16 of that, times the dimension) is above the default
+    // zero tolerance; the tolerance is set to the matrix's scale.
+    let pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    let edges: Vec<(usize, usize)> = (0..16667).flat_map(|_| pairs).collect();
+    let p = write("duplicates.json", &framework_text(&generic_points(4), &edges));
+    let out = bin().arg("analyze").arg(&p).args(["--json", "--zero-tol", "1e-6"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["method"], "dense");
+    assert_eq!(v["zero_modes"]["rigidity"], 3);
+    assert_eq!(v["zero_modes"]["self_stresses"], 100002 - 5);
+    assert_eq!(v["tolerances"]["rigidity"]["clear"], true, "{}", v["tolerances"]);
+    assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+}
+
+#[test]
+fn a_complete_graph_has_the_laman_counts() {
+    // K_60 in general position: 120 dofs, 1770 bars, rank 2 * 60 - 3 = 117.
+    let n = 60;
+    let edges: Vec<(usize, usize)> = (0..n).flat_map(|i| (i + 1..n).map(move |j| (i, j))).collect();
+    let text = framework_text(&generic_points(n), &edges);
+    let (ok, out, err) = analyze("complete.json", &text, true);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["zero_modes"]["rigidity"], 3);
+    assert_eq!(v["zero_modes"]["self_stresses"], 1770 - 117);
+    assert_eq!(v["maxwell_calladine"]["holds"], true);
+    assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped_and_a_long_string_is_not_echoed_whole() {
+    let (ok, out, err) = analyze("bom.json", &format!("\u{feff}{SQUARE}"), false);
+    assert!(ok, "{err}");
+    assert!(out.contains("states of self stress N_s = 1"), "{out}");
+    let kind = "x".repeat(1 << 20);
+    let text = format!(r#"{{"format":"rigidity/1","kind":"{kind}","positions":[],"edges":[]}}"#);
+    let (ok, _, err) = analyze("long-kind.json", &text, false);
+    assert!(!ok);
+    assert!(err.contains("key `kind`: unknown kind") && err.contains("(1048576 bytes)"), "{err}");
+    assert!(err.len() < 300, "{} bytes of message", err.len());
 }

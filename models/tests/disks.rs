@@ -1,13 +1,13 @@
 //! Jammed disk packings (paper Sec. III.C): the protocol, the contact list and the analysis.
 
 use proptest::prelude::*;
+use rigidity_core::analysis::classify::EnergeticCase;
+use rigidity_core::analysis::second_order::Verdict;
+use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::classify::EnergeticCase;
-use rigidity_core::second_order::Verdict;
-use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
-use rigidity_models::config::PeriodicBox;
-use rigidity_models::disks::{Disks, Pair};
-use rigidity_models::jamming::{jam, JammingOptions};
+use rigidity_models::format::config::PeriodicBox;
+use rigidity_models::model::disks::{Disks, Pair};
+use rigidity_models::model::jamming::{jam, JammingOptions};
 use rigidity_models::{build_system, Configuration};
 
 fn median(mut v: Vec<f64>) -> f64 {

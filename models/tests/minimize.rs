@@ -3,8 +3,8 @@
 //! the energy by more than its rounding).
 
 use rigidity_models::generate::{vertex_model, Preparation, DEFAULT_LLOYD};
-use rigidity_models::minimize::{minimize_vertex, MinimizeOptions, T1Options};
-use rigidity_models::vertex::validate;
+use rigidity_models::model::minimize::{minimize_vertex, MinimizeOptions, T1Options};
+use rigidity_models::model::vertex::validate;
 
 fn minimised(seed: u64, p0: f64) -> (f64, f64, usize) {
     let mut cfg =

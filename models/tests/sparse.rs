@@ -3,12 +3,12 @@
 //! relative (b^T H^+ b by a sparse Cholesky factorisation with the translations held), and the
 //! same second-order verdict wherever the sparse test decides.
 
+use rigidity_core::analysis::second_order::Verdict;
+use rigidity_core::analysis::shear::shear_modulus_sparse;
+use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::second_order::Verdict;
-use rigidity_core::shear::shear_modulus_sparse;
-use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
 use rigidity_models::generate::{spring_network, vertex_model, Preparation};
-use rigidity_models::minimize::{minimize, minimize_vertex, MinimizeOptions};
+use rigidity_models::model::minimize::{minimize, minimize_vertex, MinimizeOptions};
 use rigidity_models::{build_system, Configuration};
 
 /// Compare the two paths; returns (dense G, sparse verdict).
@@ -120,7 +120,7 @@ fn an_unstressed_dangling_bond_is_a_mode_no_self_stress_detects() {
     let n = cfg.positions.len() / 2;
     let (x0, y0) = (cfg.positions[0], cfg.positions[1]);
     cfg.positions.extend([x0 + 0.6 * l0, y0 + 0.8 * l0]);
-    cfg.edges.push(rigidity_models::config::Edge { i: 0, j: n, shift: [0, 0] });
+    cfg.edges.push(rigidity_models::format::config::Edge { i: 0, j: n, shift: [0, 0] });
     let (_, verdict) = compare(&cfg, 2002);
     assert_eq!(verdict, Verdict::NotSecondOrderRigid);
     let model = build_system(&cfg).unwrap();

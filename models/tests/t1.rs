@@ -1,8 +1,8 @@
 //! T1 transitions keep the tiling valid.
 
 use rigidity_models::generate::{vertex_model, Preparation};
-use rigidity_models::t1::{edge_lengths, t1};
-use rigidity_models::vertex::validate;
+use rigidity_models::model::t1::{edge_lengths, t1};
+use rigidity_models::model::vertex::validate;
 
 #[test]
 fn t1_on_every_edge_keeps_the_tiling_valid() {

@@ -2,8 +2,8 @@
 //! vertex model with k_a = 1): the mean over seeds of each seed's critical point, from the onset of
 //! stress with G > 0, lies within 0.03 of the paper's value.
 
-use rigidity_models::reproduce::critical_points_of;
-use rigidity_models::sweep::{collect, run_sweep, ParamRange, Sweep, SweepKind};
+use rigidity_models::study::reproduce::critical_points_of;
+use rigidity_models::study::sweep::{collect, run_sweep, ParamRange, Sweep, SweepKind};
 
 fn mean_critical(kind: SweepKind, range: &str, seeds: usize) -> (f64, usize) {
     let dir = std::env::temp_dir().join(format!(

@@ -3,11 +3,11 @@
 
 use num_dual::DualNum;
 use proptest::prelude::*;
-use rigidity_core::dsl::{KernelSet, LocalKernel};
-use rigidity_core::dual::{DualConstraint, DualSet, FnSet, Scalar};
-use rigidity_core::fd::{check_constraints, FdOptions};
+use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
+use rigidity_core::constraint::dual::{DualConstraint, DualSet, FnSet, Scalar};
+use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::{constraint, ConstraintSet, LocalBuffers, Order, System};
-use rigidity_models::constraints::*;
+use rigidity_models::model::constraints::*;
 
 /// Local value, gradient and Hessian of constraint 0 of the first set.
 fn local(system: &System) -> LocalBuffers {
@@ -197,7 +197,7 @@ proptest! {
         shifts in prop::collection::vec(-1i32..=1, 12),
         gamma in -0.2f64..0.2, eps in -0.05f64..0.05,
     ) {
-        use rigidity_models::baseline::{CellKind, HandCells};
+        use rigidity_models::model::baseline::{CellKind, HandCells};
         let (lx, ly) = (3.0, 2.5);
         let n = 6;
         let mut coords = Vec::new();

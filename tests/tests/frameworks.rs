@@ -1,9 +1,9 @@
 //! Textbook frameworks with known answers (the analysis issue's list), and the Maxwell-Calladine
 //! identity on each.
 
+use rigidity_core::analysis::classify::{EnergeticCase, EnergeticRigidity};
+use rigidity_core::analysis::second_order::Verdict;
 use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions};
-use rigidity_core::classify::{EnergeticCase, EnergeticRigidity};
-use rigidity_core::second_order::Verdict;
 use rigidity_models::{build_system, Configuration};
 use serde_json::json;
 
@@ -37,8 +37,8 @@ fn framework(
 /// the bar geometry: sum_b sigma_b |dz_i - dz_j|^2 / L_b = 0 (perpendicular part for a flex).
 fn witness_extends(a: &Analysis) -> bool {
     let (z, r) = a.second_order.witness.as_ref().unwrap();
-    let rz = rigidity_core::eigen::sparse_times_vec(&a.assembly.rigidity, z);
-    rigidity_core::eigen::norm_inf(&rz) < 1e-10 && *r < 1e-9
+    let rz = rigidity_core::linalg::eigen::sparse_times_vec(&a.assembly.rigidity, z);
+    rigidity_core::linalg::eigen::norm_inf(&rz) < 1e-10 && *r < 1e-9
 }
 
 #[test]

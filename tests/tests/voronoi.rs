@@ -1,11 +1,11 @@
 //! The paper's first two examples at small size (N_cell = 64): periodic Voronoi spring networks
 //! and vertex models on each side of their transitions, minimised with FIRE and Newton.
 
+use rigidity_core::analysis::classify::EnergeticCase;
+use rigidity_core::analysis::second_order::Verdict;
 use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions};
-use rigidity_core::classify::EnergeticCase;
-use rigidity_core::second_order::Verdict;
 use rigidity_models::generate::{spring_network, vertex_model, Preparation};
-use rigidity_models::minimize::{minimize, minimize_vertex, MinimizeOptions};
+use rigidity_models::model::minimize::{minimize, minimize_vertex, MinimizeOptions};
 use rigidity_models::{build_system, Configuration, Kind};
 
 const CELLS: usize = 64;
@@ -49,7 +49,7 @@ fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
         let v = vertex_model(&Preparation { cells: CELLS, seed, lloyd: 5 }, 1.0, 1.0, 1.0, 3.8)
             .unwrap();
         assert_eq!(v.cells.len(), CELLS);
-        rigidity_models::vertex::validate(&v).unwrap();
+        rigidity_models::model::vertex::validate(&v).unwrap();
         // Maxwell-Cremona: a raw Voronoi network has exactly one self stress (the bond tensions
         // are the dual Delaunay edge lengths).
         let a = analyse(&cfg);
@@ -181,12 +181,12 @@ fn locally_stressed_floppy_states_are_reported() {
     let a = analyse(&cfg);
     assert!(a.shear.unwrap().g.abs() < 1e-10);
     assert!(a.energy > 1e-6);
-    let stressed = rigidity_models::report::stressed_floppy(&a).expect("flagged");
+    let stressed = rigidity_models::format::report::stressed_floppy(&a).expect("flagged");
     // Rows 0..cells are areas, cells..2 cells perimeters: one cell misses its perimeter.
     let perimeters: Vec<usize> =
         stressed.iter().copied().filter(|&r| r >= cells).map(|r| r - cells).collect();
     assert_eq!(perimeters.len(), 1, "{perimeters:?}");
-    assert!(rigidity_models::report::flags(&a)
+    assert!(rigidity_models::format::report::flags(&a)
         .iter()
         .any(|f| f.contains("locally stressed floppy")));
 }

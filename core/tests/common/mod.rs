@@ -1,7 +1,7 @@
 //! Test fixtures: small periodic spring networks with explicit image shifts.
 #![allow(dead_code)]
 
-use rigidity_core::spring::{triangulated_lattice, LeesEdwards, Spring};
+use rigidity_core::constraint::spring::{triangulated_lattice, LeesEdwards, Spring};
 
 /// A jittered periodic lattice (see [`triangulated_lattice`]).
 pub struct Lattice {

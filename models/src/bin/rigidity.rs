@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_models::report::{report_json, summary};
+use rigidity_models::format::report::{report_json, summary};
 use rigidity_models::{build_system, Configuration, ModelError};
 
 /// Large blocks on transparent huge pages: fewer page faults in the analysis of large systems
@@ -253,7 +253,7 @@ fn positive(name: &str, x: f64) -> Result<f64, ModelError> {
 
 /// Write `text` to standard output, an error (not a panic) when that fails.
 fn emit(text: &str) -> Result<(), ModelError> {
-    rigidity_models::io::write_stdout(text.as_bytes())
+    rigidity_models::format::io::write_stdout(text.as_bytes())
 }
 
 fn run(cli: Cli) -> Result<Outcome, ModelError> {
@@ -275,7 +275,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                     (vertex_model(&prep, k_a, k_p, a0, p0)?, output)
                 }
                 Generate::Disks { n, seed, polydispersity, verbose, output } => {
-                    use rigidity_models::jamming::{jam, JammingOptions};
+                    use rigidity_models::model::jamming::{jam, JammingOptions};
                     let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
                     let t = std::time::Instant::now();
                     let j = jam(&opts, |s| {
@@ -299,14 +299,15 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             Ok(Outcome::Done)
         }
         Command::Minimize { config, output, fire_only, handover, fire_steps } => {
-            use rigidity_models::minimize::{minimize_observed, MinimizeOptions};
+            use rigidity_models::model::minimize::{minimize_observed, MinimizeOptions};
             if let Some(h) = handover {
                 positive("handover", h)?;
             }
             let mut cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
-            let handover = handover
-                .unwrap_or_else(|| rigidity_models::minimize::handover_for(model.system.n_dof()));
+            let handover = handover.unwrap_or_else(|| {
+                rigidity_models::model::minimize::handover_for(model.system.n_dof())
+            });
             let mut opts = MinimizeOptions { handover, ..Default::default() };
             if fire_only {
                 opts.newton_steps = 0;
@@ -315,7 +316,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 opts.fire_steps = steps;
             }
             let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
-                let v = rigidity_models::minimize::minimize_vertex(
+                let v = rigidity_models::model::minimize::minimize_vertex(
                     &mut cfg,
                     &opts,
                     &Default::default(),
@@ -359,7 +360,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
         }
         Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
-            use rigidity_models::sweep::{
+            use rigidity_models::study::sweep::{
                 check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind,
             };
             // Every argument is checked before any work starts.
@@ -389,12 +390,12 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             Ok(Outcome::Done)
         }
         Command::Merge { dirs, output } => {
-            let n = rigidity_models::sweep::merge(&dirs, &output)?;
+            let n = rigidity_models::study::sweep::merge(&dirs, &output)?;
             eprintln!("merged {n} samples into {}", output.display());
             Ok(Outcome::Done)
         }
         Command::Reproduce { output, paper } => {
-            use rigidity_models::reproduce::{reproduce, Preset};
+            use rigidity_models::study::reproduce::{reproduce, Preset};
             let preset = if paper { Preset::paper() } else { Preset::quick() };
             let t = std::time::Instant::now();
             let claims = reproduce(&preset, &output, true)?;
@@ -433,9 +434,9 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                         "--npy needs the dense analysis (--method dense)".into(),
                     ));
                 }
-                use rigidity_core::partial::{PartialMethod, PartialOptions};
-                use rigidity_core::sparse_analysis::{analyze_sparse, SparseAnalysisOptions};
-                use rigidity_models::report::{sparse_report_json, sparse_summary};
+                use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
+                use rigidity_core::linalg::partial::{PartialMethod, PartialOptions};
+                use rigidity_models::format::report::{sparse_report_json, sparse_summary};
                 let method = match eigensolver {
                     Eigensolver::Auto => PartialMethod::Auto,
                     Eigensolver::Lanczos => PartialMethod::Lanczos,
@@ -465,11 +466,12 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 zero_tol,
                 volume: model.volume,
                 dim: model.dim,
+                keep_self_stresses: npy.is_some(),
                 ..Default::default()
             };
             let a = analyze(&mut model.system, &opts)?;
             if let Some(prefix) = npy {
-                use rigidity_models::npy::write_npy;
+                use rigidity_models::format::npy::write_npy;
                 let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
                 write_npy(&p("hessian"), &[a.hessian.values.len()], &a.hessian.values)?;
                 write_npy(&p("gram"), &[a.gram.values.len()], &a.gram.values)?;
@@ -494,7 +496,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
 
 fn main() -> ExitCode {
     // Nearly singular factorisations run several times faster without subnormal numbers.
-    rigidity_core::subnormal::flush_subnormals_to_zero();
+    rigidity_core::linalg::subnormal::flush_subnormals_to_zero();
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
@@ -509,8 +511,8 @@ fn main() -> ExitCode {
 /// The minimiser's progress on stderr: a spinner with the current step on a terminal, and a line
 /// for every Newton step and every hand-back to FIRE (on a terminal above the spinner; otherwise,
 /// with a line every 1000 FIRE steps, as a log).
-fn minimize_progress() -> impl FnMut(rigidity_models::minimize::Progress) {
-    use rigidity_models::minimize::Progress;
+fn minimize_progress() -> impl FnMut(rigidity_models::model::minimize::Progress) {
+    use rigidity_models::model::minimize::Progress;
     use std::io::IsTerminal;
     let terminal = std::io::stderr().is_terminal();
     let bar = if terminal {

@@ -1,0 +1,238 @@
+//! Counting zero eigenvalues with a reported gap; linear zero modes and states of self stress.
+//!
+//! N0 is the number of zero eigenvalues of the Gram term R^T R (the null space of R), N_s the
+//! number of zero eigenvalues of R R^T (the left null space), with the same threshold
+//! (|lambda| < 1e-10 by default, the paper's Appendix C).
+//!
+//! R^T R (N_dof x N_dof) and R R^T (M x M) have the same nonzero eigenvalues, and the larger has
+//! |M - N_dof| more zeros, exactly. Only the smaller of the two is decomposed; the larger's
+//! spectrum is the smaller's with those zeros added, so Maxwell-Calladine, N_dof - M = N0 - N_s,
+//! holds by construction. The null space on the larger side is the orthogonal complement of the
+//! image of the smaller side's nonzero eigenvectors: with R^T R v = lambda v, the unit vectors
+//! R v / sqrt(lambda) span the range of R, and the self stresses are what is orthogonal to it
+//! (likewise R^T w / sqrt(lambda) and the zero modes when M < N_dof). The complement comes from a
+//! Householder QR of that image. No M x M matrix is formed when M > N_dof unless the self stresses
+//! are asked for.
+
+use faer::{Mat, MatRef};
+
+use crate::error::{Result, RigidityError};
+use crate::linalg::eigen::{eigh, orthonormal_basis, orthonormal_basis_abs};
+use crate::system::assembly::Assembly;
+
+/// A count of zero eigenvalues, with the values on both sides of the threshold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZeroCount {
+    /// Eigenvalues with |lambda| < tolerance.
+    pub count: usize,
+    /// The threshold used.
+    pub tolerance: f64,
+    /// Largest |lambda| counted as zero.
+    pub largest_zero: Option<f64>,
+    /// Smallest |lambda| counted as nonzero.
+    pub smallest_nonzero: Option<f64>,
+    /// smallest_nonzero / largest_zero (infinite if the largest zero is exactly 0; `None` if one
+    /// side is empty).
+    pub gap: Option<f64>,
+    /// Whether the gap is at least the required ratio (a side that is empty counts as clear).
+    pub clear: bool,
+}
+
+/// Count |lambda| < `tolerance` in `values`; the gap is clear when it is at least `clear_ratio`.
+pub fn count_zeros(values: &[f64], tolerance: f64, clear_ratio: f64) -> ZeroCount {
+    let mut largest_zero: Option<f64> = None;
+    let mut smallest_nonzero: Option<f64> = None;
+    let mut count = 0;
+    for &v in values {
+        let a = v.abs();
+        if a < tolerance {
+            count += 1;
+            largest_zero = Some(largest_zero.map_or(a, |m| m.max(a)));
+        } else {
+            smallest_nonzero = Some(smallest_nonzero.map_or(a, |m| m.min(a)));
+        }
+    }
+    let gap = match (largest_zero, smallest_nonzero) {
+        (Some(z), Some(nz)) => Some(if z > 0.0 { nz / z } else { f64::INFINITY }),
+        _ => None,
+    };
+    ZeroCount {
+        count,
+        tolerance,
+        largest_zero,
+        smallest_nonzero,
+        gap,
+        clear: gap.is_none_or(|g| g >= clear_ratio),
+    }
+}
+
+/// Linear zero modes and states of self stress.
+#[derive(Debug, Clone)]
+pub struct Modes {
+    /// N_dof.
+    pub n_dof: usize,
+    /// M.
+    pub n_constraints: usize,
+    /// N0, from the eigenvalues of R^T R.
+    pub rigidity: ZeroCount,
+    /// N_s, from the eigenvalues of R R^T.
+    pub self_stress: ZeroCount,
+    /// Rank of the trivial motions the model supplied.
+    pub trivial: usize,
+    /// Largest |R t| over the orthonormalised trivial motions t (should be ~0).
+    pub trivial_residual: f64,
+    /// Whether N_dof - M = N0 - N_s.
+    pub maxwell_calladine: bool,
+    /// Orthonormal basis of the null space of R (N_dof x N0), trivial motions included.
+    pub zero_modes: Mat<f64>,
+    /// Orthonormal basis of the nontrivial linear zero modes (N_dof x m), orthogonal to the
+    /// trivial motions.
+    pub nontrivial: Mat<f64>,
+    /// Orthonormal basis of the self stresses (M x N_s), or no columns when not asked for.
+    pub self_stresses: Mat<f64>,
+    /// Orthonormal basis of the trivial motions (N_dof x trivial).
+    pub trivial_basis: Mat<f64>,
+}
+
+/// The self stresses, before they are asked for: the null columns of R R^T's eigenvectors, or
+/// the complement of the range of R.
+enum Stresses {
+    Basis(Mat<f64>),
+    ComplementOf(Mat<f64>),
+}
+
+/// Largest M x M matrix the complement of the range of R may form (8 GiB of f64).
+const MAX_COMPLEMENT_ENTRIES: usize = 1 << 30;
+
+/// Find the zero modes and the self stresses. The basis of the self stresses is formed when
+/// `want_self_stresses(m, N_s)` says so, m the number of nontrivial zero modes; otherwise
+/// `self_stresses` has no columns and only their count is known. Returns the spectrum of R^T R
+/// too (one of the three the paper plots).
+pub fn modes(
+    asm: &Assembly,
+    trivial: &[Vec<f64>],
+    tolerance: f64,
+    clear_ratio: f64,
+    want_self_stresses: impl Fn(usize, usize) -> bool,
+) -> Result<(Modes, Vec<f64>)> {
+    let r = asm.rigidity.to_dense();
+    let (m, n) = (r.nrows(), r.ncols());
+    let zero = |l: f64| l.abs() < tolerance;
+    let (gram_values, left_values, zero_modes, stresses) = if n <= m {
+        let e = eigh(asm.gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
+        let v = e.vectors.as_ref().unwrap();
+        let zero_modes = columns_where(v.as_ref(), &e.values, zero);
+        let image = normalised_image(r.as_ref(), v.as_ref(), &e.values, tolerance);
+        let left = with_zeros(&e.values, m - n);
+        (e.values, left, zero_modes, Stresses::ComplementOf(image))
+    } else {
+        let e = eigh(outer_gram(&asm.rigidity).as_ref(), true, "R R^T")?;
+        let w = e.vectors.as_ref().unwrap();
+        let stresses = Stresses::Basis(columns_where(w.as_ref(), &e.values, zero));
+        let image = normalised_image(r.transpose(), w.as_ref(), &e.values, tolerance);
+        (with_zeros(&e.values, n - m), e.values, complement(image.as_ref())?, stresses)
+    };
+    let rigidity = count_zeros(&gram_values, tolerance, clear_ratio);
+    let self_stress = count_zeros(&left_values, tolerance, clear_ratio);
+
+    let t_raw = crate::linalg::eigen::from_columns(n, trivial);
+    let trivial_basis = orthonormal_basis(t_raw.as_ref(), 1e-8)?;
+    let rt = &r * &trivial_basis;
+    let trivial_residual = (0..rt.nrows())
+        .flat_map(|i| (0..rt.ncols()).map(move |j| (i, j)))
+        .fold(0.0f64, |acc, (i, j)| acc.max(rt[(i, j)].abs()));
+    let nontrivial = project_out(zero_modes.as_ref(), trivial_basis.as_ref())?;
+    let self_stresses = match stresses {
+        _ if !want_self_stresses(nontrivial.ncols(), self_stress.count) => Mat::zeros(m, 0),
+        Stresses::Basis(s) => s,
+        Stresses::ComplementOf(image) => {
+            if m.saturating_mul(m) > MAX_COMPLEMENT_ENTRIES {
+                return Err(RigidityError::Invalid(format!(
+                    "a basis of the {} self stresses needs an {m} x {m} dense matrix ({:.1} GiB); \
+                     the sparse analysis (--method sparse) finds them without it",
+                    self_stress.count,
+                    (m * m * 8) as f64 / (1u64 << 30) as f64
+                )));
+            }
+            complement(image.as_ref())?
+        }
+    };
+    let maxwell_calladine = n as i64 - m as i64 == rigidity.count as i64 - self_stress.count as i64;
+    Ok((
+        Modes {
+            n_dof: n,
+            n_constraints: m,
+            trivial: trivial_basis.ncols(),
+            trivial_residual,
+            rigidity,
+            self_stress,
+            maxwell_calladine,
+            zero_modes,
+            nontrivial,
+            self_stresses,
+            trivial_basis,
+        },
+        gram_values,
+    ))
+}
+
+/// The columns of `v` whose eigenvalue satisfies `keep`.
+fn columns_where(v: MatRef<'_, f64>, values: &[f64], keep: impl Fn(f64) -> bool) -> Mat<f64> {
+    let cols: Vec<usize> = (0..values.len()).filter(|&i| keep(values[i])).collect();
+    Mat::from_fn(v.nrows(), cols.len(), |i, j| v[(i, cols[j])])
+}
+
+/// `a v_k / sqrt(lambda_k)` for every eigenpair of `a^T a` with lambda_k >= `tolerance`: an
+/// orthonormal basis of the range of `a` (up to rounding; [`complement`] reorthogonalises).
+fn normalised_image(a: MatRef<'_, f64>, v: MatRef<'_, f64>, values: &[f64], tol: f64) -> Mat<f64> {
+    let vk = columns_where(v, values, |l| l >= tol);
+    let mut image = a * &vk;
+    let kept: Vec<f64> = values.iter().copied().filter(|&l| l >= tol).collect();
+    for (j, l) in kept.iter().enumerate() {
+        let s = l.sqrt().recip();
+        image.col_mut(j).iter_mut().for_each(|x| *x *= s);
+    }
+    image
+}
+
+/// An orthonormal basis of the orthogonal complement of span(`q`) (`q` k x r, full column
+/// rank): the last k - r columns of the Q of q's Householder QR.
+fn complement(q: MatRef<'_, f64>) -> Result<Mat<f64>> {
+    let (k, r) = (q.nrows(), q.ncols());
+    if r == 0 {
+        return Ok(Mat::identity(k, k));
+    }
+    let full = q.qr().compute_Q();
+    Ok(full.subcols(r, k - r).to_owned())
+}
+
+/// `values` (ascending) with `extra` exact zeros added in order.
+fn with_zeros(values: &[f64], extra: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(values.len() + extra);
+    out.extend_from_slice(values);
+    out.extend(std::iter::repeat_n(0.0, extra));
+    out.sort_by(f64::total_cmp);
+    out
+}
+
+/// R R^T (M x M, dense) from the sparse R: the sum over columns of their outer products.
+pub fn outer_gram(r: &faer::sparse::SparseColMat<usize, f64>) -> Mat<f64> {
+    let mut out = Mat::zeros(r.nrows(), r.nrows());
+    let (sym, vals) = r.parts();
+    for j in 0..r.ncols() {
+        let range = sym.col_ptr()[j]..sym.col_ptr()[j + 1];
+        for a in range.clone() {
+            for b in range.clone() {
+                out[(sym.row_idx()[a], sym.row_idx()[b])] += vals[a] * vals[b];
+            }
+        }
+    }
+    out
+}
+
+/// Orthonormal basis of the part of span(`a`) orthogonal to the orthonormal columns of `t`; `a`
+/// has orthonormal columns too, so directions left with norm below 1e-6 lay in span(`t`).
+pub fn project_out(a: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Result<Mat<f64>> {
+    let p = a.to_owned() - t * (t.transpose() * a);
+    orthonormal_basis_abs(p.as_ref(), 1e-6)
+}

@@ -1,0 +1,660 @@
+//! The second-order test of the paper's Eq. 5.
+//!
+//! Z: orthonormal basis of the nontrivial linear zero modes (N_dof x m). S: orthonormal basis of the
+//! self stresses (M x N_s). For each self stress I the quadratic form on the zero modes is
+//! Q_I = Z^T (sum_a S_aI d2f_a) Z (m x m, symmetric). A nontrivial linear zero mode z extends to
+//! second order iff z^T Q_I z = 0 for every I; the system is second-order rigid iff only z = 0 does.
+//!
+//! The forms are first reduced to a basis of their span, dropping combinations that vanish (the
+//! vertex model's area self stress gives Q = 0, since the cell areas always sum to the box area):
+//! a combination vanishes when its norm is below `form_tol` times the norm it would have without
+//! cancellation, sum_a |S_aI| |d2f_a|.
+//!
+//! Decision, in order:
+//! * m = 0: first-order rigid;
+//! * no form left: not second-order rigid, any column of Z is a witness;
+//! * max over |c| <= 1 of lambda_min(sum_J c_J Q_J) > 0: prestress stable; the combination and its
+//!   smallest eigenvalue are the certificate (verified by an eigendecomposition, so exact);
+//! * one form, not definite: not second-order rigid, witness a null vector or
+//!   sqrt(lambda_+) u_- + sqrt(|lambda_-|) u_+ (so z^T Q z = 0);
+//! * m = 2: the zero set of one indefinite 2 x 2 form is two lines; the other forms are tested on
+//!   them, deciding exactly (second-order rigid without prestress stability happens here);
+//! * two forms and m >= 3: by Calabi's theorem two forms with no positive definite combination
+//!   share a nontrivial zero: not second-order rigid, exactly; the zero is found numerically;
+//! * three or more forms: a search for a common zero (Levenberg-Marquardt on the unit sphere from
+//!   many starts); found: not second-order rigid with the witness; not found: undetermined, with
+//!   the evidence (smallest residual reached).
+
+use faer::{Mat, MatRef};
+
+use crate::error::Result;
+use crate::linalg::eigen::eigh;
+use crate::random::SplitMix64;
+
+/// The verdict of the second-order test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    /// No nontrivial linear zero mode.
+    FirstOrderRigid,
+    /// A combination of self stresses is positive definite on the nontrivial zero modes.
+    PrestressStable,
+    /// Second-order rigid, but no combination is positive definite.
+    SecondOrderRigid,
+    /// A nontrivial linear zero mode extends to second order.
+    NotSecondOrderRigid,
+    /// The computation established neither.
+    Undetermined,
+}
+
+impl Verdict {
+    /// The name used in `rigidity-report/1`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::FirstOrderRigid => "first-order-rigid",
+            Verdict::PrestressStable => "prestress-stable",
+            Verdict::SecondOrderRigid => "second-order-rigid",
+            Verdict::NotSecondOrderRigid => "not-second-order-rigid",
+            Verdict::Undetermined => "undetermined",
+        }
+    }
+
+    /// Whether the verdict says the system is second-order rigid (or better).
+    pub fn is_rigid(self) -> bool {
+        matches!(
+            self,
+            Verdict::FirstOrderRigid | Verdict::PrestressStable | Verdict::SecondOrderRigid
+        )
+    }
+}
+
+/// Settings of the test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SecondOrderOptions {
+    /// Relative size below which a form combination vanishes, and below which an eigenvalue of a
+    /// form or a residual z^T Q z counts as zero (relative to the largest form).
+    pub form_tol: f64,
+    /// Starts of the common-zero search.
+    pub starts: usize,
+    /// Seed of the search's starting points.
+    pub seed: u64,
+}
+
+impl Default for SecondOrderOptions {
+    fn default() -> Self {
+        Self { form_tol: 1e-9, starts: 64, seed: 0x5eed }
+    }
+}
+
+/// The outcome on reduced forms, in the coordinates of the zero-mode basis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FormDecision {
+    /// The verdict.
+    pub verdict: Verdict,
+    /// Whether the verdict is established exactly (a verified certificate, an exact case
+    /// analysis, Calabi's theorem, or a verified witness) rather than left open.
+    pub exact: bool,
+    /// Certificate: coefficients c over the *input* forms and lambda_min(sum c_I Q_I) > 0.
+    pub certificate: Option<(Vec<f64>, f64)>,
+    /// Witness: a unit vector z (zero-mode coordinates) and max_I |z^T Q_I z| / scale.
+    pub witness: Option<(Vec<f64>, f64)>,
+    /// Number of independent nonvanishing forms.
+    pub n_forms: usize,
+    /// The best lambda_min(sum c_J Q_J) over |c| <= 1 found (relative to the form scale).
+    pub best_min_eigenvalue: Option<f64>,
+    /// What was done, in words.
+    pub note: String,
+}
+
+/// Decide second-order rigidity from the forms `q` (each m x m) and their no-cancellation norms
+/// `scales` (one per form; see the module documentation).
+pub fn decide(
+    q: &[Mat<f64>],
+    scales: &[f64],
+    m: usize,
+    opts: &SecondOrderOptions,
+) -> Result<FormDecision> {
+    let mut out = FormDecision {
+        verdict: Verdict::Undetermined,
+        exact: false,
+        certificate: None,
+        witness: None,
+        n_forms: 0,
+        best_min_eigenvalue: None,
+        note: String::new(),
+    };
+    if m == 0 {
+        out.verdict = Verdict::FirstOrderRigid;
+        out.exact = true;
+        out.note = "no nontrivial linear zero mode".into();
+        return Ok(out);
+    }
+    // Reduce: K has vec(Q_I) as columns; keep the singular directions above form_tol * scale.
+    let k = q.len();
+    let scale = scales.iter().copied().fold(0.0f64, f64::max);
+    let kmat = Mat::from_fn(m * m, k, |i, j| q[j][(i % m, i / m)]);
+    let (forms, coeffs) = reduce(kmat.as_ref(), m, opts.form_tol * scale)?;
+    out.n_forms = forms.len();
+    if forms.is_empty() {
+        out.verdict = Verdict::NotSecondOrderRigid;
+        out.exact = true;
+        let mut z = vec![0.0; m];
+        z[0] = 1.0;
+        out.witness = Some((z, 0.0));
+        out.note = if k == 0 {
+            "no state of self stress: every nontrivial linear zero mode extends to second order"
+                .into()
+        } else {
+            format!("all {k} self-stress forms vanish on the zero modes")
+        };
+        return Ok(out);
+    }
+    let fscale = forms.iter().map(spectral_radius).fold(0.0f64, f64::max);
+    let tol = opts.form_tol * fscale.max(opts.form_tol * scale);
+
+    // Prestress stability: maximise lambda_min over the unit ball.
+    let (c_best, lmin) = max_min_eigenvalue(&forms, opts)?;
+    out.best_min_eigenvalue = Some(lmin / fscale);
+    if lmin > tol {
+        // Map the coefficients back to the input forms (sum_J c_J Q'_J = sum_I (V c)_I Q_I).
+        let ci: Vec<f64> =
+            (0..k).map(|i| (0..forms.len()).map(|j| coeffs[(i, j)] * c_best[j]).sum()).collect();
+        out.verdict = Verdict::PrestressStable;
+        out.exact = true;
+        out.certificate = Some((ci, lmin));
+        out.note =
+            format!("combination of {} forms positive definite on {m} zero modes", forms.len());
+        return Ok(out);
+    }
+    let residual =
+        |z: &[f64]| forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / fscale;
+
+    if forms.len() == 1 {
+        let z = null_direction(&forms[0], tol)?;
+        out.verdict = Verdict::NotSecondOrderRigid;
+        out.exact = true;
+        out.witness = Some((z.clone(), residual(&z)));
+        out.note = "the single form is not definite".into();
+        return Ok(out);
+    }
+    if m == 2 {
+        // Zero set of the first form: one or two lines; test the others there.
+        let lines = zero_lines_2x2(&forms[0], tol)?;
+        for z in &lines {
+            if forms.iter().all(|f| quad(f, z).abs() <= tol) {
+                out.verdict = Verdict::NotSecondOrderRigid;
+                out.exact = true;
+                out.witness = Some((z.clone(), residual(z)));
+                out.note = "two zero modes: the forms share a zero line".into();
+                return Ok(out);
+            }
+        }
+        out.verdict = Verdict::SecondOrderRigid;
+        out.exact = true;
+        out.note = format!(
+            "two zero modes: the {} forms share no zero line, and no combination is definite",
+            forms.len()
+        );
+        return Ok(out);
+    }
+    // m >= 3 with two or more forms: look for a common zero.
+    let found = common_zero(&forms, tol, opts);
+    match found {
+        Some(z) if residual(&z) * fscale <= tol => {
+            out.verdict = Verdict::NotSecondOrderRigid;
+            out.exact = true;
+            out.witness = Some((z.clone(), residual(&z)));
+            out.note = if forms.len() == 2 {
+                "two forms with no definite combination on >= 3 zero modes share a zero (Calabi); found".into()
+            } else {
+                format!("common zero of {} forms found and verified", forms.len())
+            };
+        }
+        best => {
+            if forms.len() == 2 {
+                // Calabi's theorem guarantees the zero exists; the verdict stands, the witness is the
+                // best point reached.
+                out.verdict = Verdict::NotSecondOrderRigid;
+                out.exact = true;
+                out.witness = best.map(|z| {
+                    let r = residual(&z);
+                    (z, r)
+                });
+                out.note = "two forms with no definite combination on >= 3 zero modes share a zero (Calabi); the search did not reach it to tolerance".into();
+            } else {
+                out.verdict = Verdict::Undetermined;
+                out.exact = false;
+                let r = best.as_ref().map(|z| residual(z));
+                out.note = format!(
+                    "no definite combination of {} forms (best lambda_min {:.3e} relative), and no common zero found from {} starts (smallest residual {:.3e} relative)",
+                    forms.len(),
+                    lmin / fscale,
+                    opts.starts,
+                    r.unwrap_or(f64::NAN)
+                );
+                out.witness = None;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// z^T A z.
+fn quad(a: &Mat<f64>, z: &[f64]) -> f64 {
+    let m = z.len();
+    let mut s = 0.0;
+    for i in 0..m {
+        for j in 0..m {
+            s += z[i] * a[(i, j)] * z[j];
+        }
+    }
+    s
+}
+
+fn spectral_radius(a: &Mat<f64>) -> f64 {
+    eigh(a.as_ref(), false, "a form")
+        .map(|e| e.values.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .unwrap_or(0.0)
+}
+
+/// A basis of span{Q_I} (as matrices) and the coefficients V (k x k') with Q'_J = sum_I V_IJ Q_I.
+fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>>, Mat<f64>)> {
+    let k = kmat.ncols();
+    if k == 0 {
+        return Ok((Vec::new(), Mat::zeros(0, 0)));
+    }
+    let svd = kmat.thin_svd().map_err(|_| crate::RigidityError::Numerical {
+        what: "the reduction of the self-stress forms".into(),
+    })?;
+    let s = svd.S().column_vector();
+    let v = svd.V();
+    let keep: Vec<usize> = (0..s.nrows().min(k)).filter(|&i| s[i] > abs_tol).collect();
+    let coeffs = Mat::from_fn(k, keep.len(), |i, j| v[(i, keep[j])]);
+    let forms = keep
+        .iter()
+        .map(|&j| {
+            let col: Vec<f64> =
+                (0..m * m).map(|r| (0..k).map(|i| kmat[(r, i)] * v[(i, j)]).sum()).collect();
+            let mut f = Mat::from_fn(m, m, |a, b| col[b * m + a]);
+            symmetrize(&mut f);
+            f
+        })
+        .collect();
+    Ok((forms, coeffs))
+}
+
+fn symmetrize(a: &mut Mat<f64>) {
+    let m = a.nrows();
+    for i in 0..m {
+        for j in i + 1..m {
+            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = v;
+            a[(j, i)] = v;
+        }
+    }
+}
+
+fn combine(forms: &[Mat<f64>], c: &[f64]) -> Mat<f64> {
+    let m = forms[0].nrows();
+    Mat::from_fn(m, m, |i, j| forms.iter().zip(c).map(|(f, w)| w * f[(i, j)]).sum())
+}
+
+fn lambda_min(forms: &[Mat<f64>], c: &[f64]) -> Result<(f64, Vec<f64>)> {
+    let e = eigh(combine(forms, c).as_ref(), true, "a combination of self-stress forms")?;
+    let u = e.vectors.unwrap();
+    Ok((e.values[0], (0..u.nrows()).map(|i| u[(i, 0)]).collect()))
+}
+
+/// max over |c| = 1 of lambda_min(sum c_J Q_J) (the maximum over the ball, when positive, lies on
+/// the sphere by homogeneity). One form: c = +-1. Two: a scan of the circle refined by golden
+/// sections. More: projected supergradient ascent from the best of many directions.
+fn max_min_eigenvalue(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(Vec<f64>, f64)> {
+    let k = forms.len();
+    if k > 1 && forms[0].nrows() > LARGE_ZERO_MODE_SPACE {
+        return cutting_planes(
+            forms,
+            opts.form_tol * forms.iter().map(spectral_radius).fold(0.0f64, f64::max),
+        );
+    }
+    if k == 1 {
+        let (a, _) = lambda_min(forms, &[1.0])?;
+        let (b, _) = lambda_min(forms, &[-1.0])?;
+        return Ok(if a >= b { (vec![1.0], a) } else { (vec![-1.0], b) });
+    }
+    let eval = |c: &[f64]| lambda_min(forms, c).map(|r| r.0);
+    if k == 2 {
+        let n = 720;
+        let mut best = (0.0, f64::NEG_INFINITY);
+        for i in 0..n {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let v = eval(&[t.cos(), t.sin()])?;
+            if v > best.1 {
+                best = (t, v);
+            }
+        }
+        // Golden-section refinement on [t - h, t + h] (lambda_min is concave along the circle near
+        // its maximum when positive; elsewhere this only sharpens the estimate).
+        let h = std::f64::consts::TAU / n as f64;
+        let (mut a, mut b) = (best.0 - h, best.0 + h);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+            if eval(&[x1.cos(), x1.sin()])? > eval(&[x2.cos(), x2.sin()])? {
+                b = x2;
+            } else {
+                a = x1;
+            }
+        }
+        let t = 0.5 * (a + b);
+        let v = eval(&[t.cos(), t.sin()])?;
+        return Ok(if v >= best.1 {
+            (vec![t.cos(), t.sin()], v)
+        } else {
+            (vec![best.0.cos(), best.0.sin()], best.1)
+        });
+    }
+    let mut rng = SplitMix64::new(opts.seed);
+    let mut best = (vec![0.0; k], f64::NEG_INFINITY);
+    let mut starts: Vec<Vec<f64>> =
+        (0..k).flat_map(|j| [1.0, -1.0].map(|s| unit(k, j, s))).collect();
+    starts.extend((0..opts.starts).map(|_| normalize((0..k).map(|_| rng.normal()).collect())));
+    let mut ranked: Vec<(f64, Vec<f64>)> =
+        starts.into_iter().map(|c| (eval(&c).unwrap_or(f64::NEG_INFINITY), c)).collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (_, c0) in ranked.into_iter().take(8) {
+        let mut c = c0;
+        let mut step = 0.5;
+        let (mut v, mut u) = lambda_min(forms, &c)?;
+        for _ in 0..300 {
+            // Supergradient of lambda_min: g_J = u^T Q_J u, projected on the sphere's tangent.
+            let g: Vec<f64> = forms.iter().map(|f| quad(f, &u)).collect();
+            let gc: f64 = g.iter().zip(&c).map(|(a, b)| a * b).sum();
+            let t: Vec<f64> = g.iter().zip(&c).map(|(a, b)| a - gc * b).collect();
+            let tn = t.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if tn < 1e-15 {
+                break;
+            }
+            let trial = normalize(c.iter().zip(&t).map(|(a, b)| a + step * b / tn).collect());
+            let (tv, tu) = lambda_min(forms, &trial)?;
+            if tv > v {
+                c = trial;
+                v = tv;
+                u = tu;
+                step *= 1.2;
+            } else {
+                step *= 0.5;
+                if step < 1e-12 {
+                    break;
+                }
+            }
+        }
+        if v > best.1 {
+            best = (c, v);
+        }
+    }
+    Ok(best)
+}
+
+/// Above this many zero modes each eigendecomposition of a combination costs enough that the
+/// circle scan and the ascent (hundreds of them) give way to the cutting-plane method.
+const LARGE_ZERO_MODE_SPACE: usize = 48;
+
+/// max over |c| <= 1 of phi(c) = lambda_min(sum c_J Q_J) by cutting planes (Kelley's method, the
+/// dual of Wolfe's minimum-norm point): phi is concave, and each evaluation at c, with lowest
+/// eigenvector u, gives the plane phi(c') <= c' . s with s_J = u^T Q_J u. Over the planes found,
+/// max_{|c'| <= 1} min_i c' . s_i = |w| with w the point of conv{s_i} nearest the origin, reached
+/// at c' = w / |w| (when w != 0), where phi is evaluated next. |w| bounds the maximum from above and
+/// each phi(c) from below, so the loop stops when they meet, or when |w| <= `tol` (no combination
+/// exceeds tol: the origin is in the convex hull of the joint numerical range, up to tol). Each
+/// step is one eigendecomposition; a few dozen suffice where the scan needs hundreds.
+fn cutting_planes(forms: &[Mat<f64>], tol: f64) -> Result<(Vec<f64>, f64)> {
+    let k = forms.len();
+    let mut atoms: Vec<Vec<f64>> = Vec::new();
+    let mut best = (unit(k, 0, 1.0), f64::NEG_INFINITY);
+    let probe =
+        |c: Vec<f64>, atoms: &mut Vec<Vec<f64>>, best: &mut (Vec<f64>, f64)| -> Result<f64> {
+            let (v, u) = lambda_min(forms, &c)?;
+            atoms.push(forms.iter().map(|f| quad(f, &u)).collect());
+            if v > best.1 {
+                *best = (c, v);
+            }
+            Ok(v)
+        };
+    for j in 0..k {
+        for sgn in [1.0, -1.0] {
+            probe(unit(k, j, sgn), &mut atoms, &mut best)?;
+        }
+    }
+    for _ in 0..120 {
+        let w = min_norm_point(&atoms);
+        let wn = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if wn <= tol || best.1 >= wn * (1.0 - 1e-9) {
+            break;
+        }
+        probe(w.iter().map(|x| x / wn).collect(), &mut atoms, &mut best)?;
+    }
+    Ok(best)
+}
+
+/// The point of conv{atoms} nearest the origin: min |S a|^2 over the simplex, by Frank-Wolfe with
+/// away steps (exact line searches), run to a duality gap of 1e-15 of the largest |atom|^2.
+fn min_norm_point(atoms: &[Vec<f64>]) -> Vec<f64> {
+    let n = atoms.len();
+    let k = atoms[0].len();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let scale = atoms.iter().map(|a| dot(a, a)).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+    let mut alpha = vec![0.0; n];
+    let first = (0..n)
+        .min_by(|&i, &j| dot(&atoms[i], &atoms[i]).total_cmp(&dot(&atoms[j], &atoms[j])))
+        .unwrap_or(0);
+    alpha[first] = 1.0;
+    let mut w = atoms[first].clone();
+    for _ in 0..20_000 {
+        let scores: Vec<f64> = atoms.iter().map(|a| dot(a, &w)).collect();
+        let toward = (0..n).min_by(|&i, &j| scores[i].total_cmp(&scores[j])).unwrap_or(0);
+        let away = (0..n)
+            .filter(|&i| alpha[i] > 0.0)
+            .max_by(|&i, &j| scores[i].total_cmp(&scores[j]))
+            .unwrap_or(toward);
+        let ww = dot(&w, &w);
+        let gap_fw = ww - scores[toward];
+        let gap_away = scores[away] - ww;
+        if gap_fw.max(gap_away) <= 1e-15 * scale {
+            break;
+        }
+        // Direction d in weight space; in point space w + t e with e = atom - w or w - atom.
+        let (e, tmax, idx, fw): (Vec<f64>, f64, usize, bool) = if gap_fw >= gap_away {
+            ((0..k).map(|i| atoms[toward][i] - w[i]).collect(), 1.0, toward, true)
+        } else {
+            let a = alpha[away];
+            (
+                (0..k).map(|i| w[i] - atoms[away][i]).collect(),
+                if a < 1.0 { a / (1.0 - a) } else { f64::INFINITY },
+                away,
+                false,
+            )
+        };
+        let ee = dot(&e, &e);
+        if ee <= 0.0 {
+            break;
+        }
+        let t = (-dot(&w, &e) / ee).clamp(0.0, tmax);
+        if t <= 0.0 {
+            break;
+        }
+        for i in 0..k {
+            w[i] += t * e[i];
+        }
+        if fw {
+            for a in alpha.iter_mut() {
+                *a *= 1.0 - t;
+            }
+            alpha[idx] += t;
+        } else {
+            for a in alpha.iter_mut() {
+                *a *= 1.0 + t;
+            }
+            alpha[idx] -= t;
+            if alpha[idx] < 1e-15 {
+                alpha[idx] = 0.0;
+            }
+        }
+    }
+    w
+}
+
+/// A unit z with z^T A z = 0: a null vector if A has one, else a mix of eigenvectors of opposite
+/// sign (A is not definite here).
+fn null_direction(a: &Mat<f64>, tol: f64) -> Result<Vec<f64>> {
+    let e = eigh(a.as_ref(), true, "a self-stress form")?;
+    let u = e.vectors.unwrap();
+    let m = a.nrows();
+    let col = |j: usize| (0..m).map(|i| u[(i, j)]).collect::<Vec<f64>>();
+    if let Some(j) = (0..m).min_by(|&x, &y| e.values[x].abs().total_cmp(&e.values[y].abs())) {
+        if e.values[j].abs() <= tol {
+            return Ok(col(j));
+        }
+    }
+    let (lm, lp) = (e.values[0], e.values[m - 1]);
+    let (um, up) = (col(0), col(m - 1));
+    // z = sqrt(lp) u- + sqrt(|lm|) u+: z^T A z = lp lm + |lm| lp = 0.
+    Ok(normalize(um.iter().zip(&up).map(|(a, b)| lp.sqrt() * a + (-lm).sqrt() * b).collect()))
+}
+
+/// The zero set of a nonzero, non-definite 2 x 2 form: one or two unit vectors.
+fn zero_lines_2x2(a: &Mat<f64>, tol: f64) -> Result<Vec<Vec<f64>>> {
+    let e = eigh(a.as_ref(), true, "a self-stress form")?;
+    let u = e.vectors.unwrap();
+    let (l1, l2) = (e.values[0], e.values[1]);
+    let (u1, u2) = ([u[(0, 0)], u[(1, 0)]], [u[(0, 1)], u[(1, 1)]]);
+    let mut out = Vec::new();
+    if l1.abs() <= tol {
+        out.push(u1.to_vec());
+    }
+    if l2.abs() <= tol {
+        out.push(u2.to_vec());
+    }
+    if out.is_empty() && l1 < 0.0 && l2 > 0.0 {
+        for s in [1.0, -1.0] {
+            out.push(normalize(
+                (0..2).map(|i| l2.sqrt() * u1[i] + s * (-l1).sqrt() * u2[i]).collect(),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Search for a unit z with z^T Q_J z = 0 for all J: Levenberg-Marquardt on the residuals
+/// r_J = z^T Q_J z in the tangent space of the sphere, from the eigenvectors of the forms and
+/// seeded random starts. Returns the point of smallest residual.
+fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Option<Vec<f64>> {
+    let m = forms[0].nrows();
+    let k = forms.len();
+    let res = |z: &[f64]| -> Vec<f64> { forms.iter().map(|f| quad(f, z)).collect() };
+    let norm2 = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let mut rng = SplitMix64::new(opts.seed ^ 0xC0FFEE);
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    for f in forms {
+        if let Ok(z) = null_direction(f, tol) {
+            starts.push(z);
+        }
+    }
+    // Each start costs hundreds of O(k m^2) iterations: fewer random starts on a large space.
+    let random = if m > LARGE_ZERO_MODE_SPACE { opts.starts.min(8) } else { opts.starts };
+    starts.extend((0..random).map(|_| normalize((0..m).map(|_| rng.normal()).collect())));
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for z0 in starts {
+        let mut z = z0;
+        let mut r = res(&z);
+        let mut mu = 1e-3;
+        // Near a degenerate common zero (where the Jacobian vanishes, as for semi-definite forms)
+        // the iteration converges linearly, so run well past the acceptance tolerance.
+        for _ in 0..500 {
+            if norm2(&r).sqrt() <= 1e-8 * tol {
+                break;
+            }
+            // Tangent Jacobian: rows 2 (Q_J z) projected orthogonal to z.
+            let jrows: Vec<Vec<f64>> = forms
+                .iter()
+                .map(|f| {
+                    let g: Vec<f64> = (0..m)
+                        .map(|i| 2.0 * (0..m).map(|j| f[(i, j)] * z[j]).sum::<f64>())
+                        .collect();
+                    let gz: f64 = g.iter().zip(&z).map(|(a, b)| a * b).sum();
+                    g.iter().zip(&z).map(|(a, b)| a - gz * b).collect()
+                })
+                .collect();
+            // Minimum-norm step: dz = -J^T (J J^T + mu I)^{-1} r.
+            let jjt = Mat::from_fn(k, k, |a, b| {
+                jrows[a].iter().zip(&jrows[b]).map(|(x, y)| x * y).sum::<f64>()
+                    + if a == b { mu } else { 0.0 }
+            });
+            let Some(y) = solve_spd(&jjt, &r) else { break };
+            let dz: Vec<f64> =
+                (0..m).map(|i| -(0..k).map(|a| jrows[a][i] * y[a]).sum::<f64>()).collect();
+            let trial = normalize(z.iter().zip(&dz).map(|(a, b)| a + b).collect());
+            let rt = res(&trial);
+            if norm2(&rt) < norm2(&r) {
+                z = trial;
+                r = rt;
+                mu = (mu * 0.3).max(1e-15);
+            } else {
+                mu *= 10.0;
+                if mu > 1e12 {
+                    break;
+                }
+            }
+        }
+        let n = norm2(&r).sqrt();
+        if best.as_ref().is_none_or(|b| n < b.0) {
+            best = Some((n, z));
+        }
+        if n <= 1e-8 * tol {
+            break;
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// Solve A y = b for a small symmetric positive definite A by Cholesky.
+fn solve_spd(a: &Mat<f64>, b: &[f64]) -> Option<Vec<f64>> {
+    let n = b.len();
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s: f64 = (0..j).map(|p| l[i * n + p] * l[j * n + p]).sum();
+            if i == j {
+                let d = a[(i, i)] - s;
+                if d <= 0.0 {
+                    return None;
+                }
+                l[i * n + i] = d.sqrt();
+            } else {
+                l[i * n + j] = (a[(i, j)] - s) / l[j * n + j];
+            }
+        }
+    }
+    let mut y = b.to_vec();
+    for i in 0..n {
+        let s: f64 = (0..i).map(|p| l[i * n + p] * y[p]).sum();
+        y[i] = (y[i] - s) / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|p| l[p * n + i] * y[p]).sum();
+        y[i] = (y[i] - s) / l[i * n + i];
+    }
+    Some(y)
+}
+
+fn unit(k: usize, j: usize, s: f64) -> Vec<f64> {
+    let mut v = vec![0.0; k];
+    v[j] = s;
+    v
+}
+
+fn normalize(v: Vec<f64>) -> Vec<f64> {
+    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if n == 0.0 {
+        return v;
+    }
+    v.into_iter().map(|x| x / n).collect()
+}

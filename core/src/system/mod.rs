@@ -1,0 +1,377 @@
+//! A model as the core sees it: variables, constraint sets and trivial motions.
+//!
+//! Variables are numbered globally: the coordinates first (`0..n_coords`, in the model's order,
+//! e.g. x0, y0, x1, y1, ...), then the global parameters (`n_coords..n_coords + n_params`, e.g. the
+//! box shear gamma and a box dilation). Coordinates that are not pinned are the degrees of freedom
+//! (dofs), numbered `0..n_dof` in the same order. The energy is E = sum_a f_a^2 / 2 over every
+//! constraint of every set.
+//!
+//! [`assembly`] evaluates every constraint and assembles R, R^T R, P, H and the parameter blocks;
+//! [`motions`] builds the trivial (Euclidean) motions a model declares. The numbering of
+//! variables and rows and the shared sparsity pattern are private to this module.
+
+pub mod assembly;
+mod layout;
+pub mod motions;
+mod pattern;
+
+pub use pattern::MAX_STENCIL;
+
+use std::sync::OnceLock;
+
+use crate::constraint::{BatchEvaluate, ConstraintSet, Order};
+use crate::error::{Result, RigidityError};
+use layout::Layout;
+use pattern::{Pattern, MAX_STENCIL as MAX};
+
+/// A named global parameter (the box shear `gamma`, the box dilation `dilation`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Its name, for messages and reports.
+    pub name: String,
+    /// Its current value.
+    pub value: f64,
+}
+
+/// Builds a [`System`]; see [`System::builder`].
+pub struct SystemBuilder {
+    coords: Vec<f64>,
+    point_dim: usize,
+    pinned: Vec<bool>,
+    params: Vec<Parameter>,
+    sets: Vec<Box<dyn BatchEvaluate>>,
+    trivial: Vec<Vec<f64>>,
+}
+
+impl std::fmt::Debug for SystemBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SystemBuilder")
+            .field("n_coords", &self.coords.len())
+            .field("params", &self.params)
+            .field("sets", &self.sets.len())
+            .finish()
+    }
+}
+
+impl SystemBuilder {
+    /// Declare a global parameter and return its variable index (use it in stencils).
+    pub fn add_parameter(&mut self, name: impl Into<String>, value: f64) -> usize {
+        self.params.push(Parameter { name: name.into(), value });
+        self.coords.len() + self.params.len() - 1
+    }
+
+    /// Declare a global parameter (chaining form of [`add_parameter`](Self::add_parameter)).
+    pub fn parameter(mut self, name: impl Into<String>, value: f64) -> Self {
+        self.add_parameter(name, value);
+        self
+    }
+
+    /// Hold point `p` fixed: its coordinates are read by constraints but are not dofs.
+    pub fn pin_point(mut self, p: usize) -> Result<Self> {
+        let d = self.point_dim;
+        if (p + 1) * d > self.coords.len() {
+            return Err(RigidityError::Invalid(format!(
+                "pinned point {p} does not exist (there are {} points)",
+                self.coords.len() / d
+            )));
+        }
+        for c in p * d..(p + 1) * d {
+            self.pinned[c] = true;
+        }
+        Ok(self)
+    }
+
+    /// Add a set of constraints.
+    pub fn constraints(mut self, set: impl ConstraintSet + 'static) -> Self {
+        self.sets.push(Box::new(set));
+        self
+    }
+
+    /// Add a boxed set of constraints.
+    pub fn boxed_constraints(mut self, set: Box<dyn ConstraintSet>) -> Self {
+        self.sets.push(Box::new(set));
+        self
+    }
+
+    /// The trivial (Euclidean) motions, each a vector over the dofs. The model knows them (two
+    /// translations in a periodic box; translations and rotations for a free framework); see
+    /// [`crate::system::motions`].
+    pub fn trivial_motions(mut self, motions: Vec<Vec<f64>>) -> Self {
+        self.trivial = motions;
+        self
+    }
+
+    /// Check every stencil and build the system.
+    pub fn build(self) -> Result<System> {
+        let n_coords = self.coords.len();
+        let n_vars = n_coords + self.params.len();
+        for set in &self.sets {
+            for a in 0..set.len() {
+                let st = set.stencil(a);
+                if st.len() > MAX {
+                    return Err(RigidityError::BadStencil {
+                        set: set.name().to_string(),
+                        constraint: a,
+                        len: st.len(),
+                        reason: format!("more than the supported {}", MAX),
+                    });
+                }
+                if let Some((slot, &var)) = st.iter().enumerate().find(|(_, &v)| v >= n_vars) {
+                    return Err(RigidityError::StencilOutOfRange {
+                        set: set.name().to_string(),
+                        constraint: a,
+                        slot,
+                        var,
+                        n_vars,
+                    });
+                }
+            }
+        }
+        let layout = Layout::new(&self.pinned, self.params.len(), &self.sets);
+        let n_dof = layout.n_dof();
+        for (k, m) in self.trivial.iter().enumerate() {
+            if m.len() != n_dof {
+                return Err(RigidityError::Invalid(format!(
+                    "trivial motion {k} has {} components, the system has {n_dof} dofs",
+                    m.len()
+                )));
+            }
+        }
+        Ok(System {
+            coords: self.coords,
+            point_dim: self.point_dim,
+            params: self.params,
+            sets: self.sets,
+            trivial: self.trivial,
+            layout,
+            pattern: OnceLock::new(),
+        })
+    }
+}
+
+/// Variables, constraint sets and trivial motions: everything the analysis needs.
+pub struct System {
+    coords: Vec<f64>,
+    point_dim: usize,
+    params: Vec<Parameter>,
+    sets: Vec<Box<dyn BatchEvaluate>>,
+    trivial: Vec<Vec<f64>>,
+    layout: Layout,
+    pattern: OnceLock<Pattern>,
+}
+
+impl std::fmt::Debug for System {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("System")
+            .field("n_coords", &self.coords.len())
+            .field("n_dof", &self.n_dof())
+            .field("params", &self.params)
+            .field(
+                "sets",
+                &self.sets.iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>(),
+            )
+            .finish()
+    }
+}
+
+impl System {
+    /// Start a system from its coordinates, grouped in points of `point_dim` components (the
+    /// grouping names variables in messages and lets [`SystemBuilder::pin_point`] pin points).
+    pub fn builder(coords: Vec<f64>, point_dim: usize) -> SystemBuilder {
+        let point_dim = point_dim.max(1);
+        let pinned = vec![false; coords.len()];
+        SystemBuilder {
+            coords,
+            point_dim,
+            pinned,
+            params: Vec::new(),
+            sets: Vec::new(),
+            trivial: Vec::new(),
+        }
+    }
+
+    /// Number of coordinates (pinned ones included).
+    pub fn n_coords(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Number of global variables (coordinates and parameters).
+    pub fn n_vars(&self) -> usize {
+        self.coords.len() + self.params.len()
+    }
+
+    /// Number of degrees of freedom N_dof (unpinned coordinates).
+    pub fn n_dof(&self) -> usize {
+        self.layout.n_dof()
+    }
+
+    /// Number of constraints M over all sets.
+    pub fn n_constraints(&self) -> usize {
+        self.layout.n_constraints()
+    }
+
+    /// Components per point.
+    pub fn point_dim(&self) -> usize {
+        self.point_dim
+    }
+
+    /// The constraint sets, in the order added; rows of R follow this order.
+    pub fn sets(&self) -> &[Box<dyn BatchEvaluate>] {
+        &self.sets
+    }
+
+    /// Global row of constraint `a` of set `s`.
+    pub fn row(&self, s: usize, a: usize) -> usize {
+        self.layout.row(s, a)
+    }
+
+    /// Set index and index within the set of global row `r`.
+    pub fn locate_row(&self, r: usize) -> (usize, usize) {
+        self.layout.locate_row(r)
+    }
+
+    /// All coordinates (pinned included).
+    pub fn coordinates(&self) -> &[f64] {
+        &self.coords
+    }
+
+    /// Replace all coordinates.
+    pub fn set_coordinates(&mut self, coords: &[f64]) -> Result<()> {
+        if coords.len() != self.coords.len() {
+            return Err(RigidityError::Invalid(format!(
+                "{} coordinates given, the system has {}",
+                coords.len(),
+                self.coords.len()
+            )));
+        }
+        self.coords.copy_from_slice(coords);
+        Ok(())
+    }
+
+    /// The dof values, in dof order.
+    pub fn dofs(&self) -> Vec<f64> {
+        self.layout.var_of_dof().iter().map(|&v| self.coords[v]).collect()
+    }
+
+    /// Replace the dof values.
+    pub fn set_dofs(&mut self, x: &[f64]) -> Result<()> {
+        if x.len() != self.n_dof() {
+            return Err(RigidityError::Invalid(format!(
+                "{} dof values given, the system has {}",
+                x.len(),
+                self.n_dof()
+            )));
+        }
+        for (d, &v) in self.layout.var_of_dof().iter().enumerate() {
+            self.coords[v] = x[d];
+        }
+        Ok(())
+    }
+
+    /// Add `step * dx` to the dofs.
+    pub fn displace(&mut self, dx: &[f64], step: f64) {
+        for (d, &v) in self.layout.var_of_dof().iter().enumerate() {
+            self.coords[v] += step * dx[d];
+        }
+    }
+
+    /// The global parameters.
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.params
+    }
+
+    /// Index (into [`parameters`](Self::parameters)) of the parameter called `name`.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Set parameter `k` (index into [`parameters`](Self::parameters)).
+    pub fn set_parameter(&mut self, k: usize, value: f64) {
+        self.params[k].value = value;
+    }
+
+    /// Dof of global variable `var`, if it is one.
+    pub fn dof_of_var(&self, var: usize) -> Option<usize> {
+        self.layout.dof_of_var(var)
+    }
+
+    /// Global variable of dof `d`.
+    pub fn var_of_dof(&self, d: usize) -> usize {
+        self.layout.var_of_dof()[d]
+    }
+
+    /// Parameter index of global variable `var`, if it is a parameter.
+    pub fn param_of_var(&self, var: usize) -> Option<usize> {
+        self.layout.param_of_var(var)
+    }
+
+    /// The trivial motions the model supplied, over dofs.
+    pub fn trivial_motions(&self) -> &[Vec<f64>] {
+        &self.trivial
+    }
+
+    /// A readable name for global variable `var`: `point 17 y`, `gamma`.
+    pub fn label(&self, var: usize) -> String {
+        if let Some(k) = self.param_of_var(var) {
+            return format!("parameter {}", self.params[k].name);
+        }
+        let d = self.point_dim;
+        if d == 1 {
+            return format!("coordinate {var}");
+        }
+        let axis = ["x", "y", "z"]
+            .get(var % d)
+            .map(|s| s.to_string())
+            .unwrap_or_else(|| format!("{}", var % d));
+        format!("point {} {axis}", var / d)
+    }
+
+    /// Current value of every global variable, coordinates then parameters; checks that all
+    /// are finite.
+    pub(crate) fn variable_values(&self) -> Result<Vec<f64>> {
+        let mut v = Vec::with_capacity(self.n_vars());
+        self.variable_values_into(&mut v)?;
+        Ok(v)
+    }
+
+    /// As [`Self::variable_values`], into `v` (cleared first).
+    pub(crate) fn variable_values_into(&self, v: &mut Vec<f64>) -> Result<()> {
+        v.clear();
+        v.extend_from_slice(&self.coords);
+        v.extend(self.params.iter().map(|p| p.value));
+        if let Some((var, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(RigidityError::NonFiniteVariable { var, label: self.label(var), value });
+        }
+        Ok(())
+    }
+
+    /// Value, gradient and Hessian of constraint `a` of set `s` alone, at the current variables.
+    pub fn local_derivatives(
+        &self,
+        s: usize,
+        a: usize,
+        order: Order,
+    ) -> Result<crate::constraint::LocalBuffers> {
+        let vars = self.variable_values()?;
+        let set = &self.sets[s];
+        let q: Vec<f64> = set.stencil(a).iter().map(|&v| vars[v]).collect();
+        let mut out = crate::constraint::LocalBuffers::default();
+        out.evaluate(&**set, a, &q, order).map_err(|e| RigidityError::Singular {
+            set: set.name().to_string(),
+            constraint: a,
+            var: e.local_var.and_then(|k| set.stencil(a).get(k).copied()),
+            label: e
+                .local_var
+                .and_then(|k| set.stencil(a).get(k).copied())
+                .map(|v| self.label(v))
+                .unwrap_or_default(),
+            reason: e.reason,
+        })?;
+        Ok(out)
+    }
+
+    /// The numbering of variables, dofs and rows.
+    pub(crate) fn layout(&self) -> &Layout {
+        &self.layout
+    }
+}
