@@ -92,3 +92,26 @@ fn pressure_is_minus_de_dv() {
     assert!(p < 0.0);
     assert!((p - p_fd).abs() / p.abs() < 1e-6, "p = {p}, finite differences {p_fd}");
 }
+
+#[test]
+fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
+    use rigidity_core::analysis::shear::{shear_modulus, shear_modulus_by_solve};
+    use rigidity_core::linalg::eigen::eigh;
+    let (mut sys, volume) = network(0.0);
+    relaxed_energy(&mut sys);
+    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let a = analyze(&mut sys, &opts).unwrap();
+    let asm = &a.assembly;
+    let gamma = sys.parameter_index("gamma").unwrap();
+    let h = asm.hessian.to_dense();
+    let by_sum = shear_modulus(asm, &eigh(h.as_ref(), true, "H").unwrap(), gamma, volume, 1e-10);
+    let t = &a.modes.trivial_basis;
+    let by_solve = shear_modulus_by_solve(asm, h.as_ref(), t.as_ref(), gamma, volume).unwrap();
+    // Both are b^T H^+ b in exact arithmetic; the solve's rounding is that of H's condition
+    // number on the nonzero modes (here ~1e3) times the machine epsilon.
+    let rel = (by_sum.g - by_solve.g).abs() / by_sum.g.abs();
+    assert!(rel < 1e-10, "sum {}, solve {}, relative {rel:e}", by_sum.g, by_solve.g);
+    assert_eq!(by_sum.modes, by_solve.modes);
+    // The analysis took the solve: its G is the solve's to the last bit.
+    assert_eq!(a.shear.unwrap().g, by_solve.g);
+}

@@ -47,6 +47,9 @@ fn time(repeats: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // As the `rigidity` command does: nearly singular factorisations and eigendecompositions run
+    // several times faster without subnormal numbers.
+    rigidity_core::linalg::subnormal::flush_subnormals_to_zero();
     let dir = PathBuf::from(std::env::args().nth(1).ok_or("usage: python_comparison OUTDIR")?);
     std::fs::create_dir_all(&dir)?;
     let (k_l, l0) = (2.0, 0.60);

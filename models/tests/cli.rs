@@ -132,6 +132,11 @@ fn bad_input_exits_nonzero_with_one_clear_message() {
             "key `positions[1][0]`: 1e300 is beyond the supported magnitude 1e50",
         ),
         (
+            "repeated-corner",
+            r#"{"format":"rigidity/1","kind":"vertex","box":{"lx":2,"ly":2},"positions":[[0,0],[1,0],[1,1],[0,1]],"params":{"k_a":1,"k_p":1,"a0":1,"p0":3.8},"cells":[[[0,0,0],[1,0,0],[1,0,0],[2,0,0],[3,0,0]]]}"#,
+            "key `cells[0][2]`: repeats corner 1 of the cell (vertex 1, shift [0, 0])",
+        ),
+        (
             "tiny-box",
             r#"{"format":"rigidity/1","kind":"spring","box":{"lx":1e-300,"ly":1},"positions":[[0,0],[0.5,0.5]],"params":{"k_l":1,"l0":1},"edges":[[0,1]]}"#,
             "key `box.lx`: box side 1e-300 is below the supported 1e-50",
@@ -478,4 +483,31 @@ fn a_byte_order_mark_is_skipped_and_a_long_string_is_not_echoed_whole() {
     assert!(!ok);
     assert!(err.contains("key `kind`: unknown kind") && err.contains("(1048576 bytes)"), "{err}");
     assert!(err.len() < 300, "{} bytes of message", err.len());
+}
+
+#[test]
+fn a_large_overconstrained_framework_is_analysed_by_auto_with_the_small_ones_counts() {
+    // The pinned triangulated patch at its own lengths: N0 = 0 and N_s = M - N_dof for any size
+    // (the two pinned points remove the Euclidean motions). The dense analysis gives them on 900
+    // points; `auto` takes the sparse path on 10^4 points (20000 dofs), which counts the few zeros
+    // of R^T R rather than the ~10^4 of R R^T.
+    let counts = |n: usize, method: &str| -> (i64, i64, i64, i64, String) {
+        let p = write(&format!("patch-{n}.json"), &pinned_patch(n));
+        let (code, out, err) = run(&["analyze", p.to_str().unwrap(), "--json", "--method", method]);
+        assert_eq!(code, 0, "{n} {method}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let int = |x: &serde_json::Value| x.as_i64().unwrap();
+        (
+            int(&v["n_dof"]),
+            int(&v["n_constraints"]),
+            int(&v["zero_modes"]["rigidity"]),
+            int(&v["zero_modes"]["self_stresses"]),
+            v["method"].as_str().unwrap().to_string(),
+        )
+    };
+    let (n_dof, m, n0, ns, method) = counts(30, "dense");
+    assert_eq!((n0, ns, method.as_str()), (0, m - n_dof, "dense"));
+    let (n_dof, m, n0, ns, method) = counts(100, "auto");
+    assert_eq!(n_dof, 2 * 100 * 100 - 4);
+    assert_eq!((n0, ns, method.as_str()), (0, m - n_dof, "sparse"));
 }

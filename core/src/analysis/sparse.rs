@@ -1,11 +1,12 @@
 //! The analysis of a large system with sparse factorisations only: no dense matrix of the system's
 //! size is ever formed.
 //!
-//! * N_s: the zero eigenvalues of R R^T (M x M, sparse), counted from its lowest eigenpairs by
-//!   shift-invert subspace iteration ([`crate::linalg::partial`]) with the gap to the first nonzero one;
-//!   then rank R = M - N_s and N0 = N_dof - rank R. (N0 is not counted separately here: a floppy
-//!   network has ~N/2 zero modes, far too many to find one by one. The dense analysis counts both
-//!   and checks Maxwell-Calladine; the tests check that the two paths agree.)
+//! * N_s and N0: the zero eigenvalues of one Gram matrix, counted from its lowest eigenpairs by
+//!   shift-invert subspace iteration ([`crate::linalg::partial`]) with the gap to the first
+//!   nonzero one: R R^T (M x M) when M < N_dof, R^T R otherwise, so that the count is of the
+//!   side that has few zeros (a floppy network has ~N/2 zero modes and few self stresses, an
+//!   overconstrained framework the reverse). The other count follows from Maxwell-Calladine,
+//!   N0 - N_s = N_dof - M, which holds exactly as the two share their nonzero eigenvalues.
 //! * The lowest k eigenpairs of H and of P (and of R^T R) by the same method.
 //! * G by Eq. 1 as b^T H^+ b from a sparse Cholesky factorisation of H with the trivial motions
 //!   held ([`crate::analysis::shear::shear_modulus_sparse`]); a floppy H (more zero modes than trivial
@@ -23,7 +24,7 @@
 //!   the witness. N_s >= 2 is left to the dense test.
 
 use crate::analysis::classify::{energetic_case, CaseInputs, EnergeticCase};
-use crate::analysis::modes::ZeroCount;
+use crate::analysis::modes::{count_zeros, ZeroCount};
 use crate::analysis::second_order::Verdict;
 use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
 use crate::constraint::Order;
@@ -31,9 +32,10 @@ use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
 use crate::linalg::eigen::norm_inf;
 use crate::linalg::partial::{
-    count_lowest_zeros, largest_magnitude, lowest_eigenpairs_with, sparse_outer_gram,
-    PartialOptions, PartialSpectrum,
+    count_lowest_zeros, largest_magnitude, lowest_eigenpairs, lowest_eigenpairs_with,
+    sparse_outer_gram, PartialOptions, PartialSpectrum,
 };
+use crate::system::assembly::Assembly;
 use crate::system::System;
 
 /// Settings.
@@ -210,10 +212,8 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
     let tol = opts.zero_tol;
     let trivial = system.trivial_motions();
 
-    let rrt = sparse_outer_gram(&asm.rigidity)?;
-    let (self_stress, stresses) = count_lowest_zeros(&rrt, 4, tol, opts.clear_gap, &opts.partial)?;
-    timings.self_stress =
-        lap(&format!("N_s = {} (R R^T, {} solves)", self_stress.count, stresses.solves));
+    let (self_stress, stresses, counted) = count_self_stresses(&asm, tol, opts)?;
+    timings.self_stress = lap(&format!("N_s = {} ({counted})", self_stress.count));
     let n_s = self_stress.count;
     let n0 = (n + n_s).saturating_sub(m);
     let ground = ground_dofs(trivial);
@@ -303,6 +303,10 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
         )
     } else if n_s == 1 && max_residual > opts.unstressed_tol {
         // f = c S at a stressed minimum (R^T f = grad E = 0): H = R^T R + c Q_S.
+        let stresses = match stresses {
+            Some(spec) => spec,
+            None => lowest_eigenpairs(&sparse_outer_gram(&asm.rigidity)?, 1, &opts.partial)?,
+        };
         let s: Vec<f64> = (0..m).map(|a| stresses.vectors[(a, 0)]).collect();
         let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
         let parallel =
@@ -406,3 +410,30 @@ fn undetected_mode(
 
 /// The shift, relative to max_j |H_jj|, that makes a floppy H's held part factorisable for G.
 const SHEAR_REGULARISATION: f64 = 1e-12;
+
+/// N_s with its gap, counted on whichever Gram matrix has fewer zero eigenvalues to find:
+/// R R^T (M x M) when M < N_dof, where N_s is usually small and N0 >= N_dof - M is large; R^T R
+/// (N_dof x N_dof) otherwise, where N_s >= M - N_dof is large and N0 small. The two share their
+/// nonzero eigenvalues, so N_s = N0 + M - N_dof with the same gap. Returns R R^T's lowest
+/// eigenpairs when they were computed (the single stress of the second-order test), and what
+/// was counted, for the progress line.
+fn count_self_stresses(
+    asm: &Assembly,
+    tol: f64,
+    opts: &SparseAnalysisOptions,
+) -> Result<(ZeroCount, Option<PartialSpectrum>, String)> {
+    let (n, m) = (asm.gradient.len(), asm.residuals.len());
+    if m < n {
+        let rrt = sparse_outer_gram(&asm.rigidity)?;
+        let (count, spec) = count_lowest_zeros(&rrt, 4, tol, opts.clear_gap, &opts.partial)?;
+        let what = format!("R R^T, {} solves", spec.solves);
+        return Ok((count, Some(spec), what));
+    }
+    let (n0, spec) = count_lowest_zeros(&asm.gram, 4, tol, opts.clear_gap, &opts.partial)?;
+    // The lowest eigenvalues of R R^T: R^T R's, after M - N_dof exact zeros.
+    let mut values = vec![0.0; m - n];
+    values.extend_from_slice(&spec.values);
+    let count = count_zeros(&values, tol, opts.clear_gap);
+    let what = format!("R^T R: N0 = {}, {} solves", n0.count, spec.solves);
+    Ok((count, None, what))
+}

@@ -8,10 +8,13 @@
 //!   the eigenvalues below sigma (Sylvester);
 //! * [`partial`]: the lowest eigenpairs of a large sparse symmetric matrix by shift-and-invert
 //!   block Lanczos or subspace iteration, with inertia checks;
-//! * [`subnormal`]: flushing subnormal numbers to zero inside the factorisations.
+//! * [`subnormal`]: flushing subnormal numbers to zero inside the factorisations;
+//! * [`parallelism`]: a parallelism for faer's kernels whose results do not depend on the
+//!   number of threads.
 
 pub mod cholesky;
 pub mod eigen;
 pub mod ldlt;
+pub mod parallelism;
 pub mod partial;
 pub mod subnormal;

@@ -694,7 +694,7 @@ const PARALLEL_FLOPS: usize = 50_000_000;
 
 fn par_for(flops: usize) -> faer::Par {
     if flops >= PARALLEL_FLOPS {
-        faer::Par::rayon(0)
+        faer::get_global_parallelism()
     } else {
         faer::Par::Seq
     }

@@ -304,6 +304,13 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 positive("handover", h)?;
             }
             let mut cfg = Configuration::read(&config)?;
+            if cfg.kind == rigidity_models::Kind::Disks {
+                if fire_only || handover.is_some() {
+                    return Err(ModelError::Invalid("--fire-only and --handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
+                }
+                let steps = fire_steps.unwrap_or(MinimizeOptions::default().fire_steps);
+                return minimize_disks(&mut cfg, steps, &output);
+            }
             let mut model = build_system(&cfg)?;
             let handover = handover.unwrap_or_else(|| {
                 rigidity_models::model::minimize::handover_for(model.system.n_dof())
@@ -324,7 +331,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 (v.minimize, Some((v.transitions, v.refused, v.revisits)))
             } else {
                 let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
-                cfg.positions = model.system.coordinates().to_vec();
+                model.write_positions(&mut cfg);
                 (r, None)
             };
             if let Some((t, refused, revisits)) = t1s {
@@ -494,9 +501,37 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
     }
 }
 
+/// `minimize` of a disk packing: the jamming protocol's relaxation, whose neighbour list follows
+/// the disks, so that contacts formed on the way are in the minimised energy.
+fn minimize_disks(
+    cfg: &mut Configuration,
+    fire_steps: usize,
+    output: &std::path::Path,
+) -> Result<Outcome, ModelError> {
+    let t = std::time::Instant::now();
+    let r = rigidity_models::model::jamming::minimize_disks(cfg, fire_steps)?;
+    cfg.metadata.insert(
+        "minimization".into(),
+        serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
+    );
+    cfg.write(output)?;
+    eprintln!(
+        "FIRE {} and Newton {} steps (neighbour list rebuilt as the disks move) in {:.1} s: energy {:.12e}, max force {:.3e}{}",
+        r.fire_steps,
+        r.newton_steps,
+        t.elapsed().as_secs_f64(),
+        r.energy,
+        r.max_force,
+        if r.converged { "" } else { " (NOT converged)" }
+    );
+    Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
+}
+
 fn main() -> ExitCode {
     // Nearly singular factorisations run several times faster without subnormal numbers.
     rigidity_core::linalg::subnormal::flush_subnormals_to_zero();
+    // The same bits for any number of threads (RAYON_NUM_THREADS).
+    rigidity_core::linalg::parallelism::use_deterministic_parallelism();
     let cli = Cli::parse();
     match run(cli) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,

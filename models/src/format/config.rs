@@ -349,13 +349,23 @@ impl Configuration {
                         ));
                     }
                     let vtx = index(&xs[0], &format!("{ck}[0]"), n, "position")?;
-                    cell.push(Corner {
+                    let corner = Corner {
                         v: vtx,
                         shift: [
                             shift(&xs[1], &format!("{ck}[1]"))?,
                             shift(&xs[2], &format!("{ck}[2]"))?,
                         ],
-                    });
+                    };
+                    if let Some(j) = cell.iter().position(|c: &Corner| *c == corner) {
+                        return Err(bad(
+                            &ck,
+                            format!(
+                                "repeats corner {j} of the cell (vertex {vtx}, shift {:?})",
+                                corner.shift
+                            ),
+                        ));
+                    }
+                    cell.push(corner);
                 }
                 cells.push(cell);
             }

@@ -279,6 +279,43 @@ fn relax(
     ))
 }
 
+/// What [`minimize_disks`] reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiskMinimization {
+    /// E at the end.
+    pub energy: f64,
+    /// Largest |dE/dx| at the end.
+    pub max_force: f64,
+    /// FIRE steps, over every rebuild of the neighbour list.
+    pub fire_steps: usize,
+    /// Newton steps.
+    pub newton_steps: usize,
+    /// Whether the force reached 1e-9 of the contact-force scale (or the arithmetic's floor).
+    pub converged: bool,
+}
+
+/// Minimise a `disks` configuration at its radii, in place, as the jamming protocol does: the
+/// neighbour list is rebuilt whenever a disk has moved by half its skin, and the result is a
+/// minimum of the true energy, every overlapping pair in the list. (A system built from the
+/// starting contacts alone would miss the contacts that form on the way.)
+pub fn minimize_disks(
+    cfg: &mut Configuration,
+    fire_steps: usize,
+) -> Result<DiskMinimization, ModelError> {
+    let k = crate::model::disks::stiffness(cfg)?;
+    let bx = crate::model::disks::disks_of(cfg)?.bx;
+    let opts = JammingOptions { k, fire_steps, ..Default::default() };
+    let radii = cfg.radii.clone();
+    let r = relax(&mut cfg.positions, &radii, bx, &opts)?;
+    Ok(DiskMinimization {
+        energy: r.energy,
+        max_force: r.max_force,
+        fire_steps: r.fire_steps,
+        newton_steps: r.newton_steps,
+        converged: r.converged,
+    })
+}
+
 fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage {
     let disks = Disks { positions, radii, bx };
     let contacts = disks.contacts();

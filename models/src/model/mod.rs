@@ -55,3 +55,23 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         rattlers: Vec::new(),
     })
 }
+
+impl Model {
+    /// Write the system's coordinates back into `cfg`'s positions. The rattlers of a disk
+    /// packing are not in the system: their positions stay as they were, and every other disk's
+    /// coordinates go back to its own index.
+    pub fn write_positions(&self, cfg: &mut Configuration) {
+        let coords = self.system.coordinates();
+        if self.rattlers.is_empty() {
+            cfg.positions = coords.to_vec();
+            return;
+        }
+        let d = cfg.dim;
+        let n = cfg.positions.len() / d;
+        let mut rattler = vec![false; n];
+        self.rattlers.iter().for_each(|&i| rattler[i] = true);
+        for (k, i) in (0..n).filter(|&i| !rattler[i]).enumerate() {
+            cfg.positions[d * i..d * (i + 1)].copy_from_slice(&coords[d * k..d * (k + 1)]);
+        }
+    }
+}

@@ -272,7 +272,7 @@ pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
             let mut cfg = spring_network(&prep, 2.0, s.value.unwrap_or(0.6))?;
             let mut model = crate::build_system(&cfg)?;
             let r = minimize(&mut model.system, &opts)?;
-            cfg.positions = model.system.coordinates().to_vec();
+            model.write_positions(&mut cfg);
             (
                 cfg,
                 json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
