@@ -511,3 +511,52 @@ fn a_large_overconstrained_framework_is_analysed_by_auto_with_the_small_ones_cou
     assert_eq!(n_dof, 2 * 100 * 100 - 4);
     assert_eq!((n0, ns, method.as_str()), (0, m - n_dof, "sparse"));
 }
+
+#[test]
+fn a_dense_analysis_that_cannot_fit_is_refused_with_its_size() {
+    // 3 x 10^5 free points: H alone would be 6 x 10^5 squared doubles (2.9 TB).
+    let n = 300_000;
+    let pos: Vec<String> = (0..n).map(|i| format!("[{},{}]", i % 1000, i / 1000)).collect();
+    let text = format!(
+        r#"{{"format":"rigidity/1","kind":"framework","positions":[{}],"params":{{}},"edges":[[0,1]]}}"#,
+        pos.join(",")
+    );
+    let p = write("too-large.json", &text);
+    let (code, _, err) = run(&["analyze", p.to_str().unwrap(), "--method", "dense"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("the dense analysis of 600000 dofs and 1 constraints needs about"),
+        "{err}"
+    );
+    assert!(err.contains("use --method sparse"), "{err}");
+}
+
+#[test]
+fn a_cell_that_is_not_simple_is_analysed_with_a_warning_naming_it() {
+    // A generated vertex model with two corners of cell 0 exchanged: the tiling still closes,
+    // and the cell's boundary crosses itself. The energy, R, P and H are defined there.
+    let start = write("fold-start.json", "");
+    let s = start.to_str().unwrap();
+    let (code, _, err) =
+        run(&["generate", "vertex", "--cells", "16", "--seed", "1", "--p0", "3.8", "-o", s]);
+    assert_eq!(code, 0, "{err}");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&start).unwrap()).unwrap();
+    let cell = v["cells"][0].as_array().unwrap().clone();
+    let (a, b) = (cell[0][0].as_u64().unwrap() as usize, cell[1][0].as_u64().unwrap() as usize);
+    let pos = v["positions"].as_array_mut().unwrap();
+    pos.swap(a, b);
+    let folded = write("folded.json", &v.to_string());
+    let f = folded.to_str().unwrap();
+    let (code, out, err) = run(&["analyze", f, "--json", "--method", "dense"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("warning: cell ") && err.contains("analysed as given"), "{err}");
+    let report: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let flags = report["flags"].as_array().unwrap();
+    assert!(flags.iter().any(|x| x.as_str().unwrap().contains("analysed as given")), "{flags:?}");
+    // A minimisation keeps its cells simple: it refuses the folded start.
+    let out_path = folded.with_extension("min.json");
+    let (code, _, err) = run(&["minimize", f, "-o", out_path.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("cell "), "{err}");
+}

@@ -180,7 +180,8 @@ enum Command {
         npy: Option<String>,
         /// dense: every eigenvalue of H, R^T R and P; sparse: sparse factorisations only (N_s, the
         /// lowest Hessian and prestress eigenvalues, G, the second-order test for N_s <= 1);
-        /// auto: sparse above 6000 dofs.
+        /// auto: sparse above 6000 dofs or where the dense analysis would need more than half
+        /// the machine's memory.
         #[arg(long, value_enum, default_value_t = Method::Auto)]
         method: Method,
         /// How many of the lowest eigenvalues the sparse analysis computes.
@@ -213,6 +214,27 @@ enum Method {
     Auto,
     Dense,
     Sparse,
+}
+
+/// The model's warnings added to a report's `flags`.
+fn with_warnings(report: &mut serde_json::Value, warnings: &[String]) {
+    if warnings.is_empty() {
+        return;
+    }
+    let Some(obj) = report.as_object_mut() else { return };
+    let flags = obj.entry("flags").or_insert_with(|| serde_json::Value::Array(Vec::new()));
+    if let Some(flags) = flags.as_array_mut() {
+        flags.extend(warnings.iter().map(|w| serde_json::Value::String(w.clone())));
+    }
+}
+
+/// Memory of the dense analysis of `n` dofs and `m` constraints, in bytes: R dense (M x N), the
+/// smaller Gram matrix and its vectors, H, P, the eigensolver's workspace and the zero modes'
+/// complement (five N x N). A basis of many self stresses (M x M) is refused by the analysis
+/// itself above 8 GiB.
+fn dense_analysis_bytes(n: usize, m: usize) -> f64 {
+    let (n, m) = (n as f64, m as f64);
+    8.0 * (m * n + 2.0 * n.min(m).powi(2) + 5.0 * n * n)
 }
 
 /// Above this many dofs `--method auto` analyses sparsely (a dense analysis of 6000 dofs takes a
@@ -430,10 +452,25 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             positive("zero-tol", zero_tol)?;
             let cfg = Configuration::read(&config)?;
             let mut model = build_system(&cfg)?;
+            for w in &model.warnings {
+                eprintln!("warning: {w}");
+            }
+            let (n, m) = (model.system.n_dof(), model.system.n_constraints());
+            let dense_bytes = dense_analysis_bytes(n, m);
+            let memory = rigidity_models::generate::machine_memory();
             let sparse = match method {
                 Method::Sparse => true,
-                Method::Dense => false,
-                Method::Auto => model.system.n_dof() > DENSE_LIMIT,
+                Method::Dense => {
+                    if let Some(total) = memory.filter(|&t| dense_bytes > t) {
+                        return Err(ModelError::Invalid(format!(
+                            "the dense analysis of {n} dofs and {m} constraints needs about {:.1} GB; this machine has {:.1} GB: use --method sparse",
+                            dense_bytes / 1e9,
+                            total / 1e9
+                        )));
+                    }
+                    false
+                }
+                Method::Auto => n > DENSE_LIMIT || memory.is_some_and(|t| dense_bytes > 0.5 * t),
             };
             if sparse {
                 if npy.is_some() {
@@ -462,7 +499,8 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 };
                 let s = analyze_sparse(&model.system, &opts)?;
                 if json {
-                    let r = sparse_report_json(cfg.kind, &s, &opts, &model.rattlers);
+                    let mut r = sparse_report_json(cfg.kind, &s, &opts, &model.rattlers);
+                    with_warnings(&mut r, &model.warnings);
                     emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
                 } else {
                     emit(&sparse_summary(cfg.kind, &s, &model.rattlers))?;
@@ -491,7 +529,8 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
             }
             if json {
-                let r = report_json(cfg.kind, &a, &opts, &model.rattlers);
+                let mut r = report_json(cfg.kind, &a, &opts, &model.rattlers);
+                with_warnings(&mut r, &model.warnings);
                 emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
             } else {
                 emit(&summary(cfg.kind, &a, &model.rattlers))?;

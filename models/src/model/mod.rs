@@ -28,6 +28,8 @@ pub struct Model {
     pub kind: Kind,
     /// Disks left out of the analysed system (kind `disks`: fewer than three contacts).
     pub rattlers: Vec<usize>,
+    /// What the analysis should say about the input (a vertex model's cell that is not simple).
+    pub warnings: Vec<String>,
 }
 
 /// Build the system of any supported kind.
@@ -35,7 +37,17 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
     let system = match cfg.kind {
         Kind::Framework => crate::model::framework::framework_system(cfg)?,
         Kind::Spring => crate::model::spring::spring_system(cfg)?,
-        Kind::Vertex => crate::model::vertex::vertex_system(cfg)?,
+        Kind::Vertex => {
+            let (system, warnings) = crate::model::vertex::vertex_system_with_warnings(cfg)?;
+            return Ok(Model {
+                system,
+                volume: cfg.periodic_box.map(|b| b.volume()),
+                dim: cfg.dim,
+                kind: cfg.kind,
+                rattlers: Vec::new(),
+                warnings,
+            });
+        }
         Kind::Disks => {
             let (system, rattlers) = crate::model::disks::disk_system(cfg)?;
             return Ok(Model {
@@ -44,6 +56,7 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
                 dim: cfg.dim,
                 kind: cfg.kind,
                 rattlers,
+                warnings: Vec::new(),
             });
         }
     };
@@ -53,6 +66,7 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         dim: cfg.dim,
         kind: cfg.kind,
         rattlers: Vec::new(),
+        warnings: Vec::new(),
     })
 }
 

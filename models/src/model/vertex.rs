@@ -72,12 +72,18 @@ pub fn first_bad_cell(cfg: &Configuration) -> Option<(usize, String)> {
 /// Check the tessellation: every cell a simple counterclockwise polygon, every edge shared by two
 /// cells with consistent shifts, every vertex of degree 3.
 pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
-    let n = cfg.n_points();
-    let mut degree = vec![0usize; n];
-    let mut directed: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
     if let Some((_, msg)) = first_bad_cell(cfg) {
         return Err(ModelError::Invalid(msg));
     }
+    validate_topology(cfg)
+}
+
+/// The combinatorial part of [`validate`]: every edge shared by two cells with consistent shifts,
+/// every vertex of degree 3.
+pub fn validate_topology(cfg: &Configuration) -> Result<(), ModelError> {
+    let n = cfg.n_points();
+    let mut degree = vec![0usize; n];
+    let mut directed: HashMap<(usize, usize, [i32; 2]), usize> = HashMap::new();
     for (ci, cell) in cfg.cells.iter().enumerate() {
         let m = cell.len();
         for k in 0..m {
@@ -106,8 +112,29 @@ pub fn validate(cfg: &Configuration) -> Result<(), ModelError> {
 }
 
 /// The system of a `vertex` configuration: parameters `gamma` and `dilation`, two translations.
+/// Every cell must be a simple counterclockwise polygon (what a minimisation keeps).
 pub fn vertex_system(cfg: &Configuration) -> Result<System, ModelError> {
     validate(cfg)?;
+    build(cfg)
+}
+
+/// The system of a `vertex` configuration for its analysis, with a warning for the first cell that
+/// is not a simple counterclockwise polygon. Such a cell (a bow-tie, with k_a = 0 at its
+/// preferred perimeter) can be a minimum of the model's energy, and R, P and H are defined there:
+/// the area and perimeter are the polygon's signed area and the length of its boundary whatever
+/// its shape. The tiling must still close (every edge shared, every vertex of degree 3).
+pub fn vertex_system_with_warnings(
+    cfg: &Configuration,
+) -> Result<(System, Vec<String>), ModelError> {
+    validate_topology(cfg)?;
+    let warnings = first_bad_cell(cfg)
+        .map(|(_, msg)| format!("{msg}; analysed as given"))
+        .into_iter()
+        .collect();
+    Ok((build(cfg)?, warnings))
+}
+
+fn build(cfg: &Configuration) -> Result<System, ModelError> {
     let b = cfg.periodic_box.expect("validated");
     let (k_a, k_p, a0, p0) =
         (cfg.param("k_a")?, cfg.param("k_p")?, cfg.param("a0")?, cfg.param("p0")?);
