@@ -126,7 +126,11 @@ pub fn vertex_system(cfg: &Configuration) -> Result<System, ModelError> {
 pub fn vertex_system_with_warnings(
     cfg: &Configuration,
 ) -> Result<(System, Vec<String>), ModelError> {
-    validate_topology(cfg)?;
+    // Where the tiling does not close and a cell is bad too (a reversed cell breaks the edge
+    // directions), the cell is the cause to name.
+    if let Err(e) = validate_topology(cfg) {
+        return Err(first_bad_cell(cfg).map(|(_, msg)| ModelError::Invalid(msg)).unwrap_or(e));
+    }
     let warnings = first_bad_cell(cfg)
         .map(|(_, msg)| format!("{msg}; analysed as given"))
         .into_iter()
