@@ -283,8 +283,10 @@ fn shear(
     tol: f64,
 ) -> Result<ShearModulus> {
     let t = &modes.trivial_basis;
-    let null_is_trivial = hessian.zeros.count == t.ncols()
-        && (0..t.ncols()).all(|j| norm_inf(&column((&h.dense * t).as_ref(), j)) < tol);
+    let null_is_trivial = hessian.zeros.count == t.ncols() && {
+        let ht = &h.dense * t;
+        (0..t.ncols()).all(|j| norm_inf(&column(ht.as_ref(), j)) < tol)
+    };
     if null_is_trivial {
         let g = shear_modulus_by_solve(asm, h.dense.as_ref(), t.as_ref(), gamma, volume);
         if let Some(g) = g {

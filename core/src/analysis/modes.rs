@@ -207,7 +207,7 @@ fn complement(q: MatRef<'_, f64>) -> Result<Mat<f64>> {
 }
 
 /// `values` (ascending) with `extra` exact zeros added in order.
-fn with_zeros(values: &[f64], extra: usize) -> Vec<f64> {
+pub(crate) fn with_zeros(values: &[f64], extra: usize) -> Vec<f64> {
     let mut out = Vec::with_capacity(values.len() + extra);
     out.extend_from_slice(values);
     out.extend(std::iter::repeat_n(0.0, extra));

@@ -24,7 +24,7 @@
 //!   the witness. N_s >= 2 is left to the dense test.
 
 use crate::analysis::classify::{energetic_case, CaseInputs, EnergeticCase};
-use crate::analysis::modes::{count_zeros, ZeroCount};
+use crate::analysis::modes::{count_zeros, with_zeros, ZeroCount};
 use crate::analysis::second_order::Verdict;
 use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
 use crate::constraint::Order;
@@ -431,9 +431,7 @@ fn count_self_stresses(
     }
     let (n0, spec) = count_lowest_zeros(&asm.gram, 4, tol, opts.clear_gap, &opts.partial)?;
     // The lowest eigenvalues of R R^T: R^T R's, after M - N_dof exact zeros.
-    let mut values = vec![0.0; m - n];
-    values.extend_from_slice(&spec.values);
-    let count = count_zeros(&values, tol, opts.clear_gap);
+    let count = count_zeros(&with_zeros(&spec.values, m - n), tol, opts.clear_gap);
     let what = format!("R^T R: N0 = {}, {} solves", n0.count, spec.solves);
     Ok((count, None, what))
 }
