@@ -3,22 +3,21 @@
 //! the dense and by the sparse path.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
+use rigidity_core::analysis::{analyze, AnalysisOptions, Method};
+use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet};
 use rigidity_core::linalg::eigen::eigh;
 use rigidity_core::system::motions::translations;
+use rigidity_core::system::PeriodicBox;
 use rigidity_core::System;
 
 fn network() -> (System, f64) {
     // 32 x 32 points: 2048 dofs, 3072 springs.
     let (coords, springs, side) = triangulated_lattice(32, 0.2, 0.9, 1);
     let n = coords.len() / 2;
-    let le =
-        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
-    let sys = System::builder(coords, 2)
-        .parameter("gamma", 0.0)
-        .parameter("dilation", 0.0)
+    let mut b = System::builder(coords, 2);
+    let le = b.periodic_box(PeriodicBox { lx: side, ly: side, gamma: 0.0 });
+    let sys = b
         .constraints(HandSpringSet::new(springs, le, 2.0))
         .trivial_motions(translations(n, 2, &dof, 2 * n))
         .build()
@@ -28,7 +27,7 @@ fn network() -> (System, f64) {
 
 fn analysis(c: &mut Criterion) {
     let (mut sys, volume) = network();
-    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
     let h = sys.assemble().unwrap().hessian.to_dense();
     let mut g = c.benchmark_group("analysis-2048-dof");
     g.sample_size(10);
@@ -39,7 +38,7 @@ fn analysis(c: &mut Criterion) {
     g.bench_function("full analysis", |b| b.iter(|| analyze(&mut sys, &opts).unwrap()));
     // G by Eq. 1 from the eigenpairs against G by a sparse Cholesky solve with one point held.
     let asm = sys.assemble().unwrap();
-    let gamma = sys.parameter_index("gamma").unwrap();
+    let gamma = sys.shear_parameter().unwrap();
     g.bench_function("shear modulus, dense (eigh with vectors + Eq. 1)", |b| {
         b.iter(|| {
             let e = eigh(asm.hessian.to_dense().as_ref(), true, "H").unwrap();

@@ -26,8 +26,8 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
     assert!(fd.worst_error() < 1e-7, "{fd}");
 
     let a = analyze(&mut system, &AnalysisOptions::default())?;
-    let verdict = a.second_order.decision.verdict.as_str();
-    let (n0, ns) = (a.modes.rigidity.count, a.modes.self_stress.count);
+    let verdict = a.second_order.verdict.as_str();
+    let (n0, ns) = (a.counts.rigidity.count, a.counts.self_stress.count);
     println!("N0 = {n0}, N_s = {ns}, {verdict}, case {}", a.case.as_str());
     assert_eq!((n0, ns, verdict), (3, 0, "first-order-rigid"));
     Ok(())

@@ -43,7 +43,7 @@ pub mod random;
 pub mod relax;
 pub mod system;
 
-pub use analysis::{analyze, Analysis, AnalysisOptions};
+pub use analysis::{analyze, Analysis, AnalysisOptions, Method};
 pub use constraint::{ConstraintSet, Local, LocalBuffers, Order, Stencils};
 pub use error::{LocalError, Result, RigidityError};
 pub use system::assembly::{Assembly, Evaluation, ParameterBlocks};

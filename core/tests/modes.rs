@@ -50,10 +50,10 @@ fn more_bars_than_dofs_self_stresses_are_the_complement_of_the_range() {
     // K_12: 24 dofs, 66 bars, rank 21: N0 = 3 (the Euclidean motions), N_s = 66 - 21 = 45.
     let sys = framework(random_points(12, 3), &complete_graph(12));
     let asm = sys.assemble().unwrap();
-    let (m, gram) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
-    assert_eq!((m.rigidity.count, m.self_stress.count, m.trivial), (3, 45, 3));
+    let (c, m, gram) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
+    assert_eq!((c.rigidity.count, c.self_stress.count, c.trivial), (3, 45, 3));
     assert_eq!(gram.len(), 24);
-    assert!(m.maxwell_calladine);
+    assert!(c.maxwell_calladine());
     assert_eq!(m.nontrivial.ncols(), 0);
     let s = &m.self_stresses;
     assert_eq!((s.nrows(), s.ncols()), (66, 45));
@@ -68,8 +68,8 @@ fn more_bars_than_dofs_self_stresses_are_the_complement_of_the_range() {
 fn the_self_stress_basis_is_formed_only_when_asked_for() {
     let sys = framework(random_points(8, 5), &complete_graph(8));
     let asm = sys.assemble().unwrap();
-    let (m, _) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| false).unwrap();
-    assert_eq!((m.self_stress.count, m.self_stresses.ncols()), (28 - 13, 0));
+    let (c, m, _) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| false).unwrap();
+    assert_eq!((c.self_stress.count, m.self_stresses.ncols()), (28 - 13, 0));
 }
 
 #[test]
@@ -78,8 +78,8 @@ fn fewer_bars_than_dofs_zero_modes_are_the_complement_of_the_row_space() {
     let edges: Vec<(usize, usize)> = (0..9).map(|i| (i, i + 1)).collect();
     let sys = framework(random_points(10, 7), &edges);
     let asm = sys.assemble().unwrap();
-    let (m, gram) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
-    assert_eq!((m.rigidity.count, m.self_stress.count, m.trivial), (11, 0, 3));
+    let (c, m, gram) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
+    assert_eq!((c.rigidity.count, c.self_stress.count, c.trivial), (11, 0, 3));
     assert_eq!(gram.len(), 20);
     assert!(gram.iter().filter(|l| **l == 0.0).count() >= 11);
     let z = &m.zero_modes;
@@ -102,8 +102,8 @@ fn a_stressed_framework_with_fewer_bars_than_dofs_has_its_stress() {
     edges.push((3, 4));
     let sys = framework(random_points(5, 11), &edges);
     let asm = sys.assemble().unwrap();
-    let (m, _) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
-    assert_eq!((m.rigidity.count, m.self_stress.count), (4, 1));
+    let (c, m, _) = modes(&asm, sys.trivial_motions(), 1e-10, 1e3, |_, _| true).unwrap();
+    assert_eq!((c.rigidity.count, c.self_stress.count), (4, 1));
     let s = &m.self_stresses;
     // The stress lives on K_4 and not on the pendant bar.
     assert!(s[(6, 0)].abs() < 1e-12);

@@ -7,17 +7,18 @@ use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::spring::HandSpringSet;
 use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
 use rigidity_core::system::motions::translations;
+use rigidity_core::system::PeriodicBox;
 use rigidity_core::System;
 
 fn network(gamma: f64) -> (System, f64) {
     // A triangulated lattice with rest lengths 10% short: under tension, rigid, prestressed.
     let l = common::lattice(5, 0.15, 0.9, 11);
-    let le = common::lees_edwards(&l);
     let n = l.coords.len() / 2;
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
-    let sys = System::builder(l.coords.clone(), 2)
-        .parameter("gamma", gamma)
-        .parameter("dilation", 0.0)
+    let mut b = System::builder(l.coords.clone(), 2);
+    let le = b.periodic_box(PeriodicBox { lx: l.lx, ly: l.ly, gamma });
+    assert_eq!(le, common::lees_edwards(&l));
+    let sys = b
         .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
         .trivial_motions(translations(n, 2, &dof, 2 * n))
         .build()
@@ -44,18 +45,18 @@ fn shear_modulus_matches_second_difference_of_relaxed_energy() {
     let e0 = relaxed_energy(&mut sys);
     assert!(e0 > 1e-3, "the network must be prestressed");
     let x0 = sys.dofs();
-    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let opts = AnalysisOptions::default();
     let a = analyze(&mut sys, &opts).unwrap();
     assert_eq!(
-        a.modes.self_stress.count,
-        a.modes.n_constraints - (a.modes.n_dof - a.modes.rigidity.count)
+        a.counts.self_stress.count,
+        a.counts.n_constraints - (a.counts.n_dof - a.counts.rigidity.count)
     );
     let g = a.shear.unwrap().g;
     assert!(g > 0.0);
     // Relaxation matters here: G is well below its affine part.
     assert!(a.shear.unwrap().relaxation > 1e-3 * a.shear.unwrap().affine);
 
-    let k = sys.parameter_index("gamma").unwrap();
+    let k = sys.shear_parameter().unwrap();
     let delta = 2e-4;
     let mut e = [0.0; 2];
     for (s, sign) in [1.0, -1.0].iter().enumerate() {
@@ -75,12 +76,12 @@ fn shear_modulus_matches_second_difference_of_relaxed_energy() {
 fn pressure_is_minus_de_dv() {
     let (mut sys, volume) = network(0.0);
     relaxed_energy(&mut sys);
-    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let opts = AnalysisOptions::default();
     let a = analyze(&mut sys, &opts).unwrap();
     let p = a.pressure.unwrap();
     // Dilate by (1 + eps): V = V0 (1 + eps)^2; dE/dV by central differences at fixed reduced
     // positions (affine), which is the relaxed derivative at a force-balanced state.
-    let k = sys.parameter_index("dilation").unwrap();
+    let k = sys.dilation_parameter().unwrap();
     let h = 1e-6;
     sys.set_parameter(k, h);
     let ep = sys.energy().unwrap();
@@ -99,13 +100,13 @@ fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
     use rigidity_core::linalg::eigen::eigh;
     let (mut sys, volume) = network(0.0);
     relaxed_energy(&mut sys);
-    let opts = AnalysisOptions { volume: Some(volume), ..Default::default() };
+    let opts = AnalysisOptions::default();
     let a = analyze(&mut sys, &opts).unwrap();
-    let asm = &a.assembly;
-    let gamma = sys.parameter_index("gamma").unwrap();
+    let asm = &sys.assemble().unwrap();
+    let gamma = sys.shear_parameter().unwrap();
     let h = asm.hessian.to_dense();
     let by_sum = shear_modulus(asm, &eigh(h.as_ref(), true, "H").unwrap(), gamma, volume, 1e-10);
-    let t = &a.modes.trivial_basis;
+    let t = &a.bases.as_ref().unwrap().trivial_basis;
     let by_solve = shear_modulus_by_solve(asm, h.as_ref(), t.as_ref(), gamma, volume).unwrap();
     // Both are b^T H^+ b in exact arithmetic; the solve's rounding is that of H's condition
     // number on the nonzero modes (here ~1e3) times the machine epsilon.

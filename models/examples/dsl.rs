@@ -25,8 +25,8 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
     let mut system =
         System::builder(coords, 2).constraints(bars).trivial_motions(motions).build()?;
     let a = analyze(&mut system, &AnalysisOptions::default())?;
-    let verdict = a.second_order.decision.verdict.as_str();
-    let (n0, ns) = (a.modes.rigidity.count, a.modes.self_stress.count);
+    let verdict = a.second_order.verdict.as_str();
+    let (n0, ns) = (a.counts.rigidity.count, a.counts.self_stress.count);
     println!("N0 = {n0}, N_s = {ns}, {verdict}, case {}", a.case.as_str());
     assert_eq!((n0, ns, verdict), (3, 1, "first-order-rigid"));
 

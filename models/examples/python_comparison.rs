@@ -16,8 +16,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
-use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::analysis::{analyze, AnalysisOptions, Method};
 use rigidity_core::constraint::dual::DualSet;
 use rigidity_core::constraint::spring::{
     dsl_spring_set, DualSpring, HandSpringSet, LeesEdwards, Spring,
@@ -50,6 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // As the `rigidity` command does: nearly singular factorisations and eigendecompositions run
     // several times faster without subnormal numbers.
     rigidity_core::linalg::subnormal::flush_subnormals_to_zero();
+    rigidity_core::linalg::parallelism::use_deterministic_parallelism();
     let dir = PathBuf::from(std::env::args().nth(1).ok_or("usage: python_comparison OUTDIR")?);
     std::fs::create_dir_all(&dir)?;
     let (k_l, l0) = (2.0, 0.60);
@@ -64,28 +64,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let report = minimize(&mut model.system, &MinimizeOptions::default())?;
     let minimise = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
+    let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
     let a = analyze(&mut model.system, &opts)?;
     let analyse = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let sparse_opts = SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
-    let sp = analyze_sparse(&model.system, &sparse_opts)?;
+    let sparse_opts = AnalysisOptions { method: Method::Sparse, lowest: 20, ..Default::default() };
+    let sp = analyze(&mut model.system, &sparse_opts)?;
     let analyse_sparse = t.elapsed().as_secs_f64();
     let (g_dense, g_sparse) =
         (a.shear.map(|s| s.g).unwrap_or(f64::NAN), sp.shear.map(|s| s.g).unwrap_or(f64::NAN));
-    if sp.self_stress.count != a.modes.self_stress.count
-        || sp.n0 != a.modes.rigidity.count
+    if sp.counts.numbers() != a.counts.numbers()
         || !((g_dense - g_sparse).abs() <= 1e-8 * g_dense.abs())
-        || sp.verdict != a.second_order.decision.verdict
+        || sp.second_order.verdict != a.second_order.verdict
     {
         return Err(format!(
             "the sparse and dense analyses disagree: N_s {} / {}, N0 {} / {}, G {g_sparse} / {g_dense}, verdict {:?} / {:?}",
-            sp.self_stress.count,
-            a.modes.self_stress.count,
-            sp.n0,
-            a.modes.rigidity.count,
-            sp.verdict,
-            a.second_order.decision.verdict
+            sp.counts.self_stress.count,
+            a.counts.self_stress.count,
+            sp.counts.rigidity.count,
+            a.counts.rigidity.count,
+            sp.second_order.verdict,
+            a.second_order.verdict
         )
         .into());
     }
@@ -121,8 +120,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let le = LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var: 2 * n, dilation_var: 2 * n + 1 };
     let assemble = |set: Box<dyn ConstraintSet>| -> Result<f64, Box<dyn std::error::Error>> {
         let mut b = System::builder(cfg.positions.clone(), 2);
-        b.add_parameter("gamma", bx.gamma);
-        b.add_parameter("dilation", 0.0);
+        assert_eq!(b.periodic_box(bx), le);
         let system = b.boxed_constraints(set).build()?;
         Ok(time(21, || {
             let ev = system.evaluate(Order::Hessian).expect("evaluate");

@@ -528,7 +528,7 @@ fn a_dense_analysis_that_cannot_fit_is_refused_with_its_size() {
         err.contains("the dense analysis of 600000 dofs and 1 constraints needs about"),
         "{err}"
     );
-    assert!(err.contains("use --method sparse"), "{err}");
+    assert!(err.contains("use the sparse method"), "{err}");
 }
 
 #[test]

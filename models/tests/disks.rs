@@ -3,8 +3,7 @@
 use proptest::prelude::*;
 use rigidity_core::analysis::classify::EnergeticCase;
 use rigidity_core::analysis::second_order::Verdict;
-use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
-use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::analysis::{analyze, AnalysisOptions, Method};
 use rigidity_models::format::config::PeriodicBox;
 use rigidity_models::model::disks::{Disks, Pair};
 use rigidity_models::model::jamming::{jam, JammingOptions};
@@ -34,20 +33,14 @@ fn check_packing(n: usize, seed: u64) {
         "seed {seed}: rattlers of the analysis and of the protocol"
     );
     let n_live = n - model.rattlers.len();
-    let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
+    let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
     let a = analyze(&mut model.system, &opts).unwrap();
-    let m = &a.modes;
+    let m = &a.counts;
     // The sparse path agrees: N_s, N0, the lowest Hessian eigenvalues, G, and the verdict.
-    let s = analyze_sparse(
-        &model.system,
-        &SparseAnalysisOptions { volume: model.volume, dim: 2, lowest: 10, ..Default::default() },
-    )
-    .unwrap();
-    assert_eq!(
-        (s.self_stress.count, s.n0),
-        (m.self_stress.count, m.rigidity.count),
-        "seed {seed}: sparse counts"
-    );
+    let sparse = AnalysisOptions { method: Method::Sparse, lowest: 10, ..Default::default() };
+    let s = analyze(&mut model.system, &sparse).unwrap();
+    assert_eq!(s.counts.numbers(), m.numbers(), "seed {seed}: sparse counts");
+    assert!(s.counts.self_stress.clear && s.counts.rigidity.clear, "seed {seed}: sparse gaps");
     let h_scale = a.hessian.values.last().unwrap().abs();
     for (j, v) in s.hessian.values.iter().enumerate() {
         assert!(
@@ -57,12 +50,16 @@ fn check_packing(n: usize, seed: u64) {
     }
     let (gs, gd) = (s.shear.unwrap().g, a.shear.unwrap().g);
     assert!(((gs - gd) / gd).abs() < 1e-6, "seed {seed}: sparse G {gs}, dense G {gd}");
-    assert_eq!(s.verdict, a.second_order.decision.verdict, "seed {seed}: {}", s.note);
+    assert_eq!(
+        s.second_order.verdict, a.second_order.verdict,
+        "seed {seed}: {}",
+        s.second_order.note
+    );
     // One state of self stress; contacts one above isostatic, 2 (N' - 1) + 1.
     assert_eq!(m.self_stress.count, 1, "seed {seed}: N_s");
     assert!(m.self_stress.clear, "seed {seed}: N_s gap {:?}", m.self_stress.gap);
     assert_eq!(m.n_constraints, 2 * (n_live - 1) + 1, "seed {seed}: contacts");
-    assert!(m.maxwell_calladine);
+    assert!(m.maxwell_calladine());
     // Exactly two zero modes in H and Gram (translations); P's two, counted against its own scale
     // since P vanishes with the pressure.
     assert_eq!(
@@ -70,12 +67,12 @@ fn check_packing(n: usize, seed: u64) {
         "seed {seed}: Hessian zeros, gap {:?}",
         a.hessian.zeros.gap
     );
-    assert_eq!(a.gram.zeros.count, 2, "seed {seed}: Gram zeros");
-    let pz = a.prestress.zeros_relative(1e-10, 1e3);
+    assert_eq!(a.gram.as_ref().unwrap().zeros.count, 2, "seed {seed}: Gram zeros");
+    let pz = a.prestress.zeros_relative(1e-10, 1e3).unwrap();
     assert_eq!(pz.count, 2, "seed {seed}: prestress zeros relative to its scale, gap {:?}", pz.gap);
     // Compressive prestress: case 2C, first-order rigid, the self stress of one sign.
     assert_eq!(a.case, EnergeticCase::TwoC, "seed {seed}");
-    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    assert_eq!(a.second_order.verdict, Verdict::FirstOrderRigid);
     assert_eq!(a.self_stress_positive, Some(true));
     // The pressure of the protocol, as the analysis measures it.
     let p = a.pressure.unwrap();
@@ -86,8 +83,8 @@ fn check_packing(n: usize, seed: u64) {
     assert!((0.80..0.88).contains(&st.phi), "seed {seed}: phi_J {}", st.phi);
     // The Hessian's spectrum is the Gram's: P's eigenvalues are orders of magnitude smaller.
     let nz = |v: &[f64]| v.iter().map(|x| x.abs()).filter(|x| *x > 1e-10).collect::<Vec<_>>();
-    let ratio =
-        median(a.prestress.values.iter().map(|x| x.abs()).collect()) / median(nz(&a.gram.values));
+    let ratio = median(a.prestress.values.iter().map(|x| x.abs()).collect())
+        / median(nz(&a.gram.as_ref().unwrap().values));
     assert!(ratio < 1e-4, "seed {seed}: median |P| / median Gram = {ratio}");
 }
 

@@ -5,28 +5,33 @@
 
 use rigidity_core::analysis::second_order::Verdict;
 use rigidity_core::analysis::shear::shear_modulus_sparse;
-use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
-use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions, Method};
 use rigidity_models::generate::{spring_network, vertex_model, Preparation};
 use rigidity_models::model::minimize::{minimize, minimize_vertex, MinimizeOptions};
 use rigidity_models::{build_system, Configuration};
+
+/// The sparse analysis of `cfg`, computing the lowest 20 eigenvalues.
+fn sparse_analysis(cfg: &Configuration) -> Analysis {
+    let mut model = build_system(cfg).unwrap();
+    let opts = AnalysisOptions { method: Method::Sparse, lowest: 20, ..Default::default() };
+    analyze(&mut model.system, &opts).unwrap()
+}
 
 /// Compare the two paths; returns (dense G, sparse verdict).
 fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
     let mut model = build_system(cfg).unwrap();
     assert_eq!(model.system.n_dof(), dofs);
-    let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
-    let sparse = analyze_sparse(
-        &model.system,
-        &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
-    )
-    .unwrap();
+    let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
+    let sparse = sparse_analysis(cfg);
+    assert_eq!(sparse.method, Method::Sparse);
     let a = analyze(&mut model.system, &opts).unwrap();
-    assert_eq!(sparse.self_stress.count, a.modes.self_stress.count, "N_s");
-    assert!(sparse.self_stress.clear);
-    assert_eq!(sparse.n0, a.modes.rigidity.count, "N0");
-    assert_eq!(sparse.trivial, a.modes.trivial);
-    assert!(sparse.hessian.converged && sparse.prestress.converged, "H: {} iterations, residuals {:?}, values {:?}; P: {} iterations, residuals {:?}, values {:?}", sparse.hessian.iterations, sparse.hessian.residuals, sparse.hessian.values, sparse.prestress.iterations, sparse.prestress.residuals, sparse.prestress.values);
+    assert_eq!(a.method, Method::Dense);
+    assert_eq!(sparse.counts.numbers(), a.counts.numbers(), "N0, N_s, trivial, nontrivial");
+    assert!(sparse.counts.self_stress.clear);
+    for s in [&sparse.hessian, &sparse.prestress] {
+        let solver = s.solver.as_ref().unwrap();
+        assert!(solver.converged, "{solver:?}, values {:?}", s.values);
+    }
     let h_scale = a.hessian.values.last().unwrap().abs();
     for (j, v) in sparse.hessian.values.iter().enumerate() {
         assert!(
@@ -50,10 +55,11 @@ fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
         assert!(gd.abs() < 1e-9 && gs.abs() < 1e-9, "floppy: sparse G {gs}, dense G {gd}");
     }
     assert_eq!(sparse.case, a.case, "energetic case");
-    if sparse.verdict != Verdict::Undetermined {
-        assert_eq!(sparse.verdict, a.second_order.decision.verdict, "{}", sparse.note);
+    let verdict = sparse.second_order.verdict;
+    if verdict != Verdict::Undetermined {
+        assert_eq!(verdict, a.second_order.verdict, "{}", sparse.second_order.note);
     }
-    (gd, sparse.verdict)
+    (gd, verdict)
 }
 
 fn spring(l0: f64) -> Configuration {
@@ -96,14 +102,11 @@ fn sparse_shear_modulus_with_one_point_held() {
     // The lower-level entry point on its own: hold point 0's two coordinates.
     let cfg = spring(0.58);
     let mut model = build_system(&cfg).unwrap();
-    let a = analyze(
-        &mut model.system,
-        &AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
-    )
-    .unwrap();
+    let a = analyze(&mut model.system, &AnalysisOptions::default()).unwrap();
     let asm = model.system.assemble().unwrap();
-    let gamma = model.system.parameter_index("gamma").unwrap();
-    let s = shear_modulus_sparse(&asm, gamma, model.volume.unwrap(), &[0, 1]).unwrap();
+    let gamma = model.system.shear_parameter().unwrap();
+    let volume = model.system.volume().unwrap();
+    let s = shear_modulus_sparse(&asm, gamma, volume, &[0, 1]).unwrap();
     let d = a.shear.unwrap();
     assert!(((s.g - d.g) / d.g).abs() < 1e-8);
     assert!(((s.relaxation - d.relaxation) / d.relaxation).abs() < 1e-10);
@@ -123,14 +126,9 @@ fn an_unstressed_dangling_bond_is_a_mode_no_self_stress_detects() {
     cfg.edges.push(rigidity_models::format::config::Edge { i: 0, j: n, shift: [0, 0] });
     let (_, verdict) = compare(&cfg, 2002);
     assert_eq!(verdict, Verdict::NotSecondOrderRigid);
-    let model = build_system(&cfg).unwrap();
-    let sparse = analyze_sparse(
-        &model.system,
-        &SparseAnalysisOptions { volume: model.volume, dim: 2, ..Default::default() },
-    )
-    .unwrap();
-    assert_eq!(sparse.hessian_zeros, 3);
-    let (u, q) = sparse.witness.expect("a witness");
+    let sparse = sparse_analysis(&cfg);
+    assert_eq!(sparse.hessian.zeros.count, 3);
+    let (u, q) = sparse.second_order.witness.expect("a witness");
     assert!(q < 1e-12, "u^T Q_S u relative {q}");
     // The witness is the new point moving across its bond, (-0.8, 0.6) up to sign and the
     // component along the trivial motions already removed.

@@ -10,11 +10,11 @@ use serde_json::json;
 fn run(doc: serde_json::Value) -> Analysis {
     let cfg = Configuration::from_value(&doc).unwrap();
     let mut model = build_system(&cfg).unwrap();
-    let opts = AnalysisOptions { volume: model.volume, dim: model.dim, ..Default::default() };
+    let opts = AnalysisOptions::default();
     let a = analyze(&mut model.system, &opts).unwrap();
-    assert!(a.modes.maxwell_calladine, "Maxwell-Calladine fails on {doc}");
+    assert!(a.counts.maxwell_calladine(), "Maxwell-Calladine fails on {doc}");
     assert!(
-        a.modes.rigidity.clear && a.modes.self_stress.clear,
+        a.counts.rigidity.clear && a.counts.self_stress.clear,
         "zero counts without a clear gap on {doc}"
     );
     a
@@ -35,9 +35,12 @@ fn framework(
 
 /// z^T Q z = 0 for every self stress: the witness extends to second order, checked directly from
 /// the bar geometry: sum_b sigma_b |dz_i - dz_j|^2 / L_b = 0 (perpendicular part for a flex).
-fn witness_extends(a: &Analysis) -> bool {
+/// `doc` is the configuration `a` analysed; R is assembled afresh from it.
+fn witness_extends(a: &Analysis, doc: &serde_json::Value) -> bool {
     let (z, r) = a.second_order.witness.as_ref().unwrap();
-    let rz = rigidity_core::linalg::eigen::sparse_times_vec(&a.assembly.rigidity, z);
+    let model = build_system(&Configuration::from_value(doc).unwrap()).unwrap();
+    let asm = model.system.assemble().unwrap();
+    let rz = rigidity_core::linalg::eigen::sparse_times_vec(&asm.rigidity, z);
     rigidity_core::linalg::eigen::norm_inf(&rz) < 1e-10 && *r < 1e-9
 }
 
@@ -49,26 +52,27 @@ fn triangle_is_first_order_rigid() {
         &[],
         None,
     ));
-    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count, a.modes.trivial), (3, 0, 3));
-    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
-    assert_eq!(a.energetic_rigidity, EnergeticRigidity::Quadratic);
+    assert_eq!((a.counts.rigidity.count, a.counts.self_stress.count, a.counts.trivial), (3, 0, 3));
+    assert_eq!(a.second_order.verdict, Verdict::FirstOrderRigid);
+    assert_eq!(a.energetic_rigidity, Some(EnergeticRigidity::Quadratic));
 }
 
 #[test]
 fn square_is_not_second_order_rigid() {
-    let a = run(framework(
+    let doc = framework(
         json!([[0, 0], [1, 0], [1, 1], [0, 1]]),
         json!([[0, 1], [1, 2], [2, 3], [3, 0]]),
         &[],
         None,
-    ));
+    );
+    let a = run(doc.clone());
     assert_eq!(
-        (a.modes.rigidity.count, a.modes.self_stress.count, a.modes.nontrivial.ncols()),
+        (a.counts.rigidity.count, a.counts.self_stress.count, a.counts.nontrivial),
         (4, 0, 1)
     );
-    assert_eq!(a.second_order.decision.verdict, Verdict::NotSecondOrderRigid);
-    assert!(witness_extends(&a));
-    assert!(matches!(a.energetic_rigidity, EnergeticRigidity::NotEstablished { .. }));
+    assert_eq!(a.second_order.verdict, Verdict::NotSecondOrderRigid);
+    assert!(witness_extends(&a, &doc));
+    assert!(matches!(a.energetic_rigidity, Some(EnergeticRigidity::NotEstablished { .. })));
 }
 
 #[test]
@@ -79,8 +83,8 @@ fn braced_square_is_first_order_rigid_with_one_self_stress() {
         &[],
         None,
     ));
-    assert_eq!((a.modes.rigidity.count, a.modes.self_stress.count), (3, 1));
-    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    assert_eq!((a.counts.rigidity.count, a.counts.self_stress.count), (3, 1));
+    assert_eq!(a.second_order.verdict, Verdict::FirstOrderRigid);
     // Sides and diagonals carry opposite signs.
     assert_eq!(a.self_stress_positive, Some(false));
     assert_eq!(a.case, EnergeticCase::One);
@@ -92,17 +96,17 @@ fn collinear_bars_between_pinned_ends_are_prestress_stable() {
         let pos: Vec<_> = (0..=n).map(|i| json!([i as f64, 0.0])).collect();
         let edges: Vec<_> = (0..n).map(|i| json!([i, i + 1])).collect();
         let a = run(framework(json!(pos), json!(edges), &[0, n], None));
-        assert_eq!(a.modes.nontrivial.ncols(), n - 1);
-        assert_eq!(a.modes.self_stress.count, 1);
-        assert_eq!(a.modes.trivial, 0);
-        assert_eq!(a.second_order.decision.verdict, Verdict::PrestressStable);
+        assert_eq!(a.counts.nontrivial, n - 1);
+        assert_eq!(a.counts.self_stress.count, 1);
+        assert_eq!(a.counts.trivial, 0);
+        assert_eq!(a.second_order.verdict, Verdict::PrestressStable);
         let (_, lmin) = a.second_order.certificate.as_ref().unwrap();
         assert!(*lmin > 0.1);
         assert_eq!(a.self_stress_positive, Some(true));
         assert_eq!(a.case, EnergeticCase::One);
         // Unstressed and second-order rigid: the energy grows at quartic order.
         match a.energetic_rigidity {
-            EnergeticRigidity::Quartic { exponent, .. } => {
+            Some(EnergeticRigidity::Quartic { exponent, .. }) => {
                 assert!((exponent - 4.0).abs() < 0.05, "exponent {exponent}")
             }
             ref other => panic!("expected quartic, got {other:?}"),
@@ -117,11 +121,11 @@ fn collinear_bars_under_tension_and_compression() {
     let t = run(framework(pos.clone(), edges.clone(), &[0, 2], Some(vec![0.9, 0.9])));
     assert_eq!(t.case, EnergeticCase::TwoB);
     assert_eq!(t.hessian.zeros.count, 0);
-    assert_eq!(t.prestress_inertia, (1, 0, 0));
-    assert_eq!(t.energetic_rigidity, EnergeticRigidity::Quadratic);
+    assert_eq!(t.prestress_inertia, Some((1, 0, 0)));
+    assert_eq!(t.energetic_rigidity, Some(EnergeticRigidity::Quadratic));
     let c = run(framework(pos, edges, &[0, 2], Some(vec![1.1, 1.1])));
     assert_eq!(c.case, EnergeticCase::TwoC);
-    assert_eq!(c.prestress_inertia, (0, 0, 1));
+    assert_eq!(c.prestress_inertia, Some((0, 0, 1)));
     assert!(c.hessian.negative > 0);
 }
 
@@ -132,9 +136,9 @@ fn two_self_stresses_with_a_definite_combination() {
     let pos = json!([[0, 0], [1, 0], [2, 0], [0, 3], [1, 3], [2, 3]]);
     let edges = json!([[0, 1], [1, 2], [3, 4], [4, 5]]);
     let a = run(framework(pos, edges, &[0, 2, 3, 5], None));
-    assert_eq!((a.modes.nontrivial.ncols(), a.modes.self_stress.count), (2, 2));
-    assert_eq!(a.second_order.decision.n_forms, 2);
-    assert_eq!(a.second_order.decision.verdict, Verdict::PrestressStable);
+    assert_eq!((a.counts.nontrivial, a.counts.self_stress.count), (2, 2));
+    assert_eq!(a.second_order.n_forms.unwrap(), 2);
+    assert_eq!(a.second_order.verdict, Verdict::PrestressStable);
     let (stress, lmin) = a.second_order.certificate.as_ref().unwrap();
     assert!(*lmin > 0.1);
     // The certificate uses both chains.
@@ -147,12 +151,13 @@ fn two_self_stresses_with_a_definite_combination() {
 fn two_forms_sharing_a_zero_give_a_witness() {
     let pos = json!([[0, 0], [1, 0], [2, 0], [0, 3], [1, 3], [2, 3], [5, 5], [6, 5.5]]);
     let edges = json!([[0, 1], [1, 2], [3, 4], [4, 5], [6, 7]]);
-    let a = run(framework(pos, edges, &[0, 2, 3, 5, 6], None));
-    assert_eq!((a.modes.nontrivial.ncols(), a.modes.self_stress.count), (3, 2));
-    let d = &a.second_order.decision;
+    let doc = framework(pos, edges, &[0, 2, 3, 5, 6], None);
+    let a = run(doc.clone());
+    assert_eq!((a.counts.nontrivial, a.counts.self_stress.count), (3, 2));
+    let d = &a.second_order;
     assert_eq!(d.verdict, Verdict::NotSecondOrderRigid);
     assert!(d.exact);
-    assert!(witness_extends(&a));
+    assert!(witness_extends(&a, &doc));
     // The witness is the hanging bar's rotation: only point 7 moves (dofs: points 1, 4, 7).
     let (z, _) = a.second_order.witness.as_ref().unwrap();
     let moving: f64 = z[..4].iter().map(|x| x * x).sum();
@@ -169,17 +174,17 @@ fn frameworks_in_three_dimensions() {
         &[],
         None,
     ));
-    assert_eq!((a.modes.trivial, a.modes.rigidity.count), (6, 6));
-    assert_eq!(a.second_order.decision.verdict, Verdict::FirstOrderRigid);
+    assert_eq!((a.counts.trivial, a.counts.rigidity.count), (6, 6));
+    assert_eq!(a.second_order.verdict, Verdict::FirstOrderRigid);
     let line = run(framework(
         json!([[0, 0, 0], [1, 0, 0], [2.5, 0, 0]]),
         json!([[0, 1], [1, 2]]),
         &[],
         None,
     ));
-    assert_eq!(line.modes.trivial, 5);
+    assert_eq!(line.counts.trivial, 5);
     // 9 dofs, 2 bars, rank 2: 7 zero modes, 5 trivial, 2 nontrivial (the middle point's bending).
-    assert_eq!(line.modes.nontrivial.ncols(), 2);
+    assert_eq!(line.counts.nontrivial, 2);
 }
 
 /// Connelly and Whiteley's example of a bar framework that is second-order rigid but not prestress
@@ -208,10 +213,10 @@ fn second_order_rigid_but_not_prestress_stable() {
         [5, 6]
     ]);
     let a = run(framework(pos, edges, &[], None));
-    assert_eq!(a.modes.trivial, 6);
-    assert_eq!((a.modes.nontrivial.ncols(), a.modes.self_stress.count), (2, 2));
-    let d = &a.second_order.decision;
-    assert_eq!(d.n_forms, 2);
+    assert_eq!(a.counts.trivial, 6);
+    assert_eq!((a.counts.nontrivial, a.counts.self_stress.count), (2, 2));
+    let d = &a.second_order;
+    assert_eq!(d.n_forms, Some(2));
     assert_eq!(d.verdict, Verdict::SecondOrderRigid, "{}", d.note);
     assert!(d.exact);
     assert!(a.second_order.certificate.is_none() && a.second_order.witness.is_none());
@@ -222,7 +227,7 @@ fn second_order_rigid_but_not_prestress_stable() {
     // Unstressed (bars at rest length) and second-order rigid: the energy is quartic along both
     // Hessian zero modes.
     match &a.energetic_rigidity {
-        EnergeticRigidity::Quartic { exponent, modes } => {
+        Some(EnergeticRigidity::Quartic { exponent, modes }) => {
             assert_eq!(*modes, 2);
             assert!((exponent - 4.0).abs() < 0.05, "exponent {exponent}");
         }

@@ -12,11 +12,11 @@ const CELLS: usize = 64;
 
 fn analyse(cfg: &Configuration) -> Analysis {
     let mut model = build_system(cfg).unwrap();
-    let opts = AnalysisOptions { volume: model.volume, dim: 2, ..Default::default() };
+    let opts = AnalysisOptions::default();
     let a = analyze(&mut model.system, &opts).unwrap();
-    assert!(a.modes.maxwell_calladine);
+    assert!(a.counts.maxwell_calladine());
     assert!(
-        a.modes.rigidity.clear && a.modes.self_stress.clear && a.hessian.zeros.clear,
+        a.counts.rigidity.clear && a.counts.self_stress.clear && a.hessian.zeros.clear,
         "counts without a clear gap"
     );
     a
@@ -53,8 +53,8 @@ fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
         // Maxwell-Cremona: a raw Voronoi network has exactly one self stress (the bond tensions
         // are the dual Delaunay edge lengths).
         let a = analyse(&cfg);
-        assert_eq!(a.modes.self_stress.count, 1, "seed {seed}");
-        assert_eq!(a.modes.rigidity.count, CELLS + 1);
+        assert_eq!(a.counts.self_stress.count, 1, "seed {seed}");
+        assert_eq!(a.counts.rigidity.count, CELLS + 1);
     }
 }
 
@@ -64,17 +64,17 @@ fn spring_networks_rigid_and_floppy() {
         let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
         let n = 2 * CELLS;
         let rigid = analyse(&minimised(spring_network(&prep, 2.0, 0.55).unwrap()));
-        assert_eq!(rigid.modes.rigidity.count, n / 2 + 1, "seed {seed}");
-        assert_eq!(rigid.modes.self_stress.count, 1);
+        assert_eq!(rigid.counts.rigidity.count, n / 2 + 1, "seed {seed}");
+        assert_eq!(rigid.counts.self_stress.count, 1);
         assert_eq!(rigid.hessian.zeros.count, 2);
         assert!(rigid.shear.unwrap().g > 1e-3);
         assert_eq!(rigid.self_stress_positive, Some(true));
-        assert_eq!(rigid.second_order.decision.verdict, Verdict::PrestressStable);
+        assert_eq!(rigid.second_order.verdict, Verdict::PrestressStable);
         assert_eq!(rigid.case, EnergeticCase::TwoB);
 
         let floppy = analyse(&minimised(spring_network(&prep, 2.0, 0.70).unwrap()));
-        assert_eq!(floppy.modes.rigidity.count, n / 2, "seed {seed}");
-        assert_eq!(floppy.modes.self_stress.count, 0);
+        assert_eq!(floppy.counts.rigidity.count, n / 2, "seed {seed}");
+        assert_eq!(floppy.counts.self_stress.count, 0);
         assert!(floppy.shear.unwrap().g.abs() < 1e-10, "G = {}", floppy.shear.unwrap().g);
         assert!(floppy.energy < 1e-20);
         assert_eq!(floppy.case, EnergeticCase::One);
@@ -86,15 +86,15 @@ fn vertex_models_rigid_and_floppy() {
     for seed in [2u64, 3, 4] {
         let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
         let rigid = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 3.6).unwrap()));
-        assert_eq!(rigid.modes.rigidity.count, 2 * CELLS + 2, "seed {seed}");
-        assert_eq!(rigid.modes.self_stress.count, 2);
+        assert_eq!(rigid.counts.rigidity.count, 2 * CELLS + 2, "seed {seed}");
+        assert_eq!(rigid.counts.self_stress.count, 2);
         assert_eq!(rigid.hessian.zeros.count, 2);
         assert!(rigid.shear.unwrap().g > 1e-3);
         assert!(rigid.prestress.negative > 0);
         assert_eq!(rigid.case, EnergeticCase::TwoC);
-        assert!(rigid.second_order.decision.verdict.is_rigid());
+        assert!(rigid.second_order.verdict.is_rigid());
         // The area self stress gives a vanishing form and is dropped.
-        assert_eq!(rigid.second_order.decision.n_forms, 1);
+        assert_eq!(rigid.second_order.n_forms.unwrap(), 1);
 
         // p0 = 4.1, not 4.0: a four-sided cell with A = 1 and P = 4 is a unit square, the
         // isoperimetric bound of quadrilaterals, where the area and perimeter gradients are
@@ -102,10 +102,10 @@ fn vertex_models_rigid_and_floppy() {
         // minimum has two such squares: N_s = 3). Above 4 a quadrilateral meets both targets
         // without that degeneracy.
         let floppy = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 4.1).unwrap()));
-        assert_eq!(floppy.modes.rigidity.count, 2 * CELLS + 1, "seed {seed}");
-        assert_eq!(floppy.modes.self_stress.count, 1);
+        assert_eq!(floppy.counts.rigidity.count, 2 * CELLS + 1, "seed {seed}");
+        assert_eq!(floppy.counts.self_stress.count, 1);
         // The one self stress is the area stress (1, 0, ..., 1, 0): equal on every area row.
-        let s = &floppy.modes.self_stresses;
+        let s = &floppy.bases.as_ref().unwrap().self_stresses;
         let first = s[(0, 0)];
         for r in 0..CELLS {
             assert!((s[(r, 0)] - first).abs() < 1e-8, "area row {r}");
@@ -120,8 +120,8 @@ fn vertex_model_without_area_terms_floppy() {
     for seed in 1..=3 {
         let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
         let floppy = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 4.0).unwrap()));
-        assert_eq!(floppy.modes.rigidity.count, 3 * CELLS, "seed {seed}");
-        assert_eq!(floppy.modes.self_stress.count, 0);
+        assert_eq!(floppy.counts.rigidity.count, 3 * CELLS, "seed {seed}");
+        assert_eq!(floppy.counts.self_stress.count, 0);
         assert!(floppy.shear.unwrap().g.abs() < 1e-10);
         assert_eq!(floppy.case, EnergeticCase::One);
     }
@@ -132,8 +132,8 @@ fn vertex_model_without_area_terms_rigid() {
     for seed in 1..=2 {
         let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
         let rigid = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 3.5).unwrap()));
-        assert_eq!(rigid.modes.self_stress.count, 1);
-        assert_eq!(rigid.modes.rigidity.count, 3 * CELLS + 1);
+        assert_eq!(rigid.counts.self_stress.count, 1);
+        assert_eq!(rigid.counts.rigidity.count, 3 * CELLS + 1);
         assert_eq!(rigid.prestress.negative, 0);
         assert_eq!(rigid.case, EnergeticCase::TwoB);
         assert!(rigid.shear.unwrap().g > 1e-3);

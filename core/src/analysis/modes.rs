@@ -66,23 +66,69 @@ pub fn count_zeros(values: &[f64], tolerance: f64, clear_ratio: f64) -> ZeroCoun
     }
 }
 
-/// Linear zero modes and states of self stress.
-#[derive(Debug, Clone)]
-pub struct Modes {
+/// The zero counts of R: N0, N_s, the trivial motions among the zero modes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeCounts {
     /// N_dof.
     pub n_dof: usize,
     /// M.
     pub n_constraints: usize,
-    /// N0, from the eigenvalues of R^T R.
+    /// N0, the zero eigenvalues of R^T R.
     pub rigidity: ZeroCount,
-    /// N_s, from the eigenvalues of R R^T.
+    /// N_s, the zero eigenvalues of R R^T.
     pub self_stress: ZeroCount,
     /// Rank of the trivial motions the model supplied.
     pub trivial: usize,
+    /// m: the nontrivial linear zero modes, N0 less the trivial motions that are zero modes.
+    pub nontrivial: usize,
     /// Largest |R t| over the orthonormalised trivial motions t (should be ~0).
     pub trivial_residual: f64,
-    /// Whether N_dof - M = N0 - N_s.
-    pub maxwell_calladine: bool,
+}
+
+impl ModeCounts {
+    /// The counts from the spectrum of the smaller Gram matrix, `smaller` (R^T R when N_dof <= M,
+    /// else R R^T; ascending, and with every zero eigenvalue among them): the larger one's is the
+    /// same with |M - N_dof| exact zeros added. `trivial`, `nontrivial` and `trivial_residual` are left for
+    /// the caller.
+    pub fn from_smaller_gram(
+        smaller: &[f64],
+        n_dof: usize,
+        n_constraints: usize,
+        tolerance: f64,
+        clear_ratio: f64,
+    ) -> Self {
+        let (n, m) = (n_dof, n_constraints);
+        let (gram, left) = if n <= m {
+            (smaller.to_vec(), with_zeros(smaller, m - n))
+        } else {
+            (with_zeros(smaller, n - m), smaller.to_vec())
+        };
+        Self {
+            n_dof,
+            n_constraints,
+            rigidity: count_zeros(&gram, tolerance, clear_ratio),
+            self_stress: count_zeros(&left, tolerance, clear_ratio),
+            trivial: 0,
+            nontrivial: 0,
+            trivial_residual: 0.0,
+        }
+    }
+
+    /// (N0, N_s, trivial, nontrivial): the numbers two analyses of one system must agree on.
+    pub fn numbers(&self) -> (usize, usize, usize, usize) {
+        (self.rigidity.count, self.self_stress.count, self.trivial, self.nontrivial)
+    }
+
+    /// Whether N_dof - M = N0 - N_s (Maxwell-Calladine).
+    pub fn maxwell_calladine(&self) -> bool {
+        self.n_dof as i64 - self.n_constraints as i64
+            == self.rigidity.count as i64 - self.self_stress.count as i64
+    }
+}
+
+/// Orthonormal bases of the linear zero modes and the states of self stress.
+#[derive(Debug, Clone)]
+pub struct ModeBases {
     /// Orthonormal basis of the null space of R (N_dof x N0), trivial motions included.
     pub zero_modes: Mat<f64>,
     /// Orthonormal basis of the nontrivial linear zero modes (N_dof x m), orthogonal to the
@@ -114,26 +160,25 @@ pub fn modes(
     tolerance: f64,
     clear_ratio: f64,
     want_self_stresses: impl Fn(usize, usize) -> bool,
-) -> Result<(Modes, Vec<f64>)> {
+) -> Result<(ModeCounts, ModeBases, Vec<f64>)> {
     let r = asm.rigidity.to_dense();
     let (m, n) = (r.nrows(), r.ncols());
     let zero = |l: f64| l.abs() < tolerance;
-    let (gram_values, left_values, zero_modes, stresses) = if n <= m {
+    let (smaller, zero_modes, stresses) = if n <= m {
         let e = eigh(asm.gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
         let v = e.vectors.as_ref().unwrap();
         let zero_modes = columns_where(v.as_ref(), &e.values, zero);
         let image = normalised_image(r.as_ref(), v.as_ref(), &e.values, tolerance);
-        let left = with_zeros(&e.values, m - n);
-        (e.values, left, zero_modes, Stresses::ComplementOf(image))
+        (e.values, zero_modes, Stresses::ComplementOf(image))
     } else {
         let e = eigh(outer_gram(&asm.rigidity).as_ref(), true, "R R^T")?;
         let w = e.vectors.as_ref().unwrap();
         let stresses = Stresses::Basis(columns_where(w.as_ref(), &e.values, zero));
         let image = normalised_image(r.transpose(), w.as_ref(), &e.values, tolerance);
-        (with_zeros(&e.values, n - m), e.values, complement(image.as_ref())?, stresses)
+        (e.values, complement(image.as_ref())?, stresses)
     };
-    let rigidity = count_zeros(&gram_values, tolerance, clear_ratio);
-    let self_stress = count_zeros(&left_values, tolerance, clear_ratio);
+    let mut counts = ModeCounts::from_smaller_gram(&smaller, n, m, tolerance, clear_ratio);
+    let gram_values = if n <= m { smaller } else { with_zeros(&smaller, n - m) };
 
     let t_raw = crate::linalg::eigen::from_columns(n, trivial);
     let trivial_basis = orthonormal_basis(t_raw.as_ref(), 1e-8)?;
@@ -142,38 +187,26 @@ pub fn modes(
         .flat_map(|i| (0..rt.ncols()).map(move |j| (i, j)))
         .fold(0.0f64, |acc, (i, j)| acc.max(rt[(i, j)].abs()));
     let nontrivial = project_out(zero_modes.as_ref(), trivial_basis.as_ref())?;
+    counts.trivial = trivial_basis.ncols();
+    counts.nontrivial = nontrivial.ncols();
+    counts.trivial_residual = trivial_residual;
     let self_stresses = match stresses {
-        _ if !want_self_stresses(nontrivial.ncols(), self_stress.count) => Mat::zeros(m, 0),
+        _ if !want_self_stresses(nontrivial.ncols(), counts.self_stress.count) => Mat::zeros(m, 0),
         Stresses::Basis(s) => s,
         Stresses::ComplementOf(image) => {
             if m.saturating_mul(m) > MAX_COMPLEMENT_ENTRIES {
                 return Err(RigidityError::Invalid(format!(
                     "a basis of the {} self stresses needs an {m} x {m} dense matrix ({:.1} GiB); \
                      the sparse analysis (--method sparse) finds them without it",
-                    self_stress.count,
+                    counts.self_stress.count,
                     (m * m * 8) as f64 / (1u64 << 30) as f64
                 )));
             }
             complement(image.as_ref())?
         }
     };
-    let maxwell_calladine = n as i64 - m as i64 == rigidity.count as i64 - self_stress.count as i64;
-    Ok((
-        Modes {
-            n_dof: n,
-            n_constraints: m,
-            trivial: trivial_basis.ncols(),
-            trivial_residual,
-            rigidity,
-            self_stress,
-            maxwell_calladine,
-            zero_modes,
-            nontrivial,
-            self_stresses,
-            trivial_basis,
-        },
-        gram_values,
-    ))
+    let bases = ModeBases { zero_modes, nontrivial, self_stresses, trivial_basis };
+    Ok((counts, bases, gram_values))
 }
 
 /// The columns of `v` whose eigenvalue satisfies `keep`.

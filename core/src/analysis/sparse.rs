@@ -23,145 +23,24 @@
 //!   relative to P's scale is a mode no self stress detects: not second-order rigid, with u as
 //!   the witness. N_s >= 2 is left to the dense test.
 
-use crate::analysis::classify::{energetic_case, CaseInputs, EnergeticCase};
-use crate::analysis::modes::{count_zeros, with_zeros, ZeroCount};
+use faer::Mat;
+
+use crate::analysis::classify::energetic_case;
+use crate::analysis::modes::ModeCounts;
 use crate::analysis::second_order::Verdict;
-use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised, ShearModulus};
-use crate::constraint::Order;
+use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised};
+use crate::analysis::{
+    case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
+};
 use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
-use crate::linalg::eigen::norm_inf;
+use crate::linalg::eigen::{from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
 use crate::linalg::partial::{
     count_lowest_zeros, largest_magnitude, lowest_eigenpairs, lowest_eigenpairs_with,
-    sparse_outer_gram, PartialOptions, PartialSpectrum,
+    sparse_outer_gram, PartialSpectrum,
 };
 use crate::system::assembly::Assembly;
 use crate::system::System;
-
-/// Settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SparseAnalysisOptions {
-    /// |lambda| below this is a zero eigenvalue (as the dense analysis).
-    pub zero_tol: f64,
-    /// A count's gap is clear when smallest nonzero / largest zero is at least this.
-    pub clear_gap: f64,
-    /// max |f_a| below this: unstressed.
-    pub unstressed_tol: f64,
-    /// max |lambda(P)| / max lambda(R^T R) below this: prestress vanishing (case 2A).
-    pub vanishing_prestress: f64,
-    /// How many of the lowest eigenpairs of H and P to compute.
-    pub lowest: usize,
-    /// How many of P's lowest eigenpairs to compute instead, if given. The energetic case needs
-    /// only P's lowest eigenvalue, and the number of its negative eigenvalues comes exactly from
-    /// an LDL^T inertia count whatever this is; separating the next ones from P's null space of
-    /// ~N_dof / 4 dimensions is the costliest stage of a large analysis (1 keeps it to a few
-    /// dozen solves).
-    pub lowest_prestress: Option<usize>,
-    /// The eigensolver's settings.
-    pub partial: PartialOptions,
-    /// Box volume V; `None` for a free boundary.
-    pub volume: Option<f64>,
-    /// Spatial dimension.
-    pub dim: usize,
-    /// Name of the shear parameter.
-    pub shear_parameter: String,
-    /// Name of the dilation parameter.
-    pub dilation_parameter: String,
-    /// A second-order form value below this, relative to the form's scale, is zero (as the dense
-    /// test's `form_tol`).
-    pub form_tol: f64,
-    /// Print each stage's time and solver statistics to stderr as it finishes.
-    pub verbose: bool,
-}
-
-impl Default for SparseAnalysisOptions {
-    /// The dense analysis's thresholds and names, so that the two paths count alike.
-    fn default() -> Self {
-        let dense = crate::analysis::AnalysisOptions::default();
-        Self {
-            zero_tol: dense.zero_tol,
-            clear_gap: dense.clear_gap,
-            unstressed_tol: dense.unstressed_tol,
-            vanishing_prestress: dense.vanishing_prestress,
-            lowest: 20,
-            lowest_prestress: None,
-            partial: PartialOptions::default(),
-            volume: dense.volume,
-            dim: dense.dim,
-            shear_parameter: dense.shear_parameter,
-            dilation_parameter: dense.dilation_parameter,
-            form_tol: dense.second_order.form_tol,
-            verbose: false,
-        }
-    }
-}
-
-/// What the sparse analysis found.
-#[derive(Debug, Clone)]
-pub struct SparseAnalysis {
-    /// N_dof.
-    pub n_dof: usize,
-    /// M.
-    pub n_constraints: usize,
-    /// E.
-    pub energy: f64,
-    /// max |dE/dx|.
-    pub max_force: f64,
-    /// max |f_a|.
-    pub max_residual: f64,
-    /// N_s, counted with its gap.
-    pub self_stress: ZeroCount,
-    /// N0 = N_dof - M + N_s.
-    pub n0: usize,
-    /// Rank of the trivial motions.
-    pub trivial: usize,
-    /// The lowest eigenpairs of H.
-    pub hessian: PartialSpectrum,
-    /// Zero eigenvalues among them.
-    pub hessian_zeros: usize,
-    /// Negative eigenvalues among them.
-    pub hessian_negative: usize,
-    /// The lowest eigenpairs of P.
-    pub prestress: PartialSpectrum,
-    /// G, if the system has a shear parameter and a volume.
-    pub shear: Option<ShearModulus>,
-    /// Whether G needed the regularisation of a floppy Hessian.
-    pub shear_regularised: bool,
-    /// Pressure, if the system has a dilation parameter and a volume.
-    pub pressure: Option<f64>,
-    /// The energetic case, from max |f|, P's lowest eigenvalue and the ratio of the spectral
-    /// scales of P and R^T R (largest |eigenvalue| of each by power iteration).
-    pub case: EnergeticCase,
-    /// The second-order verdict.
-    pub verdict: Verdict,
-    /// Whether the verdict is established exactly.
-    pub exact: bool,
-    /// How it was reached.
-    pub note: String,
-    /// For `not-second-order-rigid` found from the Hessian's zero eigenvectors: a unit nontrivial
-    /// linear zero mode over the dofs that no self stress detects, and |u^T Q_S u| relative to the
-    /// form's scale.
-    pub witness: Option<(Vec<f64>, f64)>,
-    /// Wall-clock seconds of each stage.
-    pub timings: SparseTimings,
-}
-
-/// Wall-clock seconds of the stages of [`analyze_sparse`].
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct SparseTimings {
-    /// Evaluating the constraints and assembling R, R^T R, P, H.
-    pub assembly: f64,
-    /// R R^T and the count of its zero eigenvalues (N_s).
-    pub self_stress: f64,
-    /// The lowest eigenpairs of H.
-    pub hessian: f64,
-    /// The lowest eigenpairs of P.
-    pub prestress: f64,
-    /// G (and the pressure).
-    pub shear: f64,
-    /// The spectral scales of P and R^T R (power iteration).
-    pub scales: f64,
-}
 
 /// Dofs to hold so that the trivial motions are removed: for each trivial motion, the dof where
 /// it is largest after the earlier ones are projected out (a pivoted Gram-Schmidt).
@@ -192,184 +71,200 @@ pub fn ground_dofs(trivial: &[Vec<f64>]) -> Vec<usize> {
     ground
 }
 
-/// Analyse `system` at its current configuration with sparse factorisations only.
-pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<SparseAnalysis> {
-    let mut timings = SparseTimings::default();
-    let mut clock = std::time::Instant::now();
-    let verbose = opts.verbose;
-    let mut lap = move |stage: &str| {
-        let t = clock.elapsed().as_secs_f64();
-        clock = std::time::Instant::now();
-        if verbose {
-            eprintln!("sparse analysis: {stage} in {t:.2} s");
-        }
-        t
-    };
-    let ev = system.evaluate(Order::Hessian)?;
-    let asm = ev.assemble(system);
-    timings.assembly = lap("assembly");
-    let (n, m) = (asm.gradient.len(), asm.residuals.len());
-    let tol = opts.zero_tol;
+/// Analyse `system` at its current configuration, assembled in `asm`, with sparse
+/// factorisations only.
+pub(super) fn analyze_sparse(
+    system: &System,
+    asm: Assembly,
+    opts: &AnalysisOptions,
+    clock: &mut Clock<'_>,
+) -> Result<Analysis> {
+    let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     let trivial = system.trivial_motions();
-
-    let (self_stress, stresses, counted) = count_self_stresses(&asm, tol, opts)?;
-    timings.self_stress = lap(&format!("N_s = {} ({counted})", self_stress.count));
-    let n_s = self_stress.count;
-    let n0 = (n + n_s).saturating_sub(m);
+    let (mut counts, stresses, counted) = count_modes(&asm, opts)?;
     let ground = ground_dofs(trivial);
-    let n_trivial = ground.len();
+    counts.trivial = ground.len();
+    counts.nontrivial = counts.rigidity.count.saturating_sub(ground.len());
+    counts.trivial_residual = trivial_residual(&asm, trivial)?;
+    let detail =
+        format!("N_s = {}, N0 = {} ({counted})", counts.self_stress.count, counts.rigidity.count);
+    clock.lap("zero modes", detail);
 
     let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
-    let hessian = lowest_eigenpairs_with(
-        &asm.hessian,
-        opts.lowest.max(n_trivial + 1),
-        &opts.partial,
-        Some(&mut hessian_chol),
-    )?;
-    let hessian_zeros = hessian.values.iter().filter(|v| v.abs() < tol).count();
-    let hessian_negative = hessian.values.iter().filter(|v| **v <= -tol).count();
-    timings.hessian = lap(&format!(
-        "lowest {} Hessian eigenvalues ({} solves)",
-        hessian.values.len(),
-        hessian.solves
-    ));
+    let k = opts.lowest.max(ground.len() + 1);
+    let h = lowest_eigenpairs_with(&asm.hessian, k, &opts.partial, Some(&mut hessian_chol))?;
+    let (hessian, h_vectors) = Spectrum::lowest(h, tol, clear);
+    clock.lap("Hessian", lowest_detail(&hessian));
     // P = sum f d2f is assembled on the pattern of H (each constraint's stencil block), so H's
     // ordering and symbolic analysis serve it: no second ordering. (ShiftedCholesky::new compares
     // the patterns and orders afresh where they differ.)
     let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
-    let prestress = lowest_eigenpairs_with(
-        &asm.prestress,
-        opts.lowest_prestress.unwrap_or(opts.lowest).max(1),
-        &opts.partial,
-        Some(&mut prestress_chol),
-    )?;
-    // Kept for G's factorisations, and freed after them either way (its factor storage is the
-    // size of a factor).
-    let mut pattern_chol = Some(prestress_chol);
-    timings.prestress = lap(&format!(
-        "lowest {} prestress eigenvalues ({} solves)",
-        prestress.values.len(),
-        prestress.solves
-    ));
+    let k = opts.lowest_prestress.unwrap_or(opts.lowest).max(1);
+    let p = lowest_eigenpairs_with(&asm.prestress, k, &opts.partial, Some(&mut prestress_chol))?;
+    let (prestress, _) = Spectrum::lowest(p, tol, clear);
+    clock.lap("prestress", lowest_detail(&prestress));
 
-    let (shear, shear_regularised) =
-        match (system.parameter_index(&opts.shear_parameter), opts.volume) {
-            (Some(g), Some(v)) => {
-                // The held H is on H's pattern too (P's factorisation lends the symbolic analysis),
-                // and H's zero eigenvalues beyond the trivial motions say that it is floppy.
-                let floppy = hessian_zeros > n_trivial;
-                let (s, regularised) = shear_modulus_sparse_regularised(
-                    &asm,
-                    g,
-                    v,
-                    &ground,
-                    SHEAR_REGULARISATION,
-                    pattern_chol.take(),
-                    floppy,
-                )?;
-                (Some(s), regularised)
-            }
-            _ => (None, false),
-        };
-    drop(pattern_chol);
-    let pressure = match (system.parameter_index(&opts.dilation_parameter), opts.volume) {
-        (Some(d), Some(v)) => Some(pressure(&asm, d, v, opts.dim)),
+    // The held H is on H's pattern too (P's factorisation lends the symbolic analysis), and H's
+    // zero eigenvalues beyond the trivial motions say that it is floppy; the factorisation is
+    // freed after G either way (its storage is the size of a factor).
+    let floppy = hessian.zeros.count > ground.len();
+    let (shear, shear_regularised) = match (system.shear_parameter(), system.volume()) {
+        (Some(g), Some(v)) => {
+            let (s, r) = shear_modulus_sparse_regularised(
+                &asm,
+                g,
+                v,
+                &ground,
+                SHEAR_REGULARISATION,
+                Some(prestress_chol),
+                floppy,
+            )?;
+            (Some(s), r)
+        }
+        _ => (None, false),
+    };
+    let pressure = match (system.dilation_parameter(), system.volume()) {
+        (Some(d), Some(v)) => Some(pressure(&asm, d, v, system.point_dim())),
         _ => None,
     };
+    clock.lap("G", "");
 
-    timings.shear = lap("G");
     let max_residual = norm_inf(&asm.residuals);
     let gram_max = largest_magnitude(&asm.gram, 60, opts.partial.seed);
     let p_max = largest_magnitude(&asm.prestress, 60, opts.partial.seed);
-    timings.scales = lap("spectral scales");
-    let case = energetic_case(&CaseInputs {
-        max_residual,
-        unstressed_tol: opts.unstressed_tol,
-        prestress_ratio: if gram_max > 0.0 { p_max / gram_max } else { 0.0 },
-        vanishing_ratio: opts.vanishing_prestress,
-        prestress_min: prestress.values.first().copied().unwrap_or(0.0),
-        zero_tol: tol,
-    });
-    let nontrivial = n0.saturating_sub(n_trivial);
-    let mut witness = None;
-    let (verdict, exact, note) = if nontrivial == 0 {
-        (Verdict::FirstOrderRigid, true, "no nontrivial linear zero mode".to_string())
-    } else if n_s == 0 {
-        (
-            Verdict::NotSecondOrderRigid,
-            true,
-            "no state of self stress: every nontrivial linear zero mode extends to second order"
-                .to_string(),
-        )
-    } else if n_s == 1 && max_residual > opts.unstressed_tol {
-        // f = c S at a stressed minimum (R^T f = grad E = 0): H = R^T R + c Q_S.
-        let stresses = match stresses {
-            Some(spec) => spec,
-            None => lowest_eigenpairs(&sparse_outer_gram(&asm.rigidity)?, 1, &opts.partial)?,
-        };
-        let s: Vec<f64> = (0..m).map(|a| stresses.vectors[(a, 0)]).collect();
-        let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
-        let parallel =
-            asm.residuals.iter().zip(&s).map(|(f, x)| (f - c * x).abs()).fold(0.0f64, f64::max)
-                <= 1e-6 * max_residual;
-        let first_nontrivial = hessian.values.get(n_trivial).copied();
-        let undetected = if parallel && hessian_negative == 0 && hessian_zeros > n_trivial {
-            undetected_mode(&asm, &hessian, trivial, tol, p_max, opts.form_tol)?
-        } else {
-            None
-        };
-        match first_nontrivial {
-            _ if undetected.is_some() => {
-                let (u, r2, q) = undetected.expect("checked");
-                witness = Some((u, q));
-                (
-                    Verdict::NotSecondOrderRigid,
-                    true,
-                    format!("one self stress; a nontrivial linear zero mode u from the Hessian's {hessian_zeros} zero eigenvalues (|R u|^2 = {r2:.1e}) has u^T Q_S u = 0 to {q:.1e} of the scale of P: no self stress detects it (witness)"),
-                )
-            }
-            Some(l) if parallel && hessian_negative == 0 && hessian_zeros == n_trivial && l >= tol => (
-                Verdict::PrestressStable,
-                true,
-                format!("one self stress, carried by the constraints (f = {c:.3e} S); H = R^T R + c Q_S is positive definite modulo the {n_trivial} trivial motions (lowest nontrivial eigenvalue {l:.3e}): Finsler's lemma with t = 1/c"),
-            ),
-            _ => (
-                Verdict::Undetermined,
-                false,
-                format!(
-                    "one self stress, but H is not positive definite modulo the trivial motions ({} zero, {} negative among the lowest {}) or f is not parallel to it: use the dense test",
-                    hessian_zeros,
-                    hessian_negative,
-                    hessian.values.len()
-                ),
-            ),
+    clock.lap("spectral scales", "");
+    let p_min = prestress.values.first().copied().unwrap_or(0.0);
+    let case_inputs = case_inputs(max_residual, gram_max, p_max, p_min, opts);
+    let case = energetic_case(&case_inputs);
+    let stress = match (counts.self_stress.count, stresses) {
+        (1, Some(spec)) => Some(first_vector(&spec)),
+        (1, None) if counts.nontrivial > 0 && max_residual > opts.unstressed_tol => {
+            let rrt = sparse_outer_gram(&asm.rigidity)?;
+            Some(first_vector(&lowest_eigenpairs(&rrt, 1, &opts.partial)?))
         }
-    } else {
-        (Verdict::Undetermined, false, format!("{n_s} self stresses{}: the sparse test decides N_s <= 1 at a stressed state; use the dense test", if max_residual <= opts.unstressed_tol { ", unstressed" } else { "" }))
+        _ => None,
     };
-    Ok(SparseAnalysis {
-        n_dof: n,
-        n_constraints: m,
+    let found = Found { counts: &counts, hessian: &hessian, h_vectors: &h_vectors, p_max };
+    let second_order = second_order(&asm, trivial, found, stress.as_deref(), opts)?;
+    clock.lap("second order", second_order.verdict.as_str());
+    Ok(Analysis {
+        method: Method::Sparse,
         energy: asm.energy,
         max_force: asm.max_force(),
         max_residual,
-        self_stress,
-        n0,
-        trivial: n_trivial,
+        residuals: asm.residuals,
+        self_stress_positive: stress.as_deref().map(one_signed),
+        counts,
+        bases: None,
         hessian,
-        hessian_zeros,
-        hessian_negative,
+        gram: None,
         prestress,
+        hessian_vectors: None,
         shear,
         shear_regularised,
         pressure,
+        second_order,
         case,
+        case_inputs,
+        prestress_inertia: None,
+        energetic_rigidity: None,
+        stages: std::mem::take(&mut clock.stages),
+    })
+}
+
+/// The eigensolver's work on a partial spectrum, for the progress line.
+fn lowest_detail(s: &Spectrum) -> String {
+    let solves = s.solver.as_ref().map_or(0, |x| x.solves);
+    format!("lowest {} eigenvalues, {solves} solves", s.values.len())
+}
+
+/// The first eigenvector of `spec`.
+fn first_vector(spec: &PartialSpectrum) -> Vec<f64> {
+    (0..spec.vectors.nrows()).map(|a| spec.vectors[(a, 0)]).collect()
+}
+
+/// Largest |R t| over the orthonormalised trivial motions t.
+fn trivial_residual(asm: &Assembly, trivial: &[Vec<f64>]) -> Result<f64> {
+    let n = asm.gradient.len();
+    let t = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
+    let rt = sparse_times_dense(&asm.rigidity, t.as_ref());
+    Ok((0..rt.ncols()).fold(0.0f64, |acc, j| acc.max(norm_inf(&column_of(&rt, j)))))
+}
+
+fn column_of(m: &Mat<f64>, j: usize) -> Vec<f64> {
+    (0..m.nrows()).map(|i| m[(i, j)]).collect()
+}
+
+/// What the sparse second-order test reads of the rest of the analysis.
+struct Found<'a> {
+    counts: &'a ModeCounts,
+    hessian: &'a Spectrum,
+    h_vectors: &'a Mat<f64>,
+    p_max: f64,
+}
+
+/// The second-order test for N_s <= 1 (see the module documentation); `stress` is the unit
+/// self stress when N_s = 1 and the state is stressed.
+fn second_order(
+    asm: &Assembly,
+    trivial: &[Vec<f64>],
+    found: Found<'_>,
+    stress: Option<&[f64]>,
+    opts: &AnalysisOptions,
+) -> Result<SecondOrder> {
+    let Found { counts, hessian, h_vectors, p_max } = found;
+    let (tol, n_trivial, n_s) = (opts.zero_tol, counts.trivial, counts.self_stress.count);
+    let max_residual = norm_inf(&asm.residuals);
+    let decided = |verdict, exact, note: String, witness| SecondOrder {
         verdict,
         exact,
         note,
+        n_forms: None,
+        best_min_eigenvalue: None,
+        certificate: None,
         witness,
-        timings,
-    })
+    };
+    if counts.nontrivial == 0 {
+        let note = "no nontrivial linear zero mode".to_string();
+        return Ok(decided(Verdict::FirstOrderRigid, true, note, None));
+    }
+    if n_s == 0 {
+        let note =
+            "no state of self stress: every nontrivial linear zero mode extends to second order";
+        return Ok(decided(Verdict::NotSecondOrderRigid, true, note.to_string(), None));
+    }
+    let Some(s) = stress.filter(|_| n_s == 1 && max_residual > opts.unstressed_tol) else {
+        let unstressed = if max_residual <= opts.unstressed_tol { ", unstressed" } else { "" };
+        let note = format!("{n_s} self stresses{unstressed}: the sparse test decides N_s <= 1 at a stressed state; use the dense test");
+        return Ok(decided(Verdict::Undetermined, false, note, None));
+    };
+    // f = c S at a stressed minimum (R^T f = grad E = 0): H = R^T R + c Q_S.
+    let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
+    let parallel =
+        asm.residuals.iter().zip(s).map(|(f, x)| (f - c * x).abs()).fold(0.0f64, f64::max)
+            <= 1e-6 * max_residual;
+    let (zeros, negative) = (hessian.zeros.count, hessian.negative);
+    if parallel && negative == 0 && zeros > n_trivial {
+        let form_tol = opts.second_order.form_tol;
+        let undetected = undetected_mode(asm, hessian, h_vectors, trivial, tol, p_max, form_tol)?;
+        if let Some((u, r2, q)) = undetected {
+            let note = format!("one self stress; a nontrivial linear zero mode u from the Hessian's {zeros} zero eigenvalues (|R u|^2 = {r2:.1e}) has u^T Q_S u = 0 to {q:.1e} of the scale of P: no self stress detects it (witness)");
+            return Ok(decided(Verdict::NotSecondOrderRigid, true, note, Some((u, q))));
+        }
+    }
+    match hessian.values.get(n_trivial).copied() {
+        Some(l) if parallel && negative == 0 && zeros == n_trivial && l >= tol => {
+            let note = format!("one self stress, carried by the constraints (f = {c:.3e} S); H = R^T R + c Q_S is positive definite modulo the {n_trivial} trivial motions (lowest nontrivial eigenvalue {l:.3e}): Finsler's lemma with t = 1/c");
+            Ok(decided(Verdict::PrestressStable, true, note, None))
+        }
+        _ => {
+            let note = format!(
+                "one self stress, but H is not positive definite modulo the trivial motions ({zeros} zero, {negative} negative among the lowest {}) or f is not parallel to it: use the dense test",
+                hessian.values.len()
+            );
+            Ok(decided(Verdict::Undetermined, false, note, None))
+        }
+    }
 }
 
 /// A unit nontrivial linear zero mode that the one self stress does not detect, among the
@@ -378,8 +273,9 @@ pub fn analyze_sparse(system: &System, opts: &SparseAnalysisOptions) -> Result<S
 /// u^T Q_S u = u^T P u / c, and relative to Q_S's scale (p_max / |c|) it is |u^T P u| / p_max.
 /// Returns (u, |R u|^2, |u^T P u| / p_max) for the candidate with the smallest form value.
 fn undetected_mode(
-    asm: &crate::system::assembly::Assembly,
-    hessian: &PartialSpectrum,
+    asm: &Assembly,
+    hessian: &Spectrum,
+    vectors: &Mat<f64>,
     trivial: &[Vec<f64>],
     tol: f64,
     p_max: f64,
@@ -388,14 +284,11 @@ fn undetected_mode(
     let n = asm.gradient.len();
     let zeros: Vec<usize> =
         (0..hessian.values.len()).filter(|&j| hessian.values[j].abs() < tol).collect();
-    let hz = faer::Mat::from_fn(n, zeros.len(), |i, j| hessian.vectors[(i, zeros[j])]);
-    let t = crate::linalg::eigen::orthonormal_basis(
-        crate::linalg::eigen::from_columns(n, trivial).as_ref(),
-        1e-8,
-    )?;
+    let hz = Mat::from_fn(n, zeros.len(), |i, j| vectors[(i, zeros[j])]);
+    let t = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
     let u = crate::analysis::modes::project_out(hz.as_ref(), t.as_ref())?;
-    let ru = crate::linalg::eigen::sparse_times_dense(&asm.rigidity, u.as_ref());
-    let pu = crate::linalg::eigen::sparse_times_dense(&asm.prestress, u.as_ref());
+    let ru = sparse_times_dense(&asm.rigidity, u.as_ref());
+    let pu = sparse_times_dense(&asm.prestress, u.as_ref());
     let mut best: Option<(usize, f64, f64)> = None;
     for j in 0..u.ncols() {
         let r2: f64 = (0..ru.nrows()).map(|a| ru[(a, j)].powi(2)).sum();
@@ -411,27 +304,27 @@ fn undetected_mode(
 /// The shift, relative to max_j |H_jj|, that makes a floppy H's held part factorisable for G.
 const SHEAR_REGULARISATION: f64 = 1e-12;
 
-/// N_s with its gap, counted on whichever Gram matrix has fewer zero eigenvalues to find:
-/// R R^T (M x M) when M < N_dof, where N_s is usually small and N0 >= N_dof - M is large; R^T R
-/// (N_dof x N_dof) otherwise, where N_s >= M - N_dof is large and N0 small. The two share their
-/// nonzero eigenvalues, so N_s = N0 + M - N_dof with the same gap. Returns R R^T's lowest
-/// eigenpairs when they were computed (the single stress of the second-order test), and what
-/// was counted, for the progress line.
-fn count_self_stresses(
+/// N0 and N_s with their gaps, counted on whichever Gram matrix has fewer zero eigenvalues to
+/// find: R R^T (M x M) when M < N_dof, where N_s is usually small and N0 >= N_dof - M is large;
+/// R^T R (N_dof x N_dof) otherwise, where N_s >= M - N_dof is large and N0 small. The two share
+/// their nonzero eigenvalues, so the other count is the same spectrum with |M - N_dof| exact
+/// zeros added ([`ModeCounts::from_smaller_gram`]). Returns R R^T's lowest eigenpairs when they
+/// were computed (the single stress of the second-order test), and what was counted, for the
+/// progress line.
+fn count_modes(
     asm: &Assembly,
-    tol: f64,
-    opts: &SparseAnalysisOptions,
-) -> Result<(ZeroCount, Option<PartialSpectrum>, String)> {
+    opts: &AnalysisOptions,
+) -> Result<(ModeCounts, Option<PartialSpectrum>, String)> {
     let (n, m) = (asm.gradient.len(), asm.residuals.len());
+    let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     if m < n {
         let rrt = sparse_outer_gram(&asm.rigidity)?;
-        let (count, spec) = count_lowest_zeros(&rrt, 4, tol, opts.clear_gap, &opts.partial)?;
+        let (_, spec) = count_lowest_zeros(&rrt, 4, tol, clear, &opts.partial)?;
+        let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
         let what = format!("R R^T, {} solves", spec.solves);
-        return Ok((count, Some(spec), what));
+        return Ok((counts, Some(spec), what));
     }
-    let (n0, spec) = count_lowest_zeros(&asm.gram, 4, tol, opts.clear_gap, &opts.partial)?;
-    // The lowest eigenvalues of R R^T: R^T R's, after M - N_dof exact zeros.
-    let count = count_zeros(&with_zeros(&spec.values, m - n), tol, opts.clear_gap);
-    let what = format!("R^T R: N0 = {}, {} solves", n0.count, spec.solves);
-    Ok((count, None, what))
+    let (_, spec) = count_lowest_zeros(&asm.gram, 4, tol, clear, &opts.partial)?;
+    let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
+    Ok((counts, None, format!("R^T R, {} solves", spec.solves)))
 }

@@ -17,6 +17,7 @@
 //! df/dq_k = c (1 + eps) dl/dq_k, df/deps = c l, d2f/dq_k dq_l = c (1 + eps) d2l/dq_k dq_l,
 //! d2f/deps dq_k = c dl/dq_k, d2f/deps2 = 0.
 
+pub use crate::constraint::periodic::LeesEdwards;
 use crate::constraint::{ConstraintSet, Local};
 use crate::error::LocalError;
 
@@ -31,19 +32,6 @@ pub struct Spring {
     pub shift: [i32; 2],
     /// Rest length l0.
     pub rest_length: f64,
-}
-
-/// Geometry shared by every spring of a periodic 2D network.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LeesEdwards {
-    /// Box side along x.
-    pub lx: f64,
-    /// Box side along y.
-    pub ly: f64,
-    /// Global variable index of the shear gamma.
-    pub gamma_var: usize,
-    /// Global variable index of the dilation eps.
-    pub dilation_var: usize,
 }
 
 /// Hand-written springs with f = sqrt(2 k_l) (|d| - l0); see the module documentation.

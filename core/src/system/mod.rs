@@ -15,7 +15,17 @@ mod layout;
 pub mod motions;
 mod pattern;
 
+pub use crate::constraint::periodic::{LeesEdwards, PeriodicBox};
 pub use pattern::MAX_STENCIL;
+
+/// The parameters (indices into [`System::parameters`]) of a system's periodic box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BoxParameters {
+    lx: f64,
+    ly: f64,
+    shear: usize,
+    dilation: usize,
+}
 
 use std::sync::OnceLock;
 
@@ -39,6 +49,7 @@ pub struct SystemBuilder {
     point_dim: usize,
     pinned: Vec<bool>,
     params: Vec<Parameter>,
+    periodic: Option<BoxParameters>,
     sets: Vec<Box<dyn BatchEvaluate>>,
     trivial: Vec<Vec<f64>>,
 }
@@ -58,6 +69,23 @@ impl SystemBuilder {
     pub fn add_parameter(&mut self, name: impl Into<String>, value: f64) -> usize {
         self.params.push(Parameter { name: name.into(), value });
         self.coords.len() + self.params.len() - 1
+    }
+
+    /// Declare the periodic box: its shear gamma (at `b.gamma`) and dilation eps (at 0) become
+    /// global parameters, which the analysis differentiates for G and p. Returns the box as
+    /// periodic constraints take it, with the two parameters' variable indices. A system has at
+    /// most one box: a second call replaces the first one's role (its parameters remain).
+    pub fn periodic_box(&mut self, b: PeriodicBox) -> LeesEdwards {
+        let gamma_var = self.add_parameter("gamma", b.gamma);
+        let dilation_var = self.add_parameter("dilation", 0.0);
+        let first = self.coords.len();
+        self.periodic = Some(BoxParameters {
+            lx: b.lx,
+            ly: b.ly,
+            shear: gamma_var - first,
+            dilation: dilation_var - first,
+        });
+        LeesEdwards { lx: b.lx, ly: b.ly, gamma_var, dilation_var }
     }
 
     /// Declare a global parameter (chaining form of [`add_parameter`](Self::add_parameter)).
@@ -141,6 +169,7 @@ impl SystemBuilder {
             coords: self.coords,
             point_dim: self.point_dim,
             params: self.params,
+            periodic: self.periodic,
             sets: self.sets,
             trivial: self.trivial,
             layout,
@@ -154,6 +183,7 @@ pub struct System {
     coords: Vec<f64>,
     point_dim: usize,
     params: Vec<Parameter>,
+    periodic: Option<BoxParameters>,
     sets: Vec<Box<dyn BatchEvaluate>>,
     trivial: Vec<Vec<f64>>,
     layout: Layout,
@@ -185,6 +215,7 @@ impl System {
             point_dim,
             pinned,
             params: Vec::new(),
+            periodic: None,
             sets: Vec::new(),
             trivial: Vec::new(),
         }
@@ -283,6 +314,28 @@ impl System {
     /// Index (into [`parameters`](Self::parameters)) of the parameter called `name`.
     pub fn parameter_index(&self, name: &str) -> Option<usize> {
         self.params.iter().position(|p| p.name == name)
+    }
+
+    /// The periodic box at the current shear, if the system has one.
+    pub fn periodic_box(&self) -> Option<PeriodicBox> {
+        self.periodic.map(|b| PeriodicBox { lx: b.lx, ly: b.ly, gamma: self.params[b.shear].value })
+    }
+
+    /// Index (into [`parameters`](Self::parameters)) of the box shear gamma, if the system has
+    /// a periodic box.
+    pub fn shear_parameter(&self) -> Option<usize> {
+        self.periodic.map(|b| b.shear)
+    }
+
+    /// Index (into [`parameters`](Self::parameters)) of the box dilation eps, if the system has
+    /// a periodic box.
+    pub fn dilation_parameter(&self) -> Option<usize> {
+        self.periodic.map(|b| b.dilation)
+    }
+
+    /// The box volume V = lx ly, if the system has a periodic box.
+    pub fn volume(&self) -> Option<f64> {
+        self.periodic.map(|b| b.lx * b.ly)
     }
 
     /// Set parameter `k` (index into [`parameters`](Self::parameters)).

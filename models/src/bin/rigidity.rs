@@ -4,8 +4,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_models::format::report::{report_json, summary};
+use rigidity_core::analysis::{analyze_observed, AnalysisOptions, Stage};
+use rigidity_core::linalg::partial::{PartialMethod, PartialOptions};
+use rigidity_models::format::report::{summary, Report};
 use rigidity_models::{build_system, Configuration, ModelError};
 
 /// Large blocks on transparent huge pages: fewer page faults in the analysis of large systems
@@ -184,9 +185,10 @@ enum Command {
         /// the machine's memory.
         #[arg(long, value_enum, default_value_t = Method::Auto)]
         method: Method,
-        /// How many of the lowest eigenvalues the sparse analysis computes.
-        #[arg(long, default_value_t = 20)]
-        lowest: usize,
+        /// How many of the lowest nonzero Hessian eigenvalues the report lists [default: 10], or
+        /// how many of the lowest eigenvalues the sparse analysis computes [default: 20].
+        #[arg(long)]
+        lowest: Option<usize>,
         /// How many of P's lowest eigenvalues the sparse analysis computes [default: --lowest]. The
         /// energetic case needs only the lowest, and the number of negative ones is counted
         /// exactly (LDL^T inertia) whatever this is; 1 saves most of a large analysis's time.
@@ -215,31 +217,6 @@ enum Method {
     Dense,
     Sparse,
 }
-
-/// The model's warnings added to a report's `flags`.
-fn with_warnings(report: &mut serde_json::Value, warnings: &[String]) {
-    if warnings.is_empty() {
-        return;
-    }
-    let Some(obj) = report.as_object_mut() else { return };
-    let flags = obj.entry("flags").or_insert_with(|| serde_json::Value::Array(Vec::new()));
-    if let Some(flags) = flags.as_array_mut() {
-        flags.extend(warnings.iter().map(|w| serde_json::Value::String(w.clone())));
-    }
-}
-
-/// Memory of the dense analysis of `n` dofs and `m` constraints, in bytes: R dense (M x N), the
-/// smaller Gram matrix and its vectors, H, P, the eigensolver's workspace and the zero modes'
-/// complement (five N x N). A basis of many self stresses (M x M) is refused by the analysis
-/// itself above 8 GiB.
-fn dense_analysis_bytes(n: usize, m: usize) -> f64 {
-    let (n, m) = (n as f64, m as f64);
-    8.0 * (m * n + 2.0 * n.min(m).powi(2) + 5.0 * n * n)
-}
-
-/// Above this many dofs `--method auto` analyses sparsely (a dense analysis of 6000 dofs takes a
-/// few minutes and 2 GB here).
-const DENSE_LIMIT: usize = 6000;
 
 /// What `run` reports besides an error: every requested output was written; or it was, but the
 /// minimisation it holds did not converge (exit code [`NOT_CONVERGED`]).
@@ -450,94 +427,82 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             eigensolver,
         } => {
             positive("zero-tol", zero_tol)?;
-            let cfg = Configuration::read(&config)?;
-            let mut model = build_system(&cfg)?;
-            for w in &model.warnings {
-                eprintln!("warning: {w}");
-            }
-            let (n, m) = (model.system.n_dof(), model.system.n_constraints());
-            let dense_bytes = dense_analysis_bytes(n, m);
-            let memory = rigidity_models::generate::machine_memory();
-            let sparse = match method {
-                Method::Sparse => true,
-                Method::Dense => {
-                    if let Some(total) = memory.filter(|&t| dense_bytes > t) {
-                        return Err(ModelError::Invalid(format!(
-                            "the dense analysis of {n} dofs and {m} constraints needs about {:.1} GB; this machine has {:.1} GB: use --method sparse",
-                            dense_bytes / 1e9,
-                            total / 1e9
-                        )));
-                    }
-                    false
-                }
-                Method::Auto => n > DENSE_LIMIT || memory.is_some_and(|t| dense_bytes > 0.5 * t),
+            let method = match method {
+                Method::Auto => rigidity_core::Method::Auto,
+                Method::Dense => rigidity_core::Method::Dense,
+                Method::Sparse => rigidity_core::Method::Sparse,
             };
-            if sparse {
-                if npy.is_some() {
-                    return Err(ModelError::Invalid(
-                        "--npy needs the dense analysis (--method dense)".into(),
-                    ));
-                }
-                use rigidity_core::analysis::sparse::{analyze_sparse, SparseAnalysisOptions};
-                use rigidity_core::linalg::partial::{PartialMethod, PartialOptions};
-                use rigidity_models::format::report::{sparse_report_json, sparse_summary};
-                let method = match eigensolver {
-                    Eigensolver::Auto => PartialMethod::Auto,
-                    Eigensolver::Lanczos => PartialMethod::Lanczos,
-                    Eigensolver::Subspace => PartialMethod::SubspaceIteration,
-                };
-                let partial = PartialOptions { method, ..Default::default() };
-                let opts = SparseAnalysisOptions {
-                    zero_tol,
-                    lowest,
-                    lowest_prestress,
-                    partial,
-                    volume: model.volume,
-                    dim: model.dim,
-                    verbose: true,
-                    ..Default::default()
-                };
-                let s = analyze_sparse(&model.system, &opts)?;
-                if json {
-                    let mut r = sparse_report_json(cfg.kind, &s, &opts, &model.rattlers);
-                    with_warnings(&mut r, &model.warnings);
-                    emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
-                } else {
-                    emit(&sparse_summary(cfg.kind, &s, &model.rattlers))?;
-                }
-                return Ok(Outcome::Done);
-            }
+            let method_of_partial = match eigensolver {
+                Eigensolver::Auto => PartialMethod::Auto,
+                Eigensolver::Lanczos => PartialMethod::Lanczos,
+                Eigensolver::Subspace => PartialMethod::SubspaceIteration,
+            };
             let opts = AnalysisOptions {
+                method,
+                memory: rigidity_core::analysis::method::machine_memory(),
                 zero_tol,
-                volume: model.volume,
-                dim: model.dim,
+                lowest: lowest.unwrap_or(AnalysisOptions::default().lowest),
+                lowest_prestress,
+                partial: PartialOptions { method: method_of_partial, ..Default::default() },
                 keep_self_stresses: npy.is_some(),
                 ..Default::default()
             };
-            let a = analyze(&mut model.system, &opts)?;
-            if let Some(prefix) = npy {
-                use rigidity_models::format::npy::write_npy;
-                let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
-                write_npy(&p("hessian"), &[a.hessian.values.len()], &a.hessian.values)?;
-                write_npy(&p("gram"), &[a.gram.values.len()], &a.gram.values)?;
-                write_npy(&p("prestress"), &[a.prestress.values.len()], &a.prestress.values)?;
-                let rows = |m: &rigidity_core::faer::Mat<f64>| -> Vec<f64> {
-                    (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
-                };
-                let (z, s) = (&a.modes.nontrivial, &a.modes.self_stresses);
-                write_npy(&p("zero_modes"), &[z.nrows(), z.ncols()], &rows(z))?;
-                write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
-            }
-            if json {
-                let mut r = report_json(cfg.kind, &a, &opts, &model.rattlers);
-                with_warnings(&mut r, &model.warnings);
-                emit(&format!("{}\n", serde_json::to_string_pretty(&r).expect("JSON value")))?;
-            } else {
-                emit(&summary(cfg.kind, &a, &model.rattlers))?;
-            }
-            Ok(Outcome::Done)
+            analyze_command(&config, &opts, lowest, json, npy.as_deref())
         }
     }
+}
+
+/// `analyze`: the report or the summary on standard output, progress on standard error for a
+/// sparse analysis; `lowest` is the command line's (the sparse default is 20).
+fn analyze_command(
+    config: &std::path::Path,
+    opts: &AnalysisOptions,
+    lowest: Option<usize>,
+    json: bool,
+    npy: Option<&str>,
+) -> Result<Outcome, ModelError> {
+    let cfg = Configuration::read(config)?;
+    let mut model = build_system(&cfg)?;
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
+    let (n, m) = (model.system.n_dof(), model.system.n_constraints());
+    let method = opts.method.resolve(n, m, opts.memory)?;
+    if method == rigidity_core::Method::Sparse && npy.is_some() {
+        return Err(ModelError::Invalid("--npy needs the dense analysis (--method dense)".into()));
+    }
+    let mut opts = AnalysisOptions { method, ..opts.clone() };
+    if method == rigidity_core::Method::Sparse {
+        opts.lowest = lowest.unwrap_or(20);
+    }
+    let sparse = method == rigidity_core::Method::Sparse;
+    let mut progress = |st: &Stage| {
+        if sparse {
+            let detail =
+                if st.detail.is_empty() { String::new() } else { format!(" ({})", st.detail) };
+            eprintln!("sparse analysis: {}{detail} in {:.2} s", st.name, st.seconds);
+        }
+    };
+    let a = analyze_observed(&mut model.system, &opts, &mut progress)?;
+    if let (Some(prefix), Some(bases), Some(gram)) = (npy, &a.bases, &a.gram) {
+        use rigidity_models::format::npy::write_npy;
+        let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
+        write_npy(&p("hessian"), &[a.hessian.values.len()], &a.hessian.values)?;
+        write_npy(&p("gram"), &[gram.values.len()], &gram.values)?;
+        write_npy(&p("prestress"), &[a.prestress.values.len()], &a.prestress.values)?;
+        let rows = |m: &rigidity_core::faer::Mat<f64>| -> Vec<f64> {
+            (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+        };
+        let (z, s) = (&bases.nontrivial, &bases.self_stresses);
+        write_npy(&p("zero_modes"), &[z.nrows(), z.ncols()], &rows(z))?;
+        write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
+    }
+    if json {
+        emit(&Report::new(cfg.kind, &a, &opts, &model.rattlers, &model.warnings).to_json())?;
+    } else {
+        emit(&summary(cfg.kind, &a, &model.rattlers))?;
+    }
+    Ok(Outcome::Done)
 }
 
 /// `minimize` of a disk packing: the jamming protocol's relaxation, whose neighbour list follows

@@ -35,28 +35,7 @@ impl Kind {
     }
 }
 
-/// A periodic box with Lees-Edwards shear.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PeriodicBox {
-    /// Side along x.
-    pub lx: f64,
-    /// Side along y.
-    pub ly: f64,
-    /// Simple-shear strain.
-    pub gamma: f64,
-}
-
-impl PeriodicBox {
-    /// V = lx * ly.
-    pub fn volume(&self) -> f64 {
-        self.lx * self.ly
-    }
-
-    /// The image shift s1 a1 + s2 a2.
-    pub fn shift(&self, sx: i32, sy: i32) -> [f64; 2] {
-        [sx as f64 * self.lx + sy as f64 * self.gamma * self.ly, sy as f64 * self.ly]
-    }
-}
+pub use rigidity_core::system::PeriodicBox;
 
 /// An edge `[i, j, sx, sy]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,47 +1,465 @@
-//! The analysis report: `rigidity-report/1` JSON (docs/FORMAT.md) and a readable summary.
+//! The analysis report: `rigidity-report/1` (docs/FORMAT.md) as a serde type, and a readable
+//! summary. One report and one summary for both methods: what a method does not compute is
+//! `null` (`None`).
 
-use serde_json::{json, Value};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use rigidity_core::analysis::classify::EnergeticRigidity;
 use rigidity_core::analysis::modes::ZeroCount;
-use rigidity_core::analysis::{Analysis, AnalysisOptions};
+use rigidity_core::analysis::{Analysis, AnalysisOptions, Spectrum};
 
 use crate::format::config::Kind;
 
-/// A finite number as JSON, anything else as null.
-fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
+/// The format name.
+pub const REPORT_FORMAT: &str = "rigidity-report/1";
+
+/// `rigidity-report/1`: everything `rigidity analyze --json` prints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// `"rigidity-report/1"`.
+    pub format: String,
+    /// `"dense"` or `"sparse"`.
+    pub method: String,
+    /// The configuration's kind.
+    pub kind: String,
+    /// N_dof as analysed.
+    pub n_dof: usize,
+    /// M as analysed.
+    pub n_constraints: usize,
+    /// Disks left out of the analysis.
+    pub rattlers: Vec<usize>,
+    /// E.
+    #[serde(deserialize_with = "nullable")]
+    pub energy: f64,
+    /// max |dE/dx|.
+    #[serde(deserialize_with = "nullable")]
+    pub max_force: f64,
+    /// max |f_a|.
+    #[serde(deserialize_with = "nullable")]
+    pub max_residual: f64,
+    /// The zero counts.
+    pub zero_modes: ZeroModes,
+    /// N_dof - M = N0 - N_s.
+    pub maxwell_calladine: MaxwellCalladine,
+    /// The thresholds, and each count's gap.
+    pub tolerances: Tolerances,
+    /// G.
+    pub shear_modulus: Option<f64>,
+    /// G's two terms.
+    pub shear_modulus_parts: Option<ShearParts>,
+    /// p.
+    pub pressure: Option<f64>,
+    /// The lowest eigenvalues of H and P.
+    pub lowest_eigenvalues: LowestEigenvalues,
+    /// For N_s = 1: whether the self stress has one sign.
+    pub self_stress_positive: Option<bool>,
+    /// The test of Eq. 5.
+    pub second_order: SecondOrderReport,
+    /// `"1"`, `"2A"`, `"2B"` or `"2C"`.
+    pub energetic_case: String,
+    /// What the case was decided from.
+    pub energetic_case_inputs: CaseInputsReport,
+    /// P's inertia on the nontrivial flexes.
+    pub prestress_inertia_on_zero_modes: Option<InertiaReport>,
+    /// The order at which the energy rises.
+    pub energetic_rigidity: Option<RigidityOrder>,
+    /// Rows with |f| above the unstressed tolerance when G ~ 0 but E > 0.
+    pub stressed_floppy_constraints: Option<Vec<usize>>,
+    /// Warnings.
+    pub flags: Vec<String>,
+}
+
+/// `zero_modes`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ZeroModes {
+    /// N0.
+    pub rigidity: usize,
+    /// N_s.
+    pub self_stresses: usize,
+    /// The model's trivial motions.
+    pub trivial: usize,
+    /// m = N0 less the trivial motions.
+    pub nontrivial: usize,
+    /// Zero eigenvalues of H, where every one was computed.
+    pub hessian: Option<usize>,
+    /// Zero eigenvalues of R^T R.
+    pub gram: Option<usize>,
+    /// Zero eigenvalues of P, where every one was computed.
+    pub prestress: Option<usize>,
+    /// Zero eigenvalues of P against its own scale.
+    pub prestress_relative: Option<usize>,
+}
+
+/// `maxwell_calladine`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MaxwellCalladine {
+    /// Whether the identity holds.
+    pub holds: bool,
+    /// N_dof - M.
+    pub n_dof_minus_m: i64,
+    /// N0 - N_s.
+    pub n0_minus_ns: i64,
+}
+
+/// A zero count's gap.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Gap {
+    /// Zero eigenvalues.
+    pub count: usize,
+    /// Largest |lambda| counted as zero.
+    pub largest_zero: Option<f64>,
+    /// Smallest |lambda| counted as nonzero.
+    pub smallest_nonzero: Option<f64>,
+    /// Their ratio.
+    pub gap: Option<f64>,
+    /// The zeros are exact.
+    pub gap_infinite: bool,
+    /// The gap is at least the clear ratio.
+    pub clear: bool,
+}
+
+impl From<&ZeroCount> for Gap {
+    fn from(z: &ZeroCount) -> Self {
+        Self {
+            count: z.count,
+            largest_zero: z.largest_zero,
+            smallest_nonzero: z.smallest_nonzero,
+            gap: z.gap.filter(|g| g.is_finite()),
+            gap_infinite: z.gap.is_some_and(|g| g.is_infinite()),
+            clear: z.clear,
+        }
     }
 }
 
-fn opt(x: Option<f64>) -> Value {
-    x.map(num).unwrap_or(Value::Null)
+/// `tolerances`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Tolerances {
+    /// The zero eigenvalue threshold.
+    pub zero: f64,
+    /// The clear-gap ratio.
+    pub clear_gap_ratio: f64,
+    /// max |f| below which the state is unstressed.
+    pub unstressed: f64,
+    /// P's scale over the Gram's below which the prestress vanishes.
+    pub vanishing_prestress: f64,
+    /// The size below which a second-order form is dropped.
+    pub second_order_form: f64,
+    /// Sparse: the eigensolver.
+    pub eigensolver: Option<String>,
+    /// Sparse: the eigensolver's residual tolerance.
+    pub eigensolver_residual: Option<f64>,
+    /// N0's gap.
+    pub rigidity: Gap,
+    /// N_s's gap.
+    pub self_stresses: Gap,
+    /// H's zero count's gap, where every zero was computed.
+    pub hessian: Option<Gap>,
+    /// R^T R's.
+    pub gram: Option<Gap>,
+    /// P's, where every zero was computed.
+    pub prestress: Option<Gap>,
 }
 
-fn gap(z: &ZeroCount) -> Value {
-    json!({
-        "count": z.count,
-        "largest_zero": opt(z.largest_zero),
-        "smallest_nonzero": opt(z.smallest_nonzero),
-        "gap": opt(z.gap),
-        "gap_infinite": z.gap.is_some_and(|g| g.is_infinite()),
-        "clear": z.clear,
-    })
+/// `shear_modulus_parts`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShearParts {
+    /// (1/V) d2E/dgamma2.
+    #[serde(deserialize_with = "nullable")]
+    pub affine: f64,
+    /// (1/V) b^T H^+ b.
+    #[serde(deserialize_with = "nullable")]
+    pub relaxation: f64,
+    /// Dense: how many Hessian modes entered the sum (0: one solve).
+    pub modes: Option<usize>,
+    /// Sparse: H was floppy and was regularised.
+    pub regularised: bool,
+}
+
+/// `lowest_eigenvalues`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LowestEigenvalues {
+    /// The lowest nonzero eigenvalues of H, ascending.
+    pub hessian: Vec<f64>,
+    /// Sparse: every computed eigenvalue of H, zeros included.
+    pub hessian_all: Option<Vec<f64>>,
+    /// Sparse: their residuals |H x - lambda x|.
+    pub hessian_residuals: Option<Vec<f64>>,
+    /// Sparse: P's computed lowest eigenvalues.
+    pub prestress: Option<Vec<f64>>,
+    /// P's lowest eigenvalue.
+    pub prestress_min: Option<f64>,
+    /// P's eigenvalues below minus the tolerance, where every one was computed.
+    pub prestress_negative: Option<usize>,
+    /// Sparse: P's eigenvalues below a shift, counted exactly by an LDL^T inertia.
+    pub prestress_below_shift: Option<BelowShift>,
+}
+
+/// An exact count of eigenvalues below a shift.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BelowShift {
+    /// The shift.
+    pub shift: f64,
+    /// Eigenvalues below it.
+    pub count: usize,
+}
+
+/// `second_order`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SecondOrderReport {
+    /// The verdict's name.
+    pub verdict: String,
+    /// Established, not the outcome of a search.
+    pub exact: bool,
+    /// m.
+    pub zero_modes: usize,
+    /// N_s.
+    pub self_stresses: usize,
+    /// Dense: the forms left after vanishing combinations are dropped.
+    pub independent_forms: Option<usize>,
+    /// Dense: the largest lambda_min(sum c_I Q_I) found.
+    pub best_min_eigenvalue: Option<f64>,
+    /// A positive definite combination.
+    pub certificate: Option<Certificate>,
+    /// A flex that extends to second order.
+    pub witness: Option<Witness>,
+    /// How the verdict was reached.
+    pub note: String,
+}
+
+/// Prestress stability proved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Certificate {
+    /// The stress sum_I c_I S_I over the constraints.
+    pub stress: Vec<f64>,
+    /// lambda_min of sum c_I Q_I on the zero modes.
+    pub min_eigenvalue: f64,
+}
+
+/// A nontrivial flex u with u^T Q_I u = 0 for every I.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Witness {
+    /// u over the dofs.
+    pub mode: Vec<f64>,
+    /// max_I |u^T Q_I u| relative to the forms' scale.
+    pub relative_residual: f64,
+}
+
+/// `energetic_case_inputs`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CaseInputsReport {
+    /// max |f|.
+    #[serde(deserialize_with = "nullable")]
+    pub max_residual: f64,
+    /// P's scale over the Gram's.
+    #[serde(deserialize_with = "nullable")]
+    pub prestress_ratio: f64,
+    /// P's lowest eigenvalue.
+    #[serde(deserialize_with = "nullable")]
+    pub prestress_min: f64,
+}
+
+/// `prestress_inertia_on_zero_modes`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InertiaReport {
+    /// Positive eigenvalues.
+    pub positive: usize,
+    /// Zero eigenvalues.
+    pub zero: usize,
+    /// Negative eigenvalues.
+    pub negative: usize,
+}
+
+/// `energetic_rigidity`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RigidityOrder {
+    /// `"quadratic"`, `"quartic"` or `"not-established"`.
+    pub order: String,
+    /// Quartic: the fitted power of E(x + eps u).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exponent: Option<f64>,
+    /// Quartic: the Hessian zero modes probed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes_probed: Option<usize>,
+    /// Not established: why.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+impl From<&EnergeticRigidity> for RigidityOrder {
+    fn from(e: &EnergeticRigidity) -> Self {
+        let order =
+            |o: &str| Self { order: o.into(), exponent: None, modes_probed: None, reason: None };
+        match e {
+            EnergeticRigidity::Quadratic => order("quadratic"),
+            EnergeticRigidity::Quartic { exponent, modes } => {
+                Self { exponent: Some(*exponent), modes_probed: Some(*modes), ..order("quartic") }
+            }
+            EnergeticRigidity::NotEstablished { reason } => {
+                Self { reason: Some(reason.clone()), ..order("not-established") }
+            }
+        }
+    }
+}
+
+/// A number that JSON holds as `null` when it is not finite (serde_json writes NaN and the
+/// infinities as `null`): read back as NaN.
+fn nullable<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl Report {
+    /// The report of `a`, analysed with `opts`, of a configuration of `kind`; `rattlers` are the
+    /// disks left out of the analysed system (empty for other kinds), `warnings` the input's
+    /// (they join the flags).
+    pub fn new(
+        kind: Kind,
+        a: &Analysis,
+        opts: &AnalysisOptions,
+        rattlers: &[usize],
+        warnings: &[String],
+    ) -> Self {
+        let c = &a.counts;
+        let mut flags = flags(a);
+        flags.extend(warnings.iter().cloned());
+        Self {
+            format: REPORT_FORMAT.into(),
+            method: a.method.as_str().into(),
+            kind: kind.as_str().into(),
+            n_dof: c.n_dof,
+            n_constraints: c.n_constraints,
+            rattlers: rattlers.to_vec(),
+            energy: a.energy,
+            max_force: a.max_force,
+            max_residual: a.max_residual,
+            zero_modes: ZeroModes {
+                rigidity: c.rigidity.count,
+                self_stresses: c.self_stress.count,
+                trivial: c.trivial,
+                nontrivial: c.nontrivial,
+                hessian: known(&a.hessian).map(|z| z.count),
+                gram: Some(c.rigidity.count),
+                prestress: known(&a.prestress).map(|z| z.count),
+                prestress_relative: a
+                    .prestress
+                    .zeros_relative(opts.zero_tol, opts.clear_gap)
+                    .map(|z| z.count),
+            },
+            maxwell_calladine: MaxwellCalladine {
+                holds: c.maxwell_calladine(),
+                n_dof_minus_m: c.n_dof as i64 - c.n_constraints as i64,
+                n0_minus_ns: c.rigidity.count as i64 - c.self_stress.count as i64,
+            },
+            tolerances: tolerances(a, opts),
+            shear_modulus: a.shear.and_then(|s| finite(s.g)),
+            shear_modulus_parts: a.shear.map(|s| ShearParts {
+                affine: s.affine,
+                relaxation: s.relaxation,
+                modes: a.bases.is_some().then_some(s.modes),
+                regularised: a.shear_regularised,
+            }),
+            pressure: a.pressure.and_then(finite),
+            lowest_eigenvalues: lowest(a, opts),
+            self_stress_positive: a.self_stress_positive,
+            second_order: second_order(a),
+            energetic_case: a.case.as_str().into(),
+            energetic_case_inputs: CaseInputsReport {
+                max_residual: a.case_inputs.max_residual,
+                prestress_ratio: a.case_inputs.prestress_ratio,
+                prestress_min: a.case_inputs.prestress_min,
+            },
+            prestress_inertia_on_zero_modes: a.prestress_inertia.map(|(p, z, n)| InertiaReport {
+                positive: p,
+                zero: z,
+                negative: n,
+            }),
+            energetic_rigidity: a.energetic_rigidity.as_ref().map(RigidityOrder::from),
+            stressed_floppy_constraints: stressed_floppy(a),
+            flags,
+        }
+    }
+
+    /// The report as pretty JSON, with a final newline.
+    pub fn to_json(&self) -> String {
+        format!("{}\n", serde_json::to_string_pretty(self).expect("a report is JSON"))
+    }
+}
+
+/// The zero count of a spectrum where every zero eigenvalue was computed.
+fn known(s: &Spectrum) -> Option<&ZeroCount> {
+    s.counts_known().then_some(&s.zeros)
+}
+
+fn tolerances(a: &Analysis, opts: &AnalysisOptions) -> Tolerances {
+    let sparse = a.bases.is_none();
+    Tolerances {
+        zero: opts.zero_tol,
+        clear_gap_ratio: opts.clear_gap,
+        unstressed: opts.unstressed_tol,
+        vanishing_prestress: opts.vanishing_prestress,
+        second_order_form: opts.second_order.form_tol,
+        eigensolver: sparse.then(|| opts.partial.method.as_str().to_string()),
+        eigensolver_residual: sparse.then_some(opts.partial.tolerance),
+        rigidity: Gap::from(&a.counts.rigidity),
+        self_stresses: Gap::from(&a.counts.self_stress),
+        hessian: known(&a.hessian).map(Gap::from),
+        gram: a.gram.as_ref().map(|g| Gap::from(&g.zeros)),
+        prestress: known(&a.prestress).map(Gap::from),
+    }
+}
+
+fn lowest(a: &Analysis, opts: &AnalysisOptions) -> LowestEigenvalues {
+    let partial = |s: &Spectrum| (!s.complete).then(|| s.values.clone());
+    let take = if a.hessian.complete { opts.lowest } else { usize::MAX };
+    LowestEigenvalues {
+        hessian: a.hessian.nonzero().into_iter().take(take).collect(),
+        hessian_all: partial(&a.hessian),
+        hessian_residuals: a.hessian.solver.as_ref().map(|s| s.residuals.clone()),
+        prestress: partial(&a.prestress),
+        prestress_min: a.prestress.values.first().copied(),
+        prestress_negative: a.prestress.counts_known().then_some(a.prestress.negative),
+        prestress_below_shift: a
+            .prestress
+            .solver
+            .as_ref()
+            .and_then(|s| s.inertia)
+            .map(|i| BelowShift { shift: i.shift, count: i.below }),
+    }
+}
+
+fn second_order(a: &Analysis) -> SecondOrderReport {
+    let so = &a.second_order;
+    SecondOrderReport {
+        verdict: so.verdict.as_str().into(),
+        exact: so.exact,
+        zero_modes: a.counts.nontrivial,
+        self_stresses: a.counts.self_stress.count,
+        independent_forms: so.n_forms,
+        best_min_eigenvalue: so.best_min_eigenvalue.and_then(finite),
+        certificate: so
+            .certificate
+            .as_ref()
+            .map(|(s, l)| Certificate { stress: s.clone(), min_eigenvalue: *l }),
+        witness: so
+            .witness
+            .as_ref()
+            .map(|(z, r)| Witness { mode: z.clone(), relative_residual: *r }),
+        note: so.note.clone(),
+    }
 }
 
 /// Warnings a reader should see: counts without a clear gap, a broken identity, forces.
 pub fn flags(a: &Analysis) -> Vec<String> {
+    let c = &a.counts;
     let mut out = Vec::new();
-    for (name, z) in [
-        ("N0 (R^T R)", &a.modes.rigidity),
-        ("N_s (R R^T)", &a.modes.self_stress),
-        ("Hessian", &a.hessian.zeros),
-        ("Gram", &a.gram.zeros),
-        ("prestress", &a.prestress.zeros),
-    ] {
+    let mut counts = vec![("N0 (R^T R)", &c.rigidity), ("N_s (R R^T)", &c.self_stress)];
+    counts.extend(known(&a.hessian).map(|z| ("Hessian", z)));
+    counts.extend(a.gram.as_ref().map(|g| ("Gram", &g.zeros)));
+    counts.extend(known(&a.prestress).map(|z| ("prestress", z)));
+    for (name, z) in counts {
         if !z.clear {
             out.push(format!(
                 "{name} zero count {} has no clear gap: largest zero {:.3e}, smallest nonzero {:.3e}",
@@ -51,21 +469,27 @@ pub fn flags(a: &Analysis) -> Vec<String> {
             ));
         }
     }
-    if !a.modes.maxwell_calladine {
+    if !c.maxwell_calladine() {
         out.push(format!(
             "Maxwell-Calladine does not hold: N_dof - M = {} but N0 - N_s = {}",
-            a.modes.n_dof as i64 - a.modes.n_constraints as i64,
-            a.modes.rigidity.count as i64 - a.modes.self_stress.count as i64
+            c.n_dof as i64 - c.n_constraints as i64,
+            c.rigidity.count as i64 - c.self_stress.count as i64
         ));
     }
-    if a.modes.trivial_residual > 1e-8 {
+    if c.trivial_residual > 1e-8 {
         out.push(format!(
             "the model's trivial motions are not zero modes of R (|R t| = {:.3e})",
-            a.modes.trivial_residual
+            c.trivial_residual
         ));
     }
     if a.max_force > 1e-8 {
         out.push(format!("not at force balance: max force {:.3e}", a.max_force));
+    }
+    for s in a.hessian.solver.iter().chain(&a.prestress.solver) {
+        if !s.converged {
+            let worst = s.residuals.iter().fold(0.0f64, |m, r| m.max(*r));
+            out.push(format!("an eigensolver did not converge (largest residual {worst:.1e})"));
+        }
     }
     if let Some(s) = stressed_floppy(a) {
         out.push(format!(
@@ -89,123 +513,20 @@ pub fn stressed_floppy(a: &Analysis) -> Option<Vec<usize>> {
     // Stressed rows: above the unstressed tolerance and above 1e-6 of the largest residual (a
     // minimiser stopped at a force cutoff leaves the other constraints at ~ cutoff, not zero).
     let cut = a.case_inputs.unstressed_tol.max(1e-6 * a.max_residual);
-    Some(
-        a.assembly
-            .residuals
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.abs() > cut)
-            .map(|(r, _)| r)
-            .collect(),
-    )
+    let rows = a.residuals.iter().enumerate().filter(|(_, f)| f.abs() > cut);
+    Some(rows.map(|(r, _)| r).collect())
 }
 
-/// The `rigidity-report/1` object.
-/// `rattlers`: disks left out of the analysed system (empty for other kinds).
-pub fn report_json(kind: Kind, a: &Analysis, opts: &AnalysisOptions, rattlers: &[usize]) -> Value {
-    let so = &a.second_order;
-    let d = &so.decision;
-    let lowest: Vec<Value> = a.hessian.nonzero().into_iter().take(opts.lowest).map(num).collect();
-    let rigidity = match &a.energetic_rigidity {
-        EnergeticRigidity::Quadratic => json!({ "order": "quadratic" }),
-        EnergeticRigidity::Quartic { exponent, modes } => {
-            json!({ "order": "quartic", "exponent": num(*exponent), "modes_probed": modes })
-        }
-        EnergeticRigidity::NotEstablished { reason } => {
-            json!({ "order": "not-established", "reason": reason })
-        }
-    };
-    json!({
-        "format": "rigidity-report/1",
-        "method": "dense",
-        "kind": kind.as_str(),
-        "n_dof": a.modes.n_dof,
-        "n_constraints": a.modes.n_constraints,
-        "rattlers": rattlers,
-        "energy": num(a.energy),
-        "max_force": num(a.max_force),
-        "max_residual": num(a.max_residual),
-        "zero_modes": {
-            "rigidity": a.modes.rigidity.count,
-            "self_stresses": a.modes.self_stress.count,
-            "trivial": a.modes.trivial,
-            "hessian": a.hessian.zeros.count,
-            "gram": a.gram.zeros.count,
-            "prestress": a.prestress.zeros.count,
-            "prestress_relative": a.prestress.zeros_relative(opts.zero_tol, opts.clear_gap).count,
-            "nontrivial": a.modes.nontrivial.ncols(),
-        },
-        "maxwell_calladine": {
-            "holds": a.modes.maxwell_calladine,
-            "n_dof_minus_m": a.modes.n_dof as i64 - a.modes.n_constraints as i64,
-            "n0_minus_ns": a.modes.rigidity.count as i64 - a.modes.self_stress.count as i64,
-        },
-        "tolerances": {
-            "zero": opts.zero_tol,
-            "clear_gap_ratio": opts.clear_gap,
-            "unstressed": opts.unstressed_tol,
-            "vanishing_prestress": opts.vanishing_prestress,
-            "second_order_form": opts.second_order.form_tol,
-            "rigidity": gap(&a.modes.rigidity),
-            "self_stresses": gap(&a.modes.self_stress),
-            "hessian": gap(&a.hessian.zeros),
-            "gram": gap(&a.gram.zeros),
-            "prestress": gap(&a.prestress.zeros),
-        },
-        "shear_modulus": a.shear.map(|s| num(s.g)).unwrap_or(Value::Null),
-        "shear_modulus_parts": a.shear.map(|s| json!({ "affine": num(s.affine), "relaxation": num(s.relaxation), "modes": s.modes })).unwrap_or(Value::Null),
-        "pressure": opt(a.pressure),
-        "lowest_eigenvalues": {
-            "hessian": lowest,
-            "prestress_min": opt(a.prestress.values.first().copied()),
-            "prestress_negative": a.prestress.negative,
-        },
-        "self_stress_positive": a.self_stress_positive,
-        "second_order": {
-            "verdict": d.verdict.as_str(),
-            "exact": d.exact,
-            "zero_modes": a.modes.nontrivial.ncols(),
-            "self_stresses": a.modes.self_stress.count,
-            "independent_forms": d.n_forms,
-            "best_min_eigenvalue": opt(d.best_min_eigenvalue),
-            "certificate": so.certificate.as_ref().map(|(s, l)| json!({
-                "stress": s.iter().map(|x| num(*x)).collect::<Vec<_>>(),
-                "min_eigenvalue": num(*l),
-            })).unwrap_or(Value::Null),
-            "witness": so.witness.as_ref().map(|(z, r)| json!({
-                "mode": z.iter().map(|x| num(*x)).collect::<Vec<_>>(),
-                "relative_residual": num(*r),
-            })).unwrap_or(Value::Null),
-            "note": d.note,
-        },
-        "energetic_case": a.case.as_str(),
-        "energetic_case_inputs": {
-            "max_residual": num(a.case_inputs.max_residual),
-            "prestress_ratio": num(a.case_inputs.prestress_ratio),
-            "prestress_min": num(a.case_inputs.prestress_min),
-        },
-        "prestress_inertia_on_zero_modes": {
-            "positive": a.prestress_inertia.0,
-            "zero": a.prestress_inertia.1,
-            "negative": a.prestress_inertia.2,
-        },
-        "energetic_rigidity": rigidity,
-        "stressed_floppy_constraints": stressed_floppy(a),
-        "flags": flags(a),
-    })
-}
-
-/// A readable summary.
-/// `rattlers`: as for [`report_json`].
+/// A readable summary; `rattlers` as for [`Report::new`].
 pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
-    let m = &a.modes;
-    let mut s = String::new();
-    let gapstr = |z: &ZeroCount| match z.gap {
-        Some(g) if g.is_infinite() => "gap: exact zeros".to_string(),
-        Some(g) => format!("gap {:.1e}{}", g, if z.clear { "" } else { ", NOT CLEAR" }),
-        None => "no gap needed".to_string(),
-    };
-    s += &format!("{} with {} dofs and {} constraints\n", kind.as_str(), m.n_dof, m.n_constraints);
+    let c = &a.counts;
+    let mut s = format!(
+        "{} with {} dofs and {} constraints ({} analysis)\n",
+        kind.as_str(),
+        c.n_dof,
+        c.n_constraints,
+        a.method.as_str()
+    );
     if !rattlers.is_empty() {
         s += &format!("{} rattlers removed (disks {:?})\n", rattlers.len(), rattlers);
     }
@@ -215,71 +536,48 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     );
     s += &format!(
         "linear zero modes N0 = {} ({}), trivial {}, nontrivial {}\n",
-        m.rigidity.count,
-        gapstr(&m.rigidity),
-        m.trivial,
-        m.nontrivial.ncols()
+        c.rigidity.count,
+        gap_words(&c.rigidity),
+        c.trivial,
+        c.nontrivial
     );
     s += &format!(
         "states of self stress N_s = {} ({})\n",
-        m.self_stress.count,
-        gapstr(&m.self_stress)
+        c.self_stress.count,
+        gap_words(&c.self_stress)
     );
     s += &format!(
         "Maxwell-Calladine: N_dof - M = {}, N0 - N_s = {} ({})\n",
-        m.n_dof as i64 - m.n_constraints as i64,
-        m.rigidity.count as i64 - m.self_stress.count as i64,
-        if m.maxwell_calladine { "holds" } else { "FAILS" }
+        c.n_dof as i64 - c.n_constraints as i64,
+        c.rigidity.count as i64 - c.self_stress.count as i64,
+        if c.maxwell_calladine() { "holds" } else { "FAILS" }
     );
-    s += &format!(
-        "zero eigenvalues: Hessian {}, Gram {}, prestress {} ({} below 1e-10 of its largest |eigenvalue| {:.2e}); prestress negative eigenvalues {}\n",
-        a.hessian.zeros.count,
-        a.gram.zeros.count,
-        a.prestress.zeros.count,
-        a.prestress.zeros_relative(1e-10, 1e3).count,
-        a.prestress.scale(),
-        a.prestress.negative
-    );
+    s += &spectra_lines(a);
     if let Some(g) = a.shear {
+        let reg = if a.shear_regularised { ", floppy H regularised" } else { "" };
         s += &format!(
-            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e})\n",
+            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{reg})\n",
             g.g, g.affine, g.relaxation
         );
     }
     if let Some(p) = a.pressure {
         s += &format!("pressure p = {p:.6e}\n");
     }
-    let d = &a.second_order.decision;
-    s += &format!(
-        "second order: {} ({}) - {}\n",
-        d.verdict.as_str(),
-        if d.exact { "exact" } else { "numerical" },
-        d.note
-    );
-    if let Some((_, l)) = &a.second_order.certificate {
-        s += &format!("  certificate: a self-stress combination with smallest eigenvalue {l:.3e} on the zero modes\n");
+    s += &second_order_lines(a);
+    s += &format!("energetic case {}", a.case.as_str());
+    if let Some((p, z, n)) = a.prestress_inertia {
+        s += &format!("; P on the nontrivial zero modes: {p} positive, {z} zero, {n} negative");
     }
-    if let Some((_, r)) = &a.second_order.witness {
-        s += &format!("  witness: a nontrivial linear zero mode with relative residual {r:.1e}\n");
-    }
-    if let Some(p) = a.self_stress_positive {
-        s += &format!("the self stress {} one sign\n", if p { "has" } else { "does not have" });
-    }
-    s += &format!(
-        "energetic case {}; P on the nontrivial zero modes: {} positive, {} zero, {} negative\n",
-        a.case.as_str(),
-        a.prestress_inertia.0,
-        a.prestress_inertia.1,
-        a.prestress_inertia.2
-    );
+    s += "\n";
     s += &match &a.energetic_rigidity {
-        EnergeticRigidity::Quadratic => "energetically rigid at quadratic order\n".to_string(),
-        EnergeticRigidity::Quartic { exponent, .. } => {
+        Some(EnergeticRigidity::Quadratic) => "energetically rigid at quadratic order\n".into(),
+        Some(EnergeticRigidity::Quartic { exponent, .. }) => {
             format!("energetically rigid at quartic order (fitted exponent {exponent:.3})\n")
         }
-        EnergeticRigidity::NotEstablished { reason } => {
+        Some(EnergeticRigidity::NotEstablished { reason }) => {
             format!("energetic rigidity not established: {reason}\n")
         }
+        None => String::new(),
     };
     for f in flags(a) {
         s += &format!("warning: {f}\n");
@@ -287,163 +585,64 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     s
 }
 
-/// The `rigidity-report/1` JSON of a sparse analysis. What the sparse path does not compute is
-/// `null`: the zero counts of P (and of H when every one of its lowest eigenvalues is zero), the
-/// certificate, and the witness unless it came from the Hessian's zero eigenvectors. `method` is `"sparse"`; N0 is M - N_s subtracted from N_dof (rank R from the left null
-/// space), so `maxwell_calladine.counted` is false.
-pub fn sparse_report_json(
-    kind: Kind,
-    s: &rigidity_core::analysis::sparse::SparseAnalysis,
-    opts: &rigidity_core::analysis::sparse::SparseAnalysisOptions,
-    rattlers: &[usize],
-) -> Value {
-    let tol = opts.zero_tol;
-    let h_known = s.hessian.values.iter().any(|v| v.abs() >= tol);
-    let lowest: Vec<Value> =
-        s.hessian.values.iter().filter(|v| v.abs() >= tol).map(|v| num(*v)).collect();
-    let p_min = s.prestress.values.first().copied();
-    json!({
-        "format": "rigidity-report/1",
-        "method": "sparse",
-        "kind": kind.as_str(),
-        "n_dof": s.n_dof,
-        "n_constraints": s.n_constraints,
-        "rattlers": rattlers,
-        "energy": num(s.energy),
-        "max_force": num(s.max_force),
-        "max_residual": num(s.max_residual),
-        "zero_modes": {
-            "rigidity": s.n0,
-            "self_stresses": s.self_stress.count,
-            "trivial": s.trivial,
-            "hessian": if h_known { json!(s.hessian_zeros) } else { Value::Null },
-            "gram": s.n0,
-            "prestress": Value::Null,
-            "nontrivial": s.n0.saturating_sub(s.trivial),
-        },
-        "maxwell_calladine": {
-            "holds": true,
-            "counted": false,
-            "n_dof_minus_m": s.n_dof as i64 - s.n_constraints as i64,
-        },
-        "tolerances": {
-            "zero": tol,
-            "clear_gap_ratio": opts.clear_gap,
-            "unstressed": opts.unstressed_tol,
-            "eigensolver_residual": opts.partial.tolerance,
-            "eigensolver": opts.partial.method.as_str(),
-            "self_stresses": gap(&s.self_stress),
-        },
-        "shear_modulus": s.shear.map(|g| num(g.g)).unwrap_or(Value::Null),
-        "shear_modulus_parts": s.shear.map(|g| json!({ "affine": num(g.affine), "relaxation": num(g.relaxation), "regularised": s.shear_regularised })).unwrap_or(Value::Null),
-        "pressure": opt(s.pressure),
-        "lowest_eigenvalues": {
-            "hessian": lowest,
-            "hessian_all": s.hessian.values.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-            "hessian_residuals": s.hessian.residuals.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-            "prestress": s.prestress.values.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-            "prestress_min": opt(p_min),
-            "prestress_below_shift": s.prestress.inertia.map(|i| json!({ "shift": num(i.shift), "count": i.below })).unwrap_or(Value::Null),
-        },
-        "self_stress_positive": Value::Null,
-        "second_order": {
-            "verdict": s.verdict.as_str(),
-            "exact": s.exact,
-            "zero_modes": s.n0.saturating_sub(s.trivial),
-            "self_stresses": s.self_stress.count,
-            "certificate": Value::Null,
-            "witness": s.witness.as_ref().map(|(z, r)| json!({
-                "mode": z.iter().map(|x| num(*x)).collect::<Vec<_>>(),
-                "relative_residual": num(*r),
-            })).unwrap_or(Value::Null),
-            "note": s.note,
-        },
-        "energetic_case": s.case.as_str(),
-    })
+fn gap_words(z: &ZeroCount) -> String {
+    match z.gap {
+        Some(g) if g.is_infinite() => "gap: exact zeros".to_string(),
+        Some(g) => format!("gap {:.1e}{}", g, if z.clear { "" } else { ", NOT CLEAR" }),
+        None => "no gap needed".to_string(),
+    }
 }
 
-/// A readable summary of a sparse analysis.
-pub fn sparse_summary(
-    kind: Kind,
-    s: &rigidity_core::analysis::sparse::SparseAnalysis,
-    rattlers: &[usize],
-) -> String {
-    let mut out = String::new();
-    out += &format!(
-        "{} with {} dofs and {} constraints (sparse analysis)\n",
-        kind.as_str(),
-        s.n_dof,
-        s.n_constraints
-    );
-    if !rattlers.is_empty() {
-        out += &format!("{} rattlers removed\n", rattlers.len());
-    }
-    out += &format!(
-        "energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n",
-        s.energy, s.max_force, s.max_residual
-    );
-    let gap = match s.self_stress.gap {
-        Some(g) if g.is_infinite() => "gap: exact zeros".to_string(),
-        Some(g) => format!("gap {:.1e}{}", g, if s.self_stress.clear { "" } else { ", NOT CLEAR" }),
-        None => "no gap needed".to_string(),
-    };
-    out += &format!(
-        "states of self stress N_s = {} ({gap}); N0 = N_dof - M + N_s = {}, trivial {}\n",
-        s.self_stress.count, s.n0, s.trivial
-    );
-    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(" ");
-    let solver = |p: &rigidity_core::linalg::partial::PartialSpectrum| {
-        format!(
-            "{} blocks, {} solves, largest residual {:.1e}{}",
-            p.iterations,
-            p.solves,
-            p.residuals.iter().fold(0.0f64, |a, r| a.max(*r)),
-            if p.converged { "" } else { ", NOT CONVERGED" }
-        )
-    };
-    out += &format!(
-        "lowest {} Hessian eigenvalues ({}): {}\n",
-        s.hessian.values.len(),
-        solver(&s.hessian),
-        fmt(&s.hessian.values)
-    );
-    out += &format!(
-        "lowest {} prestress eigenvalues ({}): {}\n",
-        s.prestress.values.len(),
-        solver(&s.prestress),
-        fmt(&s.prestress.values)
-    );
-    if let Some(i) = s.prestress.inertia {
-        let second = if i.below < s.prestress.values.len() {
-            "; the lowest above it by shift-invert from there"
-        } else {
-            ""
-        };
-        out += &format!("prestress eigenvalues below {:.3e}: {} (the inertia of an LDL^T factorisation{second})\n", i.shift, i.below);
-    }
-    if let Some(g) = s.shear {
-        out += &format!(
-            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{})\n",
-            g.g,
-            g.affine,
-            g.relaxation,
-            if s.shear_regularised { ", floppy H regularised" } else { "" }
+/// The spectra: zero counts of complete ones, the computed lowest values of partial ones.
+fn spectra_lines(a: &Analysis) -> String {
+    let mut s = String::new();
+    if let Some(g) = &a.gram {
+        s += &format!(
+            "zero eigenvalues: Hessian {}, Gram {}, prestress {} ({} below 1e-10 of its largest |eigenvalue| {:.2e}); prestress negative eigenvalues {}\n",
+            a.hessian.zeros.count,
+            g.zeros.count,
+            a.prestress.zeros.count,
+            a.prestress.zeros_relative(1e-10, 1e3).map_or(0, |z| z.count),
+            a.prestress.scale(),
+            a.prestress.negative
         );
     }
-    if let Some(p) = s.pressure {
-        out += &format!("pressure p = {p:.6e}\n");
+    for (name, sp) in [("Hessian", &a.hessian), ("prestress", &a.prestress)] {
+        let Some(solver) = &sp.solver else { continue };
+        let values: Vec<String> = sp.values.iter().map(|x| format!("{x:.3e}")).collect();
+        s += &format!(
+            "lowest {} {name} eigenvalues ({} blocks, {} solves, largest residual {:.1e}{}): {}\n",
+            sp.values.len(),
+            solver.iterations,
+            solver.solves,
+            solver.residuals.iter().fold(0.0f64, |m, r| m.max(*r)),
+            if solver.converged { "" } else { ", NOT CONVERGED" },
+            values.join(" ")
+        );
+        if let Some(i) = solver.inertia {
+            let rest = if i.below < sp.values.len() {
+                "; the lowest above it by shift-invert from there"
+            } else {
+                ""
+            };
+            s += &format!("{name} eigenvalues below {:.3e}: {} (the inertia of an LDL^T factorisation{rest})\n", i.shift, i.below);
+        }
     }
-    out += &format!(
-        "second order: {}{} - {}\n",
-        s.verdict.as_str(),
-        if s.exact { " (exact)" } else { "" },
-        s.note
-    );
-    out += &format!("energetic case {}\n", s.case.as_str());
-    let t = &s.timings;
-    out += &format!(
-        "seconds: assembly {:.2}, N_s {:.2}, Hessian {:.2}, prestress {:.2}, G {:.2}, scales {:.2}\n",
-        t.assembly, t.self_stress, t.hessian, t.prestress, t.shear, t.scales
-    );
-    out
+    s
+}
+
+fn second_order_lines(a: &Analysis) -> String {
+    let so = &a.second_order;
+    let how = if so.exact { "exact" } else { "numerical" };
+    let mut s = format!("second order: {} ({how}) - {}\n", so.verdict.as_str(), so.note);
+    if let Some((_, l)) = &so.certificate {
+        s += &format!("  certificate: a self-stress combination with smallest eigenvalue {l:.3e} on the zero modes\n");
+    }
+    if let Some((_, r)) = &so.witness {
+        s += &format!("  witness: a nontrivial linear zero mode with relative residual {r:.1e}\n");
+    }
+    if let Some(p) = a.self_stress_positive {
+        s += &format!("the self stress {} one sign\n", if p { "has" } else { "does not have" });
+    }
+    s
 }

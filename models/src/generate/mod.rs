@@ -47,21 +47,11 @@ pub const GENERATE_BYTES_PER_CELL: f64 = 2e3;
 /// 5 x 10^5 cells).
 pub const PIPELINE_BYTES_PER_CELL: f64 = 16e3;
 
-/// This machine's memory in bytes (Linux: `MemTotal` of `/proc/meminfo`; `None` elsewhere).
-pub fn machine_memory() -> Option<f64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let total_kb = info
-        .lines()
-        .find_map(|l| l.strip_prefix("MemTotal:"))
-        .and_then(|r| r.trim().trim_end_matches("kB").trim().parse::<f64>().ok());
-    total_kb.map(|kb| kb * 1024.0)
-}
-
 /// Refuse a size whose work (`bytes_per_cell` each, for `what`) would not fit in this machine's
 /// memory (Linux: `MemTotal` of `/proc/meminfo`; elsewhere nothing is checked), before any
 /// allocation.
 pub fn check_memory(cells: usize, bytes_per_cell: f64, what: &str) -> Result<(), ModelError> {
-    let Some(total) = machine_memory() else { return Ok(()) };
+    let Some(total) = rigidity_core::analysis::method::machine_memory() else { return Ok(()) };
     let need = bytes_per_cell * cells as f64;
     if need > total {
         return Err(ModelError::Invalid(format!(

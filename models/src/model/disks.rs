@@ -216,11 +216,11 @@ pub fn rattlers(n: usize, contacts: &[Pair]) -> Vec<bool> {
 /// The contact system over `pairs` (one-sided overlaps, f = sqrt(k) max(h, 0)) on all disks of
 /// `disks`: parameters `gamma` and `dilation`, two translations.
 pub fn pair_system(disks: &Disks<'_>, pairs: &[Pair], k: f64) -> Result<System, ModelError> {
-    let PeriodicBox { lx, ly, gamma } = disks.bx;
+    let PeriodicBox { lx, ly, .. } = disks.bx;
     let n = disks.len();
     let mut b = System::builder(disks.positions.to_vec(), 2);
-    let gv = b.add_parameter("gamma", gamma);
-    let ev = b.add_parameter("dilation", 0.0);
+    let lattice = b.periodic_box(disks.bx);
+    let (gv, ev) = (lattice.gamma_var, lattice.dilation_var);
     let mut set = KernelSet::<DiskOverlap>::named("contact");
     let c = k.sqrt();
     for p in pairs {

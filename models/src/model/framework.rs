@@ -1,7 +1,7 @@
 //! Bar frameworks (kind `framework`): f = |x_j - x_i| - L, E = sum f^2 / 2, in 2D or 3D with a free
 //! boundary, or in a periodic 2D box; pinned points are not degrees of freedom.
 
-use rigidity_core::constraint::spring::{dsl_spring_set, LeesEdwards, Spring};
+use rigidity_core::constraint::spring::{dsl_spring_set, Spring};
 use rigidity_core::system::motions::{euclidean_motions, translations};
 use rigidity_core::{ConstraintSet, Local, LocalError, System};
 
@@ -124,8 +124,7 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
             euclidean_motions(&cfg.positions, dim, &pinned)?
         }
         Some(bx) => {
-            let gamma_var = b.add_parameter("gamma", bx.gamma);
-            let dilation_var = b.add_parameter("dilation", 0.0);
+            let lattice = b.periodic_box(bx);
             let springs: Vec<Spring> = cfg
                 .edges
                 .iter()
@@ -133,11 +132,7 @@ pub fn framework_system(cfg: &Configuration) -> Result<System, ModelError> {
                 .map(|(e, &l)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l })
                 .collect();
             // k_l = 1/2 makes f = |d| - L.
-            b = b.constraints(dsl_spring_set(
-                &springs,
-                LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var },
-                0.5,
-            ));
+            b = b.constraints(dsl_spring_set(&springs, lattice, 0.5));
             let mut dof = vec![None; pinned.len()];
             let mut k = 0;
             for (c, &p) in pinned.iter().enumerate() {

@@ -263,7 +263,7 @@ fn relax(
             pairs.iter().map(|p| (p.i, p.j, p.shift)).collect();
         if disks.contacts().iter().all(|p| listed.contains(&(p.i, p.j, p.shift))) {
             let asm = sys.assemble()?;
-            let d = sys.parameter_index("dilation").expect("the contact system has a dilation");
+            let d = sys.dilation_parameter().expect("the contact system has a box");
             return Ok(Relaxed {
                 energy: newton.energy,
                 max_force: newton.max_force,

@@ -15,15 +15,11 @@ use rigidity_core::System;
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind};
 
-/// A built model: the system and what the analysis needs to know about its geometry.
+/// A built model: the system, and what the analysis should know beside it.
 #[derive(Debug)]
 pub struct Model {
     /// The system.
     pub system: System,
-    /// Box volume V = lx ly, or `None` for a free boundary.
-    pub volume: Option<f64>,
-    /// Spatial dimension.
-    pub dim: usize,
     /// The kind.
     pub kind: Kind,
     /// Disks left out of the analysed system (kind `disks`: fewer than three contacts).
@@ -39,35 +35,14 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         Kind::Spring => crate::model::spring::spring_system(cfg)?,
         Kind::Vertex => {
             let (system, warnings) = crate::model::vertex::vertex_system_with_warnings(cfg)?;
-            return Ok(Model {
-                system,
-                volume: cfg.periodic_box.map(|b| b.volume()),
-                dim: cfg.dim,
-                kind: cfg.kind,
-                rattlers: Vec::new(),
-                warnings,
-            });
+            return Ok(Model { system, kind: cfg.kind, rattlers: Vec::new(), warnings });
         }
         Kind::Disks => {
             let (system, rattlers) = crate::model::disks::disk_system(cfg)?;
-            return Ok(Model {
-                system,
-                volume: cfg.periodic_box.map(|b| b.volume()),
-                dim: cfg.dim,
-                kind: cfg.kind,
-                rattlers,
-                warnings: Vec::new(),
-            });
+            return Ok(Model { system, kind: cfg.kind, rattlers, warnings: Vec::new() });
         }
     };
-    Ok(Model {
-        system,
-        volume: cfg.periodic_box.map(|b| b.volume()),
-        dim: cfg.dim,
-        kind: cfg.kind,
-        rattlers: Vec::new(),
-        warnings: Vec::new(),
-    })
+    Ok(Model { system, kind: cfg.kind, rattlers: Vec::new(), warnings: Vec::new() })
 }
 
 impl Model {

@@ -2,7 +2,7 @@
 //! periodic box with Lees-Edwards shear. The constraint is the DSL spring of
 //! [`rigidity_core::constraint::spring::DslSpring`].
 
-use rigidity_core::constraint::spring::{dsl_spring_set, LeesEdwards, Spring};
+use rigidity_core::constraint::spring::{dsl_spring_set, Spring};
 use rigidity_core::system::motions::translations;
 use rigidity_core::System;
 
@@ -32,15 +32,10 @@ pub fn spring_system(cfg: &Configuration) -> Result<System, ModelError> {
         .map(|(e, &l0)| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l0 })
         .collect();
     let mut b = System::builder(cfg.positions.clone(), 2);
-    let gamma_var = b.add_parameter("gamma", bx.gamma);
-    let dilation_var = b.add_parameter("dilation", 0.0);
+    let lattice = b.periodic_box(bx);
     let n = cfg.n_points();
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
-    Ok(b.constraints(dsl_spring_set(
-        &springs,
-        LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var, dilation_var },
-        k_l,
-    ))
-    .trivial_motions(translations(n, 2, &dof, 2 * n))
-    .build()?)
+    Ok(b.constraints(dsl_spring_set(&springs, lattice, k_l))
+        .trivial_motions(translations(n, 2, &dof, 2 * n))
+        .build()?)
 }

@@ -152,8 +152,8 @@ fn build(cfg: &Configuration) -> Result<System, ModelError> {
     }
     let n = cfg.n_points();
     let mut builder = System::builder(cfg.positions.clone(), 2);
-    let gv = builder.add_parameter("gamma", b.gamma);
-    let ev = builder.add_parameter("dilation", 0.0);
+    let lattice = builder.periodic_box(b);
+    let (gv, ev) = (lattice.gamma_var, lattice.dilation_var);
     let mut area = KernelSet::<CellArea>::named("area");
     let mut per = KernelSet::<CellPerimeter>::named("perimeter");
     for cell in &cfg.cells {

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use rigidity_core::analysis::{analyze, AnalysisOptions};
+use rigidity_core::analysis::{analyze, AnalysisOptions, Method};
 
 use crate::error::ModelError;
 use crate::format::config::Configuration;
-use crate::format::report::report_json;
+use crate::format::report::Report;
 use crate::generate::{spring_network, vertex_model, Preparation, DEFAULT_LLOYD};
 use crate::model::jamming::{jam, JammingOptions};
 use crate::model::minimize::{minimize, minimize_vertex, MinimizeOptions};
@@ -308,9 +308,11 @@ fn analyse_into(
     t: std::time::Instant,
 ) -> Result<Value, ModelError> {
     let mut model = crate::build_system(cfg)?;
-    let opts = AnalysisOptions { volume: model.volume, dim: model.dim, ..Default::default() };
+    // The densities of states need every eigenvalue.
+    let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
     let a = analyze(&mut model.system, &opts)?;
-    let report = report_json(cfg.kind, &a, &opts, &model.rattlers);
+    let report = Report::new(cfg.kind, &a, &opts, &model.rattlers, &model.warnings);
+    let gram = a.gram.as_ref().map(|g| g.values.clone());
     Ok(json!({
         "format": "rigidity-sample/1",
         "sweep": s.kind.as_str(),
@@ -323,10 +325,10 @@ fn analyse_into(
         "report": report,
         "spectra": {
             "hessian": a.hessian.values,
-            "gram": a.gram.values,
+            "gram": gram,
             "prestress": a.prestress.values,
         },
-        "residuals": a.assembly.residuals,
+        "residuals": a.residuals,
         "configuration": cfg.to_value(),
         "seconds": t.elapsed().as_secs_f64(),
     }))

@@ -1,0 +1,278 @@
+//! The dense analysis: every eigenvalue of H, R^T R (or R R^T) and P by dense
+//! eigendecompositions, as the paper computes them.
+//!
+//! The spectra of H and P need eigenvalues only. The zero modes and self stresses come from the
+//! smaller Gram matrix's eigenvectors ([`modes`]); G from one dense solve with the trivial
+//! motions held when they are H's only zero modes, and from H's eigenpairs otherwise; the
+//! eigenvectors of H are formed only when something needs them (that G, the quartic probe, or
+//! the caller).
+
+use faer::Mat;
+
+use crate::analysis::classify::{energetic_case, log_log_slope, EnergeticCase, EnergeticRigidity};
+use crate::analysis::modes::{modes, ModeBases};
+use crate::analysis::second_order::{decide, SecondOrderOptions, Verdict};
+use crate::analysis::shear::{pressure, shear_modulus, shear_modulus_by_solve, ShearModulus};
+use crate::analysis::{
+    case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
+};
+use crate::error::Result;
+use crate::linalg::eigen::{column, eigh, norm_inf, sparse_times_dense, Eigen};
+use crate::system::assembly::{Assembly, Evaluation};
+use crate::system::System;
+
+/// Analyse `system` at its current configuration with dense decompositions. The system is left
+/// as it was found.
+/// `ev` is its evaluation and `asm` the assembly of it.
+pub(super) fn analyze_dense(
+    system: &mut System,
+    ev: &Evaluation,
+    asm: Assembly,
+    opts: &AnalysisOptions,
+    clock: &mut Clock<'_>,
+) -> Result<Analysis> {
+    let (tol, clear) = (opts.zero_tol, opts.clear_gap);
+    // The self stresses are needed for the second-order forms (m > 0), the sign of a single
+    // stress, and when asked for.
+    let want = |m: usize, ns: usize| opts.keep_self_stresses || m > 0 || ns == 1;
+    let (counts, bases, gram_values) = modes(&asm, system.trivial_motions(), tol, clear, want)?;
+    let gram = Spectrum::complete(gram_values, tol, clear);
+    clock.lap(
+        "zero modes",
+        format!("N0 = {}, N_s = {}", counts.rigidity.count, counts.self_stress.count),
+    );
+
+    let h_dense = asm.hessian.to_dense();
+    let p_dense = asm.prestress.to_dense();
+    let h_values = eigh(h_dense.as_ref(), false, "the Hessian")?.values;
+    let hessian = Spectrum::complete(h_values, tol, clear);
+    clock.lap("Hessian", format!("{} zero eigenvalues", hessian.zeros.count));
+    let p_values = eigh(p_dense.as_ref(), false, "the prestress matrix")?.values;
+    let prestress = Spectrum::complete(p_values, tol, clear);
+    clock.lap("prestress", format!("{} negative eigenvalues", prestress.negative));
+    let mut h_vectors = HessianVectors::new(h_dense);
+
+    let shear = match (system.shear_parameter(), system.volume()) {
+        (Some(g), Some(v)) => Some(shear(&asm, &hessian, &bases, &mut h_vectors, g, v, tol)?),
+        _ => None,
+    };
+    let pressure = match (system.dilation_parameter(), system.volume()) {
+        (Some(d), Some(v)) => Some(pressure(&asm, d, v, system.point_dim())),
+        _ => None,
+    };
+    clock.lap("G", "");
+    let second_order = second_order(system, ev, &bases, &opts.second_order)?;
+    clock.lap("second order", second_order.verdict.as_str());
+
+    let max_residual = norm_inf(&asm.residuals);
+    let gram_max = gram.values.last().copied().unwrap_or(0.0).abs();
+    let p_min = prestress.values.first().copied().unwrap_or(0.0);
+    let case_inputs = case_inputs(max_residual, gram_max, prestress.scale(), p_min, opts);
+    let case = energetic_case(&case_inputs);
+    let prestress_inertia = inertia_on(&p_dense, &bases.nontrivial, tol)?;
+    let self_stress_positive = (bases.self_stresses.ncols() == 1)
+        .then(|| one_signed(&column(bases.self_stresses.as_ref(), 0)));
+    let verdict = second_order.verdict;
+    let probe = Probe { hessian: &hessian, bases: &bases, case, verdict };
+    let energetic_rigidity = energetic_rigidity(system, &asm, probe, &mut h_vectors, opts)?;
+    clock.lap("energetic rigidity", "");
+    let hessian_vectors =
+        if opts.keep_hessian_vectors { Some(h_vectors.get()?.clone()) } else { None };
+    Ok(Analysis {
+        method: Method::Dense,
+        energy: asm.energy,
+        max_force: asm.max_force(),
+        max_residual,
+        residuals: asm.residuals,
+        counts,
+        bases: Some(bases),
+        hessian,
+        gram: Some(gram),
+        prestress,
+        hessian_vectors,
+        shear,
+        shear_regularised: false,
+        pressure,
+        second_order,
+        case,
+        case_inputs,
+        prestress_inertia: Some(prestress_inertia),
+        self_stress_positive,
+        energetic_rigidity: Some(energetic_rigidity),
+        stages: std::mem::take(&mut clock.stages),
+    })
+}
+
+/// The dense Hessian, and its eigendecomposition with vectors once something needs it.
+struct HessianVectors {
+    dense: Mat<f64>,
+    eigen: Option<Eigen>,
+}
+
+impl HessianVectors {
+    fn new(dense: Mat<f64>) -> Self {
+        Self { dense, eigen: None }
+    }
+
+    fn eigen(&mut self) -> Result<&Eigen> {
+        if self.eigen.is_none() {
+            self.eigen = Some(eigh(self.dense.as_ref(), true, "the Hessian")?);
+        }
+        Ok(self.eigen.as_ref().unwrap())
+    }
+
+    fn get(&mut self) -> Result<&Mat<f64>> {
+        Ok(self.eigen()?.vectors.as_ref().unwrap())
+    }
+}
+
+/// G by Eq. 1. When the Hessian's only zero modes are the trivial motions T (orthonormal, and
+/// H T = 0 to the zero tolerance), H^+ = (H + T T^T)^-1 - T T^T and b^T H^+ b is one dense
+/// solve; otherwise the sum over H's nonzero eigenpairs.
+fn shear(
+    asm: &Assembly,
+    hessian: &Spectrum,
+    bases: &ModeBases,
+    h: &mut HessianVectors,
+    gamma: usize,
+    volume: f64,
+    tol: f64,
+) -> Result<ShearModulus> {
+    let t = &bases.trivial_basis;
+    let null_is_trivial = hessian.zeros.count == t.ncols() && {
+        let ht = &h.dense * t;
+        (0..t.ncols()).all(|j| norm_inf(&column(ht.as_ref(), j)) < tol)
+    };
+    if null_is_trivial {
+        let g = shear_modulus_by_solve(asm, h.dense.as_ref(), t.as_ref(), gamma, volume);
+        if let Some(g) = g {
+            return Ok(g);
+        }
+    }
+    Ok(shear_modulus(asm, h.eigen()?, gamma, volume, tol))
+}
+
+/// The second-order test on the forms Q_I = Z^T (sum_a S_aI d2f_a) Z, with their
+/// no-cancellation scales, mapped back to constraints (certificate) and dofs (witness).
+fn second_order(
+    system: &System,
+    ev: &Evaluation,
+    bases: &ModeBases,
+    opts: &SecondOrderOptions,
+) -> Result<SecondOrder> {
+    let z = &bases.nontrivial;
+    let s = &bases.self_stresses;
+    let m = z.ncols();
+    let mut forms = Vec::new();
+    let mut scales = Vec::new();
+    if m > 0 {
+        let local_norms: Vec<f64> =
+            (0..system.n_constraints()).map(|r| norm_inf(ev.local_hessian(system, r))).collect();
+        for i in 0..s.ncols() {
+            let w = column(s.as_ref(), i);
+            let omega = ev.weighted_hessian(system, &w)?;
+            forms.push(z.transpose() * sparse_times_dense(&omega, z.as_ref()));
+            scales
+                .push(w.iter().zip(&local_norms).fold(0.0f64, |acc, (a, b)| acc.max(a.abs() * b)));
+        }
+    }
+    let d = decide(&forms, &scales, m, opts)?;
+    let certificate = d.certificate.as_ref().map(|(c, l)| {
+        let stress: Vec<f64> =
+            (0..s.nrows()).map(|a| (0..s.ncols()).map(|i| c[i] * s[(a, i)]).sum()).collect();
+        (stress, *l)
+    });
+    let witness = d.witness.as_ref().map(|(zc, r)| {
+        let mode: Vec<f64> =
+            (0..z.nrows()).map(|i| (0..m).map(|j| z[(i, j)] * zc[j]).sum()).collect();
+        (mode, *r)
+    });
+    Ok(SecondOrder {
+        verdict: d.verdict,
+        exact: d.exact,
+        note: d.note,
+        n_forms: Some(d.n_forms),
+        best_min_eigenvalue: d.best_min_eigenvalue,
+        certificate,
+        witness,
+    })
+}
+
+/// Inertia (positive, zero, negative) of Z^T P Z.
+fn inertia_on(p: &Mat<f64>, z: &Mat<f64>, tol: f64) -> Result<(usize, usize, usize)> {
+    if z.ncols() == 0 {
+        return Ok((0, 0, 0));
+    }
+    let zpz = z.transpose() * (p * z);
+    let v = eigh(zpz.as_ref(), false, "P on the zero modes")?.values;
+    Ok((
+        v.iter().filter(|x| **x >= tol).count(),
+        v.iter().filter(|x| x.abs() < tol).count(),
+        v.iter().filter(|x| **x <= -tol).count(),
+    ))
+}
+
+/// What the energetic-rigidity decision reads of the rest of the analysis.
+struct Probe<'a> {
+    hessian: &'a Spectrum,
+    bases: &'a ModeBases,
+    case: EnergeticCase,
+    verdict: Verdict,
+}
+
+/// Energetic rigidity: quadratic when H is positive definite on the nontrivial motions;
+/// quartic when the system is unstressed (case 1), rigid, and the energy along every Hessian
+/// zero mode grows as eps^4 (probed at `opts.quartic_steps`).
+fn energetic_rigidity(
+    system: &mut System,
+    asm: &Assembly,
+    probe: Probe<'_>,
+    h: &mut HessianVectors,
+    opts: &AnalysisOptions,
+) -> Result<EnergeticRigidity> {
+    let Probe { hessian, bases, case, verdict } = probe;
+    let tol = opts.zero_tol;
+    let trivial = bases.trivial_basis.ncols();
+    let nontrivial_h_zeros = hessian.zeros.count.saturating_sub(trivial);
+    if hessian.negative == 0 && hessian.zeros.count == trivial {
+        return Ok(EnergeticRigidity::Quadratic);
+    }
+    if hessian.negative > 0 {
+        let reason = format!("the Hessian has {} negative eigenvalues", hessian.negative);
+        return Ok(EnergeticRigidity::NotEstablished { reason });
+    }
+    if !(case == EnergeticCase::One && verdict.is_rigid()) {
+        let reason = if verdict == Verdict::NotSecondOrderRigid {
+            format!("{nontrivial_h_zeros} nontrivial Hessian zero modes and not second-order rigid")
+        } else {
+            format!("{nontrivial_h_zeros} nontrivial Hessian zero modes in a prestressed system")
+        };
+        return Ok(EnergeticRigidity::NotEstablished { reason });
+    }
+    // Hessian zero modes orthogonal to the trivial motions.
+    let e = h.eigen()?;
+    let hv = e.vectors.as_ref().unwrap();
+    let zc: Vec<usize> = (0..e.values.len()).filter(|&i| e.values[i].abs() < tol).collect();
+    let hz = Mat::from_fn(hv.nrows(), zc.len(), |i, j| hv[(i, zc[j])]);
+    let u = crate::analysis::modes::project_out(hz.as_ref(), bases.trivial_basis.as_ref())?;
+    let probe = u.ncols().min(8);
+    let (e0, x0) = (asm.energy, system.dofs());
+    let mut exponent = f64::INFINITY;
+    for j in 0..probe {
+        let dir = column(u.as_ref(), j);
+        let mut de = Vec::new();
+        for &eps in &opts.quartic_steps {
+            system.set_dofs(&x0)?;
+            system.displace(&dir, eps);
+            de.push(system.energy()? - e0);
+        }
+        exponent = exponent.min(log_log_slope(&opts.quartic_steps, &de));
+    }
+    system.set_dofs(&x0)?;
+    if exponent >= 3.5 {
+        return Ok(EnergeticRigidity::Quartic { exponent, modes: probe });
+    }
+    let reason =
+        format!("energy along a Hessian zero mode grows with exponent {exponent:.2}, not 4");
+    Ok(EnergeticRigidity::NotEstablished { reason })
+}
