@@ -6,8 +6,9 @@ use rigidity_core::linalg::eigen::{
     sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec,
 };
 use rigidity_core::linalg::partial::{
-    count_lowest_zeros, lowest_eigenpairs, sparse_outer_gram, PartialMethod, PartialOptions,
+    count_lowest_zeros, lowest_eigenpairs, PartialMethod, PartialOptions,
 };
+use rigidity_core::linalg::sparse::sparse_outer_gram;
 
 const METHODS: [PartialMethod; 3] =
     [PartialMethod::Auto, PartialMethod::Lanczos, PartialMethod::SubspaceIteration];

@@ -36,9 +36,9 @@ use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
 use crate::linalg::eigen::{from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
 use crate::linalg::partial::{
-    count_lowest_zeros, largest_magnitude, lowest_eigenpairs, lowest_eigenpairs_with,
-    sparse_outer_gram, PartialSpectrum,
+    count_lowest_zeros, lowest_eigenpairs, lowest_eigenpairs_with, PartialSpectrum,
 };
+use crate::linalg::sparse::{largest_magnitude, sparse_outer_gram};
 use crate::system::assembly::Assembly;
 use crate::system::System;
 

@@ -2,12 +2,14 @@
 //!
 //! * [`eigen`]: dense symmetric eigendecompositions (values only or with vectors), orthonormal
 //!   bases, and the sparse-times-dense products the analysis needs;
+//! * [`sparse`]: R R^T from R, and a symmetric matrix's spectral scale by power iteration;
 //! * [`cholesky`]: sparse Cholesky factorisations of A - sigma I at any number of shifts, sharing
 //!   one symbolic analysis;
 //! * [`ldlt`]: sparse LDL^T factorisations of A - sigma I inside the spectrum, whose inertia counts
 //!   the eigenvalues below sigma (Sylvester);
 //! * [`partial`]: the lowest eigenpairs of a large sparse symmetric matrix by shift-and-invert
-//!   block Lanczos or subspace iteration, with inertia checks;
+//!   block Lanczos or subspace iteration, with inertia checks (one file each, with the choice of
+//!   shift, the block kernels, and Newton's direction of negative curvature beside them);
 //! * [`subnormal`]: flushing subnormal numbers to zero inside the factorisations;
 //! * [`parallelism`]: a parallelism for faer's kernels whose results do not depend on the
 //!   number of threads.
@@ -17,4 +19,5 @@ pub mod eigen;
 pub mod ldlt;
 pub mod parallelism;
 pub mod partial;
+pub mod sparse;
 pub mod subnormal;

@@ -256,144 +256,13 @@ fn emit(text: &str) -> Result<(), ModelError> {
 }
 
 fn run(cli: Cli) -> Result<Outcome, ModelError> {
-    use rigidity_models::generate::{spring_network, vertex_model, Preparation};
     match cli.command {
-        Command::Generate(g) => {
-            let (cfg, out) = match g {
-                Generate::Spring { cells, seed, l0, k_l, relax, output } => {
-                    non_negative("l0", l0, "a rest length")?;
-                    non_negative("k-l", k_l, "a stiffness")?;
-                    (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
-                }
-                Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
-                    non_negative("p0", p0, "a perimeter")?;
-                    non_negative("a0", a0, "an area")?;
-                    non_negative("k-a", k_a, "a stiffness")?;
-                    non_negative("k-p", k_p, "a stiffness")?;
-                    let prep = Preparation { cells, seed, lloyd: relax };
-                    (vertex_model(&prep, k_a, k_p, a0, p0)?, output)
-                }
-                Generate::Disks { n, seed, polydispersity, verbose, output } => {
-                    use rigidity_models::model::jamming::{jam, JammingOptions};
-                    let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
-                    let t = std::time::Instant::now();
-                    let j = jam(&opts, |s| {
-                        if verbose {
-                            eprintln!(
-                                "phi {:.12}  {}{}  contacts {:5}  N_s {:3}  rattlers {:3}  pressure {:.3e}  max force {:.1e}  steps {}+{}",
-                                s.phi, if s.jammed { "jammed  " } else { "unjammed" }, if s.converged { "" } else { " (unconverged)" }, s.contacts, s.self_stresses, s.rattlers.len(), s.pressure, s.max_force, s.steps.0, s.steps.1
-                            );
-                        }
-                    })?;
-                    let s = j.last();
-                    eprintln!(
-                        "jammed in {:.1} s after {} minimisations: phi {:.9}, pressure {:.3e}, {} contacts ({} over isostatic), {} rattlers",
-                        t.elapsed().as_secs_f64(), j.stages.len(), s.phi, s.pressure, s.contacts, s.contacts as i64 - s.isostatic(n) as i64, s.rattlers.len()
-                    );
-                    (j.config, output)
-                }
-            };
-            cfg.write(&out)?;
-            eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
-            Ok(Outcome::Done)
-        }
+        Command::Generate(g) => generate_command(g),
         Command::Minimize { config, output, fire_only, handover, fire_steps } => {
-            use rigidity_models::model::minimize::{minimize_observed, MinimizeOptions};
-            if let Some(h) = handover {
-                positive("handover", h)?;
-            }
-            let mut cfg = Configuration::read(&config)?;
-            if cfg.kind == rigidity_models::Kind::Disks {
-                if fire_only || handover.is_some() {
-                    return Err(ModelError::Invalid("--fire-only and --handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
-                }
-                let steps = fire_steps.unwrap_or(MinimizeOptions::default().fire_steps);
-                return minimize_disks(&mut cfg, steps, &output);
-            }
-            let mut model = build_system(&cfg)?;
-            let handover = handover.unwrap_or_else(|| {
-                rigidity_models::model::minimize::handover_for(model.system.n_dof())
-            });
-            let mut opts = MinimizeOptions { handover, ..Default::default() };
-            if fire_only {
-                opts.newton_steps = 0;
-            }
-            if let Some(steps) = fire_steps {
-                opts.fire_steps = steps;
-            }
-            let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
-                let v = rigidity_models::model::minimize::minimize_vertex(
-                    &mut cfg,
-                    &opts,
-                    &Default::default(),
-                )?;
-                (v.minimize, Some((v.transitions, v.refused, v.revisits)))
-            } else {
-                let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
-                model.write_positions(&mut cfg);
-                (r, None)
-            };
-            if let Some((t, refused, revisits)) = t1s {
-                eprintln!("{t} T1 transitions ({refused} refused as raising the energy, {revisits} restarts at a tiling met before)");
-            }
-            cfg.metadata.insert(
-                "minimization".into(),
-                serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
-            );
-            cfg.write(&output)?;
-            eprintln!(
-                "FIRE {} steps in {:.1} s (max force {:.3e}), Newton {} steps in {:.1} s{}{}: energy {:.12e}, max force {:.3e}{}",
-                r.fire_steps,
-                r.fire_seconds,
-                r.fire_force,
-                r.newton_steps,
-                r.newton_seconds,
-                match r.rounds {
-                    0 => String::new(),
-                    n => format!(", {n} more round{} of FIRE and Newton", if n == 1 { "" } else { "s" }),
-                },
-                if r.fallback { ", then FIRE to its cutoff and a Newton polish" } else { "" },
-                r.energy,
-                r.max_force,
-                if r.converged {
-                    ""
-                } else if r.precision_limited {
-                    " (NOT converged: Newton stalled at the limit of double precision, above the cutoff)"
-                } else {
-                    " (NOT converged)"
-                }
-            );
-            Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
+            minimize_command(config, output, fire_only, handover, fire_steps)
         }
         Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
-            use rigidity_models::study::sweep::{
-                check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind,
-            };
-            // Every argument is checked before any work starts.
-            let kind = SweepKind::parse(&kind)?;
-            let param = param.as_deref().map(ParamRange::parse).transpose()?;
-            let shard = shard.as_deref().map(Shard::parse).transpose()?;
-            check_output_dir(&output)?;
-            let mut sweep = Sweep::new(kind, param, samples, cells)?;
-            sweep.lloyd = relax;
-            let t = std::time::Instant::now();
-            let s = run_sweep(&sweep, &output, shard, true)?;
-            eprintln!(
-                "{} samples: {} run, {} already done, {} failed, in {:.1} s",
-                s.total,
-                s.ran,
-                s.skipped,
-                s.failed,
-                t.elapsed().as_secs_f64()
-            );
-            if s.failed > 0 {
-                return Err(ModelError::Invalid(format!(
-                    "{} samples failed; their error records are in {}",
-                    s.failed,
-                    output.display()
-                )));
-            }
-            Ok(Outcome::Done)
+            sweep_command(kind, param, samples, cells, shard, relax, output)
         }
         Command::Merge { dirs, output } => {
             let n = rigidity_models::study::sweep::merge(&dirs, &output)?;
@@ -452,6 +321,163 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
     }
 }
 
+/// `generate`: a spring network, a vertex model or a jammed packing, written to its output.
+fn generate_command(g: Generate) -> Result<Outcome, ModelError> {
+    use rigidity_models::generate::{spring_network, vertex_model, Preparation};
+    let (cfg, out) = match g {
+        Generate::Spring { cells, seed, l0, k_l, relax, output } => {
+            non_negative("l0", l0, "a rest length")?;
+            non_negative("k-l", k_l, "a stiffness")?;
+            (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
+        }
+        Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
+            non_negative("p0", p0, "a perimeter")?;
+            non_negative("a0", a0, "an area")?;
+            non_negative("k-a", k_a, "a stiffness")?;
+            non_negative("k-p", k_p, "a stiffness")?;
+            let prep = Preparation { cells, seed, lloyd: relax };
+            (vertex_model(&prep, k_a, k_p, a0, p0)?, output)
+        }
+        Generate::Disks { n, seed, polydispersity, verbose, output } => {
+            use rigidity_models::model::jamming::{jam, JammingOptions};
+            let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
+            let t = std::time::Instant::now();
+            let j = jam(&opts, |s| {
+                if verbose {
+                    eprintln!(
+                        "phi {:.12}  {}{}  contacts {:5}  N_s {:3}  rattlers {:3}  pressure {:.3e}  max force {:.1e}  steps {}+{}",
+                        s.phi, if s.jammed { "jammed  " } else { "unjammed" }, if s.converged { "" } else { " (unconverged)" }, s.contacts, s.self_stresses, s.rattlers.len(), s.pressure, s.max_force, s.steps.0, s.steps.1
+                    );
+                }
+            })?;
+            let s = j.last();
+            eprintln!(
+                "jammed in {:.1} s after {} minimisations: phi {:.9}, pressure {:.3e}, {} contacts ({} over isostatic), {} rattlers",
+                t.elapsed().as_secs_f64(), j.stages.len(), s.phi, s.pressure, s.contacts, s.contacts as i64 - s.isostatic(n) as i64, s.rattlers.len()
+            );
+            (j.config, output)
+        }
+    };
+    cfg.write(&out)?;
+    eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
+    Ok(Outcome::Done)
+}
+
+/// `minimize`: FIRE then Newton (vertex models with T1s, disks with a neighbour list).
+fn minimize_command(
+    config: PathBuf,
+    output: PathBuf,
+    fire_only: bool,
+    handover: Option<f64>,
+    fire_steps: Option<usize>,
+) -> Result<Outcome, ModelError> {
+    use rigidity_models::model::minimize::{minimize_observed, MinimizeOptions};
+    if let Some(h) = handover {
+        positive("handover", h)?;
+    }
+    let mut cfg = Configuration::read(&config)?;
+    if cfg.kind == rigidity_models::Kind::Disks {
+        if fire_only || handover.is_some() {
+            return Err(ModelError::Invalid("--fire-only and --handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
+        }
+        let steps = fire_steps.unwrap_or(MinimizeOptions::default().fire_steps);
+        return minimize_disks(&mut cfg, steps, &output);
+    }
+    let mut model = build_system(&cfg)?;
+    let handover = handover
+        .unwrap_or_else(|| rigidity_models::model::minimize::handover_for(model.system.n_dof()));
+    let mut opts = MinimizeOptions { handover, ..Default::default() };
+    if fire_only {
+        opts.newton_steps = 0;
+    }
+    if let Some(steps) = fire_steps {
+        opts.fire_steps = steps;
+    }
+    let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
+        let v = rigidity_models::model::minimize::minimize_vertex(
+            &mut cfg,
+            &opts,
+            &Default::default(),
+        )?;
+        (v.minimize, Some((v.transitions, v.refused, v.revisits)))
+    } else {
+        let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
+        model.write_positions(&mut cfg);
+        (r, None)
+    };
+    if let Some((t, refused, revisits)) = t1s {
+        eprintln!("{t} T1 transitions ({refused} refused as raising the energy, {revisits} restarts at a tiling met before)");
+    }
+    cfg.metadata.insert(
+        "minimization".into(),
+        serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
+    );
+    cfg.write(&output)?;
+    eprintln!(
+        "FIRE {} steps in {:.1} s (max force {:.3e}), Newton {} steps in {:.1} s{}{}: energy {:.12e}, max force {:.3e}{}",
+        r.fire_steps,
+        r.fire_seconds,
+        r.fire_force,
+        r.newton_steps,
+        r.newton_seconds,
+        match r.rounds {
+            0 => String::new(),
+            n => format!(", {n} more round{} of FIRE and Newton", if n == 1 { "" } else { "s" }),
+        },
+        if r.fallback { ", then FIRE to its cutoff and a Newton polish" } else { "" },
+        r.energy,
+        r.max_force,
+        if r.converged {
+            ""
+        } else if r.precision_limited {
+            " (NOT converged: Newton stalled at the limit of double precision, above the cutoff)"
+        } else {
+            " (NOT converged)"
+        }
+    );
+    Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
+}
+
+/// `sweep`: every argument checked before any work starts, then the samples of this shard.
+fn sweep_command(
+    kind: String,
+    param: Option<String>,
+    samples: usize,
+    cells: usize,
+    shard: Option<String>,
+    relax: usize,
+    output: PathBuf,
+) -> Result<Outcome, ModelError> {
+    use rigidity_models::study::sweep::{
+        check_output_dir, run_sweep, ParamRange, Shard, Sweep, SweepKind,
+    };
+    // Every argument is checked before any work starts.
+    let kind = SweepKind::parse(&kind)?;
+    let param = param.as_deref().map(ParamRange::parse).transpose()?;
+    let shard = shard.as_deref().map(Shard::parse).transpose()?;
+    check_output_dir(&output)?;
+    let mut sweep = Sweep::new(kind, param, samples, cells)?;
+    sweep.lloyd = relax;
+    let t = std::time::Instant::now();
+    let s = run_sweep(&sweep, &output, shard, true)?;
+    eprintln!(
+        "{} samples: {} run, {} already done, {} failed, in {:.1} s",
+        s.total,
+        s.ran,
+        s.skipped,
+        s.failed,
+        t.elapsed().as_secs_f64()
+    );
+    if s.failed > 0 {
+        return Err(ModelError::Invalid(format!(
+            "{} samples failed; their error records are in {}",
+            s.failed,
+            output.display()
+        )));
+    }
+    Ok(Outcome::Done)
+}
+
 /// `analyze`: the report or the summary on standard output, progress on standard error for a
 /// sparse analysis; `lowest` is the command line's (the sparse default is 20).
 fn analyze_command(
@@ -475,12 +501,13 @@ fn analyze_command(
     if method == rigidity_core::Method::Sparse {
         opts.lowest = lowest.unwrap_or(20);
     }
+    // Long work shows progress: every stage of a sparse analysis, and a dense one's slow stages.
     let sparse = method == rigidity_core::Method::Sparse;
     let mut progress = |st: &Stage| {
-        if sparse {
+        if sparse || st.seconds >= 0.5 {
             let detail =
                 if st.detail.is_empty() { String::new() } else { format!(" ({})", st.detail) };
-            eprintln!("sparse analysis: {}{detail} in {:.2} s", st.name, st.seconds);
+            eprintln!("{} analysis: {}{detail} in {:.2} s", method.as_str(), st.name, st.seconds);
         }
     };
     let a = analyze_observed(&mut model.system, &opts, &mut progress)?;
