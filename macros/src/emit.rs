@@ -1,5 +1,6 @@
 //! Straight-line Rust from the graphs: value, gradient and (upper-triangle, symmetric-filled)
-//! Hessian, each node computed once, constants folded, zero entries never written.
+//! Hessian, each node computed once, constants folded, zero entries never written. (About 800
+//! lines: the three emitters share one node numbering and are read together.)
 //!
 //! With cyclic sums S_j = sum_k g_j(window at k), the outer value F(S, x) is differentiated by the
 //! chain rule: dF = sum_j F_{S_j} dS_j + F_x, and

@@ -1,5 +1,9 @@
 //! The second-order test of the paper's Eq. 5.
 //!
+//! One file of about 660 lines: the decision below is one chain of cases over the same reduced
+//! forms, and its parts (the reduction, the certificate search, the two-line and Calabi cases,
+//! the common-zero search) are read in that order.
+//!
 //! Z: orthonormal basis of the nontrivial linear zero modes (N_dof x m). S: orthonormal basis of the
 //! self stresses (M x N_s). For each self stress I the quadratic form on the zero modes is
 //! Q_I = Z^T (sum_a S_aI d2f_a) Z (m x m, symmetric). A nontrivial linear zero mode z extends to

@@ -1,5 +1,6 @@
 //! Newton's method with the exact Hessian, damped in the Levenberg-Marquardt way, as a state
-//! machine whose caller owns the loop.
+//! machine whose caller owns the loop. (About 660 lines: the chord, damped and curvature steps
+//! share the state of one machine, and their dense and sparse kernels follow it.)
 //!
 //! Each step solves (|H| + mu I) dx = -g, where |H| replaces every eigenvalue lambda of H by
 //! |lambda| (so that a negative direction is descended rather than climbed) and mu >= `zero_tol`

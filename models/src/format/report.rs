@@ -1,6 +1,9 @@
 //! The analysis report: `rigidity-report/1` (docs/FORMAT.md) as a serde type, and a readable
 //! summary. One report and one summary for both methods: what a method does not compute is
 //! `null` (`None`).
+//!
+//! One file of about 650 lines: the report's types mirror docs/FORMAT.md's table key by key, and
+//! the summary reads the same fields; kept together so that a key is added in one place.
 
 use serde::{Deserialize, Deserializer, Serialize};
 
