@@ -34,7 +34,7 @@ use crate::analysis::{
 };
 use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
-use crate::linalg::eigen::{from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
+use crate::linalg::eigen::{column, from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
 use crate::linalg::partial::{
     count_lowest_zeros, lowest_eigenpairs, lowest_eigenpairs_with, PartialSpectrum,
 };
@@ -188,11 +188,7 @@ fn trivial_residual(asm: &Assembly, trivial: &[Vec<f64>]) -> Result<f64> {
     let n = asm.gradient.len();
     let t = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
     let rt = sparse_times_dense(&asm.rigidity, t.as_ref());
-    Ok((0..rt.ncols()).fold(0.0f64, |acc, j| acc.max(norm_inf(&column_of(&rt, j)))))
-}
-
-fn column_of(m: &Mat<f64>, j: usize) -> Vec<f64> {
-    (0..m.nrows()).map(|i| m[(i, j)]).collect()
+    Ok((0..rt.ncols()).fold(0.0f64, |acc, j| acc.max(norm_inf(&column(rt.as_ref(), j)))))
 }
 
 /// What the sparse second-order test reads of the rest of the analysis.
