@@ -54,6 +54,10 @@ pub enum RigidityError {
     #[error("{what} did not converge")]
     Numerical { what: String },
 
+    /// A constraint source does not compile.
+    #[error("the constraint source does not compile: {}", errors.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; "))]
+    Compile { errors: Vec<rigidity_codegen::CompileError> },
+
     /// Input data (a model description, a vector) has the wrong size or content.
     #[error("{0}")]
     Invalid(String),

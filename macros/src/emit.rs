@@ -15,34 +15,15 @@
 //! the output buffers' lengths n and n^2 are checked on entry. Bounds checks cost a quarter of the
 //! time of a cell's derivatives.
 
-use std::collections::HashMap;
-
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
-
-use crate::graph::{Graph, Id, Op};
-use crate::lower::{Lowered, ParamRef, Program, Slot};
-use crate::spec::{InputKind, ParamKind, Spec};
+use rigidity_codegen::derive::{depends_on, derivatives, Derivs};
+use rigidity_codegen::graph::{Graph, Id, Op};
+use rigidity_codegen::lower::{Lowered, ParamRef, Program, Slot};
+use rigidity_codegen::spec::{InputKind, ParamKind, Spec};
 
 /// Stack space for the sums' gradient buffers; larger stencils use the heap.
 const STACK: usize = 64;
-
-struct Derivs {
-    grad: Vec<Id>,
-    /// hess[i][j - i] for j >= i.
-    hess: Vec<Vec<Id>>,
-}
-
-impl Derivs {
-    /// d2F/dv_i dv_j from the stored upper triangle.
-    fn h(&self, i: usize, j: usize) -> Id {
-        if i <= j {
-            self.hess[i][j - i]
-        } else {
-            self.hess[j][i - j]
-        }
-    }
-}
 
 /// Load of outer-graph variable `i`: a sum's value, or a stencil slot.
 fn outer_var(lay: &Layout, outer_vars: &[Slot], i: usize) -> TokenStream {
@@ -97,15 +78,6 @@ fn fixed_stores(
         }
     }
     (grad, hess)
-}
-
-fn derivatives(g: &mut Graph, value: Id, nvars: usize) -> Derivs {
-    let mut memo = HashMap::new();
-    let grad: Vec<Id> = (0..nvars).map(|v| g.derivative(value, v, &mut memo)).collect();
-    let hess = (0..nvars)
-        .map(|i| (i..nvars).map(|j| g.derivative(grad[i], j, &mut memo)).collect())
-        .collect();
-    Derivs { grad, hess }
 }
 
 fn literal(x: f64) -> TokenStream {
@@ -164,28 +136,7 @@ impl<'a> Emitter<'a> {
                 continue;
             }
             need[id] = true;
-            match self.g.nodes[id] {
-                Op::Add(a, b)
-                | Op::Sub(a, b)
-                | Op::Mul(a, b)
-                | Op::Powf(a, b)
-                | Op::Atan2(a, b) => {
-                    stack.push(a);
-                    stack.push(b);
-                }
-                Op::Neg(a)
-                | Op::Powi(a, _)
-                | Op::Sqrt(a)
-                | Op::Exp(a)
-                | Op::Ln(a)
-                | Op::Sin(a)
-                | Op::Cos(a)
-                | Op::Tan(a)
-                | Op::Abs(a)
-                | Op::Sign(a)
-                | Op::Recip(a) => stack.push(a),
-                Op::Const(_) | Op::Var(_) | Op::Param(_) => {}
-            }
+            stack.extend(self.g.nodes[id].operands());
         }
         let mut out = TokenStream::new();
         for id in 0..self.g.nodes.len() {
@@ -605,38 +556,6 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         }
         Ok(())
     }
-}
-
-/// Whether node `id` depends on a variable for which `pred` holds.
-fn depends_on(g: &Graph, id: Id, pred: &dyn Fn(usize) -> bool) -> bool {
-    let mut seen = vec![false; g.nodes.len()];
-    let mut stack = vec![id];
-    while let Some(n) = stack.pop() {
-        if seen[n] {
-            continue;
-        }
-        seen[n] = true;
-        match g.nodes[n] {
-            Op::Var(v) if pred(v) => return true,
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
-                stack.push(a);
-                stack.push(b);
-            }
-            Op::Neg(a)
-            | Op::Powi(a, _)
-            | Op::Sqrt(a)
-            | Op::Exp(a)
-            | Op::Ln(a)
-            | Op::Sin(a)
-            | Op::Cos(a)
-            | Op::Tan(a)
-            | Op::Abs(a)
-            | Op::Sign(a)
-            | Op::Recip(a) => stack.push(a),
-            _ => {}
-        }
-    }
-    false
 }
 
 /// One pass over the corners when F is linear in every sum: the weights F_{S_j} are known before

@@ -15,35 +15,25 @@
 //! }
 //! ```
 //!
-//! The language: numbers; `+ - * /` and unary `-` on scalars and points (point times scalar,
-//! point over scalar); `.x`, `.y`; `sqrt exp ln sin cos tan abs`, `atan2(y, x)`, `hypot(x, y)`,
-//! `powi(x, n)` with an integer literal `n`, `powf(x, y)`; on points `dot`, `cross` (the 2D scalar
-//! cross product), `norm`, `norm2`, `vec2(x, y)`; method syntax `x.sqrt()` as well; `let` bindings;
-//! and cyclic sums over one polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
-//! `p[k + 1]`, `p[k - 1]` (any integer offset, wrapping around) and per-corner parameters the same
-//! way. An outer expression of several sums (the shape index P / sqrt(A) - p0) is differentiated by
-//! the chain rule through the sums.
-//!
-//! Inputs (differentiated): `Point` (2 stencil slots), `f64` (1), `Polygon` (2 per corner, the
-//! number of corners known at run time; at most one). Parameters, `#[param]`: `f64`, `Point` (or
-//! `[f64; 2]`), `Polygon` (one 2-vector per corner). `abs` has derivative sign(x), taken as 0 at 0.
+//! The language, its parser, lowering and symbolic differentiation are the crate
+//! `rigidity-codegen` (its documentation lists the language); this crate is its compile-time
+//! back-end, which emits Rust.
 //!
 //! The macro generates a unit struct named after the function in UpperCamelCase (`spring` ->
 //! `Spring`), a parameter struct (`SpringParams`, one public field per `#[param]`), and an impl of
-//! `rigidity_core::constraint::dsl::LocalKernel`; `rigidity_core::constraint::dsl::KernelSet` makes a constraint set of it.
-//! To read the generated code, run `cargo expand` on the crate that uses the macro, or see the
-//! snapshots under `macros/src/snapshots/`.
+//! `rigidity_core::constraint::dsl::LocalKernel`; `rigidity_core::constraint::dsl::KernelSet` makes
+//! a constraint set of it. The impl's `SOURCE` is the function's text, so the run-time back-end
+//! (`rigidity_core::constraint::tape`) can compile the same constraint. To read the generated code,
+//! run `cargo expand` on the crate that uses the macro, or see the snapshots under
+//! `macros/src/snapshots/`.
 
-mod codegen;
 mod emit;
-mod graph;
-mod lower;
-mod spec;
+mod expand;
 
 use proc_macro::TokenStream;
 
 /// Differentiate a constraint at compile time. See the crate documentation.
 #[proc_macro_attribute]
 pub fn constraint(attr: TokenStream, item: TokenStream) -> TokenStream {
-    codegen::expand(attr.into(), item.into()).into()
+    expand::expand(attr.into(), item.into()).into()
 }

@@ -1,10 +1,12 @@
 //! A hexagonal cell's area and perimeter (value + gradient + Hessian): the DSL's generated code
-//! against the hand-written baseline and num-dual, ns per cell.
+//! and the same source compiled at run time to a tape, against the hand-written baseline and
+//! num-dual, ns per cell.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rigidity_core::constraint::dsl::KernelSet;
+use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
 use rigidity_core::constraint::dual::{DualConstraint, DualSet, Scalar};
-use rigidity_core::{ConstraintSet, Local, Order};
+use rigidity_core::constraint::tape::{Kernel, TapeSet};
+use rigidity_core::{ConstraintSet, Order};
 use rigidity_models::model::baseline::{CellKind, HandCells};
 use rigidity_models::model::constraints::{
     CellArea, CellAreaParams, CellPerimeter, CellPerimeterParams,
@@ -110,10 +112,21 @@ fn bench(c: &mut Criterion) {
         shifts: shifts.clone(),
         perimeter: false,
     });
+    let mut tape_a = TapeSet::new(Kernel::compile_one(CellArea::SOURCE).unwrap());
+    let mut tape_p = TapeSet::new(Kernel::compile_one(CellPerimeter::SOURCE).unwrap());
+    for (st, sh) in stencils.iter().zip(&shifts) {
+        let mut flat: Vec<f64> = sh.iter().flatten().copied().collect();
+        flat.extend([30.0, 30.0, 1.0, 1.0]);
+        tape_a.push(st, &flat).unwrap();
+        *flat.last_mut().unwrap() = 1.0;
+        flat[2 * sh.len() + 2] = 3.8;
+        tape_p.push(st, &flat).unwrap();
+    }
     let dual_p = DualSet::new(DualCells { stencils, shifts, perimeter: true });
-    let backends: [(&str, &dyn ConstraintSet, &dyn ConstraintSet); 3] = [
+    let backends: [(&str, &dyn ConstraintSet, &dyn ConstraintSet); 4] = [
         ("hand-written", &hand_a, &hand_p),
         ("DSL", &dsl_a, &dsl_p),
+        ("run-time tape", &tape_a, &tape_p),
         ("num-dual", &dual_a, &dual_p),
     ];
 
@@ -121,26 +134,17 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(CELLS as u64));
     for order in [Order::Gradient, Order::Hessian] {
         for (name, area, per) in backends {
+            // As the system evaluates: one evaluate_block per set, gathering from the variables.
+            let mut values = vec![0.0; CELLS];
+            let mut grads = vec![0.0; CELLS * N];
+            let mut hess = vec![0.0; if order == Order::Hessian { CELLS * N * N } else { 0 }];
             g.bench_function(BenchmarkId::new(name, format!("{order:?}")), |b| {
-                let mut q = [0.0; N];
-                let mut grad = [0.0; N];
-                let mut hess = [0.0; N * N];
                 b.iter(|| {
                     let mut acc = 0.0;
                     for set in [area, per] {
-                        for a in 0..CELLS {
-                            for (slot, &v) in set.stencil(a).iter().enumerate() {
-                                q[slot] = vars[v];
-                            }
-                            grad.fill(0.0);
-                            let nh = if order == Order::Hessian { N * N } else { 0 };
-                            hess[..nh].fill(0.0);
-                            let mut out = Local::new(order, &mut grad, &mut hess[..nh]);
-                            set.evaluate(a, &q, &mut out).unwrap();
-                            acc += out.value
-                                + out.gradient[3]
-                                + out.hessian.get(5).copied().unwrap_or(0.0);
-                        }
+                        set.evaluate_block(0, &vars, order, &mut values, &mut grads, &mut hess)
+                            .unwrap();
+                        acc += values[CELLS - 1] + grads[3] + hess.get(5).copied().unwrap_or(0.0);
                     }
                     std::hint::black_box(acc)
                 })

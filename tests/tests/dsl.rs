@@ -1,11 +1,14 @@
-//! The DSL's generated derivatives against num-dual on the same expressions (1e-13 relative) and
-//! against finite differences (1e-7), on random inputs.
+//! The constraint language's two back-ends (the `#[constraint]` macro's generated code and the
+//! run-time tape compiled from the same source) against each other (1e-14 relative), against
+//! num-dual on the same expressions (1e-13) and against finite differences (1e-7), on random
+//! inputs; and random expressions through the run-time compiler against num-dual.
 
 use num_dual::DualNum;
 use proptest::prelude::*;
 use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
 use rigidity_core::constraint::dual::{DualConstraint, DualSet, FnSet, Scalar};
 use rigidity_core::constraint::fd::{check_constraints, FdOptions};
+use rigidity_core::constraint::tape::{Kernel, TapeSet};
 use rigidity_core::{constraint, ConstraintSet, LocalBuffers, Order, System};
 use rigidity_models::model::constraints::*;
 
@@ -156,10 +159,20 @@ fn cell_case<const N: usize>(radii: &[f64], shifts_in: &[i32], gamma: f64, eps: 
             target,
             c,
         });
-        let (sd, sr) = (build(dsl), build(Box::new(reference)));
+        let source =
+            [CellArea::SOURCE, CellPerimeter::SOURCE, CellShapeIndex::SOURCE][which as usize];
+        let mut flat: Vec<f64> = shifts.iter().flatten().copied().collect();
+        flat.extend([lx, ly, target]);
+        if !matches!(which, Cell::ShapeIndex) {
+            flat.push(c);
+        }
+        let mut tape = TapeSet::new(Kernel::compile_one(source).unwrap());
+        tape.push(&stencil, &flat).unwrap();
+        let (sd, sr, st) = (build(dsl), build(Box::new(reference)), build(Box::new(tape)));
         let name =
             format!("{} corners, {}", n, ["area", "perimeter", "shape index"][which as usize]);
         agree(&local(&sd), &local(&sr), 1e-13, &name);
+        agree(&local(&st), &local(&sd), 1e-14, &format!("{name}, run-time tape"));
         fd_ok(&sd, &name);
     }
 }
@@ -236,8 +249,11 @@ proptest! {
             (-(dx * dx + dy * dy).sqrt() / sigma + 1.0) * f64::sqrt(k)
         });
         let build = |set: Box<dyn ConstraintSet>| System::builder(q.to_vec(), 2).parameter("gamma", gamma).parameter("dilation", eps).boxed_constraints(set).build().unwrap();
-        let (a, b) = (build(Box::new(dsl)), build(Box::new(reference)));
+        let mut tape = TapeSet::new(Kernel::compile_one(DiskOverlap::SOURCE).unwrap());
+        tape.push(&[0, 1, 2, 3, 4, 5], &[0.0, sy as f64, lx, ly, sigma, f64::sqrt(k)]).unwrap();
+        let (a, b, t) = (build(Box::new(dsl)), build(Box::new(reference)), build(Box::new(tape)));
         agree(&local(&a), &local(&b), 1e-13, "disk overlap");
+        agree(&local(&t), &local(&a), 1e-14, "disk overlap, run-time tape");
         fd_ok(&a, "disk overlap");
     }
 
@@ -253,8 +269,11 @@ proptest! {
                 + (ux * ux + uy * uy).sqrt() + (ux * ux + uy * uy) / 2.0 - x / (y * y + 2.0) + ((x * x + 1.0).ln() * (y * 0.5)).exp()
         });
         let build = |set: Box<dyn ConstraintSet>| System::builder(vec![x, y, u[0], u[1]], 1).boxed_constraints(set).build().unwrap();
-        let (a, b) = (build(Box::new(dsl)), build(Box::new(reference)));
+        let mut tape = TapeSet::new(Kernel::compile_one(EveryFunction::SOURCE).unwrap());
+        tape.push(&[0, 1, 2, 3], &[0.3]).unwrap();
+        let (a, b, t) = (build(Box::new(dsl)), build(Box::new(reference)), build(Box::new(tape)));
         agree(&local(&a), &local(&b), 1e-13, "every function");
+        agree(&local(&t), &local(&a), 1e-14, "every function, run-time tape");
         fd_ok(&a, "every function");
     }
 }

@@ -15,6 +15,9 @@ pub trait LocalKernel: Send + Sync + 'static {
     type Params: Send + Sync;
     /// The function's name.
     const NAME: &'static str;
+    /// The function's text, as the macro read it: [`tape::Kernel::compile`](crate::constraint::tape::Kernel::compile)
+    /// compiles the same constraint at run time.
+    const SOURCE: &'static str;
     /// Stencil length when it is fixed; `None` for a kernel over a polygon of any size.
     const FIXED_SLOTS: Option<usize>;
     /// Value, and what `out` asks for, at stencil values `q`.

@@ -7,7 +7,7 @@
 //! occupies `grad_offset[r]..grad_offset[r + 1]` and its row-major local Hessian
 //! `hess_offset[r]..hess_offset[r + 1]`.
 
-use crate::constraint::BatchEvaluate;
+use crate::constraint::ConstraintSet;
 
 /// Variables, dofs and rows of a system, numbered.
 #[derive(Debug, Clone)]
@@ -25,7 +25,7 @@ pub(crate) struct Layout {
 
 impl Layout {
     /// The numbering for coordinates pinned as `pinned`, `n_params` parameters and `sets`.
-    pub fn new(pinned: &[bool], n_params: usize, sets: &[Box<dyn BatchEvaluate>]) -> Self {
+    pub fn new(pinned: &[bool], n_params: usize, sets: &[Box<dyn ConstraintSet>]) -> Self {
         let n_coords = pinned.len();
         let mut dof_of_var = vec![None; n_coords + n_params];
         let mut var_of_dof = Vec::new();

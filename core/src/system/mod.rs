@@ -29,7 +29,7 @@ struct BoxParameters {
 
 use std::sync::OnceLock;
 
-use crate::constraint::{BatchEvaluate, ConstraintSet, Order};
+use crate::constraint::{ConstraintSet, Order};
 use crate::error::{Result, RigidityError};
 use layout::Layout;
 use pattern::{Pattern, MAX_STENCIL as MAX};
@@ -50,7 +50,7 @@ pub struct SystemBuilder {
     pinned: Vec<bool>,
     params: Vec<Parameter>,
     periodic: Option<BoxParameters>,
-    sets: Vec<Box<dyn BatchEvaluate>>,
+    sets: Vec<Box<dyn ConstraintSet>>,
     trivial: Vec<Vec<f64>>,
 }
 
@@ -117,7 +117,7 @@ impl SystemBuilder {
 
     /// Add a boxed set of constraints.
     pub fn boxed_constraints(mut self, set: Box<dyn ConstraintSet>) -> Self {
-        self.sets.push(Box::new(set));
+        self.sets.push(set);
         self
     }
 
@@ -184,7 +184,7 @@ pub struct System {
     point_dim: usize,
     params: Vec<Parameter>,
     periodic: Option<BoxParameters>,
-    sets: Vec<Box<dyn BatchEvaluate>>,
+    sets: Vec<Box<dyn ConstraintSet>>,
     trivial: Vec<Vec<f64>>,
     layout: Layout,
     pattern: OnceLock<Pattern>,
@@ -247,7 +247,7 @@ impl System {
     }
 
     /// The constraint sets, in the order added; rows of R follow this order.
-    pub fn sets(&self) -> &[Box<dyn BatchEvaluate>] {
+    pub fn sets(&self) -> &[Box<dyn ConstraintSet>] {
         &self.sets
     }
 

@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 
 use super::layout::Layout;
-use crate::constraint::BatchEvaluate;
+use crate::constraint::ConstraintSet;
 
 /// Largest stencil the assembly supports (local indices are packed in 8 bits).
 pub const MAX_STENCIL: usize = 256;
@@ -55,7 +55,7 @@ pub(crate) struct Pattern {
 }
 
 impl Pattern {
-    pub(crate) fn build(layout: &Layout, sets: &[Box<dyn BatchEvaluate>]) -> Self {
+    pub(crate) fn build(layout: &Layout, sets: &[Box<dyn ConstraintSet>]) -> Self {
         let n = layout.n_dof();
         // Each row's dof slots: (slot, dof).
         let rows: Vec<(usize, usize)> = sets

@@ -37,6 +37,41 @@ pub enum Op {
     Recip(Id),
 }
 
+/// sign(x), with sign(0) = 0: the derivative of |x|, extended by 0 at 0.
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Op {
+    /// The nodes this operation reads (none, one or two).
+    pub fn operands(self) -> impl Iterator<Item = Id> {
+        let (a, b) = match self {
+            Op::Const(_) | Op::Var(_) | Op::Param(_) => (None, None),
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
+                (Some(a), Some(b))
+            }
+            Op::Neg(a)
+            | Op::Powi(a, _)
+            | Op::Sqrt(a)
+            | Op::Exp(a)
+            | Op::Ln(a)
+            | Op::Sin(a)
+            | Op::Cos(a)
+            | Op::Tan(a)
+            | Op::Abs(a)
+            | Op::Sign(a)
+            | Op::Recip(a) => (Some(a), None),
+        };
+        a.into_iter().chain(b)
+    }
+}
+
 /// The graph.
 #[derive(Debug, Default, Clone)]
 pub struct Graph {
@@ -47,7 +82,7 @@ pub struct Graph {
 }
 
 impl Graph {
-    #[cfg(test)]
+    /// An empty graph.
     pub fn new() -> Self {
         Self::default()
     }
@@ -290,19 +325,7 @@ impl Graph {
         self.unary(a, f64::abs, Op::Abs)
     }
     pub fn sign(&mut self, a: Id) -> Id {
-        self.unary(
-            a,
-            |x| {
-                if x > 0.0 {
-                    1.0
-                } else if x < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }
-            },
-            Op::Sign,
-        )
+        self.unary(a, sign, Op::Sign)
     }
     pub fn atan2(&mut self, y: Id, x: Id) -> Id {
         if let (Some(a), Some(b)) = (self.constant(y), self.constant(x)) {

@@ -132,6 +132,19 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             inputs.push(Input { name, kind });
         }
     }
+    if polygons == 0 {
+        for arg in &sig.inputs {
+            if let FnArg::Typed(pt) = arg {
+                let is_param = pt.attrs.iter().any(|a| a.path().is_ident("param"));
+                if is_param && type_name(&pt.ty).as_deref() == Some("Polygon") {
+                    errors.push(syn::Error::new(
+                        pt.ty.span(),
+                        "a per-corner parameter needs a polygon input, whose corners it follows",
+                    ));
+                }
+            }
+        }
+    }
     let mut lets = Vec::new();
     let mut body = None;
     let n = item.block.stmts.len();

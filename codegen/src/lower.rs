@@ -174,10 +174,16 @@ impl<'a> Lowerer<'a> {
             if *c == ctx {
                 return Ok(*v);
             }
-            return Err(err(
-                ident.span(),
-                format!("`{ident}` is bound inside a sum and cannot be used outside it"),
-            ));
+            let msg = match (c, ctx) {
+                (Ctx::Window(_), Ctx::Outer) => {
+                    format!("`{ident}` is bound inside a sum and cannot be used outside it")
+                }
+                (Ctx::Outer, _) => format!(
+                    "`{ident}` is bound in a block outside this sum, and a sum's term cannot read it; bind it with a top-level `let` or inside the sum"
+                ),
+                _ => format!("`{ident}` is bound inside another sum and cannot be used in this one"),
+            };
+            return Err(err(ident.span(), msg));
         }
         if let Some(i) = self.spec.lets[..scope].iter().rposition(|(n, _)| n == ident) {
             if let Some(v) = self.memo.get(&(ctx, i)) {
@@ -396,6 +402,12 @@ impl<'a> Lowerer<'a> {
             arity(2)?;
             if ctx != Ctx::Outer {
                 return Err(err(fname.span(), "sums cannot be nested"));
+            }
+            if !self.spec.inputs.iter().any(|i| i.kind == InputKind::Polygon) {
+                return Err(err(
+                    fname.span(),
+                    "sum(k, ...) runs over the corners of a polygon input, and this constraint has none",
+                ));
             }
             let Expr::Path(ip) = args[0] else {
                 return Err(err(

@@ -1,11 +1,11 @@
-//! `#[constraint]`: parse, lower, differentiate, emit. Errors become `compile_error!` with the
+//! `#[constraint]`: parse, lower and differentiate (rigidity-codegen), emit Rust. Errors become `compile_error!` with the
 //! span of the offending token; nothing here panics on user input.
 
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use syn::ItemFn;
 
-use crate::spec::{parse, InputKind, ParamKind, Spec};
+use rigidity_codegen::spec::{parse, InputKind, ParamKind, Spec};
 
 /// `foo_bar` -> `FooBar`.
 fn camel(name: &str) -> String {
@@ -31,6 +31,7 @@ pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
         return syn::Error::new_spanned(attr, "`#[constraint]` takes no arguments")
             .to_compile_error();
     }
+    let source = item.to_string();
     let item: ItemFn = match syn::parse2(item) {
         Ok(i) => i,
         Err(e) => return e.to_compile_error(),
@@ -39,15 +40,15 @@ pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
         Ok(s) => s,
         Err(errs) => return errors(errs),
     };
-    let mut prog = match crate::lower::lower(&spec) {
+    let mut prog = match rigidity_codegen::lower::lower(&spec) {
         Ok(p) => p,
         Err(e) => return e.to_compile_error(),
     };
     let body = crate::emit::evaluate_body(&spec, &mut prog);
-    kernel(&spec, body)
+    kernel(&spec, body, &source)
 }
 
-fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
+fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
     let vis = &spec.vis;
     let attrs = &spec.attrs;
     let name = spec.name.to_string();
@@ -111,6 +112,7 @@ fn kernel(spec: &Spec, body: TokenStream) -> TokenStream {
         impl ::rigidity_core::constraint::dsl::LocalKernel for #ty {
             type Params = #params_ty;
             const NAME: &'static str = #name;
+            const SOURCE: &'static str = #source;
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;
 
             #[inline]

@@ -1,0 +1,505 @@
+//! Evaluation of a tape: a kernel of fixed stencil over lanes of constraints, a kernel over a
+//! polygon one constraint at a time with its sums' terms over lanes of corners, and the chain
+//! rule that combines a polygon kernel's sums.
+
+use rigidity_codegen::lower::{ParamRef, Slot};
+use rigidity_codegen::tape::Block;
+
+use super::exec::{lanes_of, run, Load};
+use super::{Kernel, TapeSet, LANES};
+use crate::constraint::{check_finite, BlockError, ConstraintSet, Order};
+
+/// Buffers reused across the constraints of a block.
+#[derive(Debug, Default)]
+pub(super) struct Scratch {
+    outer: Vec<f64>,
+    sums: Vec<Vec<f64>>,
+    values: Vec<f64>,
+    weights: Vec<f64>,
+    ds: Vec<Vec<f64>>,
+    starts: Vec<usize>,
+    pstarts: Vec<usize>,
+    corners: Vec<usize>,
+    lane_at: Vec<usize>,
+    q: Vec<f64>,
+    q_at: Vec<usize>,
+    slots: Vec<usize>,
+    slot_at: Vec<usize>,
+    lane_q: Vec<usize>,
+    lane_p: Vec<usize>,
+    wraps: Vec<(i64, Vec<usize>)>,
+}
+
+/// Cells of a polygon kernel per register block (their corners are the lanes of the sums).
+pub const CELL_LANES: usize = 16;
+
+/// The code an evaluation to `order` runs.
+fn code(b: &Block, order: Order) -> &[rigidity_codegen::tape::Instr] {
+    let end = match order {
+        Order::Value => b.value_end,
+        Order::Gradient => b.gradient_end,
+        Order::Hessian => b.code.len(),
+    };
+    &b.code[..end]
+}
+
+/// A kernel of fixed stencil (n slots) over `lanes` constraints: `gather(l, s)` is slot s of
+/// lane l's stencil, `param(l, i)` its parameter value i. Writes `values[l]`, and, as `order`
+/// asks, the gradients (n per lane) and Hessians (n * n per lane), zeroed first.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn fixed(
+    k: &Kernel,
+    order: Order,
+    lanes: usize,
+    s: &mut Scratch,
+    gather: impl Fn(usize, usize) -> f64,
+    param: impl Fn(usize, usize) -> f64,
+    values: &mut [f64],
+    grads: &mut [f64],
+    hess: &mut [f64],
+) {
+    let (b, lay) = (&k.tape.outer, &*k.layout);
+    let n = lay.fixed;
+    lay.param_starts(0, &mut s.starts);
+    let starts = &s.starts;
+    s.outer.resize(b.code.len() * lanes, 0.0);
+    run(code(b, order), &mut s.outer, lanes, |ld, dst| match ld {
+        Load::Var(i) => {
+            let slot = lay.slot(b.vars[i], 0, 0);
+            for (l, d) in dst.iter_mut().enumerate() {
+                *d = gather(l, slot);
+            }
+        }
+        Load::Param(i) => {
+            let at = lay.param(b.params[i], starts, 0, 0);
+            for (l, d) in dst.iter_mut().enumerate() {
+                *d = param(l, at);
+            }
+        }
+    });
+    let regs = &s.outer;
+    values[..lanes].copy_from_slice(lanes_of(regs, b.value, lanes));
+    // Each variable of a kernel without a polygon is its own stencil slot, so every entry is
+    // written once: stored, not accumulated.
+    if order >= Order::Gradient {
+        let g = &mut grads[..lanes * n];
+        g.fill(0.0);
+        for &(v, r) in &b.gradient {
+            let slot = lay.slot(b.vars[v], 0, 0);
+            for (gl, &x) in g.chunks_exact_mut(n).zip(lanes_of(regs, r, lanes)) {
+                gl[slot] = x;
+            }
+        }
+    }
+    if order >= Order::Hessian {
+        let nn = n * n;
+        let h = &mut hess[..lanes * nn];
+        h.fill(0.0);
+        for &(i, j, r) in &b.hessian {
+            let (ij, ji) = (
+                lay.slot(b.vars[i], 0, 0) * n + lay.slot(b.vars[j], 0, 0),
+                lay.slot(b.vars[j], 0, 0) * n + lay.slot(b.vars[i], 0, 0),
+            );
+            for (hl, &x) in h.chunks_exact_mut(nn).zip(lanes_of(regs, r, lanes)) {
+                hl[ij] = x;
+                hl[ji] = x;
+            }
+        }
+    }
+}
+
+/// Cells of a polygon kernel evaluated together: cell c reads stencil values
+/// `q[q_at[c]..q_at[c + 1]]` and parameters `p[p_at[c]..p_at[c + 1]]`.
+pub(super) struct Cells<'a> {
+    pub q: &'a [f64],
+    pub q_at: &'a [usize],
+    pub p: &'a [f64],
+    pub p_at: &'a [usize],
+}
+
+/// Corner indices (k + offset) mod nc for k = 0..nc, without a division per corner.
+fn wrapped(offset: i64, nc: usize) -> impl Iterator<Item = usize> {
+    let start = super::layout::wrap(0, offset, nc);
+    (start..nc).chain(0..start)
+}
+
+/// A kernel over a polygon, for several cells at once. Each sum's term S_j = sum_k g_j(corner k)
+/// runs over lanes that are the corners of all the cells side by side; the outer F(S, x) over
+/// lanes that are the cells. Then, per cell and as `order` asks, dF = sum_j F_{S_j} dS_j + F_x
+/// and d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T + F_xx + the cross terms
+/// F_{S_j x}. Writes `values[c]`, and the gradients (n_c each) and Hessians (n_c^2 each) back to
+/// back, zeroed first.
+pub(super) fn polygons(
+    k: &Kernel,
+    order: Order,
+    cells: &Cells<'_>,
+    s: &mut Scratch,
+    values: &mut [f64],
+    gradients: &mut [f64],
+    hessians: &mut [f64],
+) {
+    let (t, lay) = (&*k.tape, &*k.layout);
+    let nparams = t.params.len();
+    let ncells = cells.q_at.len() - 1;
+    // Corners, corner lanes and parameter starts of each cell.
+    s.corners.clear();
+    s.lane_at.clear();
+    s.lane_at.push(0);
+    s.pstarts.clear();
+    for c in 0..ncells {
+        let nc = (cells.q_at[c + 1] - cells.q_at[c] - lay.fixed) / 2;
+        s.corners.push(nc);
+        s.lane_at.push(s.lane_at[c] + nc);
+        lay.param_starts(nc, &mut s.starts);
+        s.pstarts.extend_from_slice(&s.starts);
+    }
+    let lanes = s.lane_at[ncells];
+    let (corners, lane_at, pstarts) = (&s.corners, &s.lane_at, &s.pstarts);
+    let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
+    let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
+    let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
+
+    // Per corner lane: where its cell's polygon and parameters start, and 2 (k + o) mod nc for
+    // every corner offset o a term reads, so that a corner load is one indexed copy.
+    s.lane_q.clear();
+    s.lane_p.clear();
+    s.lane_p.resize(nparams * lanes, 0);
+    let poly = lay.slot(Slot::Corner { offset: 0, comp: 0 }, 0, 1);
+    for c in 0..ncells {
+        s.lane_q.extend(std::iter::repeat_n(cells.q_at[c] + poly, corners[c]));
+        for i in 0..nparams {
+            s.lane_p[i * lanes + lane_at[c]..i * lanes + lane_at[c + 1]]
+                .fill(cells.p_at[c] + ps(c)[i]);
+        }
+    }
+    s.wraps.clear();
+    for o in t.sums.iter().flat_map(|w| {
+        w.vars
+            .iter()
+            .filter_map(|v| if let Slot::Corner { offset, .. } = v { Some(*offset) } else { None })
+            .chain(w.params.iter().filter_map(|p| {
+                if let ParamRef::Corner { offset, .. } = p {
+                    Some(*offset)
+                } else {
+                    None
+                }
+            }))
+    }) {
+        if s.wraps.iter().all(|(x, _)| *x != o) {
+            let mut tab = Vec::with_capacity(lanes);
+            for &nc in corners.iter() {
+                tab.extend(wrapped(o, nc).map(|kk| 2 * kk));
+            }
+            s.wraps.push((o, tab));
+        }
+    }
+    let (lane_q, lane_p, wraps) = (&s.lane_q, &s.lane_p, &s.wraps);
+    let wrap_of =
+        |o: i64| &wraps.iter().find(|(x, _)| *x == o).expect("every offset has a table").1;
+
+    s.sums.resize(t.sums.len(), Vec::new());
+    s.values.clear();
+    for (w, regs) in t.sums.iter().zip(&mut s.sums) {
+        regs.resize(w.code.len() * lanes, 0.0);
+        run(code(w, order), regs, lanes, |ld, dst| match ld {
+            Load::Var(i) => match w.vars[i] {
+                Slot::Corner { offset, comp } => {
+                    let tab = wrap_of(offset);
+                    for l in 0..lanes {
+                        dst[l] = cells.q[lane_q[l] + tab[l] + comp];
+                    }
+                }
+                slot => {
+                    for c in 0..ncells {
+                        dst[lane_at[c]..lane_at[c + 1]].fill(qc(c)[lay.slot(slot, 0, corners[c])]);
+                    }
+                }
+            },
+            Load::Param(i) => match w.params[i] {
+                ParamRef::Corner { param, offset, comp } => {
+                    let (tab, base) = (wrap_of(offset), &lane_p[param * lanes..][..lanes]);
+                    for l in 0..lanes {
+                        dst[l] = cells.p[base[l] + tab[l] + comp];
+                    }
+                }
+                r => {
+                    for c in 0..ncells {
+                        dst[lane_at[c]..lane_at[c + 1]]
+                            .fill(pc(c)[lay.param(r, ps(c), 0, corners[c])]);
+                    }
+                }
+            },
+        });
+        let v = lanes_of(regs, w.value, lanes);
+        for c in 0..ncells {
+            s.values.push(v[lane_at[c]..lane_at[c + 1]].iter().fold(0.0, |a, &x| a + x));
+        }
+    }
+    let o = &t.outer;
+    s.outer.resize(o.code.len() * ncells, 0.0);
+    let sum_values = &s.values;
+    run(code(o, order), &mut s.outer, ncells, |ld, dst| {
+        for (c, d) in dst.iter_mut().enumerate() {
+            *d = match ld {
+                Load::Var(i) => match o.vars[i] {
+                    Slot::Sum(j) => sum_values[j * ncells + c],
+                    slot => qc(c)[lay.slot(slot, 0, corners[c])],
+                },
+                Load::Param(i) => pc(c)[lay.param(o.params[i], ps(c), 0, corners[c])],
+            }
+        }
+    });
+    values[..ncells].copy_from_slice(lanes_of(&s.outer, o.value, ncells));
+    if order < Order::Gradient {
+        return;
+    }
+    let (mut grest, mut hrest) = (gradients, hessians);
+    for c in 0..ncells {
+        let n = cells.q_at[c + 1] - cells.q_at[c];
+        let (g, gr) = core::mem::take(&mut grest).split_at_mut(n);
+        grest = gr;
+        g.fill(0.0);
+        let h = if order >= Order::Hessian {
+            let (h, hr) = core::mem::take(&mut hrest).split_at_mut(n * n);
+            hrest = hr;
+            h.fill(0.0);
+            Some(h)
+        } else {
+            None
+        };
+        let cell = Cell { c, n, nc: s.corners[c], lane0: s.lane_at[c], lanes, ncells };
+        cell_derivatives(k, &cell, s, g, h);
+    }
+}
+
+/// Where one cell's numbers sit in the registers.
+struct Cell {
+    /// Index among the cells evaluated together (its outer lane).
+    c: usize,
+    /// Stencil length.
+    n: usize,
+    /// Corners.
+    nc: usize,
+    /// Its first corner lane.
+    lane0: usize,
+    /// Corner lanes of all the cells.
+    lanes: usize,
+    /// Cells evaluated together (outer lanes).
+    ncells: usize,
+}
+
+/// The corner lanes of register `r` that belong to `cell`.
+fn corner<'r>(regs: &'r [f64], r: u32, cell: &Cell) -> &'r [f64] {
+    &regs[r as usize * cell.lanes + cell.lane0..][..cell.nc]
+}
+
+/// The chain rule for one cell, from the registers of its sums' terms and of the outer
+/// expression.
+fn cell_derivatives(
+    k: &Kernel,
+    cell: &Cell,
+    s: &mut Scratch,
+    gradient: &mut [f64],
+    hessian: Option<&mut [f64]>,
+) {
+    let (t, lay) = (&*k.tape, &*k.layout);
+    let (o, n, nc) = (&t.outer, cell.n, cell.nc);
+    // The stencil slot of each sum variable at each corner: table[at[j] + v * nc + k].
+    s.slot_at.clear();
+    s.slots.clear();
+    for w in &t.sums {
+        s.slot_at.push(s.slots.len());
+        for &var in &w.vars {
+            match var {
+                Slot::Corner { offset, comp } => {
+                    let base = lay.slot(Slot::Corner { offset: 0, comp }, 0, nc);
+                    s.slots.extend(wrapped(offset, nc).map(|kk| base + 2 * kk));
+                }
+                slot => s.slots.extend(std::iter::repeat_n(lay.slot(slot, 0, nc), nc)),
+            }
+        }
+    }
+    let table = |j: usize, v: usize| &s.slots[s.slot_at[j] + v * nc..][..nc];
+    let outer = |r: u32| s.outer[r as usize * cell.ncells + cell.c];
+    // F_x into the gradient; F_{S_j} are the sums' weights.
+    s.weights.clear();
+    s.weights.resize(t.sums.len(), 0.0);
+    for &(v, r) in &o.gradient {
+        match o.vars[v] {
+            Slot::Sum(j) => s.weights[j] = outer(r),
+            slot => gradient[lay.slot(slot, 0, nc)] += outer(r),
+        }
+    }
+    for (j, ((w, regs), &wt)) in t.sums.iter().zip(&s.sums).zip(&s.weights).enumerate() {
+        for &(v, r) in &w.gradient {
+            for (&sl, &x) in table(j, v).iter().zip(corner(regs, r, cell)) {
+                gradient[sl] += wt * x;
+            }
+        }
+    }
+    let Some(hessian) = hessian else { return };
+    // dS_j, for the outer second derivatives that involve a sum.
+    s.ds.resize(t.sums.len(), Vec::new());
+    for (j, ((w, regs), ds)) in t.sums.iter().zip(&s.sums).zip(&mut s.ds).enumerate() {
+        ds.clear();
+        ds.resize(n, 0.0);
+        for &(v, r) in &w.gradient {
+            for (&sl, &x) in
+                s.slots[s.slot_at[j] + v * nc..][..nc].iter().zip(corner(regs, r, cell))
+            {
+                ds[sl] += x;
+            }
+        }
+    }
+    for &(a, b, r) in &o.hessian {
+        let h = outer(r);
+        match (o.vars[a], o.vars[b]) {
+            (Slot::Sum(j), Slot::Sum(l)) => {
+                let (dj, dl) = (&s.ds[j], &s.ds[l]);
+                for (x, row) in hessian.chunks_exact_mut(n).enumerate() {
+                    let (hj, hl) = (h * dj[x], h * dl[x]);
+                    if j == l {
+                        for (e, &d) in row.iter_mut().zip(dj) {
+                            *e += hj * d;
+                        }
+                    } else {
+                        for ((e, &a), &b) in row.iter_mut().zip(dl).zip(dj) {
+                            *e += hj * a + hl * b;
+                        }
+                    }
+                }
+            }
+            (Slot::Sum(j), fixed) | (fixed, Slot::Sum(j)) => {
+                let si = lay.slot(fixed, 0, nc);
+                for (x, &d) in s.ds[j].iter().enumerate() {
+                    hessian[x * n + si] += h * d;
+                    hessian[si * n + x] += h * d;
+                }
+            }
+            (si, sj) => {
+                let (si, sj) = (lay.slot(si, 0, nc), lay.slot(sj, 0, nc));
+                hessian[si * n + sj] += h;
+                if a != b {
+                    hessian[sj * n + si] += h;
+                }
+            }
+        }
+    }
+    for (j, ((w, regs), &wt)) in t.sums.iter().zip(&s.sums).zip(&s.weights).enumerate() {
+        for &(a, b, r) in &w.hessian {
+            let (ta, tb) = (table(j, a), table(j, b));
+            for ((&sa, &sb), &x) in ta.iter().zip(tb).zip(corner(regs, r, cell)) {
+                hessian[sa * n + sb] += wt * x;
+                if a != b {
+                    hessian[sb * n + sa] += wt * x;
+                }
+            }
+        }
+    }
+}
+
+/// [`ConstraintSet::evaluate_block`] for a tape set.
+pub(super) fn block(
+    set: &TapeSet,
+    a0: usize,
+    vars: &[f64],
+    order: Order,
+    values: &mut [f64],
+    gradients: &mut [f64],
+    hessians: &mut [f64],
+) -> Result<(), (usize, BlockError)> {
+    let k = &set.kernel;
+    let mut s = Scratch::default();
+    let m = values.len();
+    if !k.tape.has_polygon() {
+        let n = k.layout.fixed;
+        let (ng, nh) = match order {
+            Order::Value => (0, 0),
+            Order::Gradient => (n, 0),
+            Order::Hessian => (n, n * n),
+        };
+        // Stencils and parameters of one length each: constraint a's at a * n and a * np.
+        let (stencils, np) = (set.stencils.flat(), k.layout.param_len(0));
+        for c0 in (0..m).step_by(LANES) {
+            let lanes = LANES.min(m - c0);
+            let (g, h) = (
+                &mut gradients[c0 * ng..(c0 + lanes) * ng],
+                &mut hessians[c0 * nh..(c0 + lanes) * nh],
+            );
+            let (st, p) = (&stencils[(a0 + c0) * n..], &set.params[(a0 + c0) * np..]);
+            fixed(
+                k,
+                order,
+                lanes,
+                &mut s,
+                |l, slot| vars[st[l * n + slot]],
+                |l, i| p[l * np + i],
+                &mut values[c0..c0 + lanes],
+                g,
+                h,
+            );
+            let v = &values[c0..c0 + lanes];
+            if check_finite(0.0, v, &[], 1).and(check_finite(0.0, g, h, 1)).is_err() {
+                for l in 0..lanes {
+                    check_finite(v[l], &g[l * ng..(l + 1) * ng], &h[l * nh..(l + 1) * nh], n)
+                        .map_err(|e| (a0 + c0 + l, e))?;
+                }
+            }
+        }
+        return Ok(());
+    }
+    // Chunks of cells: their stencil values gathered back to back, then evaluated together.
+    let (mut goff, mut hoff) = (0, 0);
+    for c0 in (0..m).step_by(CELL_LANES) {
+        let count = CELL_LANES.min(m - c0);
+        let mut q = core::mem::take(&mut s.q);
+        let mut q_at = core::mem::take(&mut s.q_at);
+        q.clear();
+        q_at.clear();
+        q_at.push(0);
+        let (mut ng, mut nh) = (0, 0);
+        for a in a0 + c0..a0 + c0 + count {
+            let st = set.stencil(a);
+            q.extend(st.iter().map(|&v| vars[v]));
+            q_at.push(q.len());
+            ng += st.len();
+            nh += st.len() * st.len();
+        }
+        let (ng, nh) = match order {
+            Order::Value => (0, 0),
+            Order::Gradient => (ng, 0),
+            Order::Hessian => (ng, nh),
+        };
+        let cells = Cells {
+            q: &q,
+            q_at: &q_at,
+            p: &set.params,
+            p_at: &set.param_at[a0 + c0..=a0 + c0 + count],
+        };
+        let (v, g, h) = (
+            &mut values[c0..c0 + count],
+            &mut gradients[goff..goff + ng],
+            &mut hessians[hoff..hoff + nh],
+        );
+        polygons(k, order, &cells, &mut s, v, g, h);
+        if check_finite(0.0, v, &[], 1).and(check_finite(0.0, g, h, 1)).is_err() {
+            let (mut gi, mut hi) = (0, 0);
+            for c in 0..count {
+                let n = q_at[c + 1] - q_at[c];
+                let (dn, dnn) = if order >= Order::Hessian {
+                    (n, n * n)
+                } else if order >= Order::Gradient {
+                    (n, 0)
+                } else {
+                    (0, 0)
+                };
+                check_finite(v[c], &g[gi..gi + dn], &h[hi..hi + dnn], n)
+                    .map_err(|e| (a0 + c0 + c, e))?;
+                (gi, hi) = (gi + dn, hi + dnn);
+            }
+        }
+        (goff, hoff) = (goff + ng, hoff + nh);
+        (s.q, s.q_at) = (q, q_at);
+    }
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! Where a kernel's inputs sit in its stencil and its parameters in its parameter vector.
+//!
+//! Stencil: the inputs in declaration order, a point 2 slots, a scalar 1, the polygon 2 per
+//! corner (x then y of corner 0, then corner 1, ...); the inputs after the polygon start 2 n
+//! slots later for n corners. Parameters: declaration order, `f64` 1 value, `Point` 2, `Polygon`
+//! 2 per corner, flat.
+
+use rigidity_codegen::lower::{ParamRef, Slot};
+use rigidity_codegen::spec::{InputKind, ParamKind};
+use rigidity_codegen::tape::Tape;
+
+/// The stencil and parameter layout of one kernel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(super) struct Layout {
+    /// First slot of each input, not counting the polygon's corners.
+    input_start: Vec<usize>,
+    /// Whether each input comes after the polygon.
+    after_polygon: Vec<bool>,
+    /// First slot of the polygon.
+    polygon: Option<usize>,
+    /// Slots of the inputs other than the polygon.
+    pub fixed: usize,
+    params: Vec<ParamKind>,
+}
+
+impl Layout {
+    pub fn new(tape: &Tape) -> Self {
+        let (mut start, mut after, mut polygon, mut fixed) = (Vec::new(), Vec::new(), None, 0);
+        for (_, kind) in &tape.inputs {
+            start.push(fixed);
+            after.push(polygon.is_some());
+            match kind {
+                InputKind::Point => fixed += 2,
+                InputKind::Scalar => fixed += 1,
+                InputKind::Polygon => polygon = Some(fixed),
+            }
+        }
+        let params = tape.params.iter().map(|(_, k)| *k).collect();
+        Self { input_start: start, after_polygon: after, polygon, fixed, params }
+    }
+
+    /// The number of corners a stencil of `len` slots holds (`None` without a polygon), or why
+    /// the length does not fit.
+    pub fn corners(&self, len: usize) -> Result<Option<usize>, String> {
+        match self.polygon {
+            None if len == self.fixed => Ok(None),
+            None => Err(format!("the kernel reads exactly {}", self.fixed)),
+            Some(_) if len >= self.fixed + 6 && (len - self.fixed) % 2 == 0 => {
+                Ok(Some((len - self.fixed) / 2))
+            }
+            Some(_) => Err(format!(
+                "the kernel reads {} fixed slots and a polygon of at least 3 corners (2 slots each)",
+                self.fixed
+            )),
+        }
+    }
+
+    /// Parameter values per constraint for `nc` corners.
+    pub fn param_len(&self, nc: usize) -> usize {
+        self.params.iter().map(|k| kind_len(*k, nc)).sum()
+    }
+
+    /// Start of each parameter in the flat vector, for `nc` corners.
+    pub fn param_starts(&self, nc: usize, out: &mut Vec<usize>) {
+        out.clear();
+        let mut at = 0;
+        for k in &self.params {
+            out.push(at);
+            at += kind_len(*k, nc);
+        }
+    }
+
+    /// The stencil slot of a variable that is not a sum's value, at corner `k` of `nc`.
+    #[inline]
+    pub fn slot(&self, s: Slot, k: usize, nc: usize) -> usize {
+        match s {
+            Slot::Fixed { input, comp } => {
+                self.input_start[input] + comp + if self.after_polygon[input] { 2 * nc } else { 0 }
+            }
+            Slot::Corner { offset, comp } => {
+                self.polygon.unwrap_or(0) + 2 * wrap(k, offset, nc) + comp
+            }
+            Slot::Sum(_) => usize::MAX,
+        }
+    }
+
+    /// The index in a constraint's parameters of a parameter reference at corner `k` of `nc`,
+    /// with `starts` from [`param_starts`](Self::param_starts).
+    #[inline]
+    pub fn param(&self, p: ParamRef, starts: &[usize], k: usize, nc: usize) -> usize {
+        match p {
+            ParamRef::Scalar(i) => starts[i],
+            ParamRef::Vector(i, c) => starts[i] + c,
+            ParamRef::Corner { param, offset, comp } => {
+                starts[param] + 2 * wrap(k, offset, nc) + comp
+            }
+        }
+    }
+}
+
+fn kind_len(k: ParamKind, nc: usize) -> usize {
+    match k {
+        ParamKind::Scalar => 1,
+        ParamKind::Vector => 2,
+        ParamKind::Corners => 2 * nc,
+    }
+}
+
+/// (k + offset) mod nc.
+#[inline]
+pub(super) fn wrap(k: usize, offset: i64, nc: usize) -> usize {
+    let m = k as i64 + offset;
+    if (0..nc as i64).contains(&m) {
+        m as usize
+    } else {
+        m.rem_euclid(nc.max(1) as i64) as usize
+    }
+}

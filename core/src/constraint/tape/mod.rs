@@ -1,0 +1,266 @@
+//! The run-time back-end of the constraint language: a constraint written as source text,
+//! compiled when the program runs into a [`Tape`] (the graph of its value, gradient and Hessian,
+//! differentiated symbolically by `rigidity-codegen`, the compiler `#[constraint]` uses) and run by
+//! a register machine.
+//!
+//! ```
+//! use rigidity_core::constraint::tape::{Kernel, TapeSet};
+//! use rigidity_core::System;
+//!
+//! let kernel = Kernel::compile_one(
+//!     "fn bar(xi: Point, xj: Point, #[param] l0: f64) -> f64 { norm(xj - xi) - l0 }",
+//! )?;
+//! let mut bars = TapeSet::new(kernel);
+//! bars.push(&[0, 1, 2, 3], &[1.0])?; // stencil (x_i, y_i, x_j, y_j), then the parameters
+//! let system = System::builder(vec![0.0, 0.0, 2.0, 0.0], 2).constraints(bars).build()?;
+//! assert_eq!(system.evaluate(rigidity_core::Order::Value)?.values(), &[1.0]);
+//! # Ok::<(), rigidity_core::RigidityError>(())
+//! ```
+//!
+//! The same derivatives as the compiled kernel of the same source, to rounding: both back-ends
+//! run the same differentiated graph. Evaluation is batched: for a kernel of fixed stencil the
+//! machine runs each instruction over a block of [`LANES`] constraints at once (registers of one
+//! value per constraint, side by side), for a kernel over a polygon it runs each sum's term over
+//! the corners of [`CELL_LANES`] cells at once and the outer expression over those cells, then
+//! combines the sums by the chain rule
+//! (dF = sum_j F_{S_j} dS_j + F_x, d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T
+//! plus F_xx and the cross terms) as the compiled kernel does.
+//!
+//! Layouts are those of the compiled kernels: the stencil lists the inputs in declaration order
+//! (a point 2 slots, a scalar 1, the polygon 2 per corner); the parameters of one constraint are a
+//! flat vector in declaration order (`f64` 1 value, `Point` 2, `Polygon` 2 per corner).
+
+mod eval;
+mod exec;
+mod layout;
+
+pub use eval::CELL_LANES;
+
+use std::sync::Arc;
+
+pub use rigidity_codegen::tape::Tape;
+pub use rigidity_codegen::CompileError;
+
+use crate::constraint::{BlockError, ConstraintSet, Local, Order, Stencils};
+use crate::error::{LocalError, Result, RigidityError};
+use layout::Layout;
+
+/// Constraints per register block of a kernel of fixed stencil.
+pub const LANES: usize = 64;
+
+/// One compiled constraint function.
+#[derive(Debug, Clone)]
+pub struct Kernel {
+    tape: Arc<Tape>,
+    layout: Arc<Layout>,
+}
+
+impl Kernel {
+    /// Compile every function of `source`.
+    pub fn compile(source: &str) -> Result<Vec<Kernel>> {
+        let tapes = rigidity_codegen::compile(source)
+            .map_err(|errors| RigidityError::Compile { errors })?;
+        Ok(tapes.into_iter().map(Kernel::from_tape).collect())
+    }
+
+    /// Compile a source holding exactly one function.
+    pub fn compile_one(source: &str) -> Result<Kernel> {
+        let mut k = Self::compile(source)?;
+        if k.len() != 1 {
+            return Err(RigidityError::Invalid(format!(
+                "the constraint source defines {} functions ({}); expected one",
+                k.len(),
+                k.iter().map(|k| k.name().to_string()).collect::<Vec<_>>().join(", ")
+            )));
+        }
+        Ok(k.remove(0))
+    }
+
+    /// A kernel from a compiled tape.
+    pub fn from_tape(tape: Tape) -> Self {
+        let layout = Arc::new(Layout::new(&tape));
+        Self { tape: Arc::new(tape), layout }
+    }
+
+    /// The function's name.
+    pub fn name(&self) -> &str {
+        &self.tape.name
+    }
+
+    /// The compiled program.
+    pub fn tape(&self) -> &Tape {
+        &self.tape
+    }
+
+    /// The stencil length for `corners` polygon corners (ignored without a polygon).
+    pub fn stencil_len(&self, corners: usize) -> usize {
+        self.layout.fixed + if self.tape.has_polygon() { 2 * corners } else { 0 }
+    }
+
+    /// The number of parameter values of one constraint with `corners` polygon corners.
+    pub fn param_len(&self, corners: usize) -> usize {
+        self.layout.param_len(corners)
+    }
+}
+
+/// Constraints of one compiled kernel: a stencil and a flat parameter vector each.
+#[derive(Debug, Clone)]
+pub struct TapeSet {
+    kernel: Kernel,
+    name: String,
+    stencils: Stencils,
+    params: Vec<f64>,
+    /// Constraint a's parameters are params[param_at[a]..param_at[a + 1]].
+    param_at: Vec<usize>,
+}
+
+impl TapeSet {
+    /// An empty set named after the kernel.
+    pub fn new(kernel: Kernel) -> Self {
+        let name = kernel.name().to_string();
+        Self::named(kernel, name)
+    }
+
+    /// An empty set with a name for messages.
+    pub fn named(kernel: Kernel, name: impl Into<String>) -> Self {
+        Self {
+            kernel,
+            name: name.into(),
+            stencils: Stencils::new(),
+            params: Vec::new(),
+            param_at: vec![0],
+        }
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+
+    /// Add a constraint reading `stencil` with parameters `params` (flat, in declaration order);
+    /// checks both lengths and that every parameter is finite.
+    pub fn push(&mut self, stencil: &[usize], params: &[f64]) -> Result<usize> {
+        let a = self.len();
+        let nc = self.kernel.layout.corners(stencil.len()).map_err(|reason| {
+            RigidityError::BadStencil {
+                set: self.name.clone(),
+                constraint: a,
+                len: stencil.len(),
+                reason,
+            }
+        })?;
+        let want = self.kernel.layout.param_len(nc.unwrap_or(0));
+        if params.len() != want {
+            return Err(RigidityError::Invalid(format!(
+                "constraint {}[{a}]: {} parameter values, the kernel `{}` reads {want} ({})",
+                self.name,
+                params.len(),
+                self.kernel.name(),
+                self.param_names()
+            )));
+        }
+        if let Some((i, x)) = params.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(RigidityError::Invalid(format!(
+                "constraint {}[{a}]: parameter value {i} is not finite: {x}",
+                self.name
+            )));
+        }
+        self.params.extend_from_slice(params);
+        self.param_at.push(self.params.len());
+        Ok(self.stencils.push(stencil))
+    }
+
+    /// Parameters of constraint `a`.
+    pub fn params(&self, a: usize) -> &[f64] {
+        &self.params[self.param_at[a]..self.param_at[a + 1]]
+    }
+
+    fn param_names(&self) -> String {
+        let t = self.kernel.tape();
+        if t.params.is_empty() {
+            return "no parameters".into();
+        }
+        t.params.iter().map(|(n, k)| format!("{n}: {k:?}")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+impl ConstraintSet for TapeSet {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn len(&self) -> usize {
+        self.param_at.len() - 1
+    }
+    fn stencil(&self, a: usize) -> &[usize] {
+        self.stencils.get(a)
+    }
+    fn max_stencil(&self) -> usize {
+        self.stencils.max_len()
+    }
+    fn evaluate(
+        &self,
+        a: usize,
+        q: &[f64],
+        out: &mut Local<'_>,
+    ) -> core::result::Result<(), LocalError> {
+        let nc = self.kernel.layout.corners(q.len()).map_err(|r| {
+            LocalError::singular(
+                None,
+                format!("constraint `{}`: {r}; the stencil has {}", self.name, q.len()),
+            )
+        })?;
+        let order = out.order();
+        let mut scratch = eval::Scratch::default();
+        match nc {
+            None => {
+                let p = self.params(a);
+                let mut value = [0.0];
+                eval::fixed(
+                    &self.kernel,
+                    order,
+                    1,
+                    &mut scratch,
+                    |_, s| q[s],
+                    |_, i| p[i],
+                    &mut value,
+                    out.gradient,
+                    out.hessian,
+                );
+                out.value = value[0];
+                Ok(())
+            }
+            Some(_) => {
+                let mut value = [0.0];
+                let cells = eval::Cells {
+                    q,
+                    q_at: &[0, q.len()],
+                    p: &self.params,
+                    p_at: &self.param_at[a..a + 2],
+                };
+                eval::polygons(
+                    &self.kernel,
+                    order,
+                    &cells,
+                    &mut scratch,
+                    &mut value,
+                    out.gradient,
+                    out.hessian,
+                );
+                out.value = value[0];
+                Ok(())
+            }
+        }
+    }
+
+    fn evaluate_block(
+        &self,
+        a0: usize,
+        vars: &[f64],
+        order: Order,
+        values: &mut [f64],
+        gradients: &mut [f64],
+        hessians: &mut [f64],
+    ) -> core::result::Result<(), (usize, BlockError)> {
+        eval::block(self, a0, vars, order, values, gradients, hessians)
+    }
+}
