@@ -31,8 +31,12 @@ pub enum Op {
     Tan(Id),
     Atan2(Id, Id),
     Abs(Id),
+    Acos(Id),
+    Asin(Id),
     /// sign(x), with sign(0) = 0 (the derivative of |x| away from 0, extended by 0).
     Sign(Id),
+    /// The step 1 for x > 0, 0 for x <= 0 (the derivative of max(x, 0), taken as 0 at 0).
+    Step(Id),
     /// 1 / x: divisions by one node share one reciprocal.
     Recip(Id),
 }
@@ -43,6 +47,15 @@ pub fn sign(x: f64) -> f64 {
         1.0
     } else if x < 0.0 {
         -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The step 1 for x > 0, 0 for x <= 0.
+pub fn step(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
     } else {
         0.0
     }
@@ -65,7 +78,10 @@ impl Op {
             | Op::Cos(a)
             | Op::Tan(a)
             | Op::Abs(a)
+            | Op::Acos(a)
+            | Op::Asin(a)
             | Op::Sign(a)
+            | Op::Step(a)
             | Op::Recip(a) => (Some(a), None),
         };
         a.into_iter().chain(b)
@@ -106,7 +122,10 @@ impl Graph {
             | Op::Cos(a)
             | Op::Tan(a)
             | Op::Abs(a)
+            | Op::Acos(a)
+            | Op::Asin(a)
             | Op::Sign(a)
+            | Op::Step(a)
             | Op::Recip(a) => self.varying[a],
         };
         let id = self.nodes.len();
@@ -327,6 +346,20 @@ impl Graph {
     pub fn sign(&mut self, a: Id) -> Id {
         self.unary(a, sign, Op::Sign)
     }
+    pub fn step(&mut self, a: Id) -> Id {
+        self.unary(a, step, Op::Step)
+    }
+    pub fn acos(&mut self, a: Id) -> Id {
+        self.unary(a, f64::acos, Op::Acos)
+    }
+    pub fn asin(&mut self, a: Id) -> Id {
+        self.unary(a, f64::asin, Op::Asin)
+    }
+    /// max(x, 0) = x step(x): its derivative is the step, 0 at and below 0.
+    pub fn pos(&mut self, a: Id) -> Id {
+        let st = self.step(a);
+        self.mul(a, st)
+    }
     pub fn atan2(&mut self, y: Id, x: Id) -> Id {
         if let (Some(a), Some(b)) = (self.constant(y), self.constant(x)) {
             return self.c(a.atan2(b));
@@ -432,7 +465,21 @@ impl Graph {
                 let s = self.sign(a);
                 self.mul(s, da)
             }
-            Op::Sign(_) => self.c(0.0),
+            Op::Acos(a) | Op::Asin(a) => {
+                // -+da / sqrt(1 - a^2)
+                let da = self.derivative(a, var, memo);
+                let one = self.c(1.0);
+                let a2 = self.powi(a, 2);
+                let m = self.sub(one, a2);
+                let r = self.sqrt(m);
+                let d = self.div(da, r);
+                if matches!(self.nodes[id], Op::Acos(_)) {
+                    self.neg(d)
+                } else {
+                    d
+                }
+            }
+            Op::Sign(_) | Op::Step(_) => self.c(0.0),
         };
         memo.insert((id, var), d);
         d

@@ -14,10 +14,14 @@
 //! }
 //! ```
 //!
-//! The language: numbers; `+ - * /` and unary `-` on scalars and points (point times scalar,
-//! point over scalar); `.x`, `.y`; `sqrt exp ln sin cos tan abs`, `atan2(y, x)`, `hypot(x, y)`,
-//! `powi(x, n)` with an integer literal `n`, `powf(x, y)`; on points `dot`, `cross` (the 2D scalar
-//! cross product), `norm`, `norm2`, `vec2(x, y)`; method syntax `x.sqrt()` as well; `let` bindings;
+//! The language: numbers and the constants `PI`, `TAU`, `E` (also as `std::f64::consts::PI`);
+//! `+ - * /` and unary `-` on scalars and points (point times scalar, point over scalar); `.x`,
+//! `.y`; `sqrt exp ln sin cos tan acos asin abs`, `atan2(y, x)`, `hypot(x, y)`, `powi(x, n)` with
+//! an integer literal `n`, `powf(x, y)`; `pos(x)` = max(x, 0), `min(x, y)`, `max(x, y)`, whose
+//! derivative is the active argument's (0 for `pos` at 0, as for a slack cable); on points `dot`,
+//! `cross` (the 2D scalar cross product), `norm`, `norm2`, `angle(a, b)` (the signed angle from a
+//! to b in (-pi, pi], whose branch cut is at antiparallel vectors), `vec2(x, y)`; method syntax
+//! `x.sqrt()` as well; `let` bindings;
 //! and cyclic sums over one polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
 //! `p[k + 1]`, `p[k - 1]` (any integer offset, wrapping around) and per-corner parameters the same
 //! way. An outer expression of several sums (the shape index P / sqrt(A) - p0) is differentiated by

@@ -110,7 +110,25 @@ struct Lowerer<'a> {
     locals: Vec<(Ident, Ctx, Val)>,
 }
 
-const FUNCTIONS: &str = "sqrt, exp, ln, sin, cos, tan, atan2, hypot, abs, powi, powf, dot, cross, norm, norm2, vec2, sum";
+const FUNCTIONS: &str = "sqrt, exp, ln, sin, cos, tan, acos, asin, atan2, hypot, abs, pos, min, max, powi, powf, dot, cross, norm, norm2, angle, vec2, sum";
+
+/// Named constants: `PI`, `TAU`, `E`, alone or as `std::f64::consts::PI` (also `core::` and
+/// `f64::consts::`).
+fn constant(path: &syn::Path) -> Option<f64> {
+    let names: Vec<String> = path.segments.iter().map(|s| s.ident.to_string()).collect();
+    let (last, prefix) = names.split_last()?;
+    let prefixes: [&[&str]; 4] =
+        [&[], &["std", "f64", "consts"], &["core", "f64", "consts"], &["f64", "consts"]];
+    if !prefixes.iter().any(|p| p.iter().copied().eq(prefix.iter().map(String::as_str))) {
+        return None;
+    }
+    match last.as_str() {
+        "PI" => Some(std::f64::consts::PI),
+        "TAU" => Some(std::f64::consts::TAU),
+        "E" => Some(std::f64::consts::E),
+        _ => None,
+    }
+}
 
 fn err(span: Span, msg: impl std::fmt::Display) -> syn::Error {
     syn::Error::new(span, msg)
@@ -291,8 +309,14 @@ impl<'a> Lowerer<'a> {
                 other => Err(err(other.span(), "expected a number")),
             },
             Expr::Path(p) => match p.path.get_ident() {
-                Some(id) => self.name(ctx, id, scope),
-                None => Err(err(p.span(), "expected a name")),
+                Some(id) => match self.name(ctx, id, scope) {
+                    Err(e) => constant(&p.path).map(|c| Val::S(self.g(ctx).c(c))).ok_or(e),
+                    ok => ok,
+                },
+                None => match constant(&p.path) {
+                    Some(c) => Ok(Val::S(self.g(ctx).c(c))),
+                    None => Err(err(p.span(), "expected a name, or a constant PI, TAU or E (alone or as std::f64::consts::PI)")),
+                },
             },
             Expr::Unary(u) => match u.op {
                 UnOp::Neg(_) => match self.expr(ctx, &u.expr, scope)? {
@@ -441,7 +465,7 @@ impl<'a> Lowerer<'a> {
         }
         let s = |me: &Self, i: usize| me.scalar(vals[i], args[i].span(), &format!("`{name}`"));
         let p = |me: &Self, i: usize| me.point_arg(vals[i], args[i], &format!("`{name}`"));
-        let unary = ["sqrt", "exp", "ln", "sin", "cos", "tan", "abs"];
+        let unary = ["sqrt", "exp", "ln", "sin", "cos", "tan", "acos", "asin", "abs", "pos"];
         if unary.contains(&name.as_str()) {
             arity(1)?;
             let a = s(self, 0)?;
@@ -453,6 +477,9 @@ impl<'a> Lowerer<'a> {
                 "sin" => g.sin(a),
                 "cos" => g.cos(a),
                 "tan" => g.tan(a),
+                "acos" => g.acos(a),
+                "asin" => g.asin(a),
+                "pos" => g.pos(a),
                 _ => g.abs(a),
             };
             return Ok(Val::S(r));
@@ -462,6 +489,28 @@ impl<'a> Lowerer<'a> {
                 arity(2)?;
                 let (y, x) = (s(self, 0)?, s(self, 1)?);
                 Ok(Val::S(self.g(ctx).atan2(y, x)))
+            }
+            "min" | "max" => {
+                // max(a, b) = b + pos(a - b), min(a, b) = a - pos(a - b): the derivative is the
+                // active argument's (b's at a tie for max, a's for min).
+                arity(2)?;
+                let (a, b) = (s(self, 0)?, s(self, 1)?);
+                let g = self.g(ctx);
+                let d = g.sub(a, b);
+                let p = g.pos(d);
+                Ok(Val::S(if name == "max" { g.add(b, p) } else { g.sub(a, p) }))
+            }
+            "angle" => {
+                // The signed angle from a to b in (-pi, pi]: atan2(a x b, a . b), whose branch
+                // cut is at antiparallel vectors, not at parallel ones.
+                arity(2)?;
+                let ((ax, ay), (bx, by)) = (p(self, 0)?, p(self, 1)?);
+                let g = self.g(ctx);
+                let (u, v) = (g.mul(ax, by), g.mul(ay, bx));
+                let cr = g.sub(u, v);
+                let (u, v) = (g.mul(ax, bx), g.mul(ay, by));
+                let dt = g.add(u, v);
+                Ok(Val::S(g.atan2(cr, dt)))
             }
             "hypot" => {
                 arity(2)?;

@@ -40,8 +40,12 @@ pub enum Instr {
     Tan(Reg),
     Atan2(Reg, Reg),
     Abs(Reg),
+    Acos(Reg),
+    Asin(Reg),
     /// sign(x), 0 at 0.
     Sign(Reg),
+    /// 1 for x > 0, else 0.
+    Step(Reg),
     Recip(Reg),
 }
 
@@ -172,7 +176,10 @@ impl Coder<'_> {
                 Op::Tan(a) => Instr::Tan(r(a)),
                 Op::Atan2(y, x) => Instr::Atan2(r(y), r(x)),
                 Op::Abs(a) => Instr::Abs(r(a)),
+                Op::Acos(a) => Instr::Acos(r(a)),
+                Op::Asin(a) => Instr::Asin(r(a)),
                 Op::Sign(a) => Instr::Sign(r(a)),
+                Op::Step(a) => Instr::Step(r(a)),
                 Op::Recip(a) => Instr::Recip(r(a)),
             };
             self.reg[id] = Some(self.code.len() as Reg);

@@ -209,6 +209,18 @@ impl<'a> Emitter<'a> {
                     let a = self.get(a);
                     quote!(#a.abs())
                 }
+                Op::Acos(a) => {
+                    let a = self.get(a);
+                    quote!(#a.acos())
+                }
+                Op::Asin(a) => {
+                    let a = self.get(a);
+                    quote!(#a.asin())
+                }
+                Op::Step(a) => {
+                    let a = self.get(a);
+                    quote!(if #a > 0.0 { 1.0f64 } else { 0.0f64 })
+                }
                 Op::Sign(a) => {
                     let a = self.get(a);
                     quote!(if #a > 0.0 { 1.0f64 } else if #a < 0.0 { -1.0f64 } else { 0.0f64 })

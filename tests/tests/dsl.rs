@@ -298,6 +298,51 @@ fn every_function(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {
         + (x * x + 1.0).powf(0.5 * y)
 }
 
+/// The inverse trigonometric functions, the signed angle, the one-sided functions and the named
+/// constants, away from the ties where min, max and pos switch side.
+#[constraint]
+fn more_functions(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {
+    acos(0.6 * sin(x))
+        + asin(0.5 * y * w)
+        + angle(u, vec2(x, y))
+        + angle(vec2(1.0, 0.0), vec2(-1.0, 1e-3 + y * y))
+        + min(x, y) * max(u.x, u.y + 3.0)
+        + pos(x - 2.0)
+        + pos(x + 2.0) * PI
+        + std::f64::consts::TAU * y
+        - E
+}
+
+proptest! {
+    #[test]
+    fn more_functions_agree(x in 0.2f64..1.5, y in -1.0f64..-0.25, u in prop::array::uniform2(-1.0f64..1.0)) {
+        // Away from angle's branch cut (u antiparallel to (x, y)).
+        let (nu, nv) = ((u[0] * u[0] + u[1] * u[1]).sqrt(), (x * x + y * y).sqrt());
+        prop_assume!(nu > 0.1 && u[0] * x + u[1] * y > -0.9 * nu * nv);
+        let mut dsl = KernelSet::<MoreFunctions>::new();
+        dsl.push(&[0, 1, 2, 3], MoreFunctionsParams { w: 0.7 }).unwrap();
+        let mut tape = TapeSet::new(Kernel::compile_one(MoreFunctions::SOURCE).unwrap());
+        tape.push(&[0, 1, 2, 3], &[0.7]).unwrap();
+        let reference = FnSet::new("reference", vec![[0, 1, 2, 3]], |_a, [x, y, ux, uy]| {
+            type D = num_dual::Dual2SVec64<4>;
+            let pos = |t: D| if t.re > 0.0 { t } else { t * 0.0 };
+            let angle = |ax: D, ay: D, bx: D, by: D| (ax * by - ay * bx).atan2(ax * bx + ay * by);
+            let one = D::from(1.0);
+            let zero = one * 0.0;
+            (x.sin() * 0.6).acos() + (y * 0.5 * 0.7).asin() + angle(ux, uy, x, y)
+                + angle(one, zero, -one, y * y + 1e-3)
+                + y * (uy + 3.0) // x > y and u.y + 3 > u.x here
+                + pos(x - 2.0) + pos(x + 2.0) * std::f64::consts::PI
+                + y * std::f64::consts::TAU - std::f64::consts::E
+        });
+        let build = |set: Box<dyn ConstraintSet>| System::builder(vec![x, y, u[0], u[1]], 1).boxed_constraints(set).build().unwrap();
+        let (a, b, t) = (build(Box::new(dsl)), build(Box::new(reference)), build(Box::new(tape)));
+        agree(&local(&a), &local(&b), 1e-13, "more functions");
+        agree(&local(&t), &local(&a), 1e-14, "more functions, run-time tape");
+        fd_ok(&a, "more functions");
+    }
+}
+
 #[test]
 fn kernel_metadata() {
     assert_eq!(CellArea::FIXED_SLOTS, None);

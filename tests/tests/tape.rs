@@ -173,6 +173,8 @@ fn show(e: &E) -> String {
                 "exp" => format!("exp(sin({a}))"),
                 "powi3" => format!("powi({a}, 3)"),
                 "msqrt" => format!("(({a}) * ({a}) + 0.2).sqrt()"),
+                "acos" => format!("acos(0.9 * sin({a}))"),
+                "asin" => format!("asin(0.9 * cos({a}))"),
                 f => format!("{f}({a})"),
             }
         }
@@ -187,6 +189,11 @@ fn show(e: &E) -> String {
                 }
                 "norm" => format!("norm(u + vec2({}, {}) * 0.1 + vec2(2.0, 0.0))", s[0], s[1]),
                 "norm2" => format!("norm2(vec2({}, {}) - u)", s[0], s[1]),
+                // Both vectors in the right half-plane: never on the branch cut.
+                "angle" => format!(
+                    "angle(vec2(1.0 + ({0}) * ({0}), {1}), vec2(1.0 + ({2}) * ({2}), {3}))",
+                    s[0], s[1], s[2], s[3]
+                ),
                 _ => unreachable!(),
             }
         }
@@ -221,6 +228,8 @@ fn eval<D: Scalar>(e: &E, x: D, y: D, u: [D; 2], w: f64) -> D {
                 "exp" => a.sin().exp(),
                 "powi3" => a.powi(3),
                 "msqrt" => (a * a + 0.2).sqrt(),
+                "acos" => (a.sin() * 0.9).acos(),
+                "asin" => (a.cos() * 0.9).asin(),
                 "sin" => a.sin(),
                 "cos" => a.cos(),
                 "abs" => a.abs(),
@@ -245,6 +254,11 @@ fn eval<D: Scalar>(e: &E, x: D, y: D, u: [D; 2], w: f64) -> D {
                 "norm2" => {
                     let (a, b) = (s[0] - u[0], s[1] - u[1]);
                     a * a + b * b
+                }
+                "angle" => {
+                    let (ax, ay) = (s[0] * s[0] + 1.0, s[1]);
+                    let (bx, by) = (s[2] * s[2] + 1.0, s[3]);
+                    (ax * by - ay * bx).atan2(ax * bx + ay * by)
                 }
                 _ => unreachable!(),
             }
@@ -280,7 +294,10 @@ fn expr() -> impl Strategy<Value = E> {
                 inner.clone()
             )
                 .prop_map(|(f, a, c)| E::G(f, vec![a, c])),
-            (prop::sample::select(vec!["dot", "cross"]), prop::collection::vec(inner.clone(), 4))
+            (
+                prop::sample::select(vec!["dot", "cross", "angle"]),
+                prop::collection::vec(inner.clone(), 4)
+            )
                 .prop_map(|(f, v)| E::G(f, v)),
         ]
     })

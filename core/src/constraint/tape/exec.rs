@@ -6,7 +6,7 @@
 //! the compiler vectorises, so the cost of interpretation is paid once per instruction and block,
 //! not once per instruction and constraint.
 
-use rigidity_codegen::graph::sign;
+use rigidity_codegen::graph::{sign, step};
 use rigidity_codegen::tape::{Instr, Reg};
 
 /// What a load instruction reads: a graph variable or a graph parameter, by index.
@@ -65,7 +65,10 @@ pub(super) fn run(
             Instr::Tan(a) => unary(dst, r(a), f64::tan),
             Instr::Atan2(y, x) => binary(dst, r(y), r(x), f64::atan2),
             Instr::Abs(a) => unary(dst, r(a), f64::abs),
+            Instr::Acos(a) => unary(dst, r(a), f64::acos),
+            Instr::Asin(a) => unary(dst, r(a), f64::asin),
             Instr::Sign(a) => unary(dst, r(a), sign),
+            Instr::Step(a) => unary(dst, r(a), step),
             Instr::Recip(a) => unary(dst, r(a), |x| 1.0 / x),
         }
     }
