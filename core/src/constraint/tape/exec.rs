@@ -16,8 +16,7 @@ pub(super) enum Load {
     Param(usize),
 }
 
-// Index loops over slices cut to one length: the form the compiler vectorises (measured 1.2x
-// faster than zipped iterators here).
+// Index loops over slices cut to one length: the form the compiler vectorises.
 #[inline(always)]
 fn unary(dst: &mut [f64], a: &[f64], f: impl Fn(f64) -> f64) {
     let a = &a[..dst.len()];
