@@ -110,23 +110,7 @@ impl Graph {
         let varying = match op {
             Op::Const(_) | Op::Param(_) => false,
             Op::Var(_) => true,
-            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Powf(a, b) | Op::Atan2(a, b) => {
-                self.varying[a] || self.varying[b]
-            }
-            Op::Neg(a)
-            | Op::Powi(a, _)
-            | Op::Sqrt(a)
-            | Op::Exp(a)
-            | Op::Ln(a)
-            | Op::Sin(a)
-            | Op::Cos(a)
-            | Op::Tan(a)
-            | Op::Abs(a)
-            | Op::Acos(a)
-            | Op::Asin(a)
-            | Op::Sign(a)
-            | Op::Step(a)
-            | Op::Recip(a) => self.varying[a],
+            op => op.operands().any(|a| self.varying[a]),
         };
         let id = self.nodes.len();
         self.nodes.push(op);
