@@ -15,21 +15,27 @@
 //! ```
 //!
 //! The language: numbers and the constants `PI`, `TAU`, `E` (also as `std::f64::consts::PI`);
-//! `+ - * /` and unary `-` on scalars and points (point times scalar, point over scalar); `.x`,
-//! `.y`; `sqrt exp ln sin cos tan acos asin abs`, `atan2(y, x)`, `hypot(x, y)`, `powi(x, n)` with
-//! an integer literal `n`, `powf(x, y)`; `pos(x)` = max(x, 0), `min(x, y)`, `max(x, y)`, whose
-//! derivative is the active argument's (0 for `pos` at 0, as for a slack cable); on points `dot`,
-//! `cross` (the 2D scalar cross product), `norm`, `norm2`, `angle(a, b)` (the signed angle from a
-//! to b in (-pi, pi], whose branch cut is at antiparallel vectors), `vec2(x, y)`; method syntax
-//! `x.sqrt()` as well; `let` bindings;
+//! `+ - * /` and unary `-` on scalars and points (point times scalar, point over scalar); points
+//! of 2 components (`Point`, `vec2(x, y)`, `.x`, `.y`) and of 3 (`Point3`, `vec3(x, y, z)`,
+//! `.z` as well); `sqrt exp ln sin cos tan acos asin abs`, `atan2(y, x)`, `hypot(x, y)`,
+//! `powi(x, n)` with an integer literal `n`, `powf(x, y)`; `pos(x)` = max(x, 0), `min(x, y)`,
+//! `max(x, y)`, whose derivative is the active argument's (0 for `pos` at 0, as for a slack
+//! cable); on points of either dimension `dot`, `norm`, `norm2`, and `cross` (of 2D points the
+//! scalar a_x b_y - a_y b_x, of 3D points the vector a x b); on 2D points `angle(a, b)` (the
+//! signed angle from a to b in (-pi, pi], whose branch cut is at antiparallel vectors); method
+//! syntax `x.sqrt()` as well; `let` bindings; calls of the other functions of the same source
+//! whose arguments are `f64`, `Point` and `Point3` (inlined; a function returning a point is such
+//! a helper only);
 //! and cyclic sums over one polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
 //! `p[k + 1]`, `p[k - 1]` (any integer offset, wrapping around) and per-corner parameters the same
-//! way. An outer expression of several sums (the shape index P / sqrt(A) - p0) is differentiated by
-//! the chain rule through the sums.
+//! way; `n` is the polygon's number of corners. An outer expression of several sums (the shape
+//! index P / sqrt(A) - p0) is differentiated by the chain rule through the sums.
 //!
-//! Inputs (differentiated): `Point` (2 stencil slots), `f64` (1), `Polygon` (2 per corner, the
-//! number of corners known at run time; at most one). Parameters, `#[param]`: `f64`, `Point` (or
-//! `[f64; 2]`), `Polygon` (one 2-vector per corner). `abs` has derivative sign(x), taken as 0 at 0.
+//! Inputs (differentiated): `Point` (2 stencil slots), `Point3` (3), `f64` (1), `Polygon` (2 per
+//! corner, the number of corners known at run time; at most one). Parameters, `#[param]`: `f64`,
+//! `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`), `Polygon` (one 2-vector per corner). `abs`
+//! has derivative sign(x), taken as 0 at 0. Compiled with [`Options::periodic`], a constraint
+//! reads its 2D points and corners as images in a sheared, dilated box ([`spec::Spec::periodic`]).
 //!
 //! The stages: [`spec`] reads a function (from tokens or from a string, [`source`]); [`lower`]
 //! turns it into scalar [`graph`]s, one for the outer expression and one per cyclic sum;
@@ -45,4 +51,4 @@ pub mod spec;
 pub mod tape;
 
 pub use error::CompileError;
-pub use source::compile;
+pub use source::{compile, compile_with, Options};

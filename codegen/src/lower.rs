@@ -10,7 +10,7 @@ use syn::spanned::Spanned;
 use syn::{BinOp, Expr, Ident, Lit, UnOp};
 
 use crate::graph::{Graph, Id};
-use crate::spec::{InputKind, ParamKind, Spec};
+use crate::spec::{InputKind, ParamKind, Returns, Spec};
 
 /// What a graph variable stands for in the constraint's stencil.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -28,7 +28,13 @@ pub enum Slot {
 pub enum ParamRef {
     Scalar(usize),
     Vector(usize, usize),
-    Corner { param: usize, offset: i64, comp: usize },
+    Corner {
+        param: usize,
+        offset: i64,
+        comp: usize,
+    },
+    /// The polygon's number of corners, `n`.
+    CornerCount,
 }
 
 /// One graph with the meaning of its variables and parameters.
@@ -88,10 +94,41 @@ pub struct Program {
     pub sums: Vec<(Lowered, Id)>,
 }
 
+/// A value of the language: a scalar, or a point (a vector of 2 or 3 components).
 #[derive(Debug, Clone, Copy)]
 enum Val {
     S(Id),
-    V(Id, Id),
+    V(Vector),
+}
+
+/// A point's components; `c[dim..]` is unused.
+#[derive(Debug, Clone, Copy)]
+struct Vector {
+    c: [Id; 3],
+    dim: usize,
+}
+
+impl Vector {
+    fn new(c: &[Id]) -> Self {
+        let mut v = Vector { c: [c[0]; 3], dim: c.len() };
+        v.c[..c.len()].copy_from_slice(c);
+        v
+    }
+
+    fn comps(&self) -> &[Id] {
+        &self.c[..self.dim]
+    }
+
+    /// Componentwise `f`.
+    fn map(self, mut f: impl FnMut(Id) -> Id) -> Self {
+        let c: Vec<Id> = self.comps().iter().map(|&x| f(x)).collect();
+        Vector::new(&c)
+    }
+}
+
+/// "a 2D point", "a 3D point".
+fn point_name(dim: usize) -> String {
+    format!("a {dim}D point")
 }
 
 /// Which graph an expression is being lowered into.
@@ -103,6 +140,12 @@ enum Ctx {
 
 struct Lowerer<'a> {
     spec: &'a Spec,
+    /// The functions of the source a constraint may call.
+    helpers: &'a [Spec],
+    /// The helpers being inlined, outermost first (to refuse recursion).
+    calls: Vec<String>,
+    /// While a helper is inlined: the first of `locals` it can see (its arguments and lets).
+    barrier: Option<usize>,
     outer: Lowered,
     sums: Vec<(Lowered, Id, Ident)>,
     memo: HashMap<(Ctx, usize), Val>,
@@ -110,7 +153,12 @@ struct Lowerer<'a> {
     locals: Vec<(Ident, Ctx, Val)>,
 }
 
-const FUNCTIONS: &str = "sqrt, exp, ln, sin, cos, tan, acos, asin, atan2, hypot, abs, pos, min, max, powi, powf, dot, cross, norm, norm2, angle, vec2, sum";
+const FUNCTIONS: &str = "sqrt, exp, ln, sin, cos, tan, acos, asin, atan2, hypot, abs, pos, min, max, powi, powf, dot, cross, norm, norm2, angle, vec2, vec3, sum";
+
+/// Whether `name` is a function of the language (a source cannot define one of that name).
+pub fn is_builtin(name: &str) -> bool {
+    FUNCTIONS.split(", ").any(|f| f == name)
+}
 
 /// Named constants: `PI`, `TAU`, `E`, alone or as `std::f64::consts::PI` (also `core::` and
 /// `f64::consts::`).
@@ -155,17 +203,29 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    fn point(&self, v: Val, span: Span, what: &str) -> syn::Result<(Id, Id)> {
+    fn point(&self, v: Val, span: Span, what: &str) -> syn::Result<Vector> {
         match v {
-            Val::V(x, y) => Ok((x, y)),
+            Val::V(p) => Ok(p),
             Val::S(_) => {
                 Err(err(span, format!("type mismatch: {what} expects a point, found a scalar")))
             }
         }
     }
 
+    /// A 2D point, for what only exists in the plane (`angle`).
+    fn point2(&self, v: Val, arg: &Expr, what: &str) -> syn::Result<(Id, Id)> {
+        let p = self.point_arg(v, arg, what)?;
+        if p.dim != 2 {
+            return Err(err(
+                arg.span(),
+                format!("type mismatch: {what} expects a 2D point, found {}", point_name(p.dim)),
+            ));
+        }
+        Ok((p.c[0], p.c[1]))
+    }
+
     /// Like [`point`](Self::point), naming a scalar parameter passed where a point belongs.
-    fn point_arg(&self, v: Val, arg: &Expr, what: &str) -> syn::Result<(Id, Id)> {
+    fn point_arg(&self, v: Val, arg: &Expr, what: &str) -> syn::Result<Vector> {
         if let (Val::S(_), Expr::Path(p)) = (v, arg) {
             if let Some(id) = p.path.get_ident() {
                 if self.spec.params.iter().any(|q| &q.name == id && q.kind == ParamKind::Scalar) {
@@ -188,7 +248,20 @@ impl<'a> Lowerer<'a> {
 
     /// A name: a let-binding (latest before `scope`), an input or a parameter.
     fn name(&mut self, ctx: Ctx, ident: &Ident, scope: usize) -> syn::Result<Val> {
-        if let Some((_, c, v)) = self.locals.iter().rev().find(|(n, _, _)| n == ident) {
+        let visible = &self.locals[self.barrier.unwrap_or(0)..];
+        if self.barrier.is_some() {
+            return match visible.iter().rev().find(|(n, _, _)| n == ident) {
+                Some((_, _, v)) => Ok(*v),
+                None => Err(err(
+                    ident.span(),
+                    format!(
+                        "cannot find `{ident}` in the helper `{}`: not one of its arguments or let-bindings",
+                        self.calls.last().map(String::as_str).unwrap_or_default()
+                    ),
+                )),
+            };
+        }
+        if let Some((_, c, v)) = visible.iter().rev().find(|(n, _, _)| n == ident) {
             if *c == ctx {
                 return Ok(*v);
             }
@@ -220,10 +293,19 @@ impl<'a> Lowerer<'a> {
             let low = self.low(ctx);
             return match kind {
                 InputKind::Scalar => Ok(Val::S(low.var(Slot::Fixed { input: i, comp: 0 }))),
-                InputKind::Point => {
-                    let x = low.var(Slot::Fixed { input: i, comp: 0 });
-                    let y = low.var(Slot::Fixed { input: i, comp: 1 });
-                    Ok(Val::V(x, y))
+                InputKind::Point | InputKind::Point3 => {
+                    let d = kind.fixed_slots();
+                    let c: Vec<Id> =
+                        (0..d).map(|comp| low.var(Slot::Fixed { input: i, comp })).collect();
+                    let p = Vector::new(&c);
+                    Ok(Val::V(match self.spec.periodic.as_ref().and_then(|pb| pb.shift[i]) {
+                        Some(sp) => {
+                            let low = self.low(ctx);
+                            let s = [low.param(ParamRef::Vector(sp, 0)), low.param(ParamRef::Vector(sp, 1))];
+                            self.image(ctx, p, s)
+                        }
+                        None => p,
+                    }))
                 }
                 InputKind::Polygon => Err(err(ident.span(), format!("the polygon `{ident}` must be indexed inside a sum, as sum(k, ... {ident}[k] ...)"))),
             };
@@ -233,13 +315,16 @@ impl<'a> Lowerer<'a> {
             let low = self.low(ctx);
             return match kind {
                 ParamKind::Scalar => Ok(Val::S(low.param(ParamRef::Scalar(i)))),
-                ParamKind::Vector => {
-                    let x = low.param(ParamRef::Vector(i, 0));
-                    let y = low.param(ParamRef::Vector(i, 1));
-                    Ok(Val::V(x, y))
+                ParamKind::Vector | ParamKind::Vector3 => {
+                    let d = kind.len(0);
+                    let c: Vec<Id> = (0..d).map(|comp| low.param(ParamRef::Vector(i, comp))).collect();
+                    Ok(Val::V(Vector::new(&c)))
                 }
                 ParamKind::Corners => Err(err(ident.span(), format!("the per-corner parameter `{ident}` must be indexed inside a sum, as {ident}[k]"))),
             };
+        }
+        if ident == "n" && self.spec.inputs.iter().any(|i| i.kind == InputKind::Polygon) {
+            return Ok(Val::S(self.low(ctx).param(ParamRef::CornerCount)));
         }
         if ident == "k" || ident == "i" || ident == "j" {
             return Err(err(ident.span(), format!("`{ident}` is not defined here; a sum index is only defined inside its sum(...)")));
@@ -250,8 +335,119 @@ impl<'a> Lowerer<'a> {
         ))
     }
 
+    /// The periodic image (1 + eps) (p + sx a1 + sy a2) of a 2D point `p` with shift `s`.
+    fn image(&mut self, ctx: Ctx, p: Vector, s: [Id; 2]) -> Vector {
+        let pb = self.spec.periodic.as_ref().expect("images are taken in a periodic box");
+        let (gi, ei, lxi, lyi) = (pb.gamma, pb.eps, pb.lx, pb.ly);
+        let low = self.low(ctx);
+        let gamma = low.var(Slot::Fixed { input: gi, comp: 0 });
+        let eps = low.var(Slot::Fixed { input: ei, comp: 0 });
+        let (lx, ly) = (low.param(ParamRef::Scalar(lxi)), low.param(ParamRef::Scalar(lyi)));
+        let g = &mut low.graph;
+        let one = g.c(1.0);
+        let scale = g.add(one, eps);
+        let sxlx = g.mul(s[0], lx);
+        let syly = g.mul(s[1], ly);
+        let tilt = g.mul(syly, gamma);
+        let dx = g.add(sxlx, tilt);
+        let x = g.add(p.c[0], dx);
+        let y = g.add(p.c[1], syly);
+        Vector::new(&[g.mul(scale, x), g.mul(scale, y)])
+    }
+
+    /// A call of a helper function: its arguments are lowered here, its body with only its own
+    /// arguments and lets in sight.
+    fn inline(
+        &mut self,
+        ctx: Ctx,
+        h: &'a Spec,
+        args: &[&Expr],
+        scope: usize,
+        span: Span,
+    ) -> syn::Result<Val> {
+        let name = h.name.to_string();
+        if !h.callable() {
+            return Err(err(span, format!("`{name}` reads parameters or a polygon, so it is a constraint and cannot be called; a called function takes `f64`, `Point` and `Point3` arguments")));
+        }
+        if self.calls.contains(&name) || self.spec.name == name {
+            return Err(err(
+                span,
+                format!("`{name}` calls itself: helper functions cannot be recursive"),
+            ));
+        }
+        if args.len() != h.inputs.len() {
+            return Err(err(
+                span,
+                format!("`{name}` takes {} arguments, found {}", h.inputs.len(), args.len()),
+            ));
+        }
+        let mut vals = Vec::with_capacity(args.len());
+        for (a, input) in args.iter().zip(&h.inputs) {
+            let v = self.expr(ctx, a, scope)?;
+            let ok = match (input.kind, v) {
+                (InputKind::Scalar, Val::S(_)) => true,
+                (k, Val::V(p)) => k.point_dim() == Some(p.dim),
+                _ => false,
+            };
+            if !ok {
+                let want = match input.kind {
+                    InputKind::Scalar => "a scalar".to_string(),
+                    k => point_name(k.fixed_slots()),
+                };
+                let found = match v {
+                    Val::S(_) => "a scalar".to_string(),
+                    Val::V(p) => point_name(p.dim),
+                };
+                return Err(err(
+                    a.span(),
+                    format!(
+                        "type mismatch: argument `{}` of `{name}` is {want}, found {found}",
+                        input.name
+                    ),
+                ));
+            }
+            vals.push(v);
+        }
+        let (depth, saved) = (self.locals.len(), self.barrier);
+        self.barrier = Some(depth);
+        self.calls.push(name.clone());
+        for (input, v) in h.inputs.iter().zip(vals) {
+            self.locals.push((input.name.clone(), ctx, v));
+        }
+        let result = (|| {
+            for (n, e) in &h.lets {
+                let v = self.expr(ctx, e, scope)?;
+                self.locals.push((n.clone(), ctx, v));
+            }
+            self.expr(ctx, &h.body, scope)
+        })();
+        self.calls.pop();
+        self.barrier = saved;
+        self.locals.truncate(depth);
+        let v = result?;
+        let ok = match (h.returns, v) {
+            (Returns::Scalar, Val::S(_)) => true,
+            (Returns::Point, Val::V(p)) => p.dim == 2,
+            (Returns::Point3, Val::V(p)) => p.dim == 3,
+            _ => false,
+        };
+        if !ok {
+            return Err(err(
+                h.body.span(),
+                format!("`{name}` does not return the type it declares"),
+            ));
+        }
+        Ok(v)
+    }
+
     /// `p[k + o]` inside a sum.
     fn index(&mut self, ctx: Ctx, base: &Expr, index: &Expr, span: Span) -> syn::Result<Val> {
+        if self.barrier.is_some() {
+            return Err(err(
+                base.span(),
+                "a helper function cannot index a polygon; pass it the corners",
+            ));
+        }
         let Expr::Path(bp) = base else {
             return Err(err(
                 base.span(),
@@ -281,7 +477,16 @@ impl<'a> Lowerer<'a> {
             let low = self.low(ctx);
             let x = low.var(Slot::Corner { offset, comp: 0 });
             let y = low.var(Slot::Corner { offset, comp: 1 });
-            return Ok(Val::V(x, y));
+            let p = Vector::new(&[x, y]);
+            return Ok(Val::V(match self.spec.periodic.as_ref().and_then(|pb| pb.shift[i]) {
+                Some(sp) => {
+                    let low = self.low(ctx);
+                    let s =
+                        [0, 1].map(|comp| low.param(ParamRef::Corner { param: sp, offset, comp }));
+                    self.image(ctx, p, s)
+                }
+                None => p,
+            }));
         }
         if let Some(i) = self.spec.params.iter().position(|p| &p.name == name) {
             if self.spec.params[i].kind != ParamKind::Corners {
@@ -290,7 +495,7 @@ impl<'a> Lowerer<'a> {
             let low = self.low(ctx);
             let x = low.param(ParamRef::Corner { param: i, offset, comp: 0 });
             let y = low.param(ParamRef::Corner { param: i, offset, comp: 1 });
-            return Ok(Val::V(x, y));
+            return Ok(Val::V(Vector::new(&[x, y])));
         }
         let _ = span;
         Err(err(
@@ -321,9 +526,9 @@ impl<'a> Lowerer<'a> {
             Expr::Unary(u) => match u.op {
                 UnOp::Neg(_) => match self.expr(ctx, &u.expr, scope)? {
                     Val::S(a) => Ok(Val::S(self.g(ctx).neg(a))),
-                    Val::V(x, y) => {
+                    Val::V(p) => {
                         let g = self.g(ctx);
-                        Ok(Val::V(g.neg(x), g.neg(y)))
+                        Ok(Val::V(p.map(|x| g.neg(x))))
                     }
                 },
                 _ => Err(err(u.span(), "only unary minus is supported")),
@@ -331,32 +536,22 @@ impl<'a> Lowerer<'a> {
             Expr::Binary(b) => {
                 let l = self.expr(ctx, &b.left, scope)?;
                 let r = self.expr(ctx, &b.right, scope)?;
-                let g = self.g(ctx);
-                let span = b.op.span();
-                match (b.op, l, r) {
-                    (BinOp::Add(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.add(a, c))),
-                    (BinOp::Add(_), Val::V(a, b2), Val::V(c, d)) => Ok(Val::V(g.add(a, c), g.add(b2, d))),
-                    (BinOp::Sub(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.sub(a, c))),
-                    (BinOp::Sub(_), Val::V(a, b2), Val::V(c, d)) => Ok(Val::V(g.sub(a, c), g.sub(b2, d))),
-                    (BinOp::Add(_) | BinOp::Sub(_), Val::V(..), Val::S(_)) | (BinOp::Add(_) | BinOp::Sub(_), Val::S(_), Val::V(..)) => {
-                        Err(err(span, "type mismatch: cannot add or subtract a point and a scalar"))
-                    }
-                    (BinOp::Mul(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.mul(a, c))),
-                    (BinOp::Mul(_), Val::S(s), Val::V(x, y)) | (BinOp::Mul(_), Val::V(x, y), Val::S(s)) => Ok(Val::V(g.mul(s, x), g.mul(s, y))),
-                    (BinOp::Mul(_), Val::V(..), Val::V(..)) => Err(err(span, "type mismatch: the product of two points is ambiguous; use dot(a, b) or cross(a, b)")),
-                    (BinOp::Div(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.div(a, c))),
-                    (BinOp::Div(_), Val::V(x, y), Val::S(s)) => Ok(Val::V(g.div(x, s), g.div(y, s))),
-                    (BinOp::Div(_), _, Val::V(..)) => Err(err(span, "type mismatch: cannot divide by a point")),
-                    _ => Err(err(span, "unsupported operator: the language has + - * / and unary -")),
-                }
+                self.binary(ctx, b.op, l, r)
             }
             Expr::Field(f) => {
                 let v = self.expr(ctx, &f.base, scope)?;
-                let (x, y) = self.point(v, f.base.span(), "a component access")?;
+                let p = self.point(v, f.base.span(), "a component access")?;
+                let names = ["x", "y", "z"];
                 match &f.member {
-                    syn::Member::Named(n) if n == "x" => Ok(Val::S(x)),
-                    syn::Member::Named(n) if n == "y" => Ok(Val::S(y)),
-                    m => Err(err(m.span(), "a point has components `.x` and `.y`")),
+                    syn::Member::Named(n) => match names[..p.dim].iter().position(|c| n == c) {
+                        Some(c) => Ok(Val::S(p.c[c])),
+                        None => Err(err(n.span(), if p.dim == 2 {
+                            "a 2D point has components `.x` and `.y`"
+                        } else {
+                            "a 3D point has components `.x`, `.y` and `.z`"
+                        })),
+                    },
+                    m => Err(err(m.span(), "a point's components are named `.x`, `.y` (and `.z` in 3D)")),
                 }
             }
             Expr::Index(ix) => self.index(ctx, &ix.expr, &ix.index, ix.span()),
@@ -399,6 +594,54 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    fn same_dim(&self, a: Vector, b: Vector, span: Span, what: &str) -> syn::Result<()> {
+        if a.dim == b.dim {
+            return Ok(());
+        }
+        Err(err(
+            span,
+            format!("type mismatch: {what} of {} and {}", point_name(a.dim), point_name(b.dim)),
+        ))
+    }
+
+    fn binary(&mut self, ctx: Ctx, op: BinOp, l: Val, r: Val) -> syn::Result<Val> {
+        let span = op.span();
+        if let (Val::V(a), Val::V(b)) = (l, r) {
+            if matches!(op, BinOp::Add(_) | BinOp::Sub(_)) {
+                self.same_dim(a, b, span, "a sum or difference")?;
+            }
+        }
+        let g = self.g(ctx);
+        let zip = |g: &mut Graph, a: Vector, b: Vector, f: fn(&mut Graph, Id, Id) -> Id| {
+            let c: Vec<Id> = a.comps().iter().zip(b.comps()).map(|(&x, &y)| f(g, x, y)).collect();
+            Val::V(Vector::new(&c))
+        };
+        match (op, l, r) {
+            (BinOp::Add(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.add(a, c))),
+            (BinOp::Add(_), Val::V(a), Val::V(b)) => Ok(zip(g, a, b, Graph::add)),
+            (BinOp::Sub(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.sub(a, c))),
+            (BinOp::Sub(_), Val::V(a), Val::V(b)) => Ok(zip(g, a, b, Graph::sub)),
+            (BinOp::Add(_) | BinOp::Sub(_), Val::V(..), Val::S(_))
+            | (BinOp::Add(_) | BinOp::Sub(_), Val::S(_), Val::V(..)) => {
+                Err(err(span, "type mismatch: cannot add or subtract a point and a scalar"))
+            }
+            (BinOp::Mul(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.mul(a, c))),
+            (BinOp::Mul(_), Val::S(s), Val::V(p)) | (BinOp::Mul(_), Val::V(p), Val::S(s)) => {
+                Ok(Val::V(p.map(|x| g.mul(s, x))))
+            }
+            (BinOp::Mul(_), Val::V(..), Val::V(..)) => Err(err(
+                span,
+                "type mismatch: the product of two points is ambiguous; use dot(a, b) or cross(a, b)",
+            )),
+            (BinOp::Div(_), Val::S(a), Val::S(c)) => Ok(Val::S(g.div(a, c))),
+            (BinOp::Div(_), Val::V(p), Val::S(s)) => Ok(Val::V(p.map(|x| g.div(x, s)))),
+            (BinOp::Div(_), _, Val::V(..)) => {
+                Err(err(span, "type mismatch: cannot divide by a point"))
+            }
+            _ => Err(err(span, "unsupported operator: the language has + - * / and unary -")),
+        }
+    }
+
     fn call(
         &mut self,
         ctx: Ctx,
@@ -422,8 +665,14 @@ impl<'a> Lowerer<'a> {
                 ))
             }
         };
+        if let Some(h) = self.helpers.iter().find(|h| h.name == *fname) {
+            return self.inline(ctx, h, args, scope, span);
+        }
         if name == "sum" {
             arity(2)?;
+            if self.barrier.is_some() {
+                return Err(err(fname.span(), "a helper function cannot hold a sum"));
+            }
             if ctx != Ctx::Outer {
                 return Err(err(fname.span(), "sums cannot be nested"));
             }
@@ -504,7 +753,9 @@ impl<'a> Lowerer<'a> {
                 // The signed angle from a to b in (-pi, pi]: atan2(a x b, a . b), whose branch
                 // cut is at antiparallel vectors, not at parallel ones.
                 arity(2)?;
-                let ((ax, ay), (bx, by)) = (p(self, 0)?, p(self, 1)?);
+                let what = format!("`{name}`");
+                let (ax, ay) = self.point2(vals[0], args[0], &what)?;
+                let (bx, by) = self.point2(vals[1], args[1], &what)?;
                 let g = self.g(ctx);
                 let (u, v) = (g.mul(ax, by), g.mul(ay, bx));
                 let cr = g.sub(u, v);
@@ -535,30 +786,40 @@ impl<'a> Lowerer<'a> {
             }
             "dot" => {
                 arity(2)?;
-                let ((ax, ay), (bx, by)) = (p(self, 0)?, p(self, 1)?);
-                let g = self.g(ctx);
-                let (u, v) = (g.mul(ax, bx), g.mul(ay, by));
-                Ok(Val::S(g.add(u, v)))
+                let (a, b) = (p(self, 0)?, p(self, 1)?);
+                self.same_dim(a, b, span, "`dot`")?;
+                Ok(Val::S(dot(self.g(ctx), a.comps(), b.comps())))
             }
             "cross" => {
                 arity(2)?;
-                let ((ax, ay), (bx, by)) = (p(self, 0)?, p(self, 1)?);
+                let (a, b) = (p(self, 0)?, p(self, 1)?);
+                self.same_dim(a, b, span, "`cross`")?;
                 let g = self.g(ctx);
-                let (u, v) = (g.mul(ax, by), g.mul(ay, bx));
-                Ok(Val::S(g.sub(u, v)))
+                // 2D: the scalar a_x b_y - a_y b_x; 3D: the vector a x b.
+                let mut c = |i: usize, j: usize| {
+                    let (u, v) = (g.mul(a.c[i], b.c[j]), g.mul(a.c[j], b.c[i]));
+                    g.sub(u, v)
+                };
+                if a.dim == 2 {
+                    Ok(Val::S(c(0, 1)))
+                } else {
+                    let (x, y, z) = (c(1, 2), c(2, 0), c(0, 1));
+                    Ok(Val::V(Vector::new(&[x, y, z])))
+                }
             }
             "norm" | "norm2" => {
                 arity(1)?;
-                let (x, y) = p(self, 0)?;
+                let a = p(self, 0)?;
                 let g = self.g(ctx);
-                let (x2, y2) = (g.powi(x, 2), g.powi(y, 2));
-                let n2 = g.add(x2, y2);
+                let sq: Vec<Id> = a.comps().iter().map(|&x| g.powi(x, 2)).collect();
+                let n2 = sq[1..].iter().fold(sq[0], |acc, &x| g.add(acc, x));
                 Ok(Val::S(if name == "norm" { g.sqrt(n2) } else { n2 }))
             }
-            "vec2" => {
-                arity(2)?;
-                let (x, y) = (s(self, 0)?, s(self, 1)?);
-                Ok(Val::V(x, y))
+            "vec2" | "vec3" => {
+                let d = if name == "vec2" { 2 } else { 3 };
+                arity(d)?;
+                let c = (0..d).map(|i| s(self, i)).collect::<syn::Result<Vec<Id>>>()?;
+                Ok(Val::V(Vector::new(&c)))
             }
             _ => Err(err(
                 fname.span(),
@@ -566,6 +827,16 @@ impl<'a> Lowerer<'a> {
             )),
         }
     }
+}
+
+/// sum_i a_i b_i.
+fn dot(g: &mut Graph, a: &[Id], b: &[Id]) -> Id {
+    let mut acc = g.mul(a[0], b[0]);
+    for (&x, &y) in a.iter().zip(b).skip(1) {
+        let t = g.mul(x, y);
+        acc = g.add(acc, t);
+    }
+    acc
 }
 
 fn int_literal(e: &Expr) -> Option<i32> {
@@ -618,8 +889,22 @@ fn parse_offset(e: &Expr, k: &Ident) -> syn::Result<i64> {
 
 /// Lower the whole constraint.
 pub fn lower(spec: &Spec) -> syn::Result<Program> {
+    lower_with(spec, &[])
+}
+
+/// Lower a constraint that may call the functions `helpers` (those of its source).
+pub fn lower_with(spec: &Spec, helpers: &[Spec]) -> syn::Result<Program> {
+    if spec.returns != Returns::Scalar {
+        return Err(err(
+            spec.name.span(),
+            format!("`{}` returns a point, so it is a helper, not a constraint", spec.name),
+        ));
+    }
     let mut l = Lowerer {
         spec,
+        helpers,
+        calls: Vec::new(),
+        barrier: None,
         outer: Lowered::default(),
         sums: Vec::new(),
         memo: HashMap::new(),

@@ -1,6 +1,13 @@
 //! The constraint as written: a function whose arguments are differentiated inputs (points,
 //! scalars, one polygon) and `#[param]` parameters, and whose body is let-bindings and an
-//! expression.
+//! expression. A function of a source may also be a *helper*, called by constraints: its
+//! arguments are scalars and points, and it returns `f64`, `Point` or `Point3`.
+//!
+//! A periodic constraint ([`Spec::periodic`]) reads every point and corner as its image in a
+//! sheared, dilated box: x -> (1 + eps) (x + sx a1 + sy a2), a1 = (lx, 0), a2 = (gamma ly, ly),
+//! with the shift (sx, sy) a parameter of each point (and of each corner), the shear gamma and the
+//! dilation eps two scalar inputs appended to the stencil, and lx, ly two parameters appended to
+//! the parameters.
 
 use syn::spanned::Spanned;
 use syn::{Attribute, Expr, FnArg, Ident, ItemFn, Pat, ReturnType, Stmt, Type, Visibility};
@@ -10,6 +17,8 @@ use syn::{Attribute, Expr, FnArg, Ident, ItemFn, Pat, ReturnType, Stmt, Type, Vi
 pub enum InputKind {
     /// A 2-vector: two stencil slots.
     Point,
+    /// A 3-vector: three stencil slots.
+    Point3,
     /// One stencil slot.
     Scalar,
     /// A polygon's corners, known only at run time: 2 n stencil slots.
@@ -23,8 +32,43 @@ pub enum ParamKind {
     Scalar,
     /// `Point` or `[f64; 2]`: a constant 2-vector.
     Vector,
+    /// `Point3` or `[f64; 3]`: a constant 3-vector.
+    Vector3,
     /// `Polygon`: one 2-vector per corner (`Vec<[f64; 2]>` at run time).
     Corners,
+}
+
+impl InputKind {
+    /// Stencil slots of an input other than a polygon (a polygon's depend on its corners: 2 each).
+    pub fn fixed_slots(self) -> usize {
+        match self {
+            InputKind::Point => 2,
+            InputKind::Point3 => 3,
+            InputKind::Scalar => 1,
+            InputKind::Polygon => 0,
+        }
+    }
+
+    /// Components of a point input (2 or 3), or `None` for a scalar or a polygon.
+    pub fn point_dim(self) -> Option<usize> {
+        match self {
+            InputKind::Point => Some(2),
+            InputKind::Point3 => Some(3),
+            _ => None,
+        }
+    }
+}
+
+impl ParamKind {
+    /// Values of the parameter for a polygon of `nc` corners.
+    pub fn len(self, nc: usize) -> usize {
+        match self {
+            ParamKind::Scalar => 1,
+            ParamKind::Vector => 2,
+            ParamKind::Vector3 => 3,
+            ParamKind::Corners => 2 * nc,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -39,6 +83,28 @@ pub struct Param {
     pub kind: ParamKind,
 }
 
+/// What a function returns: a constraint returns a scalar; a helper may return a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Returns {
+    Scalar,
+    Point,
+    Point3,
+}
+
+/// Where the implicit inputs and parameters of a periodic constraint sit.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Periodic {
+    /// Input index of the shear gamma.
+    pub gamma: usize,
+    /// Input index of the dilation eps.
+    pub eps: usize,
+    /// Parameter indices of the box sides lx and ly.
+    pub lx: usize,
+    pub ly: usize,
+    /// For each input: the parameter index of its image shift (points and the polygon).
+    pub shift: Vec<Option<usize>>,
+}
+
 /// The parsed constraint.
 #[derive(Debug, Clone)]
 pub struct Spec {
@@ -49,6 +115,54 @@ pub struct Spec {
     pub params: Vec<Param>,
     pub lets: Vec<(Ident, Expr)>,
     pub body: Expr,
+    pub returns: Returns,
+    /// Set by [`Spec::periodic`].
+    pub periodic: Option<Periodic>,
+}
+
+impl Spec {
+    /// Whether a constraint can call this function: no parameters and no polygon.
+    pub fn callable(&self) -> bool {
+        self.params.is_empty() && self.inputs.iter().all(|i| i.kind != InputKind::Polygon)
+    }
+
+    /// The constraint read in a periodic box (module docs): appends the inputs `gamma` and `eps`
+    /// to the stencil, and to the parameters an image shift per point (a `Point`), one per
+    /// corner for the polygon (a `Polygon`), then `lx` and `ly`.
+    pub fn periodic(mut self) -> syn::Result<Spec> {
+        if let Some(p) = self.inputs.iter().find(|i| i.kind == InputKind::Point3) {
+            return Err(syn::Error::new(
+                p.name.span(),
+                format!("a periodic box is two-dimensional, and `{}` is a Point3", p.name),
+            ));
+        }
+        let ident = |n: &str| Ident::new(n, proc_macro2::Span::call_site());
+        let mut shift = Vec::with_capacity(self.inputs.len());
+        for i in 0..self.inputs.len() {
+            let input = &self.inputs[i];
+            let kind = match input.kind {
+                InputKind::Point => ParamKind::Vector,
+                InputKind::Polygon => ParamKind::Corners,
+                _ => {
+                    shift.push(None);
+                    continue;
+                }
+            };
+            let name = ident(&format!("__shift_{}", input.name));
+            shift.push(Some(self.params.len()));
+            self.params.push(Param { name, kind });
+        }
+        let (gamma, eps) = (self.inputs.len(), self.inputs.len() + 1);
+        for n in ["__gamma", "__eps"] {
+            self.inputs.push(Input { name: ident(n), kind: InputKind::Scalar });
+        }
+        let (lx, ly) = (self.params.len(), self.params.len() + 1);
+        for n in ["__lx", "__ly"] {
+            self.params.push(Param { name: ident(n), kind: ParamKind::Scalar });
+        }
+        self.periodic = Some(Periodic { gamma, eps, lx, ly, shift });
+        Ok(self)
+    }
 }
 
 fn type_name(ty: &Type) -> Option<String> {
@@ -57,6 +171,7 @@ fn type_name(ty: &Type) -> Option<String> {
         Type::Array(a) => match (&*a.elem, &a.len) {
             (Type::Path(p), Expr::Lit(l)) if p.path.is_ident("f64") => match &l.lit {
                 syn::Lit::Int(i) if i.base10_digits() == "2" => Some("[f64; 2]".into()),
+                syn::Lit::Int(i) if i.base10_digits() == "3" => Some("[f64; 3]".into()),
                 _ => None,
             },
             _ => None,
@@ -75,10 +190,24 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
         errors
             .push(syn::Error::new(sig.generics.span(), "a constraint takes no generic parameters"));
     }
-    match &sig.output {
-        ReturnType::Type(_, ty) if type_name(ty).as_deref() == Some("f64") => {}
-        other => errors.push(syn::Error::new(other.span(), "a constraint returns `f64`")),
-    }
+    let returns = match &sig.output {
+        ReturnType::Type(_, ty) => match type_name(ty).as_deref() {
+            Some("f64") => Returns::Scalar,
+            Some("Point") => Returns::Point,
+            Some("Point3") => Returns::Point3,
+            _ => {
+                errors.push(syn::Error::new(
+                    ty.span(),
+                    "a constraint returns `f64` (a helper function may return `Point` or `Point3`)",
+                ));
+                Returns::Scalar
+            }
+        },
+        other => {
+            errors.push(syn::Error::new(other.span(), "a constraint returns `f64`"));
+            Returns::Scalar
+        }
+    };
     let mut polygons = 0;
     for arg in &sig.inputs {
         let FnArg::Typed(pt) = arg else {
@@ -100,9 +229,10 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             let kind = match tn.as_deref() {
                 Some("f64") => ParamKind::Scalar,
                 Some("Point") | Some("[f64; 2]") => ParamKind::Vector,
+                Some("Point3") | Some("[f64; 3]") => ParamKind::Vector3,
                 Some("Polygon") => ParamKind::Corners,
                 _ => {
-                    errors.push(syn::Error::new(pt.ty.span(), "a parameter is `f64`, `Point` (or `[f64; 2]`), or `Polygon` (one 2-vector per corner)"));
+                    errors.push(syn::Error::new(pt.ty.span(), "a parameter is `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`), or `Polygon` (one 2-vector per corner)"));
                     continue;
                 }
             };
@@ -111,6 +241,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             let kind = match tn.as_deref() {
                 Some("f64") => InputKind::Scalar,
                 Some("Point") => InputKind::Point,
+                Some("Point3") => InputKind::Point3,
                 Some("Polygon") => {
                     polygons += 1;
                     if polygons > 1 {
@@ -124,7 +255,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                 _ => {
                     errors.push(syn::Error::new(
                         pt.ty.span(),
-                        "an input is `f64`, `Point` or `Polygon` (mark constants with `#[param]`)",
+                        "an input is `f64`, `Point`, `Point3` or `Polygon` (mark constants with `#[param]`)",
                     ));
                     continue;
                 }
@@ -181,6 +312,12 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
         ));
         return Err(errors);
     };
+    if returns != Returns::Scalar && (polygons > 0 || !params.is_empty()) {
+        errors.push(syn::Error::new(
+            sig.ident.span(),
+            "a function returning a point is a helper: its arguments are `f64`, `Point` and `Point3`, without `#[param]` or `Polygon`",
+        ));
+    }
     if !errors.is_empty() {
         return Err(errors);
     }
@@ -192,5 +329,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
         params,
         lets,
         body,
+        returns,
+        periodic: None,
     })
 }

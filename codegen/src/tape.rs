@@ -110,14 +110,7 @@ impl Tape {
 
     /// Stencil slots of the inputs other than the polygon.
     pub fn fixed_slots(&self) -> usize {
-        self.inputs
-            .iter()
-            .map(|(_, k)| match k {
-                InputKind::Point => 2,
-                InputKind::Scalar => 1,
-                InputKind::Polygon => 0,
-            })
-            .sum()
+        self.inputs.iter().map(|(_, k)| k.fixed_slots()).sum()
     }
 }
 

@@ -252,14 +252,11 @@ fn layout(spec: &Spec) -> Layout {
     for (i, inp) in spec.inputs.iter().enumerate() {
         let base = fixed;
         offset.push(if after_polygon { quote!((#base + 2 * __nc)) } else { quote!(#base) });
-        match inp.kind {
-            InputKind::Point => fixed += 2,
-            InputKind::Scalar => fixed += 1,
-            InputKind::Polygon => {
-                after_polygon = true;
-                polygon = Some(i);
-            }
+        if inp.kind == InputKind::Polygon {
+            after_polygon = true;
+            polygon = Some(i);
         }
+        fixed += inp.kind.fixed_slots();
     }
     Layout { offset, fixed, polygon }
 }
@@ -279,6 +276,7 @@ fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
             let k = corner_ident(offset);
             quote!(unsafe { params.#n.get_unchecked(#k)[#comp] })
         }
+        ParamRef::CornerCount => quote!((__nc as f64)),
     }
 }
 

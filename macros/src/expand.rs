@@ -62,20 +62,13 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             match p.kind {
                 ParamKind::Scalar => quote!(pub #n: f64),
                 ParamKind::Vector => quote!(pub #n: [f64; 2]),
+                ParamKind::Vector3 => quote!(pub #n: [f64; 3]),
                 ParamKind::Corners => quote!(pub #n: ::std::vec::Vec<[f64; 2]>),
             }
         })
         .collect();
     let polygon = spec.inputs.iter().any(|i| i.kind == InputKind::Polygon);
-    let fixed: usize = spec
-        .inputs
-        .iter()
-        .map(|i| match i.kind {
-            InputKind::Point => 2,
-            InputKind::Scalar => 1,
-            InputKind::Polygon => 0,
-        })
-        .sum();
+    let fixed: usize = spec.inputs.iter().map(|i| i.kind.fixed_slots()).sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
     let layout: Vec<String> = spec
         .inputs
@@ -86,6 +79,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
                 i.name,
                 match i.kind {
                     InputKind::Point => "point (2 slots)",
+                    InputKind::Point3 => "point (3 slots)",
                     InputKind::Scalar => "scalar (1 slot)",
                     InputKind::Polygon => "polygon (2 slots per corner)",
                 }

@@ -337,7 +337,9 @@ proptest! {
         });
         let build = |set: Box<dyn ConstraintSet>| System::builder(vec![x, y, u[0], u[1]], 1).boxed_constraints(set).build().unwrap();
         let (a, b, t) = (build(Box::new(dsl)), build(Box::new(reference)), build(Box::new(tape)));
-        agree(&local(&a), &local(&b), 1e-13, "more functions");
+        // angle(u, v) = arg v - arg u, so its mixed second derivatives in u and v vanish exactly;
+        // num-dual forms them from products of 1 / |u|^2-sized terms that cancel to ~1e-12.
+        agree(&local(&a), &local(&b), 1e-12, "more functions");
         agree(&local(&t), &local(&a), 1e-14, "more functions, run-time tape");
         fd_ok(&a, "more functions");
     }

@@ -70,12 +70,14 @@ pub(super) fn fixed(
                 *d = gather(l, slot);
             }
         }
-        Load::Param(i) => {
-            let at = lay.param(b.params[i], starts, 0, 0);
-            for (l, d) in dst.iter_mut().enumerate() {
-                *d = param(l, at);
+        Load::Param(i) => match lay.param(b.params[i], starts, 0, 0) {
+            Some(at) => {
+                for (l, d) in dst.iter_mut().enumerate() {
+                    *d = param(l, at);
+                }
             }
-        }
+            None => dst.fill(0.0),
+        },
     });
     let regs = &s.outer;
     values[..lanes].copy_from_slice(lanes_of(regs, b.value, lanes));
@@ -224,8 +226,12 @@ pub(super) fn polygons(
                 }
                 r => {
                     for c in 0..ncells {
-                        dst[lane_at[c]..lane_at[c + 1]]
-                            .fill(pc(c)[lay.param(r, ps(c), 0, corners[c])]);
+                        dst[lane_at[c]..lane_at[c + 1]].fill(lay.param_value(
+                            r,
+                            pc(c),
+                            ps(c),
+                            corners[c],
+                        ));
                     }
                 }
             },
@@ -245,7 +251,7 @@ pub(super) fn polygons(
                     Slot::Sum(j) => sum_values[j * ncells + c],
                     slot => qc(c)[lay.slot(slot, 0, corners[c])],
                 },
-                Load::Param(i) => pc(c)[lay.param(o.params[i], ps(c), 0, corners[c])],
+                Load::Param(i) => lay.param_value(o.params[i], pc(c), ps(c), corners[c]),
             }
         }
     });

@@ -1,9 +1,9 @@
 //! Where a kernel's inputs sit in its stencil and its parameters in its parameter vector.
 //!
-//! Stencil: the inputs in declaration order, a point 2 slots, a scalar 1, the polygon 2 per
-//! corner (x then y of corner 0, then corner 1, ...); the inputs after the polygon start 2 n
-//! slots later for n corners. Parameters: declaration order, `f64` 1 value, `Point` 2, `Polygon`
-//! 2 per corner, flat.
+//! Stencil: the inputs in declaration order, a `Point` 2 slots, a `Point3` 3, a scalar 1, the
+//! polygon 2 per corner (x then y of corner 0, then corner 1, ...); the inputs after the polygon
+//! start 2 n slots later for n corners. Parameters: declaration order, `f64` 1 value, `Point` 2,
+//! `Point3` 3, `Polygon` 2 per corner, flat.
 
 use rigidity_codegen::lower::{ParamRef, Slot};
 use rigidity_codegen::spec::{InputKind, ParamKind};
@@ -29,11 +29,10 @@ impl Layout {
         for (_, kind) in &tape.inputs {
             start.push(fixed);
             after.push(polygon.is_some());
-            match kind {
-                InputKind::Point => fixed += 2,
-                InputKind::Scalar => fixed += 1,
-                InputKind::Polygon => polygon = Some(fixed),
+            if *kind == InputKind::Polygon {
+                polygon = Some(fixed);
             }
+            fixed += kind.fixed_slots();
         }
         let params = tape.params.iter().map(|(_, k)| *k).collect();
         Self { input_start: start, after_polygon: after, polygon, fixed, params }
@@ -57,7 +56,7 @@ impl Layout {
 
     /// Parameter values per constraint for `nc` corners.
     pub fn param_len(&self, nc: usize) -> usize {
-        self.params.iter().map(|k| kind_len(*k, nc)).sum()
+        self.params.iter().map(|k| k.len(nc)).sum()
     }
 
     /// Start of each parameter in the flat vector, for `nc` corners.
@@ -66,7 +65,7 @@ impl Layout {
         let mut at = 0;
         for k in &self.params {
             out.push(at);
-            at += kind_len(*k, nc);
+            at += k.len(nc);
         }
     }
 
@@ -85,24 +84,24 @@ impl Layout {
     }
 
     /// The index in a constraint's parameters of a parameter reference at corner `k` of `nc`,
-    /// with `starts` from [`param_starts`](Self::param_starts).
+    /// with `starts` from [`param_starts`](Self::param_starts); `None` for the corner count,
+    /// which is not stored.
     #[inline]
-    pub fn param(&self, p: ParamRef, starts: &[usize], k: usize, nc: usize) -> usize {
+    pub fn param(&self, p: ParamRef, starts: &[usize], k: usize, nc: usize) -> Option<usize> {
         match p {
-            ParamRef::Scalar(i) => starts[i],
-            ParamRef::Vector(i, c) => starts[i] + c,
+            ParamRef::Scalar(i) => Some(starts[i]),
+            ParamRef::Vector(i, c) => Some(starts[i] + c),
             ParamRef::Corner { param, offset, comp } => {
-                starts[param] + 2 * wrap(k, offset, nc) + comp
+                Some(starts[param] + 2 * wrap(k, offset, nc) + comp)
             }
+            ParamRef::CornerCount => None,
         }
     }
-}
 
-fn kind_len(k: ParamKind, nc: usize) -> usize {
-    match k {
-        ParamKind::Scalar => 1,
-        ParamKind::Vector => 2,
-        ParamKind::Corners => 2 * nc,
+    /// The value of a parameter reference for one constraint, whose parameters are `params`.
+    #[inline]
+    pub fn param_value(&self, p: ParamRef, params: &[f64], starts: &[usize], nc: usize) -> f64 {
+        self.param(p, starts, 0, nc).map_or(nc as f64, |i| params[i])
     }
 }
 

@@ -27,8 +27,11 @@
 //! plus F_xx and the cross terms) as the compiled kernel does.
 //!
 //! Layouts are those of the compiled kernels: the stencil lists the inputs in declaration order
-//! (a point 2 slots, a scalar 1, the polygon 2 per corner); the parameters of one constraint are a
-//! flat vector in declaration order (`f64` 1 value, `Point` 2, `Polygon` 2 per corner).
+//! (a `Point` 2 slots, a `Point3` 3, a scalar 1, the polygon 2 per corner); the parameters of one
+//! constraint are a flat vector in declaration order (`f64` 1 value, `Point` 2, `Point3` 3,
+//! `Polygon` 2 per corner). A kernel compiled periodic ([`Options`]) reads two more stencil
+//! slots, gamma and eps, and after its own parameters an image shift per point (2 values), per
+//! polygon corner (2 each), then lx and ly.
 
 mod eval;
 mod exec;
@@ -39,7 +42,7 @@ pub use eval::CELL_LANES;
 use std::sync::Arc;
 
 pub use rigidity_codegen::tape::Tape;
-pub use rigidity_codegen::CompileError;
+pub use rigidity_codegen::{CompileError, Options};
 
 use crate::constraint::{BlockError, ConstraintSet, Local, Order, Stencils};
 use crate::error::{LocalError, Result, RigidityError};
@@ -57,9 +60,16 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// Compile every function of `source`.
+    /// Compile every constraint of `source` (helper functions are inlined where they are called).
     pub fn compile(source: &str) -> Result<Vec<Kernel>> {
-        let tapes = rigidity_codegen::compile(source)
+        Self::compile_with(source, Options::default())
+    }
+
+    /// [`compile`](Self::compile) with options: `periodic` reads every point as its image in the
+    /// sheared, dilated box, with the stencil and parameters extended as
+    /// [`rigidity_codegen::spec::Spec::periodic`] states.
+    pub fn compile_with(source: &str, options: Options) -> Result<Vec<Kernel>> {
+        let tapes = rigidity_codegen::compile_with(source, options)
             .map_err(|errors| RigidityError::Compile { errors })?;
         Ok(tapes.into_iter().map(Kernel::from_tape).collect())
     }
