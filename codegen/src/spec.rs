@@ -220,6 +220,12 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             continue;
         };
         let name = pi.ident.clone();
+        if name.to_string().starts_with("__") {
+            errors.push(syn::Error::new(
+                name.span(),
+                "names beginning with `__` are reserved for the compiler",
+            ));
+        }
         let is_param = pt.attrs.iter().any(|a| a.path().is_ident("param"));
         if let Some(a) = pt.attrs.iter().find(|a| !a.path().is_ident("param")) {
             errors.push(syn::Error::new(a.span(), "the only argument attribute is `#[param]`"));

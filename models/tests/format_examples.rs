@@ -37,7 +37,9 @@ fn every_example_of_the_format_page_is_analysed() {
         ("spring", 2, 6, 2, "first-order-rigid"),
         ("vertex", 9, 1, 2, "not-second-order-rigid"),
         ("disks", 2, 1, 2, "first-order-rigid"),
+        ("model", 2, 6, 2, "first-order-rigid"),
     ];
+    let mut reports = Vec::new();
     assert_eq!(blocks.len(), expected.len(), "docs/FORMAT.md has {} json examples", blocks.len());
     let dir = std::env::temp_dir().join(format!("rigidity-format-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -64,6 +66,14 @@ fn every_example_of_the_format_page_is_analysed() {
         assert_eq!(got, want, "example {i}");
         assert_eq!(r["format"], "rigidity-report/1");
         assert_eq!(r["method"], "dense", "example {i}");
+        reports.push(r);
+    }
+    // The periodic model is the spring network written in the constraint language: the same
+    // energy, shear modulus and pressure, through the images of its points.
+    let (spring, model) = (&reports[3], &reports[6]);
+    for key in ["energy", "shear_modulus", "pressure"] {
+        let (a, b) = (spring[key].as_f64().unwrap(), model[key].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-12 * a.abs().max(1e-12), "{key}: spring {a}, model {b}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

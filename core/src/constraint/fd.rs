@@ -161,11 +161,27 @@ fn compare(exact: &[f64], approx: &[f64], floor: f64) -> (f64, bool, usize) {
 /// Check every constraint's local gradient and Hessian against finite differences of its value
 /// and gradient, at the system's current configuration.
 pub fn check_constraints(system: &System, opts: &FdOptions) -> Result<FdReport> {
-    let vars = system.variable_values()?;
     let mut report = FdReport::default();
+    for (_, r) in check_sets(system, opts)? {
+        report.checked += r.checked;
+        if let Some(g) = r.gradient {
+            FdReport::offer(&mut report.gradient, g);
+        }
+        if let Some(h) = r.hessian {
+            FdReport::offer(&mut report.hessian, h);
+        }
+    }
+    Ok(report)
+}
+
+/// [`check_constraints`] family by family: the name of each constraint set and its report.
+pub fn check_sets(system: &System, opts: &FdOptions) -> Result<Vec<(String, FdReport)>> {
+    let vars = system.variable_values()?;
+    let mut reports = Vec::with_capacity(system.sets().len());
     let mut exact = LocalBuffers::default();
     let mut probe = LocalBuffers::default();
     for set in system.sets() {
+        let mut report = FdReport::default();
         let name = set.name().to_string();
         let err = |a: usize, e: crate::error::LocalError| RigidityError::Singular {
             set: name.clone(),
@@ -232,8 +248,9 @@ pub fn check_constraints(system: &System, opts: &FdOptions) -> Result<FdReport> 
             );
             report.checked += 1;
         }
+        reports.push((name, report));
     }
-    Ok(report)
+    Ok(reports)
 }
 
 /// Check the assembled gradient (dofs and parameters), Hessian and parameter blocks against finite

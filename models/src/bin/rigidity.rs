@@ -164,6 +164,18 @@ enum Command {
         #[arg(long)]
         paper: bool,
     },
+    /// Check every constraint family's exact gradient and Hessian against finite differences, and
+    /// the assembled energy's (up to 600 dofs); exit 1 if any disagrees beyond the tolerance.
+    Check {
+        /// The configuration file.
+        config: PathBuf,
+        /// Largest normwise relative error accepted.
+        #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
+        tol: f64,
+        /// Check every STRIDE-th constraint of each family (1: all).
+        #[arg(long, default_value_t = 1)]
+        stride: usize,
+    },
     /// Analyse a configuration (rigidity/1): zero modes, self stresses, spectra, shear modulus,
     /// the second-order test and the energetic case.
     Analyze {
@@ -285,6 +297,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             );
             Ok(Outcome::Done)
         }
+        Command::Check { config, tol, stride } => check_command(&config, tol, stride),
         Command::Analyze {
             config,
             json,
@@ -530,6 +543,77 @@ fn analyze_command(
         emit(&summary(cfg.kind, &a, &model.rattlers))?;
     }
     Ok(Outcome::Done)
+}
+
+/// Largest system whose assembled energy `check` differentiates numerically (O(N_dof M) work).
+const CHECK_ENERGY_DOFS: usize = 600;
+
+/// `check`: the finite-difference report of every constraint family, one line each.
+fn check_command(config: &std::path::Path, tol: f64, stride: usize) -> Result<Outcome, ModelError> {
+    use rigidity_core::constraint::fd::{check_energy, check_sets, FdOptions, FdReport};
+    positive("tol", tol)?;
+    if stride == 0 {
+        return Err(ModelError::Invalid("--stride must be at least 1".into()));
+    }
+    let cfg = Configuration::read(config)?;
+    let mut model = build_system(&cfg)?;
+    let opts = FdOptions { stride, ..FdOptions::default() };
+    let mut rows = check_sets(&model.system, &opts)?;
+    if model.system.n_dof() <= CHECK_ENERGY_DOFS {
+        rows.push(("energy (assembled)".into(), check_energy(&mut model.system, &opts)?));
+    }
+    let err = |w: &Option<rigidity_core::constraint::fd::FdWorst>| {
+        w.as_ref().map_or("-".to_string(), |w| {
+            format!("{:.1e}{}", w.error, if w.absolute { " abs" } else { "" })
+        })
+    };
+    let width = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(6).max(6);
+    let mut text = format!(
+        "finite differences against the exact derivatives, {}: normwise relative error per object (abs: both below 1e-10, absolute)
+{:width$}  {:>7}  {:>10}  {:>10}
+",
+        config.display(),
+        "family",
+        "checked",
+        "gradient",
+        "Hessian"
+    );
+    let mut worst: Option<(&str, &FdReport)> = None;
+    for (name, r) in &rows {
+        text += &format!(
+            "{name:width$}  {:>7}  {:>10}  {:>10}
+",
+            r.checked,
+            err(&r.gradient),
+            err(&r.hessian)
+        );
+        if worst.is_none_or(|(_, w)| r.worst_error() > w.worst_error()) {
+            worst = Some((name, r));
+        }
+    }
+    let bad = worst.filter(|(_, r)| !(r.worst_error() <= tol));
+    match bad {
+        None => {
+            text += &format!(
+                "every derivative agrees with finite differences to {tol:.0e}
+"
+            )
+        }
+        Some((_, r)) => {
+            text += &format!(
+                "worst:
+{r}"
+            )
+        }
+    }
+    emit(&text)?;
+    match bad {
+        None => Ok(Outcome::Done),
+        Some((name, r)) => Err(ModelError::Invalid(format!(
+            "the derivatives of `{name}` disagree with finite differences: error {:.2e} above --tol {tol:.0e}",
+            r.worst_error()
+        ))),
+    }
 }
 
 /// `minimize` of a disk packing: the jamming protocol's relaxation, whose neighbour list follows

@@ -9,6 +9,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use crate::error::ModelError;
+use crate::format::model::ModelSpec;
 
 /// The model a configuration describes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -21,6 +22,8 @@ pub enum Kind {
     Disks,
     /// Bar framework, E = sum (L - L0)^2 / 2.
     Framework,
+    /// Constraints of the user's own, in the constraint language, E = sum f^2 / 2.
+    Model,
 }
 
 impl Kind {
@@ -31,6 +34,7 @@ impl Kind {
             Kind::Vertex => "vertex",
             Kind::Disks => "disks",
             Kind::Framework => "framework",
+            Kind::Model => "model",
         }
     }
 }
@@ -78,12 +82,14 @@ pub struct Configuration {
     pub radii: Vec<f64>,
     /// Pinned points (framework).
     pub pinned: Vec<usize>,
+    /// The constraints of a `model` configuration.
+    pub model: Option<ModelSpec>,
     /// Keys this program adds for provenance (seed, preparation), written back as extra keys.
     pub metadata: Map<String, Value>,
 }
 
 /// Where in the document we are, for messages: `edges[3][2]`, `params.l0`.
-fn at(path: &str, key: impl std::fmt::Display) -> String {
+pub(crate) fn at(path: &str, key: impl std::fmt::Display) -> String {
     if path.is_empty() {
         key.to_string()
     } else {
@@ -91,7 +97,7 @@ fn at(path: &str, key: impl std::fmt::Display) -> String {
     }
 }
 
-fn bad(key: impl Into<String>, msg: impl Into<String>) -> ModelError {
+pub(crate) fn bad(key: impl Into<String>, msg: impl Into<String>) -> ModelError {
     ModelError::Key { key: key.into(), message: msg.into() }
 }
 
@@ -100,7 +106,7 @@ fn bad(key: impl Into<String>, msg: impl Into<String>) -> ModelError {
 /// stays far from overflow; no physical configuration comes near it.
 const MAX_MAGNITUDE: f64 = 1e50;
 
-fn number(v: &Value, key: &str) -> Result<f64, ModelError> {
+pub(crate) fn number(v: &Value, key: &str) -> Result<f64, ModelError> {
     let x =
         v.as_f64().ok_or_else(|| bad(key, format!("expected a number, found {}", type_name(v))))?;
     if !x.is_finite() {
@@ -112,7 +118,7 @@ fn number(v: &Value, key: &str) -> Result<f64, ModelError> {
     Ok(x)
 }
 
-fn integer(v: &Value, key: &str) -> Result<i64, ModelError> {
+pub(crate) fn integer(v: &Value, key: &str) -> Result<i64, ModelError> {
     if let Some(i) = v.as_i64() {
         return Ok(i);
     }
@@ -123,7 +129,7 @@ fn integer(v: &Value, key: &str) -> Result<i64, ModelError> {
     }
 }
 
-fn index(v: &Value, key: &str, n: usize, what: &str) -> Result<usize, ModelError> {
+pub(crate) fn index(v: &Value, key: &str, n: usize, what: &str) -> Result<usize, ModelError> {
     let i = integer(v, key)?;
     if i < 0 || i as usize >= n {
         return Err(bad(key, format!("{what} index {i} is out of range (there are {n} {what}s)")));
@@ -131,13 +137,13 @@ fn index(v: &Value, key: &str, n: usize, what: &str) -> Result<usize, ModelError
     Ok(i as usize)
 }
 
-fn shift(v: &Value, key: &str) -> Result<i32, ModelError> {
+pub(crate) fn shift(v: &Value, key: &str) -> Result<i32, ModelError> {
     let s = integer(v, key)
         .map_err(|_| bad(key, format!("image shift must be an integer, found {v}")))?;
     i32::try_from(s).map_err(|_| bad(key, format!("image shift {s} is too large")))
 }
 
-fn array<'a>(v: &'a Value, key: &str) -> Result<&'a Vec<Value>, ModelError> {
+pub(crate) fn array<'a>(v: &'a Value, key: &str) -> Result<&'a Vec<Value>, ModelError> {
     v.as_array().ok_or_else(|| bad(key, format!("expected an array, found {}", type_name(v))))
 }
 
@@ -149,7 +155,7 @@ fn shortened(s: &str) -> String {
     }
 }
 
-fn type_name(v: &Value) -> &'static str {
+pub(crate) fn type_name(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "a boolean",
@@ -201,11 +207,12 @@ impl Configuration {
             Some("vertex") => Kind::Vertex,
             Some("disks") => Kind::Disks,
             Some("framework") => Kind::Framework,
+            Some("model") => Kind::Model,
             Some(other) => {
                 let other = shortened(other);
                 return Err(bad(
                     "kind",
-                    format!("unknown kind \"{other}\" (spring, vertex, disks or framework)"),
+                    format!("unknown kind \"{other}\" (spring, vertex, disks, framework or model)"),
                 ));
             }
             None => return Err(bad("kind", "expected a string")),
@@ -236,7 +243,7 @@ impl Configuration {
                 Some(PeriodicBox { lx, ly, gamma })
             }
         };
-        if periodic_box.is_none() && kind != Kind::Framework {
+        if periodic_box.is_none() && !matches!(kind, Kind::Framework | Kind::Model) {
             return Err(bad(
                 "box",
                 format!("a periodic box is required for kind \"{}\"", kind.as_str()),
@@ -248,7 +255,7 @@ impl Configuration {
         for (p, v) in pos.iter().enumerate() {
             let key = format!("positions[{p}]");
             let xs = array(v, &key)?;
-            let allowed3 = kind == Kind::Framework && periodic_box.is_none();
+            let allowed3 = matches!(kind, Kind::Framework | Kind::Model) && periodic_box.is_none();
             if !(xs.len() == 2 || (xs.len() == 3 && allowed3)) {
                 return Err(bad(
                     &key,
@@ -369,7 +376,8 @@ impl Configuration {
         let metadata = obj
             .iter()
             .filter(|(k, _)| {
-                ![
+                let k = k.as_str();
+                let common = [
                     "format",
                     "kind",
                     "box",
@@ -379,12 +387,16 @@ impl Configuration {
                     "cells",
                     "radii",
                     "pinned",
-                ]
-                .contains(&k.as_str())
+                ];
+                let read =
+                    common.contains(&k) || (kind == Kind::Model && ModelSpec::KEYS.contains(&k));
+                !read
             })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
+        let model = if kind == Kind::Model { Some(ModelSpec::from_object(obj)?) } else { None };
         let cfg = Configuration {
+            model,
             kind,
             periodic_box,
             dim,
@@ -473,12 +485,13 @@ impl Configuration {
                 }
                 self.non_negative_param("k", "a stiffness")?;
             }
+            Kind::Model => {}
         }
         if self.n_points() == 0 {
             return Err(bad("positions", "no points: there is nothing to analyse"));
         }
-        if !self.pinned.is_empty() && self.kind != Kind::Framework {
-            return Err(bad("pinned", "pinned positions are only for frameworks"));
+        if !self.pinned.is_empty() && !matches!(self.kind, Kind::Framework | Kind::Model) {
+            return Err(bad("pinned", "pinned positions are only for frameworks and models"));
         }
         Ok(())
     }
@@ -563,6 +576,9 @@ impl Configuration {
         }
         if !self.pinned.is_empty() {
             obj.insert("pinned".into(), json!(self.pinned));
+        }
+        if let Some(m) = &self.model {
+            m.write(&mut obj);
         }
         for (k, v) in &self.metadata {
             obj.insert(k.clone(), v.clone());

@@ -79,6 +79,7 @@ pub fn spring_network(prep: &Preparation, k_l: f64, l0: f64) -> Result<Configura
         cells: Vec::new(),
         radii: Vec::new(),
         pinned: Vec::new(),
+        model: None,
         metadata: metadata(prep),
     })
 }
@@ -106,6 +107,7 @@ pub fn vertex_model(
         cells: t.cells,
         radii: Vec::new(),
         pinned: Vec::new(),
+        model: None,
         metadata: metadata(prep),
     })
 }

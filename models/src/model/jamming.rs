@@ -457,6 +457,7 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
         cells: Vec::new(),
         radii: best_radii,
         pinned: Vec::new(),
+        model: None,
         metadata,
     };
     Ok(Jammed { config, stages, chosen: best })

@@ -8,6 +8,7 @@ pub mod jamming;
 pub mod minimize;
 pub mod spring;
 pub mod t1;
+pub mod user;
 pub mod vertex;
 
 use rigidity_core::System;
@@ -33,6 +34,7 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
     let system = match cfg.kind {
         Kind::Framework => crate::model::framework::framework_system(cfg)?,
         Kind::Spring => crate::model::spring::spring_system(cfg)?,
+        Kind::Model => crate::model::user::user_system(cfg)?,
         Kind::Vertex => {
             let (system, warnings) = crate::model::vertex::vertex_system_with_warnings(cfg)?;
             return Ok(Model { system, kind: cfg.kind, rattlers: Vec::new(), warnings });

@@ -41,6 +41,7 @@ pub use eval::CELL_LANES;
 
 use std::sync::Arc;
 
+pub use rigidity_codegen::spec::{InputKind, ParamKind};
 pub use rigidity_codegen::tape::Tape;
 pub use rigidity_codegen::{CompileError, Options};
 

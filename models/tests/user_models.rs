@@ -1,0 +1,195 @@
+//! Models of the user's own (kind `model`): every file of examples/models analysed by the
+//! command line, with the counts and verdicts their physics fixes, checked against finite
+//! differences, and the errors a user meets writing one.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rigidity_core::Order;
+use rigidity_models::{build_system, Configuration};
+use serde_json::Value;
+
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/models").join(format!("{name}.json"))
+}
+
+fn rigidity(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rigidity")).args(args).output().unwrap()
+}
+
+fn report(path: &Path) -> Value {
+    let out = rigidity(&["analyze", path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// (N0, N_s, trivial, verdict) of a report.
+fn counts(r: &Value) -> (u64, u64, u64, String) {
+    let z = &r["zero_modes"];
+    (
+        z["rigidity"].as_u64().unwrap(),
+        z["self_stresses"].as_u64().unwrap(),
+        z["trivial"].as_u64().unwrap(),
+        r["second_order"]["verdict"].as_str().unwrap().to_string(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rigidity-user-models-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn every_example_model_has_the_counts_and_verdict_of_its_physics() {
+    let v = |s: &str| s.to_string();
+    let cases = [
+        // A triangulated convex polyhedron is first-order rigid (Dehn): 3 * 12 - 6 = 30 bars,
+        // isostatic, no self stress.
+        ("icosahedron", (6, 0, 6, v("first-order-rigid"))),
+        // A cube of bars: 24 - 6 - 12 = 6 flexes, each extending to a motion.
+        ("cube", (12, 0, 6, v("not-second-order-rigid"))),
+        // The diagonal fibre braces the grid's one shear mechanism: 24 dofs, 40 constraints of
+        // rank 24, so 16 self stresses.
+        ("fibre_network", (0, 16, 0, v("first-order-rigid"))),
+        // Snelson's prism: one flex and one self stress (Maxwell-Calladine 18 - 12 = 6 = 7 - 1),
+        // the flex stiffened by the cables' tension (Connelly's prestress stability).
+        ("tensegrity_prism", (7, 1, 6, v("prestress-stable"))),
+        // Voronoi areas of a triangular lattice: R(q) = 2 i alpha sum_j e_j sin(q . e_j) vanishes
+        // at q = 0 (the areas tile the box) and at the three M points of the Brillouin zone, so
+        // N_s = 4 and N0 = 32 - (16 - 4) = 20.
+        ("voronoi_cells", (20, 4, 2, v("not-second-order-rigid"))),
+    ];
+    for (name, want) in cases {
+        let r = report(&example(name));
+        assert_eq!(r["kind"], "model", "{name}");
+        assert_eq!(counts(&r), want, "{name}");
+        let out = rigidity(&["check", example(name).to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{name}: {text}{}", String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("every derivative agrees with finite differences"), "{name}: {text}");
+    }
+    let r = report(&example("tensegrity_prism"));
+    assert_eq!(r["energetic_rigidity"]["order"], "quadratic", "{r}");
+    let stress = r["second_order"]["certificate"]["stress"].as_array().unwrap();
+    let signs: Vec<bool> = stress.iter().map(|s| s.as_f64().unwrap() > 0.0).collect();
+    assert!(
+        signs[..3].iter().all(|&s| s == signs[0]) && signs[3..].iter().all(|&s| s != signs[0]),
+        "struts and cables carry opposite signs: {stress:?}"
+    );
+}
+
+/// The fibre network with families removed, written next to the example.
+fn fibre_network_with(families: usize) -> PathBuf {
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("fibre_network")).unwrap()).unwrap();
+    doc["constraints"].as_array_mut().unwrap().truncate(families);
+    let path = scratch(&format!("fibres{families}.json"));
+    std::fs::write(&path, doc.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn bending_stiffens_the_rows_but_not_the_shear_of_a_square_fibre_grid() {
+    // Bars only: each of the 3 free rows of squares shears on its own.
+    assert_eq!(counts(&report(&fibre_network_with(1))).0, 3);
+    // With bending along the fibres: the rows must shear together, the fibres straight, one
+    // mechanism (the global shear) that bending cannot resist.
+    let r = report(&fibre_network_with(2));
+    assert_eq!(counts(&r).0, 1);
+    assert_eq!(r["second_order"]["verdict"], "not-second-order-rigid");
+}
+
+#[test]
+fn voronoi_areas_tile_the_box_for_any_small_displacement_of_the_centres() {
+    let cfg = Configuration::read(&example("voronoi_cells")).unwrap();
+    let b = cfg.periodic_box.unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..10 {
+        let mut c = cfg.clone();
+        c.positions.iter_mut().for_each(|x| *x += rng.random_range(-0.05..0.05));
+        let model = build_system(&c).unwrap();
+        let areas = model.system.evaluate(Order::Value).unwrap().values().to_vec();
+        let total: f64 = areas.iter().map(|f| f + 1.0).sum();
+        assert!((total - b.lx * b.ly).abs() < 1e-12, "sum of areas {total} vs box {}", b.lx * b.ly);
+        assert!(areas.iter().any(|f| f.abs() > 1e-4), "the displacement changes the areas");
+    }
+    let model = build_system(&cfg).unwrap();
+    for f in model.system.evaluate(Order::Value).unwrap().values() {
+        assert!(f.abs() < 1e-14, "a regular hexagon of the lattice has area 1: f = {f}");
+    }
+}
+
+#[test]
+fn a_perturbed_tensegrity_relaxes_back_to_a_prestress_stable_state() {
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("tensegrity_prism")).unwrap())
+            .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for p in doc["positions"].as_array_mut().unwrap() {
+        for x in p.as_array_mut().unwrap() {
+            *x = Value::from(x.as_f64().unwrap() + rng.random_range(-0.02..0.02));
+        }
+    }
+    let (start, end) = (scratch("prism_start.json"), scratch("prism_end.json"));
+    std::fs::write(&start, doc.to_string()).unwrap();
+    let out = rigidity(&["minimize", start.to_str().unwrap(), "-o", end.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = report(&end);
+    assert!(r["max_force"].as_f64().unwrap() < 1e-9, "{}", r["max_force"]);
+    assert_eq!(counts(&r), (7, 1, 6, "prestress-stable".to_string()));
+}
+
+/// The error `rigidity analyze` gives for the example `name` with `edit` applied.
+fn error_of(name: &str, edit: impl FnOnce(&mut Value)) -> String {
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example(name)).unwrap()).unwrap();
+    edit(&mut doc);
+    let path = scratch(&format!("bad-{name}.json"));
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let out = rigidity(&["analyze", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{doc}");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn a_model_that_cannot_be_built_gets_an_error_naming_the_key_and_the_place() {
+    let src = |s: &str| {
+        let s = s.to_string();
+        move |d: &mut Value| d["source"] = Value::from(s)
+    };
+    let cases: Vec<(&str, Box<dyn FnOnce(&mut Value)>, &str)> = vec![
+        ("cube", Box::new(src("fn bar(a: Point3, b: Point3, #[param] l0: f64) -> f64 {\n  norm(b - a) - l0 + foo\n}")),
+         "key `source`: the constraint source does not compile: line 2, column 22: cannot find `foo`"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["function"] = "beam".into()),
+         "key `constraints[0].function`: the source has no constraint `beam` (it defines bar)"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][3] = serde_json::json!([1])),
+         "key `constraints[0].stencils[3]`: expected 2 entries, one per input of `bar` (a: Point3, b: Point3), found 1"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][2][1] = 8.into()),
+         "key `constraints[0].stencils[2][1]`: position index 8 is out of range"),
+        ("cube", Box::new(|d: &mut Value| { d["constraints"][0]["params"].as_object_mut().unwrap().remove("l0"); }),
+         "key `constraints[0].params.l0`: missing: the function `bar` reads l0: Scalar"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["params"]["l1"] = 1.0.into()),
+         "key `constraints[0].params.l1`: the function `bar` has no parameter `l1`"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["params"]["l0"] = serde_json::json!([1.0, 2.0])),
+         "key `constraints[0].params.l0`: expected one value for every constraint, or an array of one per constraint (12), found 2"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0] = serde_json::json!([[0, 1, 0], 1])),
+         "key `constraints[0].stencils[0][0]`: image shifts need a periodic box"),
+        ("cube", Box::new(|d: &mut Value| d["trivial"] = "all".into()),
+         "key `trivial`: unknown choice \"all\""),
+        ("fibre_network", Box::new(src("fn bar(a: Point3, b: Point3, #[param] l0: f64) -> f64 { norm(b - a) - l0 }\nfn bend(a: Point, b: Point, c: Point, #[param] kappa: f64) -> f64 { kappa }")),
+         "key `constraints[0].stencils[0][0]`: the input `a` is a 3D point, and the positions have 2 components"),
+        ("voronoi_cells", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0][1] = serde_json::json!([1, 2])),
+         "key `constraints[0].stencils[0][1]`: the polygon `nb` needs at least 3 corners, found 2"),
+        ("voronoi_cells", Box::new(|d: &mut Value| d["trivial"] = "euclidean".into()),
+         "key `trivial`: a periodic box has no rotations"),
+        ("cube", Box::new(|d: &mut Value| { d.as_object_mut().unwrap().remove("source"); }),
+         "key `source`: missing required key"),
+    ];
+    for (name, edit, want) in cases {
+        let e = error_of(name, edit);
+        assert!(e.contains(want), "{name}:\n  gives: {e}\n  wanted: {want}");
+    }
+}
