@@ -149,7 +149,8 @@ enum E {
     Bin(char, Box<E>, Box<E>),
     /// A function of one argument, with its argument made safe for its domain.
     F(&'static str, Box<E>),
-    /// A function of two arguments or of two points built from four scalars.
+    /// A function of two arguments, of two 2D points built from four scalars, or of 3D points
+    /// built from six.
     G(&'static str, Vec<E>),
 }
 
@@ -193,6 +194,18 @@ fn show(e: &E) -> String {
                 "angle" => format!(
                     "angle(vec2(1.0 + ({0}) * ({0}), {1}), vec2(1.0 + ({2}) * ({2}), {3}))",
                     s[0], s[1], s[2], s[3]
+                ),
+                "dot3" => format!(
+                    "dot(vec3({}, {}, {}), vec3({}, {}, {}) + vec3(u.x, u.y, 1.0))",
+                    s[0], s[1], s[2], s[3], s[4], s[5]
+                ),
+                "cross3" => format!(
+                    "dot(cross(vec3({}, {}, {}), vec3({}, {}, {})), vec3(u.x, 1.0, u.y))",
+                    s[0], s[1], s[2], s[3], s[4], s[5]
+                ),
+                "norm3" => format!(
+                    "norm(vec3({}, {}, {}) * 0.1 + vec3(2.0, u.x, u.y)) + norm2(vec3({}, {}, {}) - vec3(u.x, u.y, 0.5)) * vec3({}, u.x, {}).z",
+                    s[0], s[1], s[2], s[3], s[4], s[5], s[0], s[5]
                 ),
                 _ => unreachable!(),
             }
@@ -260,6 +273,21 @@ fn eval<D: Scalar>(e: &E, x: D, y: D, u: [D; 2], w: f64) -> D {
                     let (bx, by) = (s[2] * s[2] + 1.0, s[3]);
                     (ax * by - ay * bx).atan2(ax * bx + ay * by)
                 }
+                "dot3" => s[0] * (s[3] + u[0]) + s[1] * (s[4] + u[1]) + s[2] * (s[5] + 1.0),
+                "cross3" => {
+                    let c = [
+                        s[1] * s[5] - s[2] * s[4],
+                        s[2] * s[3] - s[0] * s[5],
+                        s[0] * s[4] - s[1] * s[3],
+                    ];
+                    c[0] * u[0] + c[1] + c[2] * u[1]
+                }
+                "norm3" => {
+                    let a = [s[0] * 0.1 + 2.0, s[1] * 0.1 + u[0], s[2] * 0.1 + u[1]];
+                    let b = [s[3] - u[0], s[4] - u[1], s[5] - 0.5];
+                    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+                        + (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]) * s[5]
+                }
                 _ => unreachable!(),
             }
         }
@@ -283,7 +311,8 @@ fn expr() -> impl Strategy<Value = E> {
                 .prop_map(|(o, a, c)| E::Bin(o, a, c)),
             (
                 prop::sample::select(vec![
-                    "sqrt", "ln", "tan", "exp", "powi3", "msqrt", "sin", "cos", "abs"
+                    "sqrt", "ln", "tan", "exp", "powi3", "msqrt", "sin", "cos", "abs", "acos",
+                    "asin"
                 ]),
                 b()
             )
@@ -297,6 +326,11 @@ fn expr() -> impl Strategy<Value = E> {
             (
                 prop::sample::select(vec!["dot", "cross", "angle"]),
                 prop::collection::vec(inner.clone(), 4)
+            )
+                .prop_map(|(f, v)| E::G(f, v)),
+            (
+                prop::sample::select(vec!["dot3", "cross3", "norm3"]),
+                prop::collection::vec(inner.clone(), 6)
             )
                 .prop_map(|(f, v)| E::G(f, v)),
         ]
@@ -326,15 +360,23 @@ impl DualConstraint<4> for Reference {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, .. ProptestConfig::default() })]
 
-    /// Random source text: the tape's value, gradient and Hessian against num-dual's (1e-11 of
-    /// the output's scale: an expression of depth 4 rounds each of its ~50 operations) and
-    /// against finite differences.
+    /// Random source text over every function of the language but the one-sided `min`, `max`
+    /// and `pos` (whose kinks finite differences cannot straddle; dsl.rs checks them away from
+    /// their ties), in 2D and 3D, half of it inside a helper function: the tape's value,
+    /// gradient and Hessian against num-dual's (1e-11 of the output's scale: an expression of
+    /// depth 4 rounds each of its ~50 operations) and against finite differences.
     #[test]
     fn random_expressions_agree_with_num_dual_and_finite_differences(
-        e in expr(), q in prop::array::uniform4(-1.0f64..1.0), w in -1.0f64..1.0,
+        e in expr(), q in prop::array::uniform4(-1.0f64..1.0), w in -1.0f64..1.0, helper in any::<bool>(),
     ) {
-        let source = format!("fn random(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {{ {} }}", show(&e));
-        let kernel = Kernel::compile_one(&source).unwrap_or_else(|err| panic!("{source}: {err}"));
+        // Half the cases through a helper function, inlined where the constraint calls it.
+        let source = if helper {
+            format!("fn h(x: f64, y: f64, u: Point, w: f64) -> f64 {{ {} }}\nfn random(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {{ 0.5 * h(x, y, u, w) + h(x, y, u, w) / 2.0 }}", show(&e))
+        } else {
+            format!("fn random(x: f64, y: f64, u: Point, #[param] w: f64) -> f64 {{ {} }}", show(&e))
+        };
+        let kernels = Kernel::compile(&source).unwrap_or_else(|err| panic!("{source}: {err}"));
+        let kernel = kernels.into_iter().find(|k| k.name() == "random").unwrap();
         let mut tape = TapeSet::new(kernel);
         tape.push(&[0, 1, 2, 3], &[w]).unwrap();
         let build = |set: Box<dyn ConstraintSet>| System::builder(q.to_vec(), 1).boxed_constraints(set).build().unwrap();

@@ -23,8 +23,8 @@ pub(super) struct Scratch {
     lane_at: Vec<usize>,
     q: Vec<f64>,
     q_at: Vec<usize>,
-    slots: Vec<usize>,
-    slot_at: Vec<usize>,
+    /// The chain rule's flat output indices, one plan per corner count met.
+    plans: Vec<Plan>,
     lane_q: Vec<usize>,
     lane_p: Vec<usize>,
     wraps: Vec<(i64, Vec<usize>)>,
@@ -310,22 +310,14 @@ fn cell_derivatives(
 ) {
     let (t, lay) = (&*k.tape, &*k.layout);
     let (o, n, nc) = (&t.outer, cell.n, cell.nc);
-    // The stencil slot of each sum variable at each corner: table[at[j] + v * nc + k].
-    s.slot_at.clear();
-    s.slots.clear();
-    for w in &t.sums {
-        s.slot_at.push(s.slots.len());
-        for &var in &w.vars {
-            match var {
-                Slot::Corner { offset, comp } => {
-                    let base = lay.slot(Slot::Corner { offset: 0, comp }, 0, nc);
-                    s.slots.extend(wrapped(offset, nc).map(|kk| base + 2 * kk));
-                }
-                slot => s.slots.extend(std::iter::repeat_n(lay.slot(slot, 0, nc), nc)),
-            }
+    let p = match s.plans.iter().position(|p| p.corners == nc) {
+        Some(p) => p,
+        None => {
+            s.plans.push(Plan::new(k, nc, n));
+            s.plans.len() - 1
         }
-    }
-    let table = |j: usize, v: usize| &s.slots[s.slot_at[j] + v * nc..][..nc];
+    };
+    let plan = &s.plans[p];
     let outer = |r: u32| s.outer[r as usize * cell.ncells + cell.c];
     // F_x into the gradient; F_{S_j} are the sums' weights.
     s.weights.clear();
@@ -336,24 +328,22 @@ fn cell_derivatives(
             slot => gradient[lay.slot(slot, 0, nc)] += outer(r),
         }
     }
-    for (j, ((w, regs), &wt)) in t.sums.iter().zip(&s.sums).zip(&s.weights).enumerate() {
-        for &(v, r) in &w.gradient {
-            for (&sl, &x) in table(j, v).iter().zip(corner(regs, r, cell)) {
-                gradient[sl] += wt * x;
+    for (((w, regs), &wt), idx) in t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.gradient) {
+        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
+            for (&i, &x) in at.iter().zip(corner(regs, r, cell)) {
+                gradient[i] += wt * x;
             }
         }
     }
     let Some(hessian) = hessian else { return };
     // dS_j, for the outer second derivatives that involve a sum.
     s.ds.resize(t.sums.len(), Vec::new());
-    for (j, ((w, regs), ds)) in t.sums.iter().zip(&s.sums).zip(&mut s.ds).enumerate() {
+    for (((w, regs), ds), idx) in t.sums.iter().zip(&s.sums).zip(&mut s.ds).zip(&plan.gradient) {
         ds.clear();
         ds.resize(n, 0.0);
-        for &(v, r) in &w.gradient {
-            for (&sl, &x) in
-                s.slots[s.slot_at[j] + v * nc..][..nc].iter().zip(corner(regs, r, cell))
-            {
-                ds[sl] += x;
+        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
+            for (&i, &x) in at.iter().zip(corner(regs, r, cell)) {
+                ds[i] += x;
             }
         }
     }
@@ -391,16 +381,63 @@ fn cell_derivatives(
             }
         }
     }
-    for (j, ((w, regs), &wt)) in t.sums.iter().zip(&s.sums).zip(&s.weights).enumerate() {
-        for &(a, b, r) in &w.hessian {
-            let (ta, tb) = (table(j, a), table(j, b));
-            for ((&sa, &sb), &x) in ta.iter().zip(tb).zip(corner(regs, r, cell)) {
-                hessian[sa * n + sb] += wt * x;
-                if a != b {
-                    hessian[sb * n + sa] += wt * x;
+    for (((w, regs), &wt), (upper, lower)) in
+        t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.hessian)
+    {
+        for (&(a, b, r), (up, lo)) in
+            w.hessian.iter().zip(upper.chunks_exact(nc).zip(lower.chunks_exact(nc)))
+        {
+            let x = corner(regs, r, cell);
+            for (&i, &x) in up.iter().zip(x) {
+                hessian[i] += wt * x;
+            }
+            if a != b {
+                for (&i, &x) in lo.iter().zip(x) {
+                    hessian[i] += wt * x;
                 }
             }
         }
+    }
+}
+
+/// Where the chain rule of a cell with a given number of corners writes: for every sum, its
+/// gradient entries' stencil slots at each corner (`gradient[j][e * nc + k]`), and its Hessian
+/// entries' flat indices a * n + b and b * n + a at each corner (`hessian[j]`, same layout).
+/// Cells of one corner count share it, so it is built once per count a block meets.
+#[derive(Debug)]
+struct Plan {
+    corners: usize,
+    gradient: Vec<Vec<usize>>,
+    hessian: Vec<(Vec<usize>, Vec<usize>)>,
+}
+
+impl Plan {
+    fn new(k: &Kernel, nc: usize, n: usize) -> Self {
+        let (t, lay) = (&*k.tape, &*k.layout);
+        // The stencil slot of variable v of a sum at each corner.
+        let slots = |var: Slot| -> Vec<usize> {
+            match var {
+                Slot::Corner { offset, comp } => {
+                    let base = lay.slot(Slot::Corner { offset: 0, comp }, 0, nc);
+                    wrapped(offset, nc).map(|kk| base + 2 * kk).collect()
+                }
+                slot => vec![lay.slot(slot, 0, nc); nc],
+            }
+        };
+        let mut plan = Plan { corners: nc, gradient: Vec::new(), hessian: Vec::new() };
+        for w in &t.sums {
+            let table: Vec<Vec<usize>> = w.vars.iter().map(|&v| slots(v)).collect();
+            plan.gradient.push(w.gradient.iter().flat_map(|&(v, _)| table[v].clone()).collect());
+            let (mut up, mut lo) = (Vec::new(), Vec::new());
+            for &(a, b, _) in &w.hessian {
+                for (&sa, &sb) in table[a].iter().zip(&table[b]) {
+                    up.push(sa * n + sb);
+                    lo.push(sb * n + sa);
+                }
+            }
+            plan.hessian.push((up, lo));
+        }
+        plan
     }
 }
 
