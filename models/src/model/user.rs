@@ -89,6 +89,14 @@ struct Reader<'a> {
     globals: &'a HashMap<&'a str, usize>,
 }
 
+/// One constraint's stencil as read: its variable slots, the image shift of every point and
+/// corner in input order (the periodic kernel's implicit parameters), its polygon's corners.
+struct Stencil {
+    slots: Vec<usize>,
+    shifts: Vec<i32>,
+    corners: usize,
+}
+
 /// A point as a stencil names it: the point and its image shift.
 #[derive(Debug, Clone, Copy)]
 struct Site {
@@ -133,34 +141,8 @@ impl Reader<'_> {
                     ),
                 ));
             }
-            let (mut stencil, mut shifts, mut corners) = (Vec::new(), Vec::new(), 0);
-            for (((name, kind), e), i) in inputs.iter().zip(entries).zip(0..) {
-                let ek = format!("{sk}[{i}]");
-                match kind {
-                    InputKind::Scalar => stencil.push(self.global(e, &ek, name)?),
-                    InputKind::Point | InputKind::Point3 => {
-                        let site = self.site(e, &ek, name, kind.fixed_slots())?;
-                        self.push_site(site, &mut stencil, &mut shifts);
-                    }
-                    InputKind::Polygon => {
-                        let cs = array(e, &ek)?;
-                        if cs.len() < 3 {
-                            return Err(bad(
-                                &ek,
-                                format!(
-                                    "the polygon `{name}` needs at least 3 corners, found {}",
-                                    cs.len()
-                                ),
-                            ));
-                        }
-                        corners = cs.len();
-                        for (k, c) in cs.iter().enumerate() {
-                            let site = self.site(c, &format!("{ek}[{k}]"), name, 2)?;
-                            self.push_site(site, &mut stencil, &mut shifts);
-                        }
-                    }
-                }
-            }
+            let Stencil { slots: mut stencil, shifts, corners } =
+                self.stencil(&inputs, entries, &sk)?;
             let mut values = Vec::new();
             for (name, kind) in &params {
                 let pk = format!("{key}.params.{name}");
@@ -184,6 +166,44 @@ impl Reader<'_> {
             set.push(&stencil, &values).map_err(|e| bad(&sk, e.to_string()))?;
         }
         Ok(set)
+    }
+
+    /// One constraint's stencil entries (one per input, checked against its kind).
+    fn stencil(
+        &self,
+        inputs: &[(String, InputKind)],
+        entries: &[Value],
+        key: &str,
+    ) -> Result<Stencil, ModelError> {
+        let mut st = Stencil { slots: Vec::new(), shifts: Vec::new(), corners: 0 };
+        for (((name, kind), e), i) in inputs.iter().zip(entries).zip(0..) {
+            let ek = format!("{key}[{i}]");
+            match kind {
+                InputKind::Scalar => st.slots.push(self.global(e, &ek, name)?),
+                InputKind::Point | InputKind::Point3 => {
+                    let site = self.site(e, &ek, name, kind.fixed_slots())?;
+                    self.push_site(site, &mut st);
+                }
+                InputKind::Polygon => {
+                    let cs = array(e, &ek)?;
+                    if cs.len() < 3 {
+                        return Err(bad(
+                            &ek,
+                            format!(
+                                "the polygon `{name}` needs at least 3 corners, found {}",
+                                cs.len()
+                            ),
+                        ));
+                    }
+                    st.corners = cs.len();
+                    for (k, c) in cs.iter().enumerate() {
+                        let site = self.site(c, &format!("{ek}[{k}]"), name, 2)?;
+                        self.push_site(site, &mut st);
+                    }
+                }
+            }
+        }
+        Ok(st)
     }
 
     /// The variable of a global parameter named by a stencil entry.
@@ -234,10 +254,10 @@ impl Reader<'_> {
         }
     }
 
-    fn push_site(&self, s: Site, stencil: &mut Vec<usize>, shifts: &mut Vec<i32>) {
+    fn push_site(&self, s: Site, st: &mut Stencil) {
         let d = self.cfg.dim;
-        stencil.extend(d * s.point..d * (s.point + 1));
-        shifts.extend(s.shift);
+        st.slots.extend(d * s.point..d * (s.point + 1));
+        st.shifts.extend(s.shift);
     }
 }
 
