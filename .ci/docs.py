@@ -5,6 +5,9 @@
   temporary folder, with the release build of `rigidity` first on PATH (the program that
   `cargo install --path models` installs). Blocks opened with plain ```sh are long or install
   something (the main job, the test command itself) and are not run here.
+- Every fenced block opened with ```python runnable is run by the Python of the virtual
+  environment python/test.sh made (target/pyenv, the package installed) in a fresh temporary
+  folder, the same `rigidity` first on PATH.
 - Every fenced ```rust block of the README that names an example file in the sentence after it
   ("(`models/examples/dsl.rs`") must be consecutive lines of that file, verbatim up to a common
   indent; the example is run and the line the README says it prints must be in its output.
@@ -44,13 +47,17 @@ def is_part_of(block, code):
     return False
 
 
+PYTHON = os.path.join(ROOT, "target", "pyenv", "bin", "python")
+
+
 def run_shell_blocks(path, env):
     text = open(path).read()
+    runs = [(b, ["bash", "-c", "set -euo pipefail\n" + b]) for b, _ in blocks(text, "```sh runnable")]
+    runs += [(b, [PYTHON, "-c", b]) for b, _ in blocks(text, "```python runnable")]
     n = 0
-    for body, _ in blocks(text, "```sh runnable"):
+    for body, command in runs:
         with tempfile.TemporaryDirectory() as d:
-            r = subprocess.run(["bash", "-c", "set -euo pipefail\n" + body], cwd=d, env=env,
-                               capture_output=True, text=True)
+            r = subprocess.run(command, cwd=d, env=env, capture_output=True, text=True)
         if r.returncode != 0:
             sys.exit(f"{os.path.relpath(path, ROOT)}: this block failed (exit {r.returncode}):\n"
                      f"{body}\n--- stderr ---\n{r.stderr}")
@@ -106,7 +113,8 @@ def main():
         if f.endswith(".md"))
     shell = sum(run_shell_blocks(p, env) for p in docs)
     rust = check_rust_blocks(os.path.join(ROOT, "README.md"), exe)
-    print(f"docs: {shell} runnable shell blocks and {rust} example programs ran as written")
+    print(f"docs: {shell} runnable shell and Python blocks and {rust} example programs ran as "
+          f"written")
 
 
 if __name__ == "__main__":

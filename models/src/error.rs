@@ -21,4 +21,8 @@ pub enum ModelError {
     /// The engine reported an error.
     #[error(transparent)]
     Core(#[from] RigidityError),
+    /// The observer of a long computation asked it to stop (Ctrl-C in Python); the state it had
+    /// reached is kept.
+    #[error("interrupted: the state reached so far is kept")]
+    Interrupted,
 }

@@ -26,6 +26,23 @@ pub fn flush_subnormals_to_zero() -> bool {
     supported
 }
 
+/// Run `f` with subnormals flushed to zero (see the module docs), this thread's own modes
+/// restored afterwards, also if `f` panics: for the library called from a host whose own
+/// arithmetic must keep its subnormals (the Python package, where numpy runs on the thread).
+pub fn with_subnormals_flushed<T>(f: impl FnOnce() -> T) -> T {
+    struct Restore(Option<u32>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            if let Some(csr) = self.0 {
+                write_csr(csr);
+            }
+        }
+    }
+    let _restore = Restore(read_csr());
+    flush_subnormals_to_zero();
+    f()
+}
+
 /// Whether subnormal results are flushed to zero on this thread.
 pub fn subnormals_flushed() -> bool {
     let tiny = std::hint::black_box(f64::MIN_POSITIVE);
@@ -52,6 +69,35 @@ fn set_on_this_thread() -> bool {
     false
 }
 
+/// This thread's MXCSR (x86-64), `None` elsewhere.
+#[cfg(target_arch = "x86_64")]
+fn read_csr() -> Option<u32> {
+    let mut csr: u32 = 0;
+    // SAFETY: stmxcsr stores the SSE control register of this thread into a local u32.
+    unsafe {
+        std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack, preserves_flags));
+    }
+    Some(csr)
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn read_csr() -> Option<u32> {
+    None
+}
+
+/// Set this thread's MXCSR to `csr`, a value [`read_csr`] returned.
+#[cfg(target_arch = "x86_64")]
+fn write_csr(csr: u32) {
+    // SAFETY: ldmxcsr loads a control word this thread held before (read by stmxcsr), so every
+    // reserved bit is as the processor set it.
+    unsafe {
+        std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack, preserves_flags));
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn write_csr(_: u32) {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -66,5 +112,20 @@ mod tests {
         assert!(subnormals_flushed());
         let flushed = rayon::broadcast(|_| subnormals_flushed());
         assert!(flushed.iter().all(|&f| f), "{flushed:?}");
+    }
+
+    #[test]
+    fn a_flushed_scope_restores_the_threads_modes() {
+        // A thread of its own, whose modes start as the processor's defaults.
+        std::thread::spawn(|| {
+            if read_csr().is_none() {
+                return;
+            }
+            assert!(!subnormals_flushed());
+            assert!(with_subnormals_flushed(subnormals_flushed));
+            assert!(!subnormals_flushed());
+        })
+        .join()
+        .unwrap();
     }
 }

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use rigidity_core::analysis::{analyze_observed, AnalysisOptions, Stage};
+use rigidity_core::analysis::{AnalysisOptions, Stage};
 use rigidity_core::linalg::partial::{PartialMethod, PartialOptions};
-use rigidity_models::format::report::{summary, Report};
-use rigidity_models::{build_system, Configuration, ModelError};
+use rigidity_models::work::PreparedAnalysis;
+use rigidity_models::{Configuration, ModelError};
 
 /// Large blocks on transparent huge pages: fewer page faults in the analysis of large systems
 /// (see the module's docs).
@@ -242,7 +242,8 @@ enum Outcome {
 /// force tolerance. (1 is an error with nothing written, 2 a command line clap refuses.)
 const NOT_CONVERGED: u8 = 3;
 
-/// `--name` must be a finite number that is not negative (`what` it is).
+/// `--name` must be a finite number that is not negative (`what` it is). (The generators check
+/// their parameters too, by their own names; this names the option.)
 fn non_negative(name: &str, x: f64, what: &str) -> Result<f64, ModelError> {
     if !(x.is_finite() && x >= 0.0) {
         return Err(ModelError::Invalid(format!(
@@ -384,49 +385,42 @@ fn minimize_command(
     handover: Option<f64>,
     fire_steps: Option<usize>,
 ) -> Result<Outcome, ModelError> {
-    use rigidity_models::model::minimize::{minimize_observed, MinimizeOptions};
+    use rigidity_models::work::{minimize_configuration, MinimizeSettings};
     if let Some(h) = handover {
         positive("handover", h)?;
     }
     let mut cfg = Configuration::read(&config)?;
-    if cfg.kind == rigidity_models::Kind::Disks {
-        if fire_only || handover.is_some() {
-            return Err(ModelError::Invalid("--fire-only and --handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
-        }
-        let steps = fire_steps.unwrap_or(MinimizeOptions::default().fire_steps);
-        return minimize_disks(&mut cfg, steps, &output);
+    if cfg.kind == rigidity_models::Kind::Disks && (fire_only || handover.is_some()) {
+        return Err(ModelError::Invalid("--fire-only and --handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
     }
-    let mut model = build_system(&cfg)?;
-    let handover = handover
-        .unwrap_or_else(|| rigidity_models::model::minimize::handover_for(model.system.n_dof()));
-    let mut opts = MinimizeOptions { handover, ..Default::default() };
-    if fire_only {
-        opts.newton_steps = 0;
-    }
-    if let Some(steps) = fire_steps {
-        opts.fire_steps = steps;
-    }
-    let (r, t1s) = if cfg.kind == rigidity_models::Kind::Vertex {
-        let v = rigidity_models::model::minimize::minimize_vertex(
-            &mut cfg,
-            &opts,
-            &Default::default(),
-        )?;
-        (v.minimize, Some((v.transitions, v.refused, v.revisits)))
-    } else {
-        let r = minimize_observed(&mut model.system, &opts, &mut minimize_progress())?;
-        model.write_positions(&mut cfg);
-        (r, None)
-    };
-    if let Some((t, refused, revisits)) = t1s {
-        eprintln!("{t} T1 transitions ({refused} refused as raising the energy, {revisits} restarts at a tiling met before)");
-    }
-    cfg.metadata.insert(
-        "minimization".into(),
-        serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
-    );
+    let settings = MinimizeSettings { fire_only, handover, fire_steps };
+    let t = std::time::Instant::now();
+    let r = minimize_configuration(&mut cfg, &settings, &mut minimize_progress())?;
     cfg.write(&output)?;
-    eprintln!(
+    if let Some(t1) = r.t1 {
+        eprintln!(
+            "{} T1 transitions ({} refused as raising the energy, {} restarts at a tiling met before)",
+            t1.transitions, t1.refused, t1.revisits
+        );
+    }
+    match &r.schedule {
+        Some(s) => eprintln!("{}", schedule_line(s)),
+        None => eprintln!(
+            "FIRE {} and Newton {} steps (neighbour list rebuilt as the disks move) in {:.1} s: energy {:.12e}, max force {:.3e}{}",
+            r.fire_steps,
+            r.newton_steps,
+            t.elapsed().as_secs_f64(),
+            r.energy,
+            r.max_force,
+            if r.converged { "" } else { " (NOT converged)" }
+        ),
+    }
+    Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
+}
+
+/// The closing line of a FIRE -> Newton minimisation.
+fn schedule_line(r: &rigidity_models::model::minimize::MinimizeReport) -> String {
+    format!(
         "FIRE {} steps in {:.1} s (max force {:.3e}), Newton {} steps in {:.1} s{}{}: energy {:.12e}, max force {:.3e}{}",
         r.fire_steps,
         r.fire_seconds,
@@ -447,8 +441,7 @@ fn minimize_command(
         } else {
             " (NOT converged)"
         }
-    );
-    Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
+    )
 }
 
 /// `sweep`: every argument checked before any work starts, then the samples of this shard.
@@ -500,30 +493,26 @@ fn analyze_command(
     json: bool,
     npy: Option<&str>,
 ) -> Result<Outcome, ModelError> {
+    use rigidity_core::Method;
     let cfg = Configuration::read(config)?;
-    let mut model = build_system(&cfg)?;
-    for w in &model.warnings {
-        eprintln!("warning: {w}");
-    }
-    let (n, m) = (model.system.n_dof(), model.system.n_constraints());
-    let method = opts.method.resolve(n, m, opts.memory)?;
-    if method == rigidity_core::Method::Sparse && npy.is_some() {
+    let prepared = PreparedAnalysis::new(&cfg, opts, lowest)?;
+    let method = prepared.method();
+    if npy.is_some() && method == Method::Sparse {
         return Err(ModelError::Invalid("--npy needs the dense analysis (--method dense)".into()));
     }
-    let mut opts = AnalysisOptions { method, ..opts.clone() };
-    if method == rigidity_core::Method::Sparse {
-        opts.lowest = lowest.unwrap_or(20);
+    for w in prepared.warnings() {
+        eprintln!("warning: {w}");
     }
     // Long work shows progress: every stage of a sparse analysis, and a dense one's slow stages.
-    let sparse = method == rigidity_core::Method::Sparse;
     let mut progress = |st: &Stage| {
-        if sparse || st.seconds >= 0.5 {
+        if method == Method::Sparse || st.seconds >= 0.5 {
             let detail =
                 if st.detail.is_empty() { String::new() } else { format!(" ({})", st.detail) };
             eprintln!("{} analysis: {}{detail} in {:.2} s", method.as_str(), st.name, st.seconds);
         }
     };
-    let a = analyze_observed(&mut model.system, &opts, &mut progress)?;
+    let done = prepared.run(&mut progress)?;
+    let a = &done.analysis;
     if let (Some(prefix), Some(bases), Some(gram)) = (npy, &a.bases, &a.gram) {
         use rigidity_models::format::npy::write_npy;
         let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
@@ -537,31 +526,19 @@ fn analyze_command(
         write_npy(&p("zero_modes"), &[z.nrows(), z.ncols()], &rows(z))?;
         write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
     }
-    if json {
-        emit(&Report::new(cfg.kind, &a, &opts, &model.rattlers, &model.warnings).to_json())?;
-    } else {
-        emit(&summary(cfg.kind, &a, &model.rattlers))?;
-    }
+    emit(&if json { done.report().to_json() } else { done.summary() })?;
     Ok(Outcome::Done)
 }
 
-/// Largest system whose assembled energy `check` differentiates numerically (O(N_dof M) work).
-const CHECK_ENERGY_DOFS: usize = 600;
-
 /// `check`: the finite-difference report of every constraint family, one line each.
 fn check_command(config: &std::path::Path, tol: f64, stride: usize) -> Result<Outcome, ModelError> {
-    use rigidity_core::constraint::fd::{check_energy, check_sets, FdOptions, FdReport};
+    use rigidity_core::constraint::fd::FdReport;
     positive("tol", tol)?;
     if stride == 0 {
         return Err(ModelError::Invalid("--stride must be at least 1".into()));
     }
     let cfg = Configuration::read(config)?;
-    let mut model = build_system(&cfg)?;
-    let opts = FdOptions { stride, ..FdOptions::default() };
-    let mut rows = check_sets(&model.system, &opts)?;
-    if model.system.n_dof() <= CHECK_ENERGY_DOFS {
-        rows.push(("energy (assembled)".into(), check_energy(&mut model.system, &opts)?));
-    }
+    let rows = rigidity_models::work::check_configuration(&cfg, stride)?;
     let err = |w: &Option<rigidity_core::constraint::fd::FdWorst>| {
         w.as_ref().map_or("-".to_string(), |w| {
             format!("{:.1e}{}", w.error, if w.absolute { " abs" } else { "" })
@@ -616,32 +593,6 @@ fn check_command(config: &std::path::Path, tol: f64, stride: usize) -> Result<Ou
     }
 }
 
-/// `minimize` of a disk packing: the jamming protocol's relaxation, whose neighbour list follows
-/// the disks, so that contacts formed on the way are in the minimised energy.
-fn minimize_disks(
-    cfg: &mut Configuration,
-    fire_steps: usize,
-    output: &std::path::Path,
-) -> Result<Outcome, ModelError> {
-    let t = std::time::Instant::now();
-    let r = rigidity_models::model::jamming::minimize_disks(cfg, fire_steps)?;
-    cfg.metadata.insert(
-        "minimization".into(),
-        serde_json::json!({ "fire_steps": r.fire_steps, "newton_steps": r.newton_steps, "energy": r.energy, "max_force": r.max_force, "converged": r.converged }),
-    );
-    cfg.write(output)?;
-    eprintln!(
-        "FIRE {} and Newton {} steps (neighbour list rebuilt as the disks move) in {:.1} s: energy {:.12e}, max force {:.3e}{}",
-        r.fire_steps,
-        r.newton_steps,
-        t.elapsed().as_secs_f64(),
-        r.energy,
-        r.max_force,
-        if r.converged { "" } else { " (NOT converged)" }
-    );
-    Ok(if r.converged { Outcome::Done } else { Outcome::NotConverged })
-}
-
 fn main() -> ExitCode {
     // Nearly singular factorisations run several times faster without subnormal numbers.
     rigidity_core::linalg::subnormal::flush_subnormals_to_zero();
@@ -661,7 +612,8 @@ fn main() -> ExitCode {
 /// The minimiser's progress on stderr: a spinner with the current step on a terminal, and a line
 /// for every Newton step and every hand-back to FIRE (on a terminal above the spinner; otherwise,
 /// with a line every 1000 FIRE steps, as a log).
-fn minimize_progress() -> impl FnMut(rigidity_models::model::minimize::Progress) {
+fn minimize_progress(
+) -> impl FnMut(rigidity_models::model::minimize::Progress) -> std::ops::ControlFlow<()> {
     use rigidity_models::model::minimize::Progress;
     use std::io::IsTerminal;
     let terminal = std::io::stderr().is_terminal();
@@ -697,5 +649,6 @@ fn minimize_progress() -> impl FnMut(rigidity_models::model::minimize::Progress)
                 r => format!("Newton stopped at max |F| {max_force:.3e}: round {r} of FIRE and Newton"),
             }),
         }
+        std::ops::ControlFlow::Continue(())
     }
 }

@@ -63,8 +63,20 @@ pub fn check_memory(cells: usize, bytes_per_cell: f64, what: &str) -> Result<(),
     Ok(())
 }
 
+/// A model parameter `name` must be a finite number that is not negative (`what` it is).
+fn non_negative(name: &str, x: f64, what: &str) -> Result<f64, ModelError> {
+    if !(x.is_finite() && x >= 0.0) {
+        return Err(ModelError::Invalid(format!(
+            "{name} must be a finite number, not negative ({what}), got {x}"
+        )));
+    }
+    Ok(x)
+}
+
 /// A spring network on the Voronoi edges (2 N_cell vertices, 3 N_cell springs), unminimised.
 pub fn spring_network(prep: &Preparation, k_l: f64, l0: f64) -> Result<Configuration, ModelError> {
+    non_negative("l0", l0, "a rest length")?;
+    non_negative("k_l", k_l, "a stiffness")?;
     let t = tessellation(prep)?;
     let mut params = Map::new();
     params.insert("k_l".into(), json!(k_l));
@@ -92,6 +104,10 @@ pub fn vertex_model(
     a0: f64,
     p0: f64,
 ) -> Result<Configuration, ModelError> {
+    non_negative("p0", p0, "a perimeter")?;
+    non_negative("a0", a0, "an area")?;
+    non_negative("k_a", k_a, "a stiffness")?;
+    non_negative("k_p", k_p, "a stiffness")?;
     let t = tessellation(prep)?;
     let mut params = Map::new();
     for (k, v) in [("k_a", k_a), ("k_p", k_p), ("a0", a0), ("p0", p0)] {

@@ -5,6 +5,8 @@
 //! short too, FIRE goes on alone from Newton's point to its cutoff, as in the paper, and a last
 //! Newton polish is kept if it lowers the force.
 
+use std::ops::ControlFlow;
+
 use rigidity_core::relax::fire::{Fire, FireOptions};
 use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
 use rigidity_core::System;
@@ -87,7 +89,8 @@ pub struct MinimizeReport {
 }
 
 /// Where a minimisation is, reported after every FIRE and Newton step to the observer of
-/// [`minimize_observed`].
+/// [`minimize_observed`] (and after every stretch of FIRE steps between the T1 checks of
+/// [`minimize_vertex_observed`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Progress {
     /// A FIRE step: steps so far (over every FIRE run), max |F| and the run's force target.
@@ -99,6 +102,22 @@ pub enum Progress {
     HandBack { round: usize, max_force: f64 },
 }
 
+/// An observer of a minimisation: shown each [`Progress`], it answers whether to go on.
+/// [`ControlFlow::Break`] ends the minimisation with [`ModelError::Interrupted`], the system (or
+/// the configuration) left at the state it had reached.
+pub type Observer<'a> = &'a mut dyn FnMut(Progress) -> ControlFlow<()>;
+
+/// Tell `observe` of `p`; a break is [`ModelError::Interrupted`].
+fn tell(
+    observe: &mut dyn FnMut(Progress) -> ControlFlow<()>,
+    p: Progress,
+) -> Result<(), ModelError> {
+    match observe(p) {
+        ControlFlow::Continue(()) => Ok(()),
+        ControlFlow::Break(()) => Err(ModelError::Interrupted),
+    }
+}
+
 /// FIRE from the system's configuration with `options`, for at most `steps` steps; `before` FIRE
 /// steps were taken earlier (for the report to the observer).
 fn fire_run(
@@ -106,16 +125,19 @@ fn fire_run(
     options: FireOptions,
     steps: usize,
     before: usize,
-    observe: &mut dyn FnMut(Progress),
+    observe: Observer<'_>,
 ) -> Result<Fire, ModelError> {
     let mut fire = Fire::new(system, options)?;
     while !fire.converged() && fire.iterations < steps {
         fire.step(system)?;
-        observe(Progress::Fire {
-            steps: before + fire.iterations,
-            max_force: fire.max_force,
-            target: options.force_tol,
-        });
+        tell(
+            observe,
+            Progress::Fire {
+                steps: before + fire.iterations,
+                max_force: fire.max_force,
+                target: options.force_tol,
+            },
+        )?;
     }
     Ok(fire)
 }
@@ -158,19 +180,22 @@ fn newton_run(
     steps: usize,
     cutoff: f64,
     before: usize,
-    observe: &mut dyn FnMut(Progress),
+    observe: Observer<'_>,
 ) -> Result<Newton, ModelError> {
     let mut newton = Newton::new(system, options)?;
     let mut forces = vec![newton.max_force];
     let mut energies = vec![newton.energy];
     while newton.status == NewtonStatus::Running && newton.iterations < steps {
         newton.step(system)?;
-        observe(Progress::Newton {
-            steps: before + newton.iterations,
-            max_force: newton.max_force,
-            energy: newton.energy,
-            damping: newton.damping,
-        });
+        tell(
+            observe,
+            Progress::Newton {
+                steps: before + newton.iterations,
+                max_force: newton.max_force,
+                energy: newton.energy,
+                damping: newton.damping,
+            },
+        )?;
         forces.push(newton.max_force);
         energies.push(newton.energy);
         let w = forces.len();
@@ -203,14 +228,14 @@ fn newton_run(
 /// run that stalls above the cutoff (the limit of double precision there) ends the minimisation,
 /// reported as [`MinimizeReport::precision_limited`].
 pub fn minimize(system: &mut System, opts: &MinimizeOptions) -> Result<MinimizeReport, ModelError> {
-    minimize_observed(system, opts, &mut |_| {})
+    minimize_observed(system, opts, &mut |_| ControlFlow::Continue(()))
 }
 
 /// [`minimize`], reporting every step to `observe` (a progress display).
 pub fn minimize_observed(
     system: &mut System,
     opts: &MinimizeOptions,
-    observe: &mut dyn FnMut(Progress),
+    observe: Observer<'_>,
 ) -> Result<MinimizeReport, ModelError> {
     let mut fire_opts = opts.fire;
     if opts.newton_steps > 0 {
@@ -254,7 +279,7 @@ pub fn minimize_observed(
         }
         // Newton stopped short: FIRE across the stretch it crawled on, then Newton again.
         report.rounds += 1;
-        observe(Progress::HandBack { round: report.rounds, max_force: newton.max_force });
+        tell(observe, Progress::HandBack { round: report.rounds, max_force: newton.max_force })?;
         let target = opts.fire.force_tol.max(ROUND_REDUCTION * newton.max_force);
         let (budget, before) = (opts.fire_steps - report.fire_steps, report.fire_steps);
         let fire = timed(&mut report.fire_seconds, || {
@@ -282,7 +307,7 @@ pub fn minimize_observed(
         // FIRE's cutoff): FIRE alone from Newton's point to its own cutoff, as in the paper,
         // then a last Newton polish, kept if it lowers the force.
         report.fallback = true;
-        observe(Progress::HandBack { round: 0, max_force: newton.max_force });
+        tell(observe, Progress::HandBack { round: 0, max_force: newton.max_force })?;
         let before = report.fire_steps;
         let fire = timed(&mut report.fire_seconds, || {
             fire_run(system, opts.fire, opts.fire_steps, before, observe)
@@ -307,6 +332,16 @@ pub fn minimize_observed(
         }
     }
     Ok(report)
+}
+
+/// The progress of a Newton run that has ended, `steps` Newton steps taken in all.
+fn newton_progress(steps: usize, newton: &Newton) -> Progress {
+    Progress::Newton {
+        steps,
+        max_force: newton.max_force,
+        energy: newton.energy,
+        damping: newton.damping,
+    }
 }
 
 /// Restarts of FIRE from the last valid configuration after a fold no T1 undoes.
@@ -370,6 +405,17 @@ pub fn minimize_vertex(
     opts: &MinimizeOptions,
     t1o: &T1Options,
 ) -> Result<VertexReport, ModelError> {
+    minimize_vertex_observed(cfg, opts, t1o, &mut |_| ControlFlow::Continue(()))
+}
+
+/// [`minimize_vertex`], reporting FIRE's progress at every T1 check and each Newton run's end to
+/// `observe`; on a break `cfg` holds the last configuration FIRE or Newton reached.
+pub fn minimize_vertex_observed(
+    cfg: &mut crate::format::config::Configuration,
+    opts: &MinimizeOptions,
+    t1o: &T1Options,
+    observe: Observer<'_>,
+) -> Result<VertexReport, ModelError> {
     use crate::model::t1::{edge_lengths, t1};
     let mut transitions = 0;
     let mut refused = 0;
@@ -415,6 +461,9 @@ pub fn minimize_vertex(
             let target = fire.iterations + t1o.check_every;
             fire.run(&mut system, target.min(budget))?;
             cfg.positions = system.coordinates().to_vec();
+            let steps = total_fire + fire.iterations;
+            let target = fire_opts.force_tol;
+            tell(observe, Progress::Fire { steps, max_force: fire.max_force, target })?;
             // A cell folded over itself (a vertex carried across one of its edges): flip the
             // cell's shortest edge, which unfolds it, if the result is a valid tiling.
             if let Some((ci, _)) = crate::model::vertex::first_bad_cell(cfg) {
@@ -525,6 +574,7 @@ pub fn minimize_vertex(
             })?;
             total_newton += newton.iterations;
             cfg.positions = system.coordinates().to_vec();
+            tell(observe, newton_progress(total_newton, &newton))?;
             let shortest = edge_lengths(cfg).into_iter().min_by(|x, y| x.2.total_cmp(&y.2));
             if crate::model::vertex::validate(cfg).is_err() {
                 // Newton's step left the tiling (a cell not simple): back to FIRE's configuration,
@@ -584,6 +634,7 @@ pub fn minimize_vertex(
             total_newton += newton.iterations;
             report.newton_steps = total_newton;
             cfg.positions = system.coordinates().to_vec();
+            tell(observe, newton_progress(total_newton, &newton))?;
             if newton.max_force < report.max_force && crate::model::vertex::validate(cfg).is_ok() {
                 report.energy = newton.energy;
                 report.max_force = newton.max_force;

@@ -1,0 +1,79 @@
+"""The GIL is released during long work, Ctrl-C stops a minimisation with its state kept, the
+report's typed attributes are exactly its keys, and the module documents itself."""
+
+import _thread
+import dataclasses
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import rigidity
+
+
+def test_the_gil_is_released_while_the_engine_works():
+    m = rigidity.spring_network(cells=300, seed=1, l0=0.55)
+    done = {}
+
+    def work():
+        m.minimize(progress=False)
+        done["report"] = m.analyze(method="dense", progress=False)
+
+    t = threading.Thread(target=work)
+    ticks = 0
+    start = time.perf_counter()
+    t.start()
+    while t.is_alive():
+        ticks += 1
+        time.sleep(0.001)
+    elapsed = time.perf_counter() - start
+    assert "report" in done
+    # With the GIL held the main thread would run only at the switches between engine calls.
+    assert elapsed > 0.2 and ticks > 50, (elapsed, ticks)
+
+
+def test_ctrl_c_stops_a_minimisation_and_keeps_the_state_reached():
+    m = rigidity.spring_network(cells=20000, seed=2, l0=0.55, relax=0)
+    x0 = m.positions
+    e0 = m.assemble().energy
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        m.minimize(progress=False, fire_steps=10**7)
+    timer.cancel()
+    x = m.positions
+    assert np.isfinite(x).all() and not np.array_equal(x, x0)
+    assert m.assemble().energy < e0
+
+
+def _fields(cls):
+    return {f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING or f.name in ("exponent", "modes_probed", "reason")}
+
+
+@pytest.mark.parametrize("method", ["dense", "sparse"])
+def test_every_report_key_is_a_typed_attribute(method):
+    m = rigidity.spring_network(cells=30, seed=1, l0=0.5)
+    m.minimize(progress=False)
+    r = m.analyze(method=method, progress=False)
+    doc = r.to_dict()
+    assert set(doc) == _fields(rigidity.Report)
+    for key, value in doc.items():
+        attr = getattr(r, key)
+        if isinstance(value, dict):
+            assert dataclasses.is_dataclass(attr), key
+            assert set(value) <= {f.name for f in dataclasses.fields(attr)}, key
+    assert r.method == method
+    assert isinstance(r.second_order, rigidity.SecondOrder if hasattr(rigidity, "SecondOrder") else object)
+    assert "second order" in str(r)
+    if method == "dense":
+        assert r.zero_modes_basis.shape == (m.n_dof, r.zero_modes.nontrivial)
+        assert r.hessian_spectrum.shape == (m.n_dof,)
+    else:
+        assert r.zero_modes_basis is None
+
+
+def test_help_is_useful():
+    assert "Maxwell-Calladine" in rigidity.__doc__
+    for f in [rigidity.framework, rigidity.custom, rigidity.Model.analyze, rigidity.Model.minimize, rigidity.Model.assemble]:
+        assert f.__doc__ and len(f.__doc__) > 80, f
