@@ -5,7 +5,6 @@
 use num_dual::{Dual2SVec64, DualNum};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::{dual::FnSet, fd};
-use rigidity_core::system::motions::euclidean_motions;
 use rigidity_core::System;
 
 fn main() -> Result<(), rigidity_core::RigidityError> {
@@ -16,9 +15,8 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
         (dx * dx + dy * dy).sqrt() - 1.0
     };
     let bars = FnSet::new("bar", vec![[0, 1, 2, 3], [2, 3, 4, 5], [4, 5, 0, 1]], bar);
-    let motions = euclidean_motions(&coords, 2, &[false; 6])?; // 2 translations, 1 rotation
-    let mut system =
-        System::builder(coords, 2).constraints(bars).trivial_motions(motions).build()?;
+    // The trivial motions (2 translations, 1 rotation) are inferred from the free boundary.
+    let mut system = System::builder(coords, 2).constraints(bars).build()?;
 
     let asm = system.assemble()?; // R, R^T R, P and H as faer sparse matrices
     println!("R is {} x {}, E = {:.1e}", asm.rigidity.nrows(), asm.rigidity.ncols(), asm.energy);

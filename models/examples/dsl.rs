@@ -4,7 +4,6 @@
 
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::dsl::KernelSet;
-use rigidity_core::system::motions::euclidean_motions;
 use rigidity_core::{constraint, System};
 
 /// A bar of length l: f = |x_j - x_i| - l.
@@ -21,9 +20,8 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
         let l = if (i + j) % 2 == 0 { 2f64.sqrt() } else { 1.0 };
         bars.push(&[2 * i, 2 * i + 1, 2 * j, 2 * j + 1], BarParams { l })?;
     }
-    let motions = euclidean_motions(&coords, 2, &[false; 8])?; // 2 translations, 1 rotation
-    let mut system =
-        System::builder(coords, 2).constraints(bars).trivial_motions(motions).build()?;
+    // The trivial motions (2 translations, 1 rotation) are inferred from the free boundary.
+    let mut system = System::builder(coords, 2).constraints(bars).build()?;
     let a = analyze(&mut system, &AnalysisOptions::default())?;
     let verdict = a.second_order.verdict.as_str();
     let (n0, ns) = (a.counts.rigidity.count, a.counts.self_stress.count);

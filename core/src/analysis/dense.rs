@@ -10,7 +10,7 @@
 use faer::Mat;
 
 use crate::analysis::classify::{energetic_case, log_log_slope, EnergeticCase, EnergeticRigidity};
-use crate::analysis::modes::{modes, ModeBases};
+use crate::analysis::modes::{check_trivial_motions, modes, ModeBases};
 use crate::analysis::second_order::{decide, SecondOrderOptions, Verdict};
 use crate::analysis::shear::{pressure, shear_modulus, shear_modulus_by_solve, ShearModulus};
 use crate::analysis::{
@@ -35,7 +35,9 @@ pub(super) fn analyze_dense(
     // The self stresses are needed for the second-order forms (m > 0), the sign of a single
     // stress, and when asked for.
     let want = |m: usize, ns: usize| opts.keep_self_stresses || m > 0 || ns == 1;
-    let (counts, bases, gram_values) = modes(&asm, system.trivial_motions(), tol, clear, want)?;
+    let undeclared = check_trivial_motions(&asm.rigidity, system)?;
+    let (mut counts, bases, gram_values) = modes(&asm, system.trivial_motions(), tol, clear, want)?;
+    counts.undeclared_rigid = undeclared;
     let gram = Spectrum::complete(gram_values, tol, clear);
     clock.lap(
         "zero modes",

@@ -14,11 +14,16 @@
 //! Householder QR of that image. No M x M matrix is formed when M > N_dof unless the self stresses
 //! are asked for.
 
+use faer::sparse::SparseColMat;
 use faer::{Mat, MatRef};
 
 use crate::error::{Result, RigidityError};
-use crate::linalg::eigen::{eigh, orthonormal_basis, orthonormal_basis_abs};
+use crate::linalg::eigen::{
+    column, eigh, from_columns, norm_inf, orthonormal_basis, orthonormal_basis_abs,
+    sparse_times_dense,
+};
 use crate::system::assembly::Assembly;
+use crate::system::System;
 
 /// A count of zero eigenvalues, with the values on both sides of the threshold.
 #[derive(Debug, Clone, PartialEq)]
@@ -81,14 +86,15 @@ pub struct ModeCounts {
     pub trivial: usize,
     /// m: the nontrivial linear zero modes, N0 less the trivial motions that are zero modes.
     pub nontrivial: usize,
-    /// Largest |R t| over the orthonormalised trivial motions t (should be ~0).
-    pub trivial_residual: f64,
+    /// The rigid motions the boundary allows that R does not resist and that are not among the
+    /// declared trivial motions (the dimension of their span): counted as nontrivial zero modes.
+    pub undeclared_rigid: usize,
 }
 
 impl ModeCounts {
     /// The counts from the spectrum of the smaller Gram matrix, `smaller` (R^T R when N_dof <= M,
     /// else R R^T; ascending, and with every zero eigenvalue among them): the larger one's is the
-    /// same with |M - N_dof| exact zeros added. `trivial`, `nontrivial` and `trivial_residual` are left for
+    /// same with |M - N_dof| exact zeros added. `trivial`, `nontrivial` and `undeclared_rigid` are left for
     /// the caller.
     pub fn from_smaller_gram(
         smaller: &[f64],
@@ -110,7 +116,7 @@ impl ModeCounts {
             self_stress: count_zeros(&left, tolerance, clear_ratio),
             trivial: 0,
             nontrivial: 0,
-            trivial_residual: 0.0,
+            undeclared_rigid: 0,
         }
     }
 
@@ -180,16 +186,10 @@ pub fn modes(
     let mut counts = ModeCounts::from_smaller_gram(&smaller, n, m, tolerance, clear_ratio);
     let gram_values = if n <= m { smaller } else { with_zeros(&smaller, n - m) };
 
-    let t_raw = crate::linalg::eigen::from_columns(n, trivial);
-    let trivial_basis = orthonormal_basis(t_raw.as_ref(), 1e-8)?;
-    let rt = &r * &trivial_basis;
-    let trivial_residual = (0..rt.nrows())
-        .flat_map(|i| (0..rt.ncols()).map(move |j| (i, j)))
-        .fold(0.0f64, |acc, (i, j)| acc.max(rt[(i, j)].abs()));
+    let trivial_basis = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
     let nontrivial = project_out(zero_modes.as_ref(), trivial_basis.as_ref())?;
     counts.trivial = trivial_basis.ncols();
     counts.nontrivial = nontrivial.ncols();
-    counts.trivial_residual = trivial_residual;
     let self_stresses = match stresses {
         _ if !want_self_stresses(nontrivial.ncols(), counts.self_stress.count) => Mat::zeros(m, 0),
         Stresses::Basis(s) => s,
@@ -268,4 +268,60 @@ pub fn outer_gram(r: &faer::sparse::SparseColMat<usize, f64>) -> Mat<f64> {
 pub fn project_out(a: MatRef<'_, f64>, t: MatRef<'_, f64>) -> Result<Mat<f64>> {
     let p = a.to_owned() - t * (t.transpose() * a);
     orthonormal_basis_abs(p.as_ref(), 1e-6)
+}
+
+/// Largest |R t| / (max |R_ij| max |t_i|) above which a trivial motion t is not a zero mode of R:
+/// a motion R annihilates gives rounding, some 1e-16 per stencil entry.
+pub const TRIVIAL_TOLERANCE: f64 = 1e-8;
+
+/// |R t| relative to the scales of R and t (see [`TRIVIAL_TOLERANCE`]).
+fn relative_residual(r: &SparseColMat<usize, f64>, scale: f64, t: &[f64]) -> f64 {
+    let rt = sparse_times_dense(r, Mat::from_fn(t.len(), 1, |i, _| t[i]).as_ref());
+    let size = norm_inf(t);
+    if scale == 0.0 || size == 0.0 {
+        return 0.0;
+    }
+    norm_inf(&column(rt.as_ref(), 0)) / (scale * size)
+}
+
+/// Check the system's trivial motions against R and count the undeclared rigid motions:
+/// a trivial motion that R does not annihilate (relative |R t| above [`TRIVIAL_TOLERANCE`]) is
+/// an error naming it; a rigid motion of the boundary ([`System::rigid_motions`]) that R
+/// annihilates but the declared trivial motions do not span is counted, for the report's warning.
+pub fn check_trivial_motions(r: &SparseColMat<usize, f64>, system: &System) -> Result<usize> {
+    let scale = r.val().iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let trivial = system.trivial_motions();
+    for (k, t) in trivial.iter().enumerate() {
+        let res = relative_residual(r, scale, t);
+        if !(res <= TRIVIAL_TOLERANCE) {
+            let how = if system.trivial_motions_declared() {
+                "declared by SystemBuilder::trivial_motions"
+            } else {
+                "inferred from the boundary; declare the model's own with \
+                 SystemBuilder::trivial_motions, or the configuration's \"trivial\""
+            };
+            return Err(RigidityError::Invalid(format!(
+                "trivial motion {k} of {} is not a zero mode of R: |R t| is {res:.1e} of |R| |t| \
+                 ({how})",
+                trivial.len()
+            )));
+        }
+    }
+    if !system.trivial_motions_declared() {
+        return Ok(0);
+    }
+    // The rigid motions R does not resist: the null space of R C over the span of C's columns.
+    let n = system.n_dof();
+    let c = orthonormal_basis(from_columns(n, system.rigid_motions()).as_ref(), 1e-8)?;
+    if c.ncols() == 0 || scale == 0.0 {
+        return Ok(0);
+    }
+    let rc = sparse_times_dense(r, c.as_ref());
+    let e = eigh((rc.transpose() * &rc).as_ref(), true, "the rigid motions' Gram")?;
+    let v = e.vectors.as_ref().expect("asked for vectors");
+    let limit = (TRIVIAL_TOLERANCE * scale).powi(2);
+    let unresisted = &c * columns_where(v.as_ref(), &e.values, |l| l <= limit);
+    let t = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
+    let free = project_out(unresisted.as_ref(), t.as_ref())?;
+    Ok(free.ncols())
 }

@@ -26,7 +26,7 @@
 use faer::Mat;
 
 use crate::analysis::classify::energetic_case;
-use crate::analysis::modes::ModeCounts;
+use crate::analysis::modes::{check_trivial_motions, ModeCounts};
 use crate::analysis::second_order::Verdict;
 use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised};
 use crate::analysis::{
@@ -34,7 +34,7 @@ use crate::analysis::{
 };
 use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
-use crate::linalg::eigen::{column, from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
+use crate::linalg::eigen::{from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
 use crate::linalg::partial::{
     count_lowest_zeros, lowest_eigenpairs, lowest_eigenpairs_with, PartialSpectrum,
 };
@@ -81,11 +81,12 @@ pub(super) fn analyze_sparse(
 ) -> Result<Analysis> {
     let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     let trivial = system.trivial_motions();
+    let undeclared = check_trivial_motions(&asm.rigidity, system)?;
     let (mut counts, stresses, counted) = count_modes(&asm, opts)?;
+    counts.undeclared_rigid = undeclared;
     let ground = ground_dofs(trivial);
     counts.trivial = ground.len();
     counts.nontrivial = counts.rigidity.count.saturating_sub(ground.len());
-    counts.trivial_residual = trivial_residual(&asm, trivial)?;
     let detail =
         format!("N_s = {}, N0 = {} ({counted})", counts.self_stress.count, counts.rigidity.count);
     clock.lap("zero modes", detail);
@@ -181,14 +182,6 @@ fn lowest_detail(s: &Spectrum) -> String {
 /// The first eigenvector of `spec`.
 fn first_vector(spec: &PartialSpectrum) -> Vec<f64> {
     (0..spec.vectors.nrows()).map(|a| spec.vectors[(a, 0)]).collect()
-}
-
-/// Largest |R t| over the orthonormalised trivial motions t.
-fn trivial_residual(asm: &Assembly, trivial: &[Vec<f64>]) -> Result<f64> {
-    let n = asm.gradient.len();
-    let t = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
-    let rt = sparse_times_dense(&asm.rigidity, t.as_ref());
-    Ok((0..rt.ncols()).fold(0.0f64, |acc, j| acc.max(norm_inf(&column(rt.as_ref(), j)))))
 }
 
 /// What the sparse second-order test reads of the rest of the analysis.

@@ -51,7 +51,7 @@ pub struct SystemBuilder {
     params: Vec<Parameter>,
     periodic: Option<BoxParameters>,
     sets: Vec<Box<dyn ConstraintSet>>,
-    trivial: Vec<Vec<f64>>,
+    trivial: Option<Vec<Vec<f64>>>,
 }
 
 impl std::fmt::Debug for SystemBuilder {
@@ -121,15 +121,19 @@ impl SystemBuilder {
         self
     }
 
-    /// The trivial (Euclidean) motions, each a vector over the dofs. The model knows them (two
-    /// translations in a periodic box; translations and rotations for a free framework); see
-    /// [`crate::system::motions`].
+    /// Declare the trivial motions, each a vector over the dofs, in place of the ones
+    /// [`build`](Self::build) infers (see [`crate::system::motions`]). The analysis checks that R
+    /// annihilates each of them.
     pub fn trivial_motions(mut self, motions: Vec<Vec<f64>>) -> Self {
-        self.trivial = motions;
+        self.trivial = Some(motions);
         self
     }
 
-    /// Check every stencil and build the system.
+    /// Check every stencil and build the system. Unless declared by
+    /// [`trivial_motions`](Self::trivial_motions), the trivial motions are inferred from the
+    /// boundary ([`rigid_motions`]): the translations in a periodic box (none if a point is
+    /// pinned); with a free boundary the translations and rotations that move no pinned point
+    /// (fewer for points on a line).
     pub fn build(self) -> Result<System> {
         let n_coords = self.coords.len();
         let n_vars = n_coords + self.params.len();
@@ -157,7 +161,10 @@ impl SystemBuilder {
         }
         let layout = Layout::new(&self.pinned, self.params.len(), &self.sets);
         let n_dof = layout.n_dof();
-        for (k, m) in self.trivial.iter().enumerate() {
+        let rigid = rigid_motions(&self.coords, self.point_dim, &self.pinned, self.periodic)?;
+        let declared = self.trivial.is_some();
+        let trivial = self.trivial.unwrap_or_else(|| rigid.clone());
+        for (k, m) in trivial.iter().enumerate() {
             if m.len() != n_dof {
                 return Err(RigidityError::Invalid(format!(
                     "trivial motion {k} has {} components, the system has {n_dof} dofs",
@@ -171,11 +178,41 @@ impl SystemBuilder {
             params: self.params,
             periodic: self.periodic,
             sets: self.sets,
-            trivial: self.trivial,
+            trivial,
+            declared,
+            rigid,
             layout,
             pattern: OnceLock::new(),
         })
     }
+}
+
+/// The rigid motions of points `coords` (of `point_dim` components) that a boundary allows,
+/// over the unpinned coordinates: in a periodic box the translations, none if a coordinate is
+/// pinned; free, the translations and rotations that keep every pinned coordinate fixed
+/// ([`motions::euclidean_motions`]).
+fn rigid_motions(
+    coords: &[f64],
+    point_dim: usize,
+    pinned: &[bool],
+    periodic: Option<BoxParameters>,
+) -> Result<Vec<Vec<f64>>> {
+    // (A coordinate that is not finite is named by the first evaluation.)
+    if coords.len() % point_dim != 0
+        || !pinned.contains(&false)
+        || !coords.iter().all(|x| x.is_finite())
+    {
+        return Ok(Vec::new());
+    }
+    if periodic.is_some() {
+        if pinned.contains(&true) {
+            return Ok(Vec::new());
+        }
+        let dof: Vec<Option<usize>> = (0..coords.len()).map(Some).collect();
+        let n = coords.len() / point_dim;
+        return Ok(motions::translations(n, point_dim, &dof, coords.len()));
+    }
+    motions::euclidean_motions(coords, point_dim, pinned)
 }
 
 /// Variables, constraint sets and trivial motions: everything the analysis needs.
@@ -186,6 +223,8 @@ pub struct System {
     periodic: Option<BoxParameters>,
     sets: Vec<Box<dyn ConstraintSet>>,
     trivial: Vec<Vec<f64>>,
+    declared: bool,
+    rigid: Vec<Vec<f64>>,
     layout: Layout,
     pattern: OnceLock<Pattern>,
 }
@@ -217,7 +256,7 @@ impl System {
             params: Vec::new(),
             periodic: None,
             sets: Vec::new(),
-            trivial: Vec::new(),
+            trivial: None,
         }
     }
 
@@ -361,6 +400,18 @@ impl System {
     /// The trivial motions the model supplied, over dofs.
     pub fn trivial_motions(&self) -> &[Vec<f64>] {
         &self.trivial
+    }
+
+    /// Whether the trivial motions were declared ([`SystemBuilder::trivial_motions`]) rather
+    /// than inferred.
+    pub fn trivial_motions_declared(&self) -> bool {
+        self.declared
+    }
+
+    /// The rigid motions the boundary allows (the inferred trivial motions, also where others
+    /// were declared): the analysis warns when R does not resist one that is not trivial.
+    pub fn rigid_motions(&self) -> &[Vec<f64>] {
+        &self.rigid
     }
 
     /// A readable name for global variable `var`: `point 17 y`, `gamma`.

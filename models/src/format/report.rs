@@ -479,10 +479,12 @@ pub fn flags(a: &Analysis) -> Vec<String> {
             c.rigidity.count as i64 - c.self_stress.count as i64
         ));
     }
-    if c.trivial_residual > 1e-8 {
+    if c.undeclared_rigid > 0 {
         out.push(format!(
-            "the model's trivial motions are not zero modes of R (|R t| = {:.3e})",
-            c.trivial_residual
+            "{} rigid motion{} of the boundary that R does not resist {} not among the declared trivial motions: counted as nontrivial zero modes",
+            c.undeclared_rigid,
+            if c.undeclared_rigid == 1 { "" } else { "s" },
+            if c.undeclared_rigid == 1 { "is" } else { "are" }
         ));
     }
     if a.max_force > 1e-8 {

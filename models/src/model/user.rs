@@ -50,22 +50,20 @@ pub fn user_system(cfg: &Configuration) -> Result<System, ModelError> {
         let reader = Reader { cfg, lattice, globals: &globals };
         b = b.constraints(reader.family(fam, kernel, &key)?);
     }
-    let motions = trivial_motions(cfg, spec.trivial)?;
-    Ok(b.trivial_motions(motions).build()?)
+    // Without a choice, the builder infers them from the boundary (docs/FORMAT.md's default).
+    if let Some(t) = spec.trivial {
+        b = b.trivial_motions(trivial_motions(cfg, t)?);
+    }
+    Ok(b.build()?)
 }
 
-/// The trivial motions chosen (or the default: Euclidean without a box, translations in one).
-fn trivial_motions(cfg: &Configuration, t: Option<Trivial>) -> Result<Vec<Vec<f64>>, ModelError> {
+/// The trivial motions chosen by the configuration's `trivial`.
+fn trivial_motions(cfg: &Configuration, t: Trivial) -> Result<Vec<Vec<f64>>, ModelError> {
     let dim = cfg.dim;
     let mut pinned = vec![false; cfg.positions.len()];
     for &p in &cfg.pinned {
         pinned[dim * p..dim * (p + 1)].fill(true);
     }
-    let t = t.unwrap_or(if cfg.periodic_box.is_some() {
-        Trivial::Translations
-    } else {
-        Trivial::Euclidean
-    });
     match t {
         Trivial::None => Ok(Vec::new()),
         Trivial::Euclidean if cfg.periodic_box.is_some() => Err(bad(
