@@ -33,7 +33,7 @@ fn every_example_of_the_format_page_is_analysed() {
     let expected = [
         ("framework", 3, 1, 3, "first-order-rigid"),
         ("framework", 6, 0, 6, "first-order-rigid"),
-        ("framework", 0, 1, 0, "first-order-rigid"),
+        ("framework", 0, 0, 0, "first-order-rigid"),
         ("spring", 2, 6, 2, "first-order-rigid"),
         ("vertex", 9, 1, 2, "not-second-order-rigid"),
         ("disks", 2, 1, 2, "first-order-rigid"),
@@ -68,6 +68,8 @@ fn every_example_of_the_format_page_is_analysed() {
         assert_eq!(r["method"], "dense", "example {i}");
         reports.push(r);
     }
+    // The pinned square's bar between its two held points is inactive, not a self stress.
+    assert_eq!(reports[2]["inactive_constraints"], serde_json::json!([0]));
     // The periodic model is the spring network written in the constraint language: the same
     // energy, shear modulus and pressure, through the images of its points.
     let (spring, model) = (&reports[3], &reports[6]);

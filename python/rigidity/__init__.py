@@ -265,6 +265,8 @@ class Report:
     n_dof: int
     n_constraints: int
     rattlers: List[int]
+    inactive_constraints: List[int]
+    """Constraints set apart (every point pinned, or one-sided and slack): not in M or N_s."""
     energy: Optional[float]
     max_force: Optional[float]
     max_residual: Optional[float]

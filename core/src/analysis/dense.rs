@@ -9,6 +9,7 @@
 
 use faer::Mat;
 
+use crate::analysis::active::ActiveRows;
 use crate::analysis::classify::{energetic_case, log_log_slope, EnergeticCase, EnergeticRigidity};
 use crate::analysis::modes::{check_trivial_motions, modes, ModeBases};
 use crate::analysis::second_order::{decide, SecondOrderOptions, Verdict};
@@ -28,6 +29,7 @@ pub(super) fn analyze_dense(
     system: &mut System,
     ev: &Evaluation,
     asm: Assembly,
+    active: &ActiveRows,
     opts: &AnalysisOptions,
     clock: &mut Clock<'_>,
 ) -> Result<Analysis> {
@@ -36,8 +38,12 @@ pub(super) fn analyze_dense(
     // stress, and when asked for.
     let want = |m: usize, ns: usize| opts.keep_self_stresses || m > 0 || ns == 1;
     let undeclared = check_trivial_motions(&asm.rigidity, system)?;
-    let (mut counts, bases, gram_values) = modes(&asm, system.trivial_motions(), tol, clear, want)?;
+    let restricted = active.restrict(&asm.rigidity);
+    let r = restricted.as_ref().unwrap_or(&asm.rigidity);
+    let (mut counts, mut bases, gram_values) =
+        modes(r, &asm.gram, system.trivial_motions(), tol, clear, want)?;
     counts.undeclared_rigid = undeclared;
+    bases.self_stresses = active.expand(bases.self_stresses);
     let gram = Spectrum::complete(gram_values, tol, clear);
     clock.lap(
         "zero modes",
@@ -102,6 +108,7 @@ pub(super) fn analyze_dense(
         self_stress_positive,
         energetic_rigidity: Some(energetic_rigidity),
         stages: std::mem::take(&mut clock.stages),
+        inactive: active.inactive.clone(),
     })
 }
 

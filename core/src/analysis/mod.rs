@@ -12,6 +12,7 @@
 //! that Maxwell-Calladine, N_dof - M = N0 - N_s, holds by construction and the two methods
 //! count alike.
 
+mod active;
 pub mod classify;
 mod dense;
 pub mod method;
@@ -249,6 +250,10 @@ pub struct Analysis {
     pub energetic_rigidity: Option<EnergeticRigidity>,
     /// The stages, in order, with their times.
     pub stages: Vec<Stage>,
+    /// The inactive constraints (rows): no first or second derivative over the dofs at this
+    /// state (all their points pinned, or one-sided and slack); not counted in M or N_s (the
+    /// module `analysis::active` states why).
+    pub inactive: Vec<usize>,
 }
 
 /// Analyse `system` at its current configuration by `opts.method`. The system is left as it was
@@ -267,15 +272,16 @@ pub fn analyze_observed(
     let mut clock = Clock::new(observer);
     let ev = system.evaluate(Order::Hessian)?;
     let asm = ev.assemble(system);
+    let active = active::ActiveRows::new(system, &ev);
     clock.lap("assembly", format!("{} constraints", asm.residuals.len()));
     match method {
         Method::Sparse => {
             // The local derivatives are in the assembly now; at 10^6 vertices they are as
             // large as it is.
             drop(ev);
-            sparse::analyze_sparse(system, asm, opts, &mut clock)
+            sparse::analyze_sparse(system, asm, &active, opts, &mut clock)
         }
-        _ => dense::analyze_dense(system, &ev, asm, opts, &mut clock),
+        _ => dense::analyze_dense(system, &ev, asm, &active, opts, &mut clock),
     }
 }
 

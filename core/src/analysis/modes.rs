@@ -22,7 +22,6 @@ use crate::linalg::eigen::{
     column, eigh, from_columns, norm_inf, orthonormal_basis, orthonormal_basis_abs,
     sparse_times_dense,
 };
-use crate::system::assembly::Assembly;
 use crate::system::System;
 
 /// A count of zero eigenvalues, with the values on both sides of the threshold.
@@ -161,23 +160,24 @@ const MAX_COMPLEMENT_ENTRIES: usize = 1 << 30;
 /// `self_stresses` has no columns and only their count is known. Returns the spectrum of R^T R
 /// too (one of the three the paper plots).
 pub fn modes(
-    asm: &Assembly,
+    rigidity: &SparseColMat<usize, f64>,
+    gram: &SparseColMat<usize, f64>,
     trivial: &[Vec<f64>],
     tolerance: f64,
     clear_ratio: f64,
     want_self_stresses: impl Fn(usize, usize) -> bool,
 ) -> Result<(ModeCounts, ModeBases, Vec<f64>)> {
-    let r = asm.rigidity.to_dense();
+    let r = rigidity.to_dense();
     let (m, n) = (r.nrows(), r.ncols());
     let zero = |l: f64| l.abs() < tolerance;
     let (smaller, zero_modes, stresses) = if n <= m {
-        let e = eigh(asm.gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
+        let e = eigh(gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
         let v = e.vectors.as_ref().unwrap();
         let zero_modes = columns_where(v.as_ref(), &e.values, zero);
         let image = normalised_image(r.as_ref(), v.as_ref(), &e.values, tolerance);
         (e.values, zero_modes, Stresses::ComplementOf(image))
     } else {
-        let e = eigh(outer_gram(&asm.rigidity).as_ref(), true, "R R^T")?;
+        let e = eigh(outer_gram(rigidity).as_ref(), true, "R R^T")?;
         let w = e.vectors.as_ref().unwrap();
         let stresses = Stresses::Basis(columns_where(w.as_ref(), &e.values, zero));
         let image = normalised_image(r.transpose(), w.as_ref(), &e.values, tolerance);

@@ -23,8 +23,10 @@
 //!   relative to P's scale is a mode no self stress detects: not second-order rigid, with u as
 //!   the witness. N_s >= 2 is left to the dense test.
 
+use faer::sparse::SparseColMat;
 use faer::Mat;
 
+use crate::analysis::active::ActiveRows;
 use crate::analysis::classify::energetic_case;
 use crate::analysis::modes::{check_trivial_motions, ModeCounts};
 use crate::analysis::second_order::Verdict;
@@ -76,13 +78,16 @@ pub fn ground_dofs(trivial: &[Vec<f64>]) -> Vec<usize> {
 pub(super) fn analyze_sparse(
     system: &System,
     asm: Assembly,
+    active: &ActiveRows,
     opts: &AnalysisOptions,
     clock: &mut Clock<'_>,
 ) -> Result<Analysis> {
     let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     let trivial = system.trivial_motions();
     let undeclared = check_trivial_motions(&asm.rigidity, system)?;
-    let (mut counts, stresses, counted) = count_modes(&asm, opts)?;
+    let restricted = active.restrict(&asm.rigidity);
+    let r = restricted.as_ref().unwrap_or(&asm.rigidity);
+    let (mut counts, stresses, counted) = count_modes(r, &asm.gram, opts)?;
     counts.undeclared_rigid = undeclared;
     let ground = ground_dofs(trivial);
     counts.trivial = ground.len();
@@ -138,13 +143,15 @@ pub(super) fn analyze_sparse(
     let case_inputs = case_inputs(max_residual, gram_max, p_max, p_min, opts);
     let case = energetic_case(&case_inputs);
     let stress = match (counts.self_stress.count, stresses) {
-        (1, Some(spec)) => Some(first_vector(&spec)),
+        (1, Some(spec)) => Some(active.expand_vector(&first_vector(&spec))),
         (1, None) if counts.nontrivial > 0 && max_residual > opts.unstressed_tol => {
-            let rrt = sparse_outer_gram(&asm.rigidity)?;
-            Some(first_vector(&lowest_eigenpairs(&rrt, 1, &opts.partial)?))
+            let rrt = sparse_outer_gram(r)?;
+            let spec = lowest_eigenpairs(&rrt, 1, &opts.partial)?;
+            Some(active.expand_vector(&first_vector(&spec)))
         }
         _ => None,
     };
+    drop(restricted);
     let found = Found { counts: &counts, hessian: &hessian, h_vectors: &h_vectors, p_max };
     let second_order = second_order(&asm, trivial, found, stress.as_deref(), opts)?;
     clock.lap("second order", second_order.verdict.as_str());
@@ -170,6 +177,7 @@ pub(super) fn analyze_sparse(
         prestress_inertia: None,
         energetic_rigidity: None,
         stages: std::mem::take(&mut clock.stages),
+        inactive: active.inactive.clone(),
     })
 }
 
@@ -301,19 +309,20 @@ const SHEAR_REGULARISATION: f64 = 1e-12;
 /// were computed (the single stress of the second-order test), and what was counted, for the
 /// progress line.
 fn count_modes(
-    asm: &Assembly,
+    rigidity: &SparseColMat<usize, f64>,
+    gram: &SparseColMat<usize, f64>,
     opts: &AnalysisOptions,
 ) -> Result<(ModeCounts, Option<PartialSpectrum>, String)> {
-    let (n, m) = (asm.gradient.len(), asm.residuals.len());
+    let (n, m) = (rigidity.ncols(), rigidity.nrows());
     let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     if m < n {
-        let rrt = sparse_outer_gram(&asm.rigidity)?;
+        let rrt = sparse_outer_gram(rigidity)?;
         let (_, spec) = count_lowest_zeros(&rrt, 4, tol, clear, &opts.partial)?;
         let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
         let what = format!("R R^T, {} solves", spec.solves);
         return Ok((counts, Some(spec), what));
     }
-    let (_, spec) = count_lowest_zeros(&asm.gram, 4, tol, clear, &opts.partial)?;
+    let (_, spec) = count_lowest_zeros(gram, 4, tol, clear, &opts.partial)?;
     let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
     Ok((counts, None, format!("R^T R, {} solves", spec.solves)))
 }

@@ -131,7 +131,7 @@ impl SystemBuilder {
 
     /// Check every stencil and build the system. Unless declared by
     /// [`trivial_motions`](Self::trivial_motions), the trivial motions are inferred from the
-    /// boundary ([`rigid_motions`]): the translations in a periodic box (none if a point is
+    /// boundary ([`System::rigid_motions`]): the translations in a periodic box (none if a point is
     /// pinned); with a free boundary the translations and rotations that move no pinned point
     /// (fewer for points on a line).
     pub fn build(self) -> Result<System> {

@@ -27,10 +27,13 @@ pub struct Report {
     pub kind: String,
     /// N_dof as analysed.
     pub n_dof: usize,
-    /// M as analysed.
+    /// M as analysed: the active constraints.
     pub n_constraints: usize,
     /// Disks left out of the analysis.
     pub rattlers: Vec<usize>,
+    /// Constraints set apart: no derivative over the dofs (every point pinned, or one-sided and
+    /// slack); not in M or N_s.
+    pub inactive_constraints: Vec<usize>,
     /// E.
     #[serde(deserialize_with = "nullable")]
     pub energy: f64,
@@ -335,6 +338,7 @@ impl Report {
             n_dof: c.n_dof,
             n_constraints: c.n_constraints,
             rattlers: rattlers.to_vec(),
+            inactive_constraints: a.inactive.clone(),
             energy: a.energy,
             max_force: a.max_force,
             max_residual: a.max_residual,
@@ -534,6 +538,16 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
     );
     if !rattlers.is_empty() {
         s += &format!("{} rattlers removed (disks {:?})\n", rattlers.len(), rattlers);
+    }
+    if !a.inactive.is_empty() {
+        let k = a.inactive.len();
+        let list: Vec<String> = a.inactive.iter().take(20).map(|r| r.to_string()).collect();
+        let more = if k > 20 { ", ..." } else { "" };
+        s += &format!(
+            "{k} inactive constraint{} set apart, not counted in M or N_s (no derivative: every point pinned, or slack): rows {}{more}\n",
+            if k == 1 { "" } else { "s" },
+            list.join(", ")
+        );
     }
     s += &format!(
         "energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n",
