@@ -3,8 +3,6 @@
 //! with its neighbour list), analyse it into a report, check its derivatives against finite
 //! differences. Nothing here prints: progress goes to an observer.
 
-use std::ops::ControlFlow;
-
 use rigidity_core::analysis::{analyze_observed, Analysis, AnalysisOptions, Stage};
 use rigidity_core::constraint::fd::{check_energy, check_sets, FdOptions, FdReport};
 use rigidity_core::Method;
@@ -14,7 +12,7 @@ use crate::format::config::{Configuration, Kind};
 use crate::format::report::{summary, Report};
 use crate::model::minimize::{
     handover_for, minimize_observed, minimize_vertex_observed, MinimizeOptions, MinimizeReport,
-    Observer, Progress,
+    Observer,
 };
 use crate::model::{build_system, Model};
 
@@ -131,11 +129,6 @@ pub fn minimize_configuration(
     };
     cfg.metadata.insert("minimization".into(), done.metadata());
     Ok(done)
-}
-
-/// An observer that never stops the minimisation and shows nothing.
-pub fn quietly(_: Progress) -> ControlFlow<()> {
-    ControlFlow::Continue(())
 }
 
 /// An analysed configuration: the built model, the analysis and the options it ran with (the

@@ -446,7 +446,6 @@ impl Model {
         let prepared =
             engine(py, || PreparedAnalysis::new(&self.cfg, &opts, lowest)).map_err(to_py)?;
         let sparse = prepared.method() == Method::Sparse;
-        let mut lines = Vec::new();
         let done = engine(py, || {
             prepared.run(&mut |st: &Stage| {
                 if progress && (sparse || st.seconds >= 0.5) {
@@ -459,7 +458,6 @@ impl Model {
                     let line =
                         format!("{m} analysis: {}{detail} in {:.2} s\n", st.name, st.seconds);
                     Python::attach(|py| to_stderr(py, &line));
-                    lines.push(line);
                 }
             })
         })
