@@ -10,6 +10,7 @@ pub mod generate;
 pub mod huge_pages;
 pub mod model;
 pub mod study;
+pub mod view;
 pub mod work;
 
 pub use error::ModelError;

@@ -9,12 +9,14 @@ use rigidity_core::Method;
 
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind};
+use crate::format::report::Report as ReportFile;
 use crate::format::report::{summary, Report};
 use crate::model::minimize::{
     handover_for, minimize_observed, minimize_vertex_observed, MinimizeOptions, MinimizeReport,
     Observer,
 };
 use crate::model::{build_system, Model};
+use crate::view::{page, scene, Limits, Source};
 
 /// The T1 transitions of a vertex model's minimisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -238,4 +240,30 @@ pub fn check_configuration(
         rows.push(("energy (assembled)".into(), check_energy(&mut model.system, &opts)?));
     }
     Ok(rows)
+}
+
+/// The page of `cfg` (see [`crate::view`]): the analysis run with `opts`, keeping the Hessian's
+/// eigenvectors and the self stresses, then drawn.
+pub fn view_page(
+    cfg: &Configuration,
+    opts: &AnalysisOptions,
+    title: &str,
+    limits: Limits,
+    observe: &mut dyn FnMut(&Stage),
+) -> Result<String, ModelError> {
+    let opts =
+        AnalysisOptions { keep_hessian_vectors: true, keep_self_stresses: true, ..opts.clone() };
+    let lowest = (opts.method == Method::Sparse).then_some(20.max(limits.modes + 4));
+    let done = analyze_configuration(cfg, &opts, lowest, observe)?;
+    Ok(page(&scene(cfg, Source::Analysis(&done), limits)?, title))
+}
+
+/// The page of `cfg` with a report written before: its numbers, witness and certificate.
+pub fn report_page(
+    cfg: &Configuration,
+    report: &ReportFile,
+    title: &str,
+    limits: Limits,
+) -> Result<String, ModelError> {
+    Ok(page(&scene(cfg, Source::Report(report), limits)?, title))
 }

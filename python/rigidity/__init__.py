@@ -21,6 +21,7 @@ Build a model, then work on it::
     m.minimize()
     report = m.analyze()
     print(report.second_order.verdict, report.shear_modulus)
+    m.view().save("spring.html")   # the modes on the network, in a browser
 
 Models: :func:`framework` (bars in 2D or 3D), :func:`spring_network`, :func:`vertex_model`,
 :func:`jammed_disks`, :func:`custom` (constraints in the constraint language, compiled at run
@@ -49,6 +50,7 @@ __all__ = [
     "Assembly",
     "Minimization",
     "DerivativeCheck",
+    "View",
     "RigidityError",
     "framework",
     "spring_network",
@@ -388,6 +390,28 @@ class DerivativeCheck:
         return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class View:
+    """The page of ``rigidity view``: one self-contained HTML document that draws the model,
+    colours its constraints by the residuals and self stresses, and animates its modes. Shown
+    inline by Jupyter (in an isolated frame); `save` writes it."""
+
+    html: str
+
+    def save(self, path: Union[str, PathLike]) -> None:
+        """Write the page to `path`."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self.html)
+
+    def _repr_html_(self) -> str:
+        import html as _html
+
+        return (
+            '<iframe style="width:100%;height:560px;border:1px solid #ddd" '
+            f'srcdoc="{_html.escape(self.html, quote=True)}"></iframe>'
+        )
+
+
 def _sparse(parts: Dict[str, Any]) -> Any:
     from scipy import sparse
 
@@ -505,6 +529,21 @@ class Model:
         for large systems) or "auto" (by size and memory)."""
         out = self._m.analyze(method, zero_tol, lowest, lowest_prestress, progress)
         return Report._from_native(out)
+
+    def view(
+        self,
+        method: str = "auto",
+        report: Optional[Union["Report", str]] = None,
+        modes: int = 8,
+        stresses: int = 4,
+        title: str = "rigidity",
+    ) -> View:
+        """The page of ``rigidity view``: the analysis run with `method` (its zero modes, lowest
+        Hessian modes, second-order witness and self stresses), or a `report` shown instead (a
+        Report, or ``rigidity analyze --json``'s text). At most `modes` zero modes and `modes`
+        Hessian modes, and `stresses` self stresses, are stored (as float32)."""
+        text = report.to_json() if isinstance(report, Report) else report
+        return View(self._m.view(method, text, modes, stresses, title))
 
     def check_derivatives(self, stride: int = 1, tol: float = 1e-6) -> DerivativeCheck:
         """Compare every constraint family's exact gradient and Hessian (and the assembled

@@ -59,4 +59,12 @@ class Model:
         lowest_prestress: Optional[int] = None,
         progress: bool = True,
     ) -> Dict[str, Any]: ...
+    def view(
+        self,
+        method: str = "auto",
+        report_json: Optional[str] = None,
+        modes: int = 8,
+        stresses: int = 4,
+        title: str = "rigidity",
+    ) -> str: ...
     def check_derivatives(self, stride: int = 1) -> List[Dict[str, Any]]: ...

@@ -412,6 +412,40 @@ impl Model {
         Ok(v.into_pyarray(py))
     }
 
+    /// The page of `rigidity view` as HTML text: the analysis run here (`report_json` None), or
+    /// the given report shown (`rigidity analyze --json`'s text).
+    #[pyo3(signature = (method="auto", report_json=None, modes=8, stresses=4, title="rigidity"))]
+    fn view(
+        &self,
+        py: Python<'_>,
+        method: &str,
+        report_json: Option<&str>,
+        modes: usize,
+        stresses: usize,
+        title: &str,
+    ) -> PyResult<String> {
+        let limits = rigidity_models::view::Limits { modes, stresses };
+        if let Some(text) = report_json {
+            let report: rigidity_models::format::report::Report = serde_json::from_str(text)
+                .map_err(|e| {
+                    RigidityError::new_err(format!("report: not a rigidity-report/1 report: {e}"))
+                })?;
+            return engine(py, || {
+                rigidity_models::work::report_page(&self.cfg, &report, title, limits)
+            })
+            .map_err(to_py);
+        }
+        let opts = AnalysisOptions {
+            method: parse_method(method)?,
+            memory: rigidity_core::analysis::method::machine_memory(),
+            ..Default::default()
+        };
+        engine(py, || {
+            rigidity_models::work::view_page(&self.cfg, &opts, title, limits, &mut |_| {})
+        })
+        .map_err(to_py)
+    }
+
     /// Analyse: the report (rigidity-report/1) as JSON text, as `rigidity analyze --json`
     /// prints it, the summary, and the arrays behind it (the dense method's zero modes and self
     /// stresses, the spectra).
@@ -425,18 +459,8 @@ impl Model {
         lowest_prestress: Option<usize>,
         progress: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let method = match method {
-            "auto" => Method::Auto,
-            "dense" => Method::Dense,
-            "sparse" => Method::Sparse,
-            m => {
-                return Err(RigidityError::new_err(format!(
-                    "method: \"auto\", \"dense\" or \"sparse\", got {m:?}"
-                )))
-            }
-        };
         let opts = AnalysisOptions {
-            method,
+            method: parse_method(method)?,
             memory: rigidity_core::analysis::method::machine_memory(),
             zero_tol,
             lowest_prestress,
@@ -514,4 +538,16 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add("RigidityError", m.py().get_type::<RigidityError>())?;
     Ok(())
+}
+
+/// The analysis method named in Python.
+fn parse_method(method: &str) -> PyResult<Method> {
+    match method {
+        "auto" => Ok(Method::Auto),
+        "dense" => Ok(Method::Dense),
+        "sparse" => Ok(Method::Sparse),
+        m => Err(RigidityError::new_err(format!(
+            "method: \"auto\", \"dense\" or \"sparse\", got {m:?}"
+        ))),
+    }
 }

@@ -106,6 +106,7 @@ pub(super) fn analyze_dense(
         case_inputs,
         prestress_inertia: Some(prestress_inertia),
         self_stress_positive,
+        self_stress: None,
         energetic_rigidity: Some(energetic_rigidity),
         stages: std::mem::take(&mut clock.stages),
         inactive: active.inactive.clone(),

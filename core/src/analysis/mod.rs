@@ -68,7 +68,8 @@ pub struct AnalysisOptions {
     pub partial: PartialOptions,
     /// Amplitudes eps of the quartic-order probe E(x + eps u), in units of the coordinates.
     pub quartic_steps: Vec<f64>,
-    /// Dense: keep the eigenvectors of H (for plots and modes).
+    /// Keep the eigenvectors of H (for plots and modes): dense, all of them; sparse, the lowest
+    /// eigenpairs computed.
     pub keep_hessian_vectors: bool,
     /// Dense: form a basis of the self stresses even where the analysis itself does not need one.
     pub keep_self_stresses: bool,
@@ -228,7 +229,8 @@ pub struct Analysis {
     pub gram: Option<Spectrum>,
     /// Spectrum of P.
     pub prestress: Spectrum,
-    /// Dense: eigenvectors of H, if kept.
+    /// Eigenvectors of H, if kept (columns in the order of `hessian.values` where sparse; every
+    /// eigenvalue's, ascending, where dense).
     pub hessian_vectors: Option<Mat<f64>>,
     /// Shear modulus (periodic boxes).
     pub shear: Option<ShearModulus>,
@@ -246,6 +248,9 @@ pub struct Analysis {
     pub prestress_inertia: Option<(usize, usize, usize)>,
     /// For N_s = 1 where its basis was formed: whether the self stress has one sign throughout.
     pub self_stress_positive: Option<bool>,
+    /// Sparse: that self stress over every constraint, where N_s = 1 and it was formed (the dense
+    /// analysis keeps its stresses in `bases`).
+    pub self_stress: Option<Vec<f64>>,
     /// Dense: energetic rigidity.
     pub energetic_rigidity: Option<EnergeticRigidity>,
     /// The stages, in order, with their times.

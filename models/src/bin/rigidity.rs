@@ -212,6 +212,30 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Eigensolver::Auto)]
         eigensolver: Eigensolver,
     },
+    /// Write one self-contained HTML page that draws the configuration, colours its constraints
+    /// by the residuals f_a and the self stresses, animates the zero modes, the lowest Hessian
+    /// modes and the second-order witness, and shows the report beside them. Without --report it
+    /// runs the analysis (as `analyze`); with one, it shows that report and its witness.
+    View {
+        /// The configuration file.
+        config: PathBuf,
+        /// A report of this configuration (`analyze --json`) to show instead of analysing.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// The page to write (`-`: standard output).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// How the analysis computes (see `analyze`).
+        #[arg(long, value_enum, default_value_t = Method::Auto)]
+        method: Method,
+        /// How many nontrivial zero modes, and how many of the lowest Hessian modes, the page
+        /// carries at most (each stored as float32).
+        #[arg(long, default_value_t = 8)]
+        modes: usize,
+        /// How many self stresses the page carries at most.
+        #[arg(long, default_value_t = 4)]
+        stresses: usize,
+    },
 }
 
 /// The sparse analysis's eigensolver.
@@ -299,6 +323,10 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             Ok(Outcome::Done)
         }
         Command::Check { config, tol, stride } => check_command(&config, tol, stride),
+        Command::View { config, report, output, method, modes, stresses } => {
+            let limits = rigidity_models::view::Limits { modes, stresses };
+            view_command(&config, report.as_deref(), &output, core_method(method), limits)
+        }
         Command::Analyze {
             config,
             json,
@@ -310,11 +338,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             eigensolver,
         } => {
             positive("zero-tol", zero_tol)?;
-            let method = match method {
-                Method::Auto => rigidity_core::Method::Auto,
-                Method::Dense => rigidity_core::Method::Dense,
-                Method::Sparse => rigidity_core::Method::Sparse,
-            };
+            let method = core_method(method);
             let method_of_partial = match eigensolver {
                 Eigensolver::Auto => PartialMethod::Auto,
                 Eigensolver::Lanczos => PartialMethod::Lanczos,
@@ -527,6 +551,52 @@ fn analyze_command(
         write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
     }
     emit(&if json { done.report().to_json() } else { done.summary() })?;
+    Ok(Outcome::Done)
+}
+
+/// The engine's method of the command line's.
+fn core_method(m: Method) -> rigidity_core::Method {
+    match m {
+        Method::Auto => rigidity_core::Method::Auto,
+        Method::Dense => rigidity_core::Method::Dense,
+        Method::Sparse => rigidity_core::Method::Sparse,
+    }
+}
+
+/// `view`: the page of a configuration, from an analysis run here or from a report.
+fn view_command(
+    config: &std::path::Path,
+    report: Option<&std::path::Path>,
+    output: &std::path::Path,
+    method: rigidity_core::Method,
+    limits: rigidity_models::view::Limits,
+) -> Result<Outcome, ModelError> {
+    use rigidity_models::format::report::Report;
+    let cfg = Configuration::read(config)?;
+    let title = config.file_name().map_or("rigidity".into(), |n| n.to_string_lossy().into_owned());
+    let page = match report {
+        Some(path) => {
+            let report = Report::read(path)?;
+            rigidity_models::work::report_page(&cfg, &report, &title, limits)?
+        }
+        None => {
+            let opts = AnalysisOptions {
+                method,
+                memory: rigidity_core::analysis::method::machine_memory(),
+                ..Default::default()
+            };
+            let mut progress = |st: &Stage| {
+                if st.seconds >= 0.5 {
+                    eprintln!("analysis: {} in {:.2} s", st.name, st.seconds);
+                }
+            };
+            rigidity_models::work::view_page(&cfg, &opts, &title, limits, &mut progress)?
+        }
+    };
+    rigidity_models::format::io::write_atomic(output, page.as_bytes())?;
+    if output.as_os_str() != "-" {
+        eprintln!("wrote {} ({:.1} MB)", output.display(), page.len() as f64 / 1e6);
+    }
     Ok(Outcome::Done)
 }
 

@@ -389,6 +389,24 @@ impl Report {
         }
     }
 
+    /// Read a report file (`rigidity analyze --json`); an error names the file and the key or
+    /// position serde found wrong.
+    pub fn read(path: &std::path::Path) -> Result<Self, crate::ModelError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| crate::ModelError::Io { path: name.clone(), message: e.to_string() })?;
+        let r: Report = serde_json::from_str(&text).map_err(|e| {
+            crate::ModelError::Invalid(format!("{name}: not a {REPORT_FORMAT} report: {e}"))
+        })?;
+        if r.format != REPORT_FORMAT {
+            return Err(crate::ModelError::Key {
+                key: "format".into(),
+                message: format!("{name} is {:?}, expected {REPORT_FORMAT:?}", r.format),
+            });
+        }
+        Ok(r)
+    }
+
     /// The report as pretty JSON, with a final newline.
     pub fn to_json(&self) -> String {
         format!("{}\n", serde_json::to_string_pretty(self).expect("a report is JSON"))

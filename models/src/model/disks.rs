@@ -257,13 +257,22 @@ pub fn stiffness(cfg: &Configuration) -> Result<f64, ModelError> {
     Ok(k)
 }
 
+/// The contacts the analysis keeps: pairs with h > 0 between disks that are not rattlers, in
+/// the configuration's disk indices and the order of the analysed system's constraints; and a
+/// rattler flag per disk.
+pub fn analysed_contacts(disks: &Disks<'_>) -> (Vec<Pair>, Vec<bool>) {
+    let contacts = disks.contacts();
+    let rattler = rattlers(disks.len(), &contacts);
+    let kept = contacts.into_iter().filter(|p| !rattler[p.i] && !rattler[p.j]).collect();
+    (kept, rattler)
+}
+
 /// The analysed system of a `disks` configuration: the contacts (h > 0) among the disks that
 /// are not rattlers, the rattlers' coordinates dropped. Returns the system and the rattlers.
 pub fn disk_system(cfg: &Configuration) -> Result<(System, Vec<usize>), ModelError> {
     let disks = disks_of(cfg)?;
     let k = stiffness(cfg)?;
-    let contacts = disks.contacts();
-    let rattler = rattlers(disks.len(), &contacts);
+    let (contacts, rattler) = analysed_contacts(&disks);
     let keep: Vec<usize> = (0..disks.len()).filter(|&i| !rattler[i]).collect();
     if keep.is_empty() {
         return Err(ModelError::Invalid(
@@ -278,11 +287,8 @@ pub fn disk_system(cfg: &Configuration) -> Result<(System, Vec<usize>), ModelErr
     let positions: Vec<f64> =
         keep.iter().flat_map(|&i| [cfg.positions[2 * i], cfg.positions[2 * i + 1]]).collect();
     let radii: Vec<f64> = keep.iter().map(|&i| cfg.radii[i]).collect();
-    let pairs: Vec<Pair> = contacts
-        .iter()
-        .filter(|p| !rattler[p.i] && !rattler[p.j])
-        .map(|p| Pair { i: index[p.i], j: index[p.j], shift: p.shift })
-        .collect();
+    let pairs: Vec<Pair> =
+        contacts.iter().map(|p| Pair { i: index[p.i], j: index[p.j], shift: p.shift }).collect();
     let sub = Disks { positions: &positions, radii: &radii, bx: disks.bx };
     let system = pair_system(&sub, &pairs, k)?;
     Ok((system, (0..disks.len()).filter(|&i| rattler[i]).collect()))

@@ -23,6 +23,23 @@ use crate::format::model::{Family, Trivial};
 
 /// The system of a `model` configuration, with its trivial motions.
 pub fn user_system(cfg: &Configuration) -> Result<System, ModelError> {
+    Ok(user_system_with_sites(cfg)?.0)
+}
+
+/// The points one constraint reads, as its stencil names them (for drawing it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintSites {
+    /// Each point input and polygon corner in input order: the point and its image shift.
+    pub points: Vec<(usize, [i32; 2])>,
+    /// The constraint reads a polygon (its corners are `points`, counterclockwise).
+    pub polygon: bool,
+}
+
+/// [`user_system`], and the points every constraint reads, in the system's constraint order.
+pub fn user_system_with_sites(
+    cfg: &Configuration,
+) -> Result<(System, Vec<ConstraintSites>), ModelError> {
+    let mut sites = Vec::new();
     let spec = cfg.model.as_ref().ok_or_else(|| bad("source", "missing required key"))?;
     let periodic = cfg.periodic_box.is_some();
     let kernels = Kernel::compile_with(&spec.source, Options { periodic })
@@ -48,13 +65,13 @@ pub fn user_system(cfg: &Configuration) -> Result<System, ModelError> {
             )
         })?;
         let reader = Reader { cfg, lattice, globals: &globals };
-        b = b.constraints(reader.family(fam, kernel, &key)?);
+        b = b.constraints(reader.family(fam, kernel, &key, &mut sites)?);
     }
     // Without a choice, the builder infers them from the boundary (docs/FORMAT.md's default).
     if let Some(t) = spec.trivial {
         b = b.trivial_motions(trivial_motions(cfg, t)?);
     }
-    Ok(b.build()?)
+    Ok((b.build()?, sites))
 }
 
 /// The trivial motions chosen by the configuration's `trivial`.
@@ -93,6 +110,7 @@ struct Stencil {
     slots: Vec<usize>,
     shifts: Vec<i32>,
     corners: usize,
+    points: Vec<(usize, [i32; 2])>,
 }
 
 /// A point as a stencil names it: the point and its image shift.
@@ -104,7 +122,13 @@ struct Site {
 
 impl Reader<'_> {
     /// The constraint set of one family.
-    fn family(&self, fam: &Family, kernel: &Kernel, key: &str) -> Result<TapeSet, ModelError> {
+    fn family(
+        &self,
+        fam: &Family,
+        kernel: &Kernel,
+        key: &str,
+        sites: &mut Vec<ConstraintSites>,
+    ) -> Result<TapeSet, ModelError> {
         let tape = kernel.tape();
         let inputs: Vec<(String, InputKind)> =
             tape.inputs.iter().filter(|(n, _)| !n.starts_with("__")).cloned().collect();
@@ -139,8 +163,9 @@ impl Reader<'_> {
                     ),
                 ));
             }
-            let Stencil { slots: mut stencil, shifts, corners } =
+            let Stencil { slots: mut stencil, shifts, corners, points } =
                 self.stencil(&inputs, entries, &sk)?;
+            sites.push(ConstraintSites { points, polygon: corners > 0 });
             let mut values = Vec::new();
             for (name, kind) in &params {
                 let pk = format!("{key}.params.{name}");
@@ -173,7 +198,8 @@ impl Reader<'_> {
         entries: &[Value],
         key: &str,
     ) -> Result<Stencil, ModelError> {
-        let mut st = Stencil { slots: Vec::new(), shifts: Vec::new(), corners: 0 };
+        let mut st =
+            Stencil { slots: Vec::new(), shifts: Vec::new(), corners: 0, points: Vec::new() };
         for (((name, kind), e), i) in inputs.iter().zip(entries).zip(0..) {
             let ek = format!("{key}[{i}]");
             match kind {
@@ -256,6 +282,7 @@ impl Reader<'_> {
         let d = self.cfg.dim;
         st.slots.extend(d * s.point..d * (s.point + 1));
         st.shifts.extend(s.shift);
+        st.points.push((s.point, s.shift));
     }
 }
 

@@ -1,6 +1,7 @@
 //! `rigidity reproduce`: the paper's three examples end to end: sweeps of spring networks (l0),
 //! vertex models with and without area terms (p0) and jammed disk packings; the figures (SVG, PNG
-//! and the CSV behind each); and the table of the paper's claims against what was measured.
+//! and the CSV behind each); a page (`rigidity view`) of each model's rigid and floppy ends; and
+//! the table of the paper's claims against what was measured.
 //!
 //! Samples go to `DIR/samples/<kind>/` through [`run_sweep`], so a killed reproduction resumes
 //! where it stopped. Phases: a sample is *rigid* when it is stressed (energetic case other than 1)
@@ -10,11 +11,12 @@
 //! minimisation did not converge are in no phase and are listed in the table.
 //!
 //! The parts: `observe` (phases and critical points from the sample files), `claims` (the
-//! table), `figures`.
+//! table), `figures`, `pages`.
 
 mod claims;
 mod figures;
 mod observe;
+mod pages;
 
 use std::path::Path;
 
@@ -260,6 +262,7 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     claims.extend(claims::disks(&study, preset));
     figures::densities_of_states(&figs, &study, preset.disks)?;
     figures::networks(&figs, &study)?;
+    pages::pages(&figs, &study)?;
     write_table(preset, out, &claims, timings, t0)?;
     Ok(claims)
 }
