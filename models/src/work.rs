@@ -101,7 +101,7 @@ pub fn minimize_configuration(
         if settings.fire_only || settings.handover.is_some() {
             return Err(ModelError::Invalid("fire_only and handover do not apply to disks: their relaxation alternates FIRE and Newton as the neighbour list follows the disks".into()));
         }
-        let r = crate::model::jamming::minimize_disks(cfg, fire_steps)?;
+        let r = crate::model::jamming::minimize_disks(cfg, fire_steps, observe)?;
         Minimized {
             energy: r.energy,
             max_force: r.max_force,

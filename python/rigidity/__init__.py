@@ -537,13 +537,15 @@ class Model:
         modes: int = 8,
         stresses: int = 4,
         title: str = "rigidity",
+        progress: bool = True,
     ) -> View:
         """The page of ``rigidity view``: the analysis run with `method` (its zero modes, lowest
         Hessian modes, second-order witness and self stresses), or a `report` shown instead (a
         Report, or ``rigidity analyze --json``'s text). At most `modes` zero modes and `modes`
-        Hessian modes, and `stresses` self stresses, are stored (as float32)."""
+        Hessian modes, and `stresses` self stresses, are stored (as float32); the analysis's slow
+        stages are shown on ``sys.stderr`` unless `progress` is False."""
         text = report.to_json() if isinstance(report, Report) else report
-        return View(self._m.view(method, text, modes, stresses, title))
+        return View(self._m.view(method, text, modes, stresses, title, progress))
 
     def check_derivatives(self, stride: int = 1, tol: float = 1e-6) -> DerivativeCheck:
         """Compare every constraint family's exact gradient and Hessian (and the assembled

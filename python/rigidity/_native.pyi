@@ -66,5 +66,6 @@ class Model:
         modes: int = 8,
         stresses: int = 4,
         title: str = "rigidity",
+        progress: bool = True,
     ) -> str: ...
     def check_derivatives(self, stride: int = 1) -> List[Dict[str, Any]]: ...

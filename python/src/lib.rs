@@ -414,7 +414,8 @@ impl Model {
 
     /// The page of `rigidity view` as HTML text: the analysis run here (`report_json` None), or
     /// the given report shown (`rigidity analyze --json`'s text).
-    #[pyo3(signature = (method="auto", report_json=None, modes=8, stresses=4, title="rigidity"))]
+    #[pyo3(signature = (method="auto", report_json=None, modes=8, stresses=4, title="rigidity", progress=true))]
+    #[allow(clippy::too_many_arguments)]
     fn view(
         &self,
         py: Python<'_>,
@@ -423,6 +424,7 @@ impl Model {
         modes: usize,
         stresses: usize,
         title: &str,
+        progress: bool,
     ) -> PyResult<String> {
         let limits = rigidity_models::view::Limits { modes, stresses };
         if let Some(text) = report_json {
@@ -440,8 +442,15 @@ impl Model {
             memory: rigidity_core::analysis::method::machine_memory(),
             ..Default::default()
         };
+        // The analysis's slow stages, as `rigidity view` shows them.
+        let mut observe = |st: &Stage| {
+            if progress && st.seconds >= 0.5 {
+                let line = format!("analysis: {} in {:.2} s\n", st.name, st.seconds);
+                Python::attach(|py| to_stderr(py, &line));
+            }
+        };
         engine(py, || {
-            rigidity_models::work::view_page(&self.cfg, &opts, title, limits, &mut |_| {})
+            rigidity_models::work::view_page(&self.cfg, &opts, title, limits, &mut observe)
         })
         .map_err(to_py)
     }

@@ -77,3 +77,30 @@ def test_help_is_useful():
     assert "Maxwell-Calladine" in rigidity.__doc__
     for f in [rigidity.framework, rigidity.custom, rigidity.Model.analyze, rigidity.Model.minimize, rigidity.Model.assemble]:
         assert f.__doc__ and len(f.__doc__) > 80, f
+
+
+def test_ctrl_c_stops_a_disk_minimisation_and_keeps_the_state_reached():
+    # 20000 disks of radius 0.5 at random in a box at packing fraction 1.1: far from a minimum.
+    n = 20000
+    side = float(np.sqrt(n * np.pi * 0.25 / 1.1))
+    rng = np.random.default_rng(3)
+    m = rigidity.from_dict(
+        {
+            "format": "rigidity/1",
+            "kind": "disks",
+            "box": {"lx": side, "ly": side, "gamma": 0.0},
+            "params": {"k": 1.0},
+            "positions": (rng.random((n, 2)) * side).tolist(),
+            "radii": [0.5] * n,
+        }
+    )
+    x0 = m.positions
+    e0 = m.assemble().energy
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        m.minimize(progress=False, fire_steps=10**7)
+    timer.cancel()
+    x = m.positions
+    assert np.isfinite(x).all() and not np.array_equal(x, x0)
+    assert m.assemble().energy < e0

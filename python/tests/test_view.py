@@ -270,3 +270,25 @@ def test_report_of_another_configuration_is_refused(cli, configs, tmp_path):
     assert r.returncode == 1 and "bad.json" in r.stderr and "missing field" in r.stderr
     with pytest.raises(rigidity.RigidityError, match="not of this configuration"):
         rigidity.load(configs["spring"]).view(report=report.read_text())
+
+
+@pytest.mark.parametrize("name", ["vertex", "disks", "icosahedron"])
+def test_the_picture_saves_as_svg(browser, pages, tmp_path, name):
+    import xml.etree.ElementTree as ET
+
+    p = Page(browser, pages[name])
+    try:
+        with p.page.expect_download() as d:
+            p.page.click("#svg")
+        saved = tmp_path / "picture.svg"
+        d.value.save_as(saved)
+        root = ET.fromstring(saved.read_text())
+        paths = root.findall(".//{http://www.w3.org/2000/svg}path")
+        assert root.tag == "{http://www.w3.org/2000/svg}svg" and len(paths) >= 2
+        colours = {q.get("stroke") for q in paths} | {q.get("fill") for q in paths}
+        # The elements in the scale's colours, and the points or disks beside them.
+        assert len(colours - {"none", None}) >= 2, colours
+        assert saved.read_text() == p.js("window.rigidityView.svg()")
+        assert p.errors == []
+    finally:
+        p.close()

@@ -14,6 +14,8 @@
 //! A packing is jammed when its minimum has E > 0; every count comes from the exact contact
 //! network (h > 0).
 
+use std::ops::ControlFlow;
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rigidity_core::analysis::shear::pressure;
@@ -23,7 +25,8 @@ use serde_json::{json, Map};
 
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind, PeriodicBox};
-use crate::model::disks::{pair_system, rattlers, Disks, Pair};
+use crate::model::disks::{analysed_contacts, pair_system, Disks};
+use crate::model::minimize::{tell, Observer, Progress};
 
 /// Settings of the protocol.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -171,6 +174,7 @@ fn relax(
     radii: &[f64],
     bx: PeriodicBox,
     opts: &JammingOptions,
+    observe: Observer<'_>,
 ) -> Result<Relaxed, ModelError> {
     let n = radii.len();
     let mean_d = 2.0 * radii.iter().sum::<f64>() / n as f64;
@@ -195,6 +199,8 @@ fn relax(
     let mut fire_fraction = 1e-3;
     // Rounds that ended unconverged (rebuilds of the list do not count).
     let mut unconverged = 0usize;
+    // The force FIRE hands over at, last computed (for the observer).
+    let mut target = 0.0;
     for _round in 0..10_000 {
         let disks = Disks { positions, radii, bx };
         let pairs = disks.pairs_within(skin);
@@ -213,8 +219,14 @@ fn relax(
             .min(opts.fire_steps)
             .min(fire_cap.saturating_sub(fire_total));
         loop {
-            let target = (fire.iterations + 10).min(budget);
-            fire.run(&mut sys, target)?;
+            let until = (fire.iterations + 10).min(budget);
+            fire.run(&mut sys, until)?;
+            let steps = fire_total + fire.iterations;
+            let told = tell(observe, Progress::Fire { steps, max_force: fire.max_force, target });
+            if let Err(e) = told {
+                positions.copy_from_slice(sys.coordinates());
+                return Err(e);
+            }
             if moved_too_far(sys.coordinates()) {
                 rebuild = true;
                 break;
@@ -223,6 +235,7 @@ fn relax(
                 continue;
             }
             let scale = force_scale(&sys, fire.energy)?;
+            target = fire_fraction * scale;
             if fire.energy <= 1e-30 * n as f64
                 || fire.max_force <= fire_fraction * scale
                 || fire.max_force < 1e-15
@@ -241,6 +254,8 @@ fn relax(
         newton.run(&mut sys, 30)?;
         newton_total += newton.iterations;
         positions.copy_from_slice(sys.coordinates());
+        let (max_force, energy, damping) = (newton.max_force, newton.energy, newton.damping);
+        tell(observe, Progress::Newton { steps: newton_total, max_force, energy, damping })?;
         if moved_too_far(positions) {
             continue;
         }
@@ -297,16 +312,19 @@ pub struct DiskMinimization {
 /// Minimise a `disks` configuration at its radii, in place, as the jamming protocol does: the
 /// neighbour list is rebuilt whenever a disk has moved by half its skin, and the result is a
 /// minimum of the true energy, every overlapping pair in the list. (A system built from the
-/// starting contacts alone would miss the contacts that form on the way.)
+/// starting contacts alone would miss the contacts that form on the way.) `observe` sees each
+/// stretch of ten FIRE steps and each Newton run; its break ends the minimisation with
+/// [`ModelError::Interrupted`], `cfg` at the state reached.
 pub fn minimize_disks(
     cfg: &mut Configuration,
     fire_steps: usize,
+    observe: Observer<'_>,
 ) -> Result<DiskMinimization, ModelError> {
     let k = crate::model::disks::stiffness(cfg)?;
     let bx = crate::model::disks::disks_of(cfg)?.bx;
     let opts = JammingOptions { k, fire_steps, ..Default::default() };
     let radii = cfg.radii.clone();
-    let r = relax(&mut cfg.positions, &radii, bx, &opts)?;
+    let r = relax(&mut cfg.positions, &radii, bx, &opts, observe)?;
     Ok(DiskMinimization {
         energy: r.energy,
         max_force: r.max_force,
@@ -318,9 +336,7 @@ pub fn minimize_disks(
 
 fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage {
     let disks = Disks { positions, radii, bx };
-    let contacts = disks.contacts();
-    let rattler = rattlers(radii.len(), &contacts);
-    let kept: Vec<&Pair> = contacts.iter().filter(|p| !rattler[p.i] && !rattler[p.j]).collect();
+    let (kept, rattler) = analysed_contacts(&disks);
     let non_rattlers = rattler.iter().filter(|r| !**r).count();
     let jammed = r.energy > 1e-26 * radii.len() as f64 && non_rattlers > 0;
     Stage {
@@ -346,7 +362,7 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
     let (mut positions, mut radii) = initial(opts)?;
     let bx = PeriodicBox { lx: 1.0, ly: 1.0, gamma: 0.0 };
     Disks { positions: &positions, radii: &radii, bx }.validate()?;
-    let r = relax(&mut positions, &radii, bx, opts)?;
+    let r = relax(&mut positions, &radii, bx, opts, &mut |_| ControlFlow::Continue(()))?;
     let first = stage(&positions, &radii, bx, r);
     progress(&first);
     if !first.jammed {
@@ -399,7 +415,7 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
         positions.copy_from_slice(base_pos);
         let s = (phi / base_phi).sqrt();
         radii.iter_mut().zip(base_radii).for_each(|(r, h)| *r = h * s);
-        let r = relax(&mut positions, &radii, bx, opts)?;
+        let r = relax(&mut positions, &radii, bx, opts, &mut |_| ControlFlow::Continue(()))?;
         let st = stage(&positions, &radii, bx, r);
         progress(&st);
         if st.jammed {

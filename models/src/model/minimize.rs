@@ -108,7 +108,7 @@ pub enum Progress {
 pub type Observer<'a> = &'a mut dyn FnMut(Progress) -> ControlFlow<()>;
 
 /// Tell `observe` of `p`; a break is [`ModelError::Interrupted`].
-fn tell(
+pub(crate) fn tell(
     observe: &mut dyn FnMut(Progress) -> ControlFlow<()>,
     p: Progress,
 ) -> Result<(), ModelError> {

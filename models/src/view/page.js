@@ -141,7 +141,7 @@
     modes.map((m, k) => '<option value="' + k + '">' + esc(modeLabel(m)) + "</option>").join("") + "</select>" +
     '<label for="amp">amplitude A (mean bar lengths): <span id="ampv"></span></label>' +
     '<input id="amp" type="range" min="0" max="1" step="0.01">' +
-    '<button id="play"></button>' +
+    '<button id="play"></button> <button id="svg" title="the picture as it is now, as a vector figure">save SVG</button>' +
     (box ? ' <label><input id="images" type="checkbox"> periodic images</label>' : "") +
     (S.summary ? "<details><summary>the analysis's summary</summary><pre>" + esc(S.summary) + "</pre></details>" : "") +
     '<p style="color:#777">drag: ' + (dim === 3 ? "turn" : "pan") + "; wheel: zoom; hover: an element's values</p>";
@@ -158,6 +158,13 @@
   $("mode").onchange = (e) => { state.mode = +e.target.value; draw(); };
   $("amp").oninput = (e) => { state.amp = +e.target.value; syncControls(); draw(); };
   $("play").onclick = () => { state.paused = !state.paused; syncControls(); };
+  $("svg").onclick = () => {
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(new Blob([svg()], { type: "image/svg+xml" }));
+    link.download = (document.title || "rigidity").replace(/[^\w.-]+/g, "_") + ".svg";
+    link.click();
+    setTimeout(() => URL.revokeObjectURL(link.href), 1000);
+  };
   if (box) { $("images").checked = state.images; $("images").onchange = (e) => { state.images = e.target.checked; instances = buildInstances(); draw(); }; }
 
   // ---- colours ----------------------------------------------------------------------------
@@ -287,51 +294,59 @@
     }
     if (S.polygon_closed[p]) path.closePath();
   }
+  ctx.newPath = () => new Path2D();
   function draw() {
     const t0 = performance.now();
     positions();
-    const tp = performance.now();
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.clearRect(0, 0, W, H);
+    render(ctx, t0);
+    const t1 = performance.now();
+    view.frames++;
+    view.lastFrameMs = t1 - t0;
+    if (view.firstFrameMs === null) view.firstFrameMs = t1;
+  }
+  // Draw the frame at X on `g`: the canvas's context, or an SVG recorder with the same calls.
+  function render(g, tp0) {
     const s = fit.s * state.zoom;
     const lw = Math.max(0.4, Math.min(3, 0.08 * scaleLength * s));
     // A software rasteriser (headless Chromium's) strokes lines up to 1 px wide as hairlines,
     // five times faster than wider ones, and round caps and joins cost more again: a large
     // picture is drawn in 1 px butt lines, a small one in thicker rounded ones.
     const many = instances.bars.length + instances.polys.length > 3 * 20000;
-    ctx.lineJoin = many ? "miter" : "round"; ctx.lineCap = many ? "butt" : "round";
+    g.lineJoin = many ? "miter" : "round"; g.lineCap = many ? "butt" : "round";
     if (box) {
-      ctx.save();
+      g.save();
       const c = [[0, 0], [1, 0], [1, 1], [0, 1]].map(([a, b]) => {
         const x = a * box.lx + b * box.gamma * box.ly, y = b * box.ly;
         return [W / 2 + state.panX + (x - fit.cx) * s, H / 2 + state.panY - (y - fit.cy) * s];
       });
-      ctx.beginPath(); c.forEach((q, k) => (k ? ctx.lineTo(q[0], q[1]) : ctx.moveTo(q[0], q[1]))); ctx.closePath();
-      ctx.strokeStyle = "#888"; ctx.setLineDash([4, 4]); ctx.lineWidth = 1; ctx.stroke(); ctx.setLineDash([]);
+      g.beginPath(); c.forEach((q, k) => (k ? g.lineTo(q[0], q[1]) : g.moveTo(q[0], q[1]))); g.closePath();
+      g.strokeStyle = "#888"; g.setLineDash([4, 4]); g.lineWidth = 1; g.stroke(); g.setLineDash([]);
       if (state.images) {
         // Clip to the box widened by MARGIN.
         const m = MARGIN, w = [[-m, -m], [1 + m, -m], [1 + m, 1 + m], [-m, 1 + m]].map(([a, b]) => {
           const x = a * box.lx + b * box.gamma * box.ly, y = b * box.ly;
           return [W / 2 + state.panX + (x - fit.cx) * s, H / 2 + state.panY - (y - fit.cy) * s];
         });
-        ctx.beginPath(); w.forEach((q, k) => (k ? ctx.lineTo(q[0], q[1]) : ctx.moveTo(q[0], q[1]))); ctx.closePath(); ctx.clip();
+        g.beginPath(); w.forEach((q, k) => (k ? g.lineTo(q[0], q[1]) : g.moveTo(q[0], q[1]))); g.closePath(); g.clip();
       }
     }
     // Disks.
     if (radii) {
       const I = instances.disks;
-      ctx.lineWidth = 1;
+      g.lineWidth = 1;
       for (const rat of [false, true]) {
-        ctx.beginPath();
+        g.beginPath();
         for (let k = 0; k < I.length; k += 3) {
           const d = I[k]; if (rattlers.has(d) !== rat) continue;
           screen(d, I[k + 1], I[k + 2], A);
-          ctx.moveTo(A[0] + radii[d] * s, A[1]); ctx.arc(A[0], A[1], radii[d] * s, 0, 2 * Math.PI);
+          g.moveTo(A[0] + radii[d] * s, A[1]); g.arc(A[0], A[1], radii[d] * s, 0, 2 * Math.PI);
         }
-        ctx.fillStyle = rat ? "#f4f4f4" : "#e3e9f0"; ctx.fill();
-        ctx.strokeStyle = rat ? "#bbb" : "#7a8a9a"; ctx.setLineDash(rat ? [3, 3] : []); ctx.stroke();
+        g.fillStyle = rat ? "#f4f4f4" : "#e3e9f0"; g.fill();
+        g.strokeStyle = rat ? "#bbb" : "#7a8a9a"; g.setLineDash(rat ? [3, 3] : []); g.stroke();
       }
-      ctx.setLineDash([]);
+      g.setLineDash([]);
     }
     // The configuration at rest, faint under a displaced small picture: the mode's motion
     // reads in a still frame too.
@@ -339,7 +354,7 @@
     if (displaced && !many && !radii) {
       const moved = Float64Array.from(X);
       X.set(rest);
-      const ghost = new Path2D();
+      const ghost = g.newPath();
       const I = instances.bars;
       for (let k = 0; k < I.length; k += 3) {
         const e = I[k];
@@ -349,13 +364,13 @@
       }
       const P = instances.polys;
       for (let k = 0; k < P.length; k += 3) polyPath(ghost, P[k], P[k + 1], P[k + 2]);
-      ctx.strokeStyle = "#e2e2e2"; ctx.lineWidth = 1.5 * lw + 0.5; ctx.stroke(ghost);
+      g.strokeStyle = "#e2e2e2"; g.lineWidth = 1.5 * lw + 0.5; g.stroke(ghost);
       X.set(moved);
     }
     // Families: fills first, then strokes, one path per colour.
     for (const pass of ["fill", "stroke"]) families.forEach((fam, f) => {
       if (fam.paint !== pass) return;
-      const paths = palette.map(() => new Path2D());
+      const paths = palette.map(() => g.newPath());
       const bucket = colours[f].bucket;
       const I = fam.elements === "bars" ? instances.bars : instances.polys;
       for (let k = 0; k < I.length; k += 3) {
@@ -367,32 +382,73 @@
           path.moveTo(A[0], A[1]); path.lineTo(B[0], B[1]);
         } else polyPath(path, e, I[k + 1], I[k + 2]);
       }
-      timings.paths = performance.now() - tp;
+      timings.paths = performance.now() - tp0;
       paths.forEach((p, c) => {
-        if (pass === "fill") { ctx.fillStyle = palette[c]; ctx.fill(p); }
-        else { ctx.strokeStyle = palette[c]; ctx.lineWidth = many ? 1 : fam.elements === "bars" ? 1.5 * lw + 0.5 : lw; ctx.stroke(p); }
+        if (pass === "fill") { g.fillStyle = palette[c]; g.fill(p); }
+        else { g.strokeStyle = palette[c]; g.lineWidth = many ? 1 : fam.elements === "bars" ? 1.5 * lw + 0.5 : lw; g.stroke(p); }
       });
       if (pass === "fill") {
-        const edge = new Path2D();
+        const edge = g.newPath();
         for (let k = 0; k < I.length; k += 3) if (fam.rowOf[I[k]] >= 0) polyPath(edge, I[k], I[k + 1], I[k + 2]);
-        ctx.strokeStyle = "rgba(60,60,60,0.35)"; ctx.lineWidth = 0.5; ctx.stroke(edge);
+        g.strokeStyle = "rgba(60,60,60,0.35)"; g.lineWidth = 0.5; g.stroke(edge);
       }
     });
     // Points of frameworks and user models.
     if (!radii && S.kind !== "spring" && S.kind !== "vertex" && n <= 20000) {
       const r = Math.max(1.5, Math.min(5, 0.12 * scaleLength * s));
-      ctx.beginPath();
-      for (let p = 0; p < n; p++) { if (pinned.has(p)) continue; screen(p, 0, 0, A); ctx.moveTo(A[0] + r, A[1]); ctx.arc(A[0], A[1], r, 0, 2 * Math.PI); }
-      ctx.fillStyle = "#333"; ctx.fill();
-      ctx.beginPath();
-      for (const p of pinned) { screen(p, 0, 0, A); ctx.rect(A[0] - 1.4 * r, A[1] - 1.4 * r, 2.8 * r, 2.8 * r); }
-      ctx.fillStyle = "#000"; ctx.fill();
+      g.beginPath();
+      for (let p = 0; p < n; p++) { if (pinned.has(p)) continue; screen(p, 0, 0, A); g.moveTo(A[0] + r, A[1]); g.arc(A[0], A[1], r, 0, 2 * Math.PI); }
+      g.fillStyle = "#333"; g.fill();
+      g.beginPath();
+      for (const p of pinned) { screen(p, 0, 0, A); g.rect(A[0] - 1.4 * r, A[1] - 1.4 * r, 2.8 * r, 2.8 * r); }
+      g.fillStyle = "#000"; g.fill();
     }
-    if (box) ctx.restore();
-    const t1 = performance.now();
-    view.frames++;
-    view.lastFrameMs = t1 - t0;
-    if (view.firstFrameMs === null) view.firstFrameMs = t1;
+    if (box) g.restore();
+  }
+
+  // ---- SVG --------------------------------------------------------------------------------
+  // The frame as a vector figure: the calls of `render` recorded as SVG paths (full circles
+  // only, as `render` draws them; one clip, the box's).
+  function svgRecorder() {
+    const out = [], r = (x) => Math.round(x * 100) / 100;
+    const path = () => ({
+      d: [],
+      moveTo(x, y) { this.d.push("M" + r(x) + " " + r(y)); },
+      lineTo(x, y) { this.d.push("L" + r(x) + " " + r(y)); },
+      closePath() { this.d.push("Z"); },
+      arc(x, y, a) { this.d.push("M" + r(x - a) + " " + r(y) + "a" + r(a) + " " + r(a) + " 0 1 0 " + r(2 * a) + " 0a" + r(a) + " " + r(a) + " 0 1 0 " + r(-2 * a) + " 0"); },
+      rect(x, y, w, h) { this.d.push("M" + r(x) + " " + r(y) + "h" + r(w) + "v" + r(h) + "h" + r(-w) + "Z"); },
+    });
+    let cur = path(), dash = [], groups = 0;
+    const g = {
+      fillStyle: "#000", strokeStyle: "#000", lineWidth: 1, lineCap: "butt", lineJoin: "miter",
+      newPath: path,
+      beginPath() { cur = path(); },
+      moveTo(x, y) { cur.moveTo(x, y); }, lineTo(x, y) { cur.lineTo(x, y); },
+      closePath() { cur.closePath(); }, arc(x, y, a) { cur.arc(x, y, a); },
+      rect(x, y, w, h) { cur.rect(x, y, w, h); },
+      setLineDash(d) { dash = d; },
+      save() {}, restore() { while (groups > 0) { out.push("</g>"); groups--; } },
+      clip() {
+        out.push('<clipPath id="box"><path d="' + cur.d.join("") + '"/></clipPath><g clip-path="url(#box)">');
+        groups++;
+      },
+      fill(p) { const q = p || cur; if (q.d.length) out.push('<path d="' + q.d.join("") + '" fill="' + this.fillStyle + '" stroke="none"/>'); },
+      stroke(p) {
+        const q = p || cur;
+        if (!q.d.length) return;
+        out.push('<path d="' + q.d.join("") + '" fill="none" stroke="' + this.strokeStyle + '" stroke-width="' + r(this.lineWidth) + '" stroke-linecap="' + this.lineCap + '" stroke-linejoin="' + this.lineJoin + '"' + (dash.length ? ' stroke-dasharray="' + dash.join(" ") + '"' : "") + "/>");
+      },
+    };
+    g.finish = () => '<svg xmlns="http://www.w3.org/2000/svg" width="' + W + '" height="' + H + '" viewBox="0 0 ' + W + " " + H + '">' + '<rect width="100%" height="100%" fill="#fafafa"/>' + out.join("") + "</svg>\n";
+    return g;
+  }
+  // The current frame as an SVG document.
+  function svg() {
+    positions();
+    const g = svgRecorder();
+    render(g, performance.now());
+    return g.finish();
   }
 
   // ---- hover ------------------------------------------------------------------------------
@@ -531,6 +587,7 @@
   view.polygonCentroid = (p) => { let x = 0, y = 0; const m = offs[p + 1] - offs[p]; for (let k = offs[p]; k < offs[p + 1]; k++) { screen(corners[3 * k], corners[3 * k + 1], corners[3 * k + 2], A); x += A[0] / m; y += A[1] / m; } return [x, y]; };
   view.modes = modes.map(modeLabel);
   view.fields = fields.map((f) => f.name);
+  view.svg = svg;
   view.setPhase = (fraction) => { state.phase = fraction * 2 * Math.PI; draw(); };
   view.setMode = (k) => { state.mode = k; $("mode").value = k; draw(); };
   view.pause = () => { state.paused = true; syncControls(); };
