@@ -3,10 +3,12 @@
 //!
 //! Value in f64, gradient with first-order vector duals (`DualSVec64<N>`), Hessian with
 //! second-order vector duals (`Dual2SVec64<N>`): fixed sizes, so nothing is allocated per
-//! evaluation and every dual is `Copy`.
+//! evaluation and every dual is `Copy` ([`FnSet`]). Where the stencils differ in length (cells
+//! with different numbers of corners), [`DynFnSet`] takes one closure over dynamic-size duals
+//! (`Dual2DVec64`), sized per constraint.
 
-use nalgebra::{Const, U1};
-use num_dual::{Derivative, Dual2SVec64, DualNum, DualSVec64};
+use nalgebra::{Const, Dyn, U1};
+use num_dual::{Derivative, Dual2DVec64, Dual2SVec64, DualNum, DualSVec64};
 
 use crate::constraint::{ConstraintSet, Local};
 use crate::error::LocalError;
@@ -175,5 +177,160 @@ where
         let r = (self.f)(a, seed_dual2(lift(q)?));
         write_dual2(&r, out);
         Ok(())
+    }
+}
+
+/// A constraint family from a closure over dynamic-size second-order duals: each constraint's
+/// stencil has its own length, as cells with different numbers of corners need (one family,
+/// where [`FnSet`] needs one per stencil size).
+///
+/// The closure receives the constraint's index and its stencil values as [`Dual2DVec64`] (the
+/// derivatives sized to that stencil) and returns f_a. The duals are heap vectors, not `Copy`:
+/// combine them by reference (`&a * &b`) or `clone()`. Each evaluation allocates; [`FnSet`] is
+/// the faster choice where the stencils have one size.
+///
+/// ```
+/// use rigidity_core::constraint::dual::DynFnSet;
+/// use num_dual::Dual2DVec64;
+/// // f = A - 1, the shoelace area of a polygon of any number of corners (x0, y0, x1, y1, ...).
+/// let area = |_a: usize, q: &[Dual2DVec64]| {
+///     let n = q.len() / 2;
+///     let mut twice = Dual2DVec64::from_re(0.0);
+///     for k in 0..n {
+///         let (i, j) = (2 * k, 2 * ((k + 1) % n));
+///         twice = twice + &q[i] * &q[j + 1] - &q[j] * &q[i + 1];
+///     }
+///     twice * 0.5 - 1.0
+/// };
+/// let cells = DynFnSet::new("area", vec![vec![0, 1, 2, 3, 4, 5], vec![2, 3, 6, 7, 8, 9, 4, 5]], area);
+/// # let _ = cells;
+/// ```
+pub struct DynFnSet<F> {
+    name: String,
+    /// Every stencil, flat; constraint `a` reads `vars[offsets[a]..offsets[a + 1]]`.
+    vars: Vec<usize>,
+    offsets: Vec<usize>,
+    max: usize,
+    f: F,
+}
+
+impl<F> DynFnSet<F>
+where
+    F: Fn(usize, &[Dual2DVec64]) -> Dual2DVec64 + Send + Sync,
+{
+    /// Constraints `a = 0..stencils.len()`, constraint `a` reading `stencils[a]`.
+    pub fn new(name: impl Into<String>, stencils: Vec<Vec<usize>>, f: F) -> Self {
+        let mut offsets = vec![0];
+        let mut vars = Vec::new();
+        for s in &stencils {
+            vars.extend_from_slice(s);
+            offsets.push(vars.len());
+        }
+        let max = stencils.iter().map(Vec::len).max().unwrap_or(0);
+        Self { name: name.into(), vars, offsets, max, f }
+    }
+}
+
+impl<F> ConstraintSet for DynFnSet<F>
+where
+    F: Fn(usize, &[Dual2DVec64]) -> Dual2DVec64 + Send + Sync,
+{
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn len(&self) -> usize {
+        self.offsets.len() - 1
+    }
+    fn stencil(&self, a: usize) -> &[usize] {
+        &self.vars[self.offsets[a]..self.offsets[a + 1]]
+    }
+    fn max_stencil(&self) -> usize {
+        self.max
+    }
+    fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> Result<(), LocalError> {
+        let n = q.len();
+        let x: Vec<Dual2DVec64> =
+            q.iter().enumerate().map(|(k, &v)| Dual2DVec64::from_re(v).derivative(n, k)).collect();
+        let r = (self.f)(a, &x);
+        out.value = r.re;
+        if out.wants_gradient() {
+            let g = r.v1.unwrap_generic(U1, Dyn(n));
+            out.gradient.copy_from_slice(g.as_slice());
+        }
+        if out.wants_hessian() {
+            // Column-major; the Hessian is symmetric, so either order is the same.
+            let h = r.v2.unwrap_generic(Dyn(n), Dyn(n));
+            out.hessian.copy_from_slice(h.as_slice());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraint::fd::{check_constraints, FdOptions};
+    use crate::System;
+
+    /// Twice the shoelace area of the polygon (x0, y0, x1, y1, ...), for any number type.
+    fn twice_area_dyn(q: &[Dual2DVec64]) -> Dual2DVec64 {
+        let n = q.len() / 2;
+        let mut s = Dual2DVec64::from_re(0.0);
+        for k in 0..n {
+            let (i, j) = (2 * k, 2 * ((k + 1) % n));
+            s = s + &q[i] * &q[j + 1] - &q[j] * &q[i + 1];
+        }
+        s
+    }
+
+    /// Cells of 3, 4, 5 and 6 corners on one family: derivatives against finite differences,
+    /// and the 4-corner cell against the fixed-size closure set to rounding.
+    #[test]
+    fn polygons_of_any_size_in_one_family() {
+        // Corners of a hexagon, a pentagon, a square and a triangle, sharing no points.
+        let mut coords = Vec::new();
+        let mut stencils = Vec::new();
+        for (c, corners) in [6usize, 5, 4, 3].iter().enumerate() {
+            let first = coords.len();
+            for k in 0..*corners {
+                let t = std::f64::consts::TAU * k as f64 / *corners as f64 + 0.1 * c as f64;
+                coords.extend([3.0 * c as f64 + t.cos() * 1.1, t.sin() * (0.9 + 0.05 * k as f64)]);
+            }
+            stencils.push((first..coords.len()).collect::<Vec<_>>());
+        }
+        let square = stencils[2].clone();
+        let cells = DynFnSet::new("area", stencils, |_a, q| twice_area_dyn(q) * 0.5 - 1.0);
+        assert_eq!((cells.len(), cells.max_stencil(), cells.stencil(3).len()), (4, 12, 6));
+        let fixed: [usize; 8] = square.clone().try_into().unwrap();
+        let four = FnSet::new("area4", vec![fixed], |_a, q: [Dual2SVec64<8>; 8]| {
+            let mut s = Dual2SVec64::<8>::from_re(0.0);
+            for k in 0..4 {
+                let (i, j) = (2 * k, 2 * ((k + 1) % 4));
+                s += q[i] * q[j + 1] - q[j] * q[i + 1];
+            }
+            s * 0.5 - 1.0
+        });
+        let system = System::builder(coords.clone(), 2)
+            .constraints(cells)
+            .constraints(four)
+            .trivial_motions(Vec::new())
+            .build()
+            .unwrap();
+        let fd = check_constraints(&system, &FdOptions::default()).unwrap();
+        assert!(fd.checked == 5 && fd.worst_error() < 1e-7, "{fd}");
+        let ev = system.evaluate(crate::Order::Hessian).unwrap();
+        // Row 2 (the square in the dynamic family) and row 4 (the same square, fixed size).
+        assert!((ev.values()[2] - ev.values()[4]).abs() < 1e-15);
+        let (g2, g4) = (ev.local_gradient(&system, 2), ev.local_gradient(&system, 4));
+        assert!(g2.iter().zip(g4).all(|(a, b)| (a - b).abs() < 1e-15));
+        let (h2, h4) = (ev.local_hessian(&system, 2), ev.local_hessian(&system, 4));
+        assert_eq!(h2.len(), 64);
+        assert!(h2.iter().zip(h4).all(|(a, b)| (a - b).abs() < 1e-15));
+        // The exact area of the regular-ish hexagon: twice the area is the shoelace sum.
+        let hex = &coords[..12];
+        let shoelace: f64 = (0..6)
+            .map(|k| hex[2 * k] * hex[(2 * k + 3) % 12] - hex[(2 * k + 2) % 12] * hex[2 * k + 1])
+            .sum();
+        assert!((ev.values()[0] - (0.5 * shoelace - 1.0)).abs() < 1e-14);
     }
 }
