@@ -2,6 +2,7 @@
 //! in closed form: every test runs each method.
 
 use faer::sparse::{SparseColMat, Triplet};
+use rigidity_core::analysis::modes::count_zeros_by_inertia;
 use rigidity_core::linalg::eigen::{
     sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec,
 };
@@ -146,6 +147,41 @@ fn a_zero_eigenvalue_of_higher_multiplicity_than_the_lanczos_block() {
             spec.values[r]
         );
     }
+}
+
+#[test]
+fn zeros_counted_by_inertia_agree_with_the_eigenpairs_and_bound_the_gap() {
+    // 300 rings of 20: 300 exact zeros, the first nonzero eigenvalue 2 - 2 cos(2 pi / 20).
+    let (r, n) = (300, 20);
+    let a = rings(r, n);
+    let first = 2.0 - 2.0 * (std::f64::consts::TAU / n as f64).cos();
+    let z = count_zeros_by_inertia(&a, 1e-10, 1e3).unwrap().unwrap();
+    assert_eq!((z.count, z.bracketed, z.clear), (r, true, true), "{z:?}");
+    // The bracket is a true one: the zeros (rounding, ~1e-15) below it, the first nonzero above.
+    let (lo, hi) = (z.largest_zero.unwrap(), z.smallest_nonzero.unwrap());
+    assert!((1e-14..=1e-10).contains(&lo) && (1e-10..=first).contains(&hi), "{z:?}");
+    assert!((z.gap.unwrap() - hi / lo).abs() <= 1e-9 * hi / lo);
+    // The same count as the eigenpairs give, on a smaller instance.
+    let b = rings(40, 100);
+    let (eig, _) = count_lowest_zeros(&b, 4, 1e-10, 1e3, &PartialOptions::default()).unwrap();
+    let by_inertia = count_zeros_by_inertia(&b, 1e-10, 1e3).unwrap().unwrap();
+    assert_eq!((eig.count, eig.clear), (by_inertia.count, by_inertia.clear));
+}
+
+#[test]
+fn an_eigenvalue_near_the_tolerance_narrows_the_inertia_bracket() {
+    // Eigenvalues 0, 0, 2e-11 (below the tolerance 1e-10), 1e-8, 1, 2: c = 3, every zero below
+    // 1e-10 (the count drops a decade lower), the rest at or above the bracket's top, which can
+    // be no higher than 1e-8. Its ratio, at most 1e2, is below the clear ratio 1e3.
+    let d = [0.0, 0.0, 2e-11, 1e-8, 1.0, 2.0];
+    let t: Vec<Triplet<usize, usize, f64>> =
+        d.iter().enumerate().map(|(i, &v)| Triplet::new(i, i, v)).collect();
+    let a = SparseColMat::try_new_from_triplets(d.len(), d.len(), &t).unwrap();
+    let z = count_zeros_by_inertia(&a, 1e-10, 1e3).unwrap().unwrap();
+    assert_eq!(z.count, 3, "{z:?}");
+    assert!(!z.clear, "{z:?}");
+    let (lo, hi) = (z.largest_zero.unwrap(), z.smallest_nonzero.unwrap());
+    assert!((2e-11..=1.25e-10).contains(&lo) && (1e-10..=1e-8).contains(&hi), "{z:?}");
 }
 
 #[test]

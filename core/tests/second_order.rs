@@ -224,3 +224,92 @@ fn many_zero_modes_around_the_origin_are_not_prestress_stable() {
     let (z, _) = d.witness.unwrap();
     assert!(residual(&forms, &z) < 1e-9);
 }
+
+/// lambda_min of sum c_J Q_J.
+fn lambda_min(forms: &[Mat<f64>], c: &[f64]) -> f64 {
+    let n = forms[0].nrows();
+    let a = Mat::from_fn(n, n, |i, j| forms.iter().zip(c).map(|(f, w)| w * f[(i, j)]).sum());
+    rigidity_core::linalg::eigen::eigh(a.as_ref(), false, "test").unwrap().values[0]
+}
+
+/// Symmetric m x m forms from a seeded generator, each made traceless when asked.
+fn random_forms(k: usize, m: usize, seed: u64, traceless: bool) -> Vec<Mat<f64>> {
+    let mut rng = rigidity_core::random::SplitMix64::new(seed);
+    (0..k)
+        .map(|_| {
+            let mut a = Mat::from_fn(m, m, |_, _| rng.normal());
+            a = Mat::from_fn(m, m, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+            if traceless {
+                let t = (0..m).map(|i| a[(i, i)]).sum::<f64>() / m as f64;
+                (0..m).for_each(|i| a[(i, i)] -= t);
+            }
+            a
+        })
+        .collect()
+}
+
+#[test]
+fn traceless_forms_have_a_dual_certificate_that_bounds_every_combination() {
+    // tr(Q_J I/m) = 0 for traceless forms: no combination is positive definite (its trace is
+    // zero), and the identity over m is one density matrix annihilating every form. The dual
+    // found must bound lambda_min of every unit combination, which random ones check.
+    for (k, m, seed) in [(3, 4, 1), (5, 6, 2), (9, 6, 3)] {
+        let forms = random_forms(k, m, seed, true);
+        let d = run(&forms);
+        assert!(d.certificate.is_none(), "k = {k}: {:?}", d.certificate);
+        let dual = d.dual.expect("a dual certificate");
+        assert!(dual.bound <= 1e-9, "k = {k}, m = {m}: bound {}", dual.bound);
+        // The bound is relative to the largest spectral radius of the forms.
+        let radius = |f: &Mat<f64>| {
+            let one = std::slice::from_ref(f);
+            lambda_min(one, &[1.0]).abs().max(lambda_min(one, &[-1.0]).abs())
+        };
+        let scale = forms.iter().map(radius).fold(0.0, f64::max);
+        let mut rng = rigidity_core::random::SplitMix64::new(seed + 100);
+        for _ in 0..200 {
+            let c: Vec<f64> = (0..k).map(|_| rng.normal()).collect();
+            let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let c: Vec<f64> = c.iter().map(|x| x / n).collect();
+            assert!(lambda_min(&forms, &c) <= dual.bound * scale + 1e-12);
+        }
+    }
+}
+
+#[test]
+fn a_planted_common_zero_is_found_by_the_witness_and_a_definite_combination_by_its_certificate() {
+    // Forms Q_J = A_J - (u^T A_J u) u u^T... made to vanish on a planted unit u: every u^T Q_J u
+    // is 0, so the system is not second-order rigid; the witness must satisfy every equation
+    // to 1e-12. Adding a large multiple of the identity to the first form makes it definite:
+    // then the verdict is prestress stability, decided by the certificate, with no dual.
+    let (k, m) = (4, 5);
+    let u: Vec<f64> = {
+        let v = [0.3, -0.5, 0.2, 0.7, -0.1];
+        let n = v.iter().map(|x: &f64| x * x).sum::<f64>().sqrt();
+        v.iter().map(|x| x / n).collect()
+    };
+    let mut forms = random_forms(k, m, 7, false);
+    for f in forms.iter_mut() {
+        let q: f64 = (0..m)
+            .flat_map(|i| (0..m).map(move |j| (i, j)))
+            .map(|(i, j)| u[i] * f[(i, j)] * u[j])
+            .sum();
+        for i in 0..m {
+            for j in 0..m {
+                f[(i, j)] -= q * u[i] * u[j];
+            }
+        }
+    }
+    let d = run(&forms);
+    assert_eq!(d.verdict, Verdict::NotSecondOrderRigid, "{}", d.note);
+    let (z, _) = d.witness.clone().unwrap();
+    assert!(residual(&forms, &z) < 1e-12, "{}", residual(&forms, &z));
+    assert!(d.dual.unwrap().bound <= 1e-9);
+    let mut definite = forms.clone();
+    let shift = 1.0 + lambda_min(std::slice::from_ref(&forms[0]), &[1.0]).abs() * 2.0;
+    (0..m).for_each(|i| definite[0][(i, i)] += shift);
+    let d = run(&definite);
+    assert_eq!(d.verdict, Verdict::PrestressStable, "{}", d.note);
+    let (c, l) = d.certificate.unwrap();
+    assert!(l > 0.0 && lambda_min(&definite, &c) > 0.0);
+    assert!(d.dual.is_none());
+}

@@ -180,6 +180,11 @@ impl PreparedAnalysis {
                 "zero_tol must be a finite positive number, got {z}"
             )));
         }
+        if let Some(r) = opts.relative_zero_tol.filter(|r| !(*r > 0.0 && r.is_finite())) {
+            return Err(ModelError::Invalid(format!(
+                "zero_tol_relative must be a finite positive number, got {r}"
+            )));
+        }
         let model = build_system(cfg)?;
         let (n, m) = (model.system.n_dof(), model.system.n_constraints());
         let method = opts.method.resolve(n, m, opts.memory)?;

@@ -238,6 +238,8 @@ fn options_and_parameters_are_checked_before_any_work() {
         (&["analyze", sq, "--zero-tol", "nan"], "--zero-tol must be a finite positive number"),
         (&["analyze", sq, "--zero-tol", "-1e-10"], "--zero-tol must be a finite positive number"),
         (&["analyze", sq, "--zero-tol", "0"], "--zero-tol must be a finite positive number"),
+        (&["analyze", sq, "--zero-tol-relative", "nan"], "--zero-tol-relative must be a finite"),
+        (&["analyze", sq, "--zero-tol-relative", "-1"], "--zero-tol-relative must be a finite"),
         (&["generate", "spring", "--cells", "9", "--seed", "1", "--l0", "nan", "-o", o], "--l0"),
         (&["generate", "spring", "--cells", "9", "--seed", "1", "--l0", "-1", "-o", o], "--l0"),
         (&["generate", "spring", "--cells", "9", "--seed", "1", "--k-l=-1", "-o", o], "--k-l"),
@@ -443,18 +445,33 @@ fn many_duplicate_bars_on_few_points_are_analysed_densely() {
     // 4 points, every pair joined 16667 times: 100002 bars, rank 5, N_s = 100002 - 5. The dense
     // analysis decomposes only the 8 x 8 R^T R and forms no M x M matrix. R^T R has entries of
     // order 10^5, so its rounding (~1e-16 of that, times the dimension) is above the default
-    // zero tolerance; the tolerance is set to the matrix's scale.
+    // zero tolerance: the count falls below the trivial motions, and the report says so. The
+    // tolerance set to the matrix's scale, absolutely or relative to R^T R's largest eigenvalue,
+    // gives the exact counts.
     let pairs = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
     let edges: Vec<(usize, usize)> = (0..16667).flat_map(|_| pairs).collect();
     let p = write("duplicates.json", &framework_text(&generic_points(4), &edges));
-    let out = bin().arg("analyze").arg(&p).args(["--json", "--zero-tol", "1e-6"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["method"], "dense");
-    assert_eq!(v["zero_modes"]["rigidity"], 3);
-    assert_eq!(v["zero_modes"]["self_stresses"], 100002 - 5);
-    assert_eq!(v["tolerances"]["rigidity"]["clear"], true, "{}", v["tolerances"]);
-    assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+    let out = bin().arg("analyze").arg(&p).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("is below the 3 trivial motions") && text.contains("--zero-tol-relative")
+    );
+    for tol in [["--zero-tol", "1e-6"], ["--zero-tol-relative", "1e-12"]] {
+        let out = bin().arg("analyze").arg(&p).arg("--json").args(tol).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["method"], "dense");
+        assert_eq!(v["zero_modes"]["rigidity"], 3, "{tol:?}");
+        assert_eq!(v["zero_modes"]["self_stresses"], 100002 - 5);
+        assert_eq!(v["tolerances"]["rigidity"]["clear"], true, "{}", v["tolerances"]);
+        assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+        assert!(v["flags"].as_array().unwrap().is_empty(), "{}", v["flags"]);
+    }
+    // Relative: 1e-12 of the largest eigenvalue, which is the 16667 copies' stiffness (~1e5).
+    let out = bin().args(["analyze", "--json", "--zero-tol-relative", "1e-12"]).arg(&p).output();
+    let v: serde_json::Value = serde_json::from_slice(&out.unwrap().stdout).unwrap();
+    let zero = v["tolerances"]["zero"].as_f64().unwrap();
+    assert!(v["tolerances"]["zero_relative"] == 1e-12 && (1e-8..1e-6).contains(&zero), "{zero}");
 }
 
 #[test]
@@ -470,6 +487,74 @@ fn a_complete_graph_has_the_laman_counts() {
     assert_eq!(v["zero_modes"]["self_stresses"], 1770 - 117);
     assert_eq!(v["maxwell_calladine"]["holds"], true);
     assert_eq!(v["second_order"]["verdict"], "first-order-rigid");
+}
+
+#[test]
+fn many_floppy_and_many_overconstrained_parts_are_counted_by_inertia() {
+    // c disjoint K4s, each at generic positions: 8 dofs and 6 bars of rank 5 apiece, so
+    // N0 = 3c and N_s = c exactly. Both counts exceed what the sparse path counts from eigenpairs
+    // (64), so R R^T's zeros are counted by the inertia of LDL^T factorisations; the dense
+    // analysis counts them from the full spectrum, and both must give the exact numbers. The
+    // dense second-order test would need c forms on 3c - 3 zero modes, 5.7 x 10^8 numbers:
+    // it is left undetermined, saying so, rather than aborting on the allocation.
+    let c = 400;
+    let mut points = Vec::new();
+    let mut edges = Vec::new();
+    for (k, p) in generic_points(4 * c).chunks(4).enumerate() {
+        let b = points.len();
+        points.extend(p.iter().map(|[x, y]| [x + 2.0 * k as f64, *y]));
+        edges.extend((0..4).flat_map(|i| (i + 1..4).map(move |j| (b + i, b + j))));
+    }
+    let p = write("k4s.json", &framework_text(&points, &edges));
+    let mut counts = Vec::new();
+    for method in ["sparse", "dense"] {
+        let out = bin().arg("analyze").arg(&p).args(["--json", "--method", method]).output();
+        let out = out.unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["zero_modes"]["rigidity"], 3 * c, "{method}");
+        assert_eq!(v["zero_modes"]["self_stresses"], c, "{method}");
+        let t = &v["tolerances"];
+        assert_eq!(t["self_stresses"]["clear"], true, "{method}: {t}");
+        assert_eq!(t["self_stresses"]["bracketed"], method == "sparse", "{method}: {t}");
+        assert_eq!(v["second_order"]["verdict"], "undetermined", "{method}");
+        if method == "dense" {
+            let note = v["second_order"]["note"].as_str().unwrap();
+            assert!(
+                note.contains("would need about 18.3 GB") && note.contains("not formed"),
+                "{note}"
+            );
+        }
+        let z = &v["zero_modes"];
+        counts.push(
+            [&z["rigidity"], &z["self_stresses"], &z["trivial"], &z["nontrivial"]]
+                .map(|x| x.as_u64().unwrap()),
+        );
+    }
+    assert_eq!(counts[0], counts[1]);
+}
+
+#[test]
+fn a_collinear_k34_is_proved_not_prestress_stable_on_every_copy() {
+    // K_{3,4} on a line, its parts interlaced: 5 nontrivial zero modes (the transverse flexes)
+    // and 6 self stresses with no positive definite combination. The dual certificate proves
+    // it: a density matrix on the zero modes that every form nearly annihilates bounds lambda_min
+    // of every unit combination by its residual. The same on a scaled, rotated, shifted copy.
+    let xs = [2.1, 3.05, 0.9, 4.2, 5.1, -0.1, 6.3];
+    let edges: Vec<(usize, usize)> = (0..3).flat_map(|i| (3..7).map(move |j| (i, j))).collect();
+    for (s, th, t) in [(1.0f64, 0.0f64, [0.0, 0.0]), (2.5, 0.7, [3.0, -1.0])] {
+        let points: Vec<[f64; 2]> =
+            xs.iter().map(|x| [s * x * th.cos() + t[0], s * x * th.sin() + t[1]]).collect();
+        let (ok, out, err) = analyze("collinear-k34.json", &framework_text(&points, &edges), true);
+        assert!(ok, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let so = &v["second_order"];
+        assert_eq!((so["zero_modes"].as_u64(), so["self_stresses"].as_u64()), (Some(5), Some(6)));
+        assert!(so["certificate"].is_null(), "{so}");
+        assert_ne!(so["verdict"], "prestress-stable");
+        let bound = so["dual_bound"].as_f64().unwrap();
+        assert!(bound <= 1e-9 && so["dual_rank"].as_u64().unwrap() >= 1, "{so}");
+    }
 }
 
 #[test]

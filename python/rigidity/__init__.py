@@ -112,6 +112,8 @@ class Gap:
     """The zeros are exact."""
     clear: bool
     """The gap is at least the clear ratio."""
+    bracketed: bool
+    """Counted by inertia (LDL^T pivot signs): largest_zero and smallest_nonzero are bounds."""
 
 
 @dataclass(frozen=True)
@@ -119,6 +121,8 @@ class Tolerances:
     """``tolerances``: the thresholds, and each count's gap."""
 
     zero: float
+    zero_relative: Optional[float]
+    """The relative threshold `zero` came from (times R^T R's largest eigenvalue), if given."""
     clear_gap_ratio: float
     unstressed: float
     vanishing_prestress: float
@@ -195,6 +199,11 @@ class SecondOrder:
     independent_forms: Optional[int]
     best_min_eigenvalue: Optional[float]
     certificate: Optional[Certificate]
+    dual_bound: Optional[float]
+    """No positive definite combination: no unit combination has lambda_min above this
+    (relative), by a density matrix X on the zero modes with |(tr Q_I X)_I| equal to it."""
+    dual_rank: Optional[int]
+    """The rank of that X (1: X = u u^T, u a common zero)."""
     witness: Optional[Witness]
     note: str
 
@@ -523,11 +532,16 @@ class Model:
         lowest: Optional[int] = None,
         lowest_prestress: Optional[int] = None,
         progress: bool = True,
+        zero_tol_relative: Optional[float] = None,
     ) -> Report:
         """The analysis of ``rigidity analyze``: zero modes, self stresses, the second-order test,
         the energetic case, G and p, the spectra. `method` is "dense", "sparse" (partial spectra,
-        for large systems) or "auto" (by size and memory)."""
-        out = self._m.analyze(method, zero_tol, lowest, lowest_prestress, progress)
+        for large systems) or "auto" (by size and memory). |lambda| < `zero_tol` is a zero
+        eigenvalue; `zero_tol_relative`, if given, replaces it by that fraction of the largest
+        eigenvalue of R^T R (for stiff or heavily duplicated constraints)."""
+        out = self._m.analyze(
+            method, zero_tol, lowest, lowest_prestress, progress, zero_tol_relative
+        )
         return Report._from_native(out)
 
     def view(

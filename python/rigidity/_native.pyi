@@ -58,6 +58,7 @@ class Model:
         lowest: Optional[int] = None,
         lowest_prestress: Optional[int] = None,
         progress: bool = True,
+        zero_tol_relative: Optional[float] = None,
     ) -> Dict[str, Any]: ...
     def view(
         self,

@@ -458,7 +458,8 @@ impl Model {
     /// Analyse: the report (rigidity-report/1) as JSON text, as `rigidity analyze --json`
     /// prints it, the summary, and the arrays behind it (the dense method's zero modes and self
     /// stresses, the spectra).
-    #[pyo3(signature = (method="auto", zero_tol=1e-10, lowest=None, lowest_prestress=None, progress=true))]
+    #[pyo3(signature = (method="auto", zero_tol=1e-10, lowest=None, lowest_prestress=None, progress=true, zero_tol_relative=None))]
+    #[allow(clippy::too_many_arguments)]
     fn analyze<'py>(
         &self,
         py: Python<'py>,
@@ -467,11 +468,13 @@ impl Model {
         lowest: Option<usize>,
         lowest_prestress: Option<usize>,
         progress: bool,
+        zero_tol_relative: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let opts = AnalysisOptions {
             method: parse_method(method)?,
             memory: rigidity_core::analysis::method::machine_memory(),
             zero_tol,
+            relative_zero_tol: zero_tol_relative,
             lowest_prestress,
             keep_self_stresses: true,
             ..Default::default()

@@ -39,6 +39,8 @@ def test_bad_options():
     for z in [float("nan"), -1.0, 0.0]:
         with pytest.raises(rigidity.RigidityError, match="zero_tol must be a finite positive number"):
             m.analyze(zero_tol=z)
+        with pytest.raises(rigidity.RigidityError, match="zero_tol_relative must be a finite"):
+            m.analyze(zero_tol_relative=z)
     with pytest.raises(rigidity.RigidityError, match="handover must be positive"):
         m.minimize(handover=-1.0)
     with pytest.raises(rigidity.RigidityError, match="stride"):

@@ -128,3 +128,18 @@ def test_custom_constraints_agree_with_the_built_in_framework():
     assert ra.second_order.verdict == rb.second_order.verdict
     assert ra.zero_modes == rb.zero_modes
     assert mine.check_derivatives().ok
+
+
+def test_a_relative_zero_tolerance_counts_heavily_duplicated_bars_right():
+    # K4 with every bar 3000 times: R^T R's scale is ~3000, its rounding above the absolute 1e-10
+    # of tiny frameworks only when far heavier; the relative tolerance follows the scale and
+    # gives the exact counts N0 = 3, N_s = 6 * 3000 - 5.
+    x = np.array([[0.0, 0.0], [1.0, 0.1], [0.9, 1.2], [-0.1, 0.8]])
+    edges = [(i, j) for _ in range(3000) for i in range(4) for j in range(i + 1, 4)]
+    report = rigidity.framework(x, edges).analyze(method="dense", zero_tol_relative=1e-12)
+    assert (report.zero_modes.rigidity, report.zero_modes.self_stresses) == (3, 6 * 3000 - 5)
+    tol = report.tolerances
+    assert tol.zero_relative == 1e-12
+    # 1e-12 of the largest eigenvalue, which lies between the stiffness of one copy and of all.
+    assert 1e-12 * 3000 <= tol.zero <= 1e-12 * 4 * 6 * 3000
+    assert report.second_order.verdict == "first-order-rigid"

@@ -144,3 +144,25 @@ fn a_rigid_motion_left_out_of_the_declared_ones_is_counted() {
         assert_eq!((a.counts.trivial, a.counts.nontrivial, a.counts.undeclared_rigid), (2, 1, 1));
     }
 }
+
+#[test]
+fn a_zero_mode_maps_back_to_the_points_with_the_pinned_ones_at_rest() {
+    // A square with its bottom side held (points 0 and 1 pinned) and no diagonal: one
+    // nontrivial zero mode, the top side sliding sideways (points 2 and 3 move along x alike).
+    let x = vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+    let sides = bars::<2, 4>(&[(0, 1), (1, 2), (2, 3), (3, 0)], 1.0);
+    let b = System::builder(x, 2).pin_point(0).unwrap().pin_point(1).unwrap();
+    let mut system = b.constraints(sides).build().unwrap();
+    assert_eq!((system.n_points(), system.n_dof()), (4, 4));
+    let a = analyze(&mut system, &AnalysisOptions::default()).unwrap();
+    assert_eq!((a.counts.trivial, a.counts.nontrivial), (0, 1));
+    let z = &a.bases.as_ref().unwrap().nontrivial;
+    let mode: Vec<f64> = (0..z.nrows()).map(|i| z[(i, 0)]).collect();
+    let p = system.per_point(&mode).unwrap();
+    assert_eq!(p[0], [0.0, 0.0]);
+    assert_eq!(p[1], [0.0, 0.0]);
+    assert!((p[2][0] - p[3][0]).abs() < 1e-12 && p[2][0].abs() > 0.5, "{p:?}");
+    assert!(p[2][1].abs() < 1e-12 && p[3][1].abs() < 1e-12, "{p:?}");
+    let e = system.per_point(&mode[..3]).unwrap_err().to_string();
+    assert!(e.contains("needs 4 entries (one per dof), got 3"), "{e}");
+}

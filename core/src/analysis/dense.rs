@@ -110,6 +110,7 @@ pub(super) fn analyze_dense(
         energetic_rigidity: Some(energetic_rigidity),
         stages: std::mem::take(&mut clock.stages),
         inactive: active.inactive.clone(),
+        zero_tol: opts.zero_tol,
     })
 }
 
@@ -162,6 +163,11 @@ fn shear(
     Ok(shear_modulus(asm, h.eigen()?, gamma, volume, tol))
 }
 
+/// The most entries the N_s forms of m x m may hold together (1 GiB of f64). The test's peak is
+/// about four times the forms (their reduction's matrix and its decomposition), measured by
+/// `bench/memory/dense_rss.sh`.
+const MAX_FORM_ENTRIES: usize = 1 << 27;
+
 /// The second-order test on the forms Q_I = Z^T (sum_a S_aI d2f_a) Z, with their
 /// no-cancellation scales, mapped back to constraints (certificate) and dofs (witness).
 fn second_order(
@@ -173,6 +179,25 @@ fn second_order(
     let z = &bases.nontrivial;
     let s = &bases.self_stresses;
     let m = z.ncols();
+    let entries = s.ncols().saturating_mul(m.saturating_mul(m));
+    if entries > MAX_FORM_ENTRIES {
+        // The forms, and their reduction's copy, would not fit: say so rather than abort.
+        return Ok(SecondOrder {
+            verdict: Verdict::Undetermined,
+            exact: false,
+            note: format!(
+                "{} self-stress forms on {m} nontrivial zero modes would need about {:.1} GB (four times {} x {m} x {m} numbers); not formed",
+                s.ncols(),
+                4.0 * 8.0 * entries as f64 / 1e9,
+                s.ncols()
+            ),
+            n_forms: None,
+            best_min_eigenvalue: None,
+            certificate: None,
+            witness: None,
+            dual: None,
+        });
+    }
     let mut forms = Vec::new();
     let mut scales = Vec::new();
     if m > 0 {
@@ -205,6 +230,7 @@ fn second_order(
         best_min_eigenvalue: d.best_min_eigenvalue,
         certificate,
         witness,
+        dual: d.dual.as_ref().map(|d| (d.bound, d.rank)),
     })
 }
 

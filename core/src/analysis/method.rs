@@ -58,10 +58,17 @@ impl Method {
 /// a few minutes and 2 GB on a 2-core machine).
 pub const DENSE_LIMIT: usize = 6000;
 
-/// The bytes a dense analysis of `n` dofs and `m` constraints holds at its peak.
+/// The bytes a dense analysis of `n` dofs and `m` constraints holds at its peak: three M x N
+/// matrices (R, the image of the eigenvectors, its QR), two of the smaller Gram's size, five of
+/// N x N (H, R^T R, P and their eigenvectors), a kilobyte per constraint (its stencil, local
+/// derivatives, the sparse assembly and the parsed input) and the process's own 16 MB. Fitted
+/// to and above the peak resident sets of `bench/memory/dense_rss.sh` (docs/benchmarks.md). The
+/// second-order forms, N_s of m x m for m nontrivial zero modes, are not known before the counts
+/// and are bounded on their own (the dense analysis leaves the test undetermined above
+/// 2^27 entries).
 pub fn dense_bytes(n: usize, m: usize) -> f64 {
     let (n, m) = (n as f64, m as f64);
-    8.0 * (m * n + 2.0 * n.min(m).powi(2) + 5.0 * n * n)
+    8.0 * (3.0 * m * n + 2.0 * n.min(m).powi(2) + 5.0 * n * n) + 1024.0 * m + 16e6
 }
 
 /// This machine's memory in bytes (Linux: `MemTotal` of `/proc/meminfo`; elsewhere `None`).
@@ -83,9 +90,10 @@ mod tests {
         let small = Method::Auto.resolve(100, 150, Some(1e10)).unwrap();
         assert_eq!(small, Method::Dense);
         assert_eq!(Method::Auto.resolve(DENSE_LIMIT + 1, 10, None).unwrap(), Method::Sparse);
-        // 4 dofs, 10^5 constraints: 3.2 MB of R, far less than the 8e10 bytes of R R^T.
+        // 4 dofs, 10^5 constraints: 3.2 MB of R and a kilobyte per constraint, far less than
+        // the 8e10 bytes of R R^T.
         let bytes = dense_bytes(8, 100_000);
-        assert!(bytes < 1e8, "{bytes}");
+        assert!(bytes < 2e8, "{bytes}");
         assert_eq!(Method::Auto.resolve(2000, 3000, Some(1e8)).unwrap(), Method::Sparse);
         let refused = Method::Dense.resolve(2000, 3000, Some(1e8)).unwrap_err().to_string();
         assert!(refused.contains("2000 dofs and 3000 constraints"), "{refused}");

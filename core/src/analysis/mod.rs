@@ -45,6 +45,11 @@ pub struct AnalysisOptions {
     pub memory: Option<f64>,
     /// |lambda| below this is a zero eigenvalue (paper: 1e-10).
     pub zero_tol: f64,
+    /// If given, the zero tolerance is this times the largest eigenvalue of R^T R at the state
+    /// (|R|_2^2, by power iteration), in place of `zero_tol`: for stiff or heavily duplicated
+    /// constraints, whose Gram's rounding (~1e-16 of its scale) reaches an absolute 1e-10. The
+    /// analysis records the tolerance it used ([`Analysis::zero_tol`]).
+    pub relative_zero_tol: Option<f64>,
     /// A zero count's gap is clear when smallest nonzero / largest zero is at least this.
     pub clear_gap: f64,
     /// max |f_a| below this: unstressed (case 1). The default, 1e-12, lies far above the rounding
@@ -81,6 +86,7 @@ impl Default for AnalysisOptions {
             method: Method::Auto,
             memory: None,
             zero_tol: 1e-10,
+            relative_zero_tol: None,
             clear_gap: 1e3,
             unstressed_tol: 1e-12,
             vanishing_prestress: 1e-10,
@@ -193,6 +199,10 @@ pub struct SecondOrder {
     pub certificate: Option<(Vec<f64>, f64)>,
     /// Witness: a unit nontrivial linear zero mode over the dofs, and its relative residual.
     pub witness: Option<(Vec<f64>, f64)>,
+    /// Dense, two or more forms with no positive definite combination: the dual certificate's
+    /// bound on lambda_min of every unit combination (relative to the form scale) and its rank
+    /// ([`second_order::DualCertificate`]).
+    pub dual: Option<(f64, usize)>,
 }
 
 /// One finished stage of an analysis, as the observer of [`analyze_observed`] sees it.
@@ -259,6 +269,9 @@ pub struct Analysis {
     /// state (all their points pinned, or one-sided and slack); not counted in M or N_s (the
     /// module `analysis::active` states why).
     pub inactive: Vec<usize>,
+    /// The zero tolerance used: `zero_tol`, or `relative_zero_tol` times R^T R's largest
+    /// eigenvalue.
+    pub zero_tol: f64,
 }
 
 /// Analyse `system` at its current configuration by `opts.method`. The system is left as it was
@@ -279,6 +292,17 @@ pub fn analyze_observed(
     let asm = ev.assemble(system);
     let active = active::ActiveRows::new(system, &ev);
     clock.lap("assembly", format!("{} constraints", asm.residuals.len()));
+    let settled;
+    let opts = match opts.relative_zero_tol {
+        Some(rel) => {
+            let scale = crate::linalg::sparse::largest_magnitude(&asm.gram, 60, opts.partial.seed);
+            // A Gram that vanishes (no active constraint) keeps the absolute tolerance.
+            let zero_tol = if scale > 0.0 { rel * scale } else { opts.zero_tol };
+            settled = AnalysisOptions { zero_tol, ..opts.clone() };
+            &settled
+        }
+        None => opts,
+    };
     match method {
         Method::Sparse => {
             // The local derivatives are in the assembly now; at 10^6 vertices they are as

@@ -22,6 +22,7 @@ use crate::linalg::eigen::{
     column, eigh, from_columns, norm_inf, orthonormal_basis, orthonormal_basis_abs,
     sparse_times_dense,
 };
+use crate::linalg::ldlt::ShiftedLdlt;
 use crate::system::System;
 
 /// A count of zero eigenvalues, with the values on both sides of the threshold.
@@ -40,6 +41,10 @@ pub struct ZeroCount {
     pub gap: Option<f64>,
     /// Whether the gap is at least the required ratio (a side that is empty counts as clear).
     pub clear: bool,
+    /// Counted by inertia ([`count_zeros_by_inertia`]): `largest_zero` and `smallest_nonzero`
+    /// are then bounds (every zero lies below the first, every other eigenvalue at or above the
+    /// second) and `gap` is the ratio of the bounds, a lower bound on the gap.
+    pub bracketed: bool,
 }
 
 /// Count |lambda| < `tolerance` in `values`; the gap is clear when it is at least `clear_ratio`.
@@ -67,7 +72,61 @@ pub fn count_zeros(values: &[f64], tolerance: f64, clear_ratio: f64) -> ZeroCoun
         smallest_nonzero,
         gap,
         clear: gap.is_none_or(|g| g >= clear_ratio),
+        bracketed: false,
     }
+}
+
+/// Decades the bracket of [`count_zeros_by_inertia`] is widened by on each side, at most.
+const BRACKET_DECADES: usize = 4;
+
+/// The zero eigenvalues of the positive semidefinite sparse `a`, counted without eigenvectors by
+/// Sylvester's law of inertia: N(t), the number of eigenvalues below t, is the number of negative
+/// pivots of an LDL^T factorisation of A - t I ([`ShiftedLdlt`]). The count is c = N(tolerance).
+/// The gap is bracketed by shifts a decade apart: walking down from the tolerance while N(t) = c
+/// gives t_lo with every zero below it, walking up while N(t) = c gives t_hi with every other
+/// eigenvalue at or above it, and t_hi / t_lo is a lower bound on the gap (clear when at least
+/// `clear_ratio`).
+///
+/// One factorisation per shift, against a Lanczos count whose work grows as the square of the
+/// number of zeros: for a Gram with thousands of zeros on each side (N0 and N_s both large) this
+/// is the only count that finishes. `None` where a pivot at every shift tried for the tolerance
+/// is too small to trust its sign ([`crate::linalg::ldlt::PIVOT_FLOOR`]).
+pub fn count_zeros_by_inertia(
+    a: &SparseColMat<usize, f64>,
+    tolerance: f64,
+    clear_ratio: f64,
+) -> Result<Option<ZeroCount>> {
+    let scale = crate::linalg::eigen::max_abs_diagonal(a).max(f64::MIN_POSITIVE);
+    let mut ldlt = ShiftedLdlt::new(a, scale)?;
+    // A shift where a pivot is too small is moved a little; the bracket is the shift used.
+    let mut count =
+        |t: f64| [1.0, 1.25, 0.8].iter().find_map(|m| ldlt.count_below(m * t).map(|c| (c, m * t)));
+    let Some((c, t)) = count(tolerance) else { return Ok(None) };
+    let (mut lo, mut hi) = (t, t);
+    for _ in 0..BRACKET_DECADES {
+        match count(lo / 10.0) {
+            Some((below, t)) if below == c => lo = t,
+            _ => break,
+        }
+    }
+    for _ in 0..BRACKET_DECADES {
+        match count(hi * 10.0) {
+            Some((below, t)) if below == c => hi = t,
+            _ => break,
+        }
+    }
+    let zero = (c > 0).then_some(lo);
+    let nonzero = (c < a.nrows()).then_some(hi);
+    let gap = zero.zip(nonzero).map(|(z, nz)| nz / z);
+    Ok(Some(ZeroCount {
+        count: c,
+        tolerance,
+        largest_zero: zero,
+        smallest_nonzero: nonzero,
+        gap,
+        clear: gap.is_none_or(|g| g >= clear_ratio),
+        bracketed: true,
+    }))
 }
 
 /// The zero counts of R: N0, N_s, the trivial motions among the zero modes.
@@ -113,6 +172,32 @@ impl ModeCounts {
             n_constraints,
             rigidity: count_zeros(&gram, tolerance, clear_ratio),
             self_stress: count_zeros(&left, tolerance, clear_ratio),
+            trivial: 0,
+            nontrivial: 0,
+            undeclared_rigid: 0,
+        }
+    }
+
+    /// The counts from a zero count of the smaller Gram matrix alone (R^T R when N_dof <= M, else
+    /// R R^T), as [`count_zeros_by_inertia`] gives it: the larger one has |M - N_dof| more exact
+    /// zeros and the same nonzero eigenvalues, so the same bracket.
+    pub fn from_smaller_count(smaller: ZeroCount, n_dof: usize, n_constraints: usize) -> Self {
+        let extra = n_dof.abs_diff(n_constraints);
+        let mut larger = smaller.clone();
+        larger.count += extra;
+        if extra > 0 && larger.largest_zero.is_none() {
+            // Only the exact zeros added: the gap is infinite.
+            larger.largest_zero = Some(0.0);
+            larger.gap = larger.smallest_nonzero.map(|_| f64::INFINITY);
+            larger.clear = true;
+        }
+        let (rigidity, self_stress) =
+            if n_dof <= n_constraints { (smaller, larger) } else { (larger, smaller) };
+        Self {
+            n_dof,
+            n_constraints,
+            rigidity,
+            self_stress,
             trivial: 0,
             nontrivial: 0,
             undeclared_rigid: 0,

@@ -105,6 +105,9 @@ pub struct FormDecision {
     pub n_forms: usize,
     /// The best lambda_min(sum c_J Q_J) over |c| <= 1 found (relative to the form scale).
     pub best_min_eigenvalue: Option<f64>,
+    /// Where two or more forms have no positive definite combination: the dual certificate, its
+    /// bound relative to the form scale.
+    pub dual: Option<DualCertificate>,
     /// What was done, in words.
     pub note: String,
 }
@@ -124,6 +127,7 @@ pub fn decide(
         witness: None,
         n_forms: 0,
         best_min_eigenvalue: None,
+        dual: None,
         note: String::new(),
     };
     if m == 0 {
@@ -171,6 +175,18 @@ pub fn decide(
     }
     let residual =
         |z: &[f64]| forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / fscale;
+    if forms.len() >= 2 {
+        let mut d = dual_certificate(&forms, tol)?;
+        d.bound /= fscale;
+        out.dual = Some(d);
+    }
+    // A dual certificate of rank 1 within the tolerance is u u^T with u a common zero.
+    let dual_zero = out
+        .dual
+        .as_ref()
+        .filter(|d| d.rank == 1 && d.bound * fscale <= tol)
+        .map(|d| d.leading.clone())
+        .filter(|u| residual(u) * fscale <= tol);
 
     if forms.len() == 1 {
         let z = null_direction(&forms[0], tol)?;
@@ -200,8 +216,8 @@ pub fn decide(
         );
         return Ok(out);
     }
-    // m >= 3 with two or more forms: look for a common zero.
-    let found = common_zero(&forms, tol, opts);
+    // m >= 3 with two or more forms: look for a common zero (the dual's, if it is one).
+    let found = dual_zero.or_else(|| common_zero(&forms, tol, opts));
     match found {
         Some(z) if residual(&z) * fscale <= tol => {
             out.verdict = Verdict::NotSecondOrderRigid;
@@ -228,8 +244,14 @@ pub fn decide(
                 out.verdict = Verdict::Undetermined;
                 out.exact = false;
                 let r = best.as_ref().map(|z| residual(z));
+                let dual = out.dual.as_ref().map_or(String::new(), |d| {
+                    format!(
+                        "; no combination exceeds lambda_min {:.3e} relative (a density matrix of rank {} on the zero modes nearly annihilates every form)",
+                        d.bound, d.rank
+                    )
+                });
                 out.note = format!(
-                    "no definite combination of {} forms (best lambda_min {:.3e} relative), and no common zero found from {} starts (smallest residual {:.3e} relative)",
+                    "no definite combination of {} forms (best lambda_min {:.3e} relative{dual}), and no common zero found from {} starts (smallest residual {:.3e} relative)",
                     forms.len(),
                     lmin / fscale,
                     opts.starts,
@@ -411,37 +433,98 @@ const LARGE_ZERO_MODE_SPACE: usize = 48;
 /// exceeds tol: the origin is in the convex hull of the joint numerical range, up to tol). Each
 /// step is one eigendecomposition; a few dozen suffice where the scan needs hundreds.
 fn cutting_planes(forms: &[Mat<f64>], tol: f64) -> Result<(Vec<f64>, f64)> {
+    Ok(planes(forms, tol)?.best)
+}
+
+/// The planes of [`cutting_planes`]: each probe's lowest eigenvector u_i (whose point
+/// s_i = (u_i^T Q_J u_i)_J of the joint numerical range gives the plane), the best probe, and the
+/// weights alpha of the point of conv{s_i} nearest the origin.
+struct Planes {
+    vectors: Vec<Vec<f64>>,
+    best: (Vec<f64>, f64),
+    alpha: Vec<f64>,
+}
+
+fn planes(forms: &[Mat<f64>], tol: f64) -> Result<Planes> {
     let k = forms.len();
     let mut atoms: Vec<Vec<f64>> = Vec::new();
+    let mut vectors: Vec<Vec<f64>> = Vec::new();
     let mut best = (unit(k, 0, 1.0), f64::NEG_INFINITY);
-    let probe =
-        |c: Vec<f64>, atoms: &mut Vec<Vec<f64>>, best: &mut (Vec<f64>, f64)| -> Result<f64> {
-            let (v, u) = lambda_min(forms, &c)?;
-            atoms.push(forms.iter().map(|f| quad(f, &u)).collect());
-            if v > best.1 {
-                *best = (c, v);
-            }
-            Ok(v)
-        };
+    let mut probe = |c: Vec<f64>, atoms: &mut Vec<Vec<f64>>, best: &mut (Vec<f64>, f64)| {
+        let (v, u) = lambda_min(forms, &c)?;
+        atoms.push(forms.iter().map(|f| quad(f, &u)).collect());
+        vectors.push(u);
+        if v > best.1 {
+            *best = (c, v);
+        }
+        Ok::<f64, crate::error::RigidityError>(v)
+    };
     for j in 0..k {
         for sgn in [1.0, -1.0] {
             probe(unit(k, j, sgn), &mut atoms, &mut best)?;
         }
     }
+    let (mut w, mut alpha) = min_norm_point(&atoms);
     for _ in 0..120 {
-        let w = min_norm_point(&atoms);
         let wn = w.iter().map(|x| x * x).sum::<f64>().sqrt();
         if wn <= tol || best.1 >= wn * (1.0 - 1e-9) {
             break;
         }
         probe(w.iter().map(|x| x / wn).collect(), &mut atoms, &mut best)?;
+        (w, alpha) = min_norm_point(&atoms);
     }
-    Ok(best)
+    Ok(Planes { vectors, best, alpha })
 }
 
-/// The point of conv{atoms} nearest the origin: min |S a|^2 over the simplex, by Frank-Wolfe with
-/// away steps (exact line searches), run to a duality gap of 1e-15 of the largest |atom|^2.
-fn min_norm_point(atoms: &[Vec<f64>]) -> Vec<f64> {
+/// Evidence that no combination of the forms is positive definite: a density matrix
+/// X = sum_i alpha_i u_i u_i^T on the zero modes (alpha on the simplex, each u_i a unit vector)
+/// with q_J = tr(Q_J X) small. For every unit c, lambda_min(sum c_J Q_J) <= tr((sum c_J Q_J) X)
+/// = c . q <= |q|: no combination has its smallest eigenvalue above `bound` = |q| (the dual of
+/// the semidefinite programme max lambda_min over the unit ball). X of rank 1 is u u^T with
+/// every u^T Q_J u within the bound of zero: a common zero.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DualCertificate {
+    /// |q|, recomputed from X: an upper bound on lambda_min of every unit combination.
+    pub bound: f64,
+    /// The rank of X (eigenvalues above 1e-9 of its largest).
+    pub rank: usize,
+    /// X's leading eigenvector (zero-mode coordinates): the common zero when the rank is 1.
+    pub leading: Vec<f64>,
+}
+
+/// The dual certificate from the cutting planes' minimum-norm point, run until |q| <= `tol` or
+/// their budget ends (the bound is then what was reached).
+fn dual_certificate(forms: &[Mat<f64>], tol: f64) -> Result<DualCertificate> {
+    let p = planes(forms, tol)?;
+    let m = forms[0].nrows();
+    let x = Mat::from_fn(m, m, |i, j| {
+        p.vectors.iter().zip(&p.alpha).map(|(u, a)| a * u[i] * u[j]).sum::<f64>()
+    });
+    // q from X itself, not from the planes' points, so that the bound is of the matrix reported.
+    let q: Vec<f64> = forms
+        .iter()
+        .map(|f| {
+            (0..m)
+                .flat_map(|i| (0..m).map(move |j| (i, j)))
+                .map(|(i, j)| f[(i, j)] * x[(j, i)])
+                .sum()
+        })
+        .collect();
+    let e = eigh(x.as_ref(), true, "the dual certificate")?;
+    let top = e.values[m - 1];
+    let rank = e.values.iter().filter(|v| **v > 1e-9 * top).count();
+    let u = e.vectors.unwrap();
+    Ok(DualCertificate {
+        bound: q.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        rank,
+        leading: (0..m).map(|i| u[(i, m - 1)]).collect(),
+    })
+}
+
+/// The point of conv{atoms} nearest the origin and its weights: min |S a|^2 over the simplex, by
+/// Frank-Wolfe with away steps (exact line searches), run to a duality gap of 1e-15 of the
+/// largest |atom|^2.
+fn min_norm_point(atoms: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
     let n = atoms.len();
     let k = atoms[0].len();
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
@@ -503,7 +586,7 @@ fn min_norm_point(atoms: &[Vec<f64>]) -> Vec<f64> {
             }
         }
     }
-    w
+    (w, alpha)
 }
 
 /// A unit z with z^T A z = 0: a null vector if A has one, else a mix of eigenvectors of opposite

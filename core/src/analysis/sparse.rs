@@ -28,7 +28,7 @@ use faer::Mat;
 
 use crate::analysis::active::ActiveRows;
 use crate::analysis::classify::energetic_case;
-use crate::analysis::modes::{check_trivial_motions, ModeCounts};
+use crate::analysis::modes::{check_trivial_motions, count_zeros_by_inertia, ModeCounts};
 use crate::analysis::second_order::Verdict;
 use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised};
 use crate::analysis::{
@@ -38,7 +38,8 @@ use crate::error::Result;
 use crate::linalg::cholesky::ShiftedCholesky;
 use crate::linalg::eigen::{from_columns, norm_inf, orthonormal_basis, sparse_times_dense};
 use crate::linalg::partial::{
-    count_lowest_zeros, lowest_eigenpairs, lowest_eigenpairs_with, PartialSpectrum,
+    count_lowest_zeros, count_lowest_zeros_upto, lowest_eigenpairs, lowest_eigenpairs_with,
+    PartialSpectrum,
 };
 use crate::linalg::sparse::{largest_magnitude, sparse_outer_gram};
 use crate::system::assembly::Assembly;
@@ -179,6 +180,7 @@ pub(super) fn analyze_sparse(
         energetic_rigidity: None,
         stages: std::mem::take(&mut clock.stages),
         inactive: active.inactive.clone(),
+        zero_tol: opts.zero_tol,
     })
 }
 
@@ -221,6 +223,7 @@ fn second_order(
         best_min_eigenvalue: None,
         certificate: None,
         witness,
+        dual: None,
     };
     if counts.nontrivial == 0 {
         let note = "no nontrivial linear zero mode".to_string();
@@ -306,9 +309,11 @@ const SHEAR_REGULARISATION: f64 = 1e-12;
 /// find: R R^T (M x M) when M < N_dof, where N_s is usually small and N0 >= N_dof - M is large;
 /// R^T R (N_dof x N_dof) otherwise, where N_s >= M - N_dof is large and N0 small. The two share
 /// their nonzero eigenvalues, so the other count is the same spectrum with |M - N_dof| exact
-/// zeros added ([`ModeCounts::from_smaller_gram`]). Returns R R^T's lowest eigenpairs when they
-/// were computed (the single stress of the second-order test), and what was counted, for the
-/// progress line.
+/// zeros added ([`ModeCounts::from_smaller_gram`]). Where even the smaller side has more than
+/// [`EIGEN_COUNT_LIMIT`] zeros (N0 and N_s both large: many floppy parts and many
+/// overconstrained ones), they are counted by inertia instead, without eigenvectors
+/// ([`count_zeros_by_inertia`]). Returns R R^T's lowest eigenpairs when they were computed (the
+/// single stress of the second-order test), and what was counted, for the progress line.
 fn count_modes(
     rigidity: &SparseColMat<usize, f64>,
     gram: &SparseColMat<usize, f64>,
@@ -316,14 +321,27 @@ fn count_modes(
 ) -> Result<(ModeCounts, Option<PartialSpectrum>, String)> {
     let (n, m) = (rigidity.ncols(), rigidity.nrows());
     let (tol, clear) = (opts.zero_tol, opts.clear_gap);
-    if m < n {
-        let rrt = sparse_outer_gram(rigidity)?;
-        let (_, spec) = count_lowest_zeros(&rrt, 4, tol, clear, &opts.partial)?;
+    let rrt = if m < n { Some(sparse_outer_gram(rigidity)?) } else { None };
+    let (smaller, side) = match &rrt {
+        Some(rrt) => (rrt, "R R^T"),
+        None => (gram, "R^T R"),
+    };
+    let found = count_lowest_zeros_upto(smaller, 4, EIGEN_COUNT_LIMIT, tol, clear, &opts.partial)?;
+    if let Some((_, spec)) = found {
         let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
-        let what = format!("R R^T, {} solves", spec.solves);
-        return Ok((counts, Some(spec), what));
+        let what = format!("{side}, {} solves", spec.solves);
+        return Ok((counts, rrt.is_some().then_some(spec), what));
     }
-    let (_, spec) = count_lowest_zeros(gram, 4, tol, clear, &opts.partial)?;
-    let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
-    Ok((counts, None, format!("R^T R, {} solves", spec.solves)))
+    let Some(z) = count_zeros_by_inertia(smaller, tol, clear)? else {
+        // No shift gave pivots to trust: the eigenpairs, however many.
+        let (_, spec) =
+            count_lowest_zeros(smaller, 2 * EIGEN_COUNT_LIMIT, tol, clear, &opts.partial)?;
+        let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
+        let what = format!("{side}, {} solves", spec.solves);
+        return Ok((counts, rrt.is_some().then_some(spec), what));
+    };
+    Ok((ModeCounts::from_smaller_count(z, n, m), None, format!("{side}, by inertia")))
 }
+
+/// The most zero eigenvalues counted from eigenpairs; more are counted by inertia.
+const EIGEN_COUNT_LIMIT: usize = 64;

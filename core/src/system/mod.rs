@@ -285,6 +285,31 @@ impl System {
         self.point_dim
     }
 
+    /// Number of points (pinned ones included), the coordinates over the point dimension.
+    pub fn n_points(&self) -> usize {
+        self.coords.len() / self.point_dim.max(1)
+    }
+
+    /// A vector over the dofs (a zero mode, a witness, a column of the zero-mode basis) laid out
+    /// per point: one row of `point_dim` entries per point, zero at the pinned coordinates. An
+    /// error, naming both lengths, unless `v` has one entry per dof.
+    pub fn per_point(&self, v: &[f64]) -> Result<Vec<Vec<f64>>> {
+        if v.len() != self.n_dof() {
+            return Err(RigidityError::Invalid(format!(
+                "a vector over the dofs needs {} entries (one per dof), got {}",
+                self.n_dof(),
+                v.len()
+            )));
+        }
+        let dim = self.point_dim.max(1);
+        let mut out = vec![vec![0.0; dim]; self.n_points()];
+        for (d, &x) in v.iter().enumerate() {
+            let c = self.var_of_dof(d);
+            out[c / dim][c % dim] = x;
+        }
+        Ok(out)
+    }
+
     /// The constraint sets, in the order added; rows of R follow this order.
     pub fn sets(&self) -> &[Box<dyn ConstraintSet>] {
         &self.sets

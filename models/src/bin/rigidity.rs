@@ -187,6 +187,10 @@ enum Command {
         /// Zero tolerance on eigenvalues.
         #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
         zero_tol: f64,
+        /// Zero tolerance relative to the largest eigenvalue of R^T R, in place of --zero-tol
+        /// (for stiff or heavily duplicated constraints, whose rounding reaches 1e-10).
+        #[arg(long, value_name = "REL", allow_hyphen_values = true, conflicts_with = "zero_tol")]
+        zero_tol_relative: Option<f64>,
         /// Also write NPY arrays PREFIX_hessian.npy, _gram.npy, _prestress.npy (eigenvalues),
         /// _zero_modes.npy (N_dof x m) and _self_stresses.npy (M x N_s).
         #[arg(long, value_name = "PREFIX")]
@@ -331,6 +335,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             config,
             json,
             zero_tol,
+            zero_tol_relative,
             npy,
             method,
             lowest,
@@ -338,6 +343,9 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
             eigensolver,
         } => {
             positive("zero-tol", zero_tol)?;
+            if let Some(rel) = zero_tol_relative {
+                positive("zero-tol-relative", rel)?;
+            }
             let method = core_method(method);
             let method_of_partial = match eigensolver {
                 Eigensolver::Auto => PartialMethod::Auto,
@@ -348,6 +356,7 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
                 method,
                 memory: rigidity_core::analysis::method::machine_memory(),
                 zero_tol,
+                relative_zero_tol: zero_tol_relative,
                 lowest: lowest.unwrap_or(AnalysisOptions::default().lowest),
                 lowest_prestress,
                 partial: PartialOptions { method: method_of_partial, ..Default::default() },

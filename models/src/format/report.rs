@@ -122,6 +122,9 @@ pub struct Gap {
     pub gap_infinite: bool,
     /// The gap is at least the clear ratio.
     pub clear: bool,
+    /// Counted by inertia: `largest_zero` and `smallest_nonzero` are bounds, `gap` a lower bound.
+    #[serde(default)]
+    pub bracketed: bool,
 }
 
 impl From<&ZeroCount> for Gap {
@@ -133,6 +136,7 @@ impl From<&ZeroCount> for Gap {
             gap: z.gap.filter(|g| g.is_finite()),
             gap_infinite: z.gap.is_some_and(|g| g.is_infinite()),
             clear: z.clear,
+            bracketed: z.bracketed,
         }
     }
 }
@@ -142,6 +146,9 @@ impl From<&ZeroCount> for Gap {
 pub struct Tolerances {
     /// The zero eigenvalue threshold.
     pub zero: f64,
+    /// The relative threshold it came from (times R^T R's largest eigenvalue), if one was given.
+    #[serde(default)]
+    pub zero_relative: Option<f64>,
     /// The clear-gap ratio.
     pub clear_gap_ratio: f64,
     /// max |f| below which the state is unstressed.
@@ -226,6 +233,14 @@ pub struct SecondOrderReport {
     pub best_min_eigenvalue: Option<f64>,
     /// A positive definite combination.
     pub certificate: Option<Certificate>,
+    /// Dense, no positive definite combination of two or more forms: no unit combination has
+    /// lambda_min above this (relative), by a density matrix X on the zero modes with
+    /// |(tr Q_I X)_I| equal to it.
+    #[serde(default)]
+    pub dual_bound: Option<f64>,
+    /// The rank of that X (1: X = u u^T, u a common zero).
+    #[serde(default)]
+    pub dual_rank: Option<usize>,
     /// A flex that extends to second order.
     pub witness: Option<Witness>,
     /// How the verdict was reached.
@@ -352,7 +367,7 @@ impl Report {
                 prestress: known(&a.prestress).map(|z| z.count),
                 prestress_relative: a
                     .prestress
-                    .zeros_relative(opts.zero_tol, opts.clear_gap)
+                    .zeros_relative(a.zero_tol, opts.clear_gap)
                     .map(|z| z.count),
             },
             maxwell_calladine: MaxwellCalladine {
@@ -421,7 +436,8 @@ fn known(s: &Spectrum) -> Option<&ZeroCount> {
 fn tolerances(a: &Analysis, opts: &AnalysisOptions) -> Tolerances {
     let sparse = a.bases.is_none();
     Tolerances {
-        zero: opts.zero_tol,
+        zero: a.zero_tol,
+        zero_relative: opts.relative_zero_tol,
         clear_gap_ratio: opts.clear_gap,
         unstressed: opts.unstressed_tol,
         vanishing_prestress: opts.vanishing_prestress,
@@ -468,6 +484,8 @@ fn second_order(a: &Analysis) -> SecondOrderReport {
             .certificate
             .as_ref()
             .map(|(s, l)| Certificate { stress: s.clone(), min_eigenvalue: *l }),
+        dual_bound: so.dual.and_then(|(b, _)| finite(b)),
+        dual_rank: so.dual.map(|(_, r)| r),
         witness: so
             .witness
             .as_ref()
@@ -499,6 +517,17 @@ pub fn flags(a: &Analysis) -> Vec<String> {
             "Maxwell-Calladine does not hold: N_dof - M = {} but N0 - N_s = {}",
             c.n_dof as i64 - c.n_constraints as i64,
             c.rigidity.count as i64 - c.self_stress.count as i64
+        ));
+    }
+    if c.rigidity.count < c.trivial {
+        // Each trivial motion is checked to be a zero mode of R relative to R's scale, so a
+        // count below them is the tolerance falling under the rounding of R^T R.
+        out.push(format!(
+            "N0 = {} is below the {} trivial motions, which R annihilates to rounding: the zero tolerance {:.1e} is under the rounding of R^T R (smallest nonzero eigenvalue counted {:.3e}); give --zero-tol-relative 1e-12 (Python: zero_tol_relative=1e-12)",
+            c.rigidity.count,
+            c.trivial,
+            a.zero_tol,
+            c.rigidity.smallest_nonzero.unwrap_or(0.0)
         ));
     }
     if c.undeclared_rigid > 0 {
@@ -571,6 +600,9 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
         "energy {:.6e}, max force {:.3e}, max |f| {:.3e}\n",
         a.energy, a.max_force, a.max_residual
     );
+    if a.zero_tol != AnalysisOptions::default().zero_tol {
+        s += &format!("zero eigenvalues: |lambda| below {:.3e}\n", a.zero_tol);
+    }
     s += &format!(
         "linear zero modes N0 = {} ({}), trivial {}, nontrivial {}\n",
         c.rigidity.count,
@@ -625,6 +657,9 @@ pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
 fn gap_words(z: &ZeroCount) -> String {
     match z.gap {
         Some(g) if g.is_infinite() => "gap: exact zeros".to_string(),
+        Some(g) if z.bracketed => {
+            format!("gap at least {:.1e} by inertia{}", g, if z.clear { "" } else { ", NOT CLEAR" })
+        }
         Some(g) => format!("gap {:.1e}{}", g, if z.clear { "" } else { ", NOT CLEAR" }),
         None => "no gap needed".to_string(),
     }

@@ -109,7 +109,7 @@
 
   const R = S.report || {};
   const fmt = (x) => (x === null || x === undefined ? "\u2014" : Number.isInteger(x) && Math.abs(x) < 1e15 ? String(x) : typeof x === "number" ? (Math.abs(x) >= 1e-3 && Math.abs(x) < 1e4 || x === 0 ? +x.toPrecision(5) + "" : x.toExponential(3)) : String(x));
-  const gap = (g) => (g.gap_infinite ? "exact zeros" : fmt(g.gap) + (g.clear ? "" : ", NOT CLEAR"));
+  const gap = (g) => (g.gap_infinite ? "exact zeros" : (g.bracketed ? "at least " : "") + fmt(g.gap) + (g.clear ? "" : ", NOT CLEAR"));
   const counted = (count, g) => fmt(count) + (g && (g.gap_infinite || g.gap !== null) ? " (gap " + gap(g) + ")" : "");
   const esc = (s) => String(s).replace(/[&<>]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;" })[c]);
   function summaryTable() {

@@ -550,14 +550,33 @@ pub fn count_lowest_zeros(
     clear_ratio: f64,
     opts: &PartialOptions,
 ) -> Result<(ZeroCount, PartialSpectrum)> {
+    let found = count_lowest_zeros_upto(a, start, a.nrows(), tolerance, clear_ratio, opts)?;
+    found.ok_or_else(|| numerical("the zero count of a matrix with every eigenvalue computed"))
+}
+
+/// As [`count_lowest_zeros`], asking for at most `limit` eigenpairs: `None` when all of them
+/// are zeros (the count is then at least `limit`, and better had by inertia,
+/// [`crate::analysis::modes::count_zeros_by_inertia`]).
+pub fn count_lowest_zeros_upto(
+    a: &SparseColMat<usize, f64>,
+    start: usize,
+    limit: usize,
+    tolerance: f64,
+    clear_ratio: f64,
+    opts: &PartialOptions,
+) -> Result<Option<(ZeroCount, PartialSpectrum)>> {
     let n = a.nrows();
-    let mut k = start.max(1).min(n);
+    let limit = limit.min(n);
+    let mut k = start.max(1).min(limit);
     loop {
         let spec = lowest_eigenpairs(a, k, opts)?;
         let count = count_zeros(&spec.values, tolerance, clear_ratio);
         if count.count < spec.values.len() || k == n {
-            return Ok((count, spec));
+            return Ok(Some((count, spec)));
         }
-        k = (2 * k).min(n);
+        if k == limit {
+            return Ok(None);
+        }
+        k = (2 * k).min(limit);
     }
 }
