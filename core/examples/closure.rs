@@ -14,7 +14,8 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
         let (dx, dy) = (xj - xi, yj - yi);
         (dx * dx + dy * dy).sqrt() - 1.0
     };
-    let bars = FnSet::new("bar", vec![[0, 1, 2, 3], [2, 3, 4, 5], [4, 5, 0, 1]], bar);
+    // Each bar by its two points (2 coordinates each): [0, 1] reads coords 0..4.
+    let bars = FnSet::over_points("bar", 2, vec![[0, 1], [1, 2], [2, 0]], bar)?;
     // The trivial motions (2 translations, 1 rotation) are inferred from the free boundary.
     let mut system = System::builder(coords, 2).constraints(bars).build()?;
 

@@ -70,6 +70,16 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
     let polygon = spec.inputs.iter().any(|i| i.kind == InputKind::Polygon);
     let fixed: usize = spec.inputs.iter().map(|i| i.kind.fixed_slots()).sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
+    let input_kinds: Vec<TokenStream> = spec
+        .inputs
+        .iter()
+        .map(|i| match i.kind {
+            InputKind::Point => quote!(::rigidity_core::constraint::dsl::Input::Point(2)),
+            InputKind::Point3 => quote!(::rigidity_core::constraint::dsl::Input::Point(3)),
+            InputKind::Scalar => quote!(::rigidity_core::constraint::dsl::Input::Scalar),
+            InputKind::Polygon => quote!(::rigidity_core::constraint::dsl::Input::Polygon),
+        })
+        .collect();
     let layout: Vec<String> = spec
         .inputs
         .iter()
@@ -108,6 +118,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             const NAME: &'static str = #name;
             const SOURCE: &'static str = #source;
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;
+            const INPUTS: &'static [::rigidity_core::constraint::dsl::Input] = &[#(#input_kinds),*];
 
             #[inline]
             #[allow(unused_variables, unused_mut, unused_unsafe, clippy::all)]

@@ -18,7 +18,7 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
     let mut bars = KernelSet::<Bar>::new();
     for (i, j) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)] {
         let l = if (i + j) % 2 == 0 { 2f64.sqrt() } else { 1.0 };
-        bars.push(&[2 * i, 2 * i + 1, 2 * j, 2 * j + 1], BarParams { l })?;
+        bars.push_points(&[i, j], BarParams { l })?; // points i and j (their 2D coordinates)
     }
     // The trivial motions (2 translations, 1 rotation) are inferred from the free boundary.
     let mut system = System::builder(coords, 2).constraints(bars).build()?;

@@ -149,12 +149,12 @@ impl Analyzed {
     /// The report, `rigidity-report/1`.
     pub fn report(&self) -> Report {
         let m = &self.model;
-        Report::new(m.kind, &self.analysis, &self.options, &m.rattlers, &m.warnings)
+        Report::new(m.kind.as_str(), &self.analysis, &self.options, &m.rattlers, &m.warnings)
     }
 
     /// The summary the `analyze` command prints.
     pub fn summary(&self) -> String {
-        summary(self.model.kind, &self.analysis, &self.model.rattlers)
+        summary(self.model.kind.as_str(), &self.analysis, &self.model.rattlers)
     }
 }
 

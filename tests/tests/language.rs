@@ -320,3 +320,36 @@ fn errors_of_the_grown_language_name_what_is_wrong() {
     .to_string();
     assert!(e.contains("a periodic box is two-dimensional, and `a` is a Point3"), "{e}");
 }
+
+#[test]
+fn constraints_pushed_by_their_points_read_the_points_coordinates() {
+    // 3D points: facet(a, b, c) over points 4, 0, 2 reads coordinates 12..15, 0..3, 6..9.
+    let mut facets = KernelSet::<Facet>::new();
+    facets.push_points(&[4, 0, 2], FacetParams { w: [0.0, 0.0, 1.0] }).unwrap();
+    assert_eq!(facets.stencil(0), [12, 13, 14, 0, 1, 2, 6, 7, 8]);
+    // Two 2D points then two variables (the box's shear and dilation), as the built-in springs.
+    let mut springs = KernelSet::<DslSpring>::new();
+    let params = || DslSpringParams { shift: [1.0, 0.0], lx: 3.0, ly: 2.0, l0: 1.0, c: 1.0 };
+    springs.push_points(&[3, 1, 40, 41], params()).unwrap();
+    springs.push(&[6, 7, 2, 3, 40, 41], params()).unwrap();
+    assert_eq!(springs.stencil(0), springs.stencil(1));
+    // A polygon first, then two variables: every entry but the last two is a corner.
+    let mut cells = KernelSet::<CellArea>::new();
+    let cell = || CellAreaParams { shifts: vec![[0.0; 2]; 4], lx: 2.0, ly: 2.0, a0: 1.0, c: 1.0 };
+    cells.push_points(&[0, 1, 5, 4, 16, 17], cell()).unwrap();
+    assert_eq!(cells.stencil(0), [0, 1, 2, 3, 10, 11, 8, 9, 16, 17]);
+    // A corner count the polygon cannot have, and a point too many, named.
+    let mut edges = KernelSet::<MeanEdge>::new();
+    let e = edges.push_points(&[0, 1], MeanEdgeParams { s: 1.0 }).unwrap_err().to_string();
+    assert!(e.contains("2 points given") && e.contains("a polygon of at least 3 corners"), "{e}");
+    let e = springs.push_points(&[0, 1, 2, 3, 4], params()).unwrap_err().to_string();
+    assert!(
+        e.contains("constraint dsl_spring[2]: 5 points given") && e.contains("reads 4 points"),
+        "{e}"
+    );
+    // Evaluated, the points' form is the coordinates' form: one value for both springs.
+    let x: Vec<f64> = (0..42).map(|i| (i as f64 * 0.37).sin()).collect();
+    let system = System::builder(x, 2).constraints(springs).trivial_motions(Vec::new()).build();
+    let v = system.unwrap().evaluate(Order::Value).unwrap().values().to_vec();
+    assert_eq!(v[0], v[1]);
+}

@@ -9,6 +9,17 @@
 use crate::constraint::{ConstraintSet, Local, Stencils};
 use crate::error::{LocalError, Result, RigidityError};
 
+/// What one input of a kernel reads, in the order of the function's arguments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// A point of this many coordinates (`Point`: 2, `Point3`: 3).
+    Point(usize),
+    /// One variable (an `f64` input: a coordinate or a parameter such as the box's shear).
+    Scalar,
+    /// A polygon of any number of 2D corners (the last input).
+    Polygon,
+}
+
 /// Value, gradient and Hessian of one constraint family, generated at compile time.
 pub trait LocalKernel: Send + Sync + 'static {
     /// Per-constraint parameters (not differentiated).
@@ -20,6 +31,8 @@ pub trait LocalKernel: Send + Sync + 'static {
     const SOURCE: &'static str;
     /// Stencil length when it is fixed; `None` for a kernel over a polygon of any size.
     const FIXED_SLOTS: Option<usize>;
+    /// The inputs, in order ([`KernelSet::push_points`] maps point indices through them).
+    const INPUTS: &'static [Input];
     /// Value, and what `out` asks for, at stencil values `q`.
     fn evaluate(
         params: &Self::Params,
@@ -69,6 +82,49 @@ impl<K: LocalKernel> KernelSet<K> {
         }
         self.params.push(params);
         Ok(self.stencils.push(stencil))
+    }
+
+    /// Add one constraint by the points it reads rather than their coordinates: entry i of
+    /// `points` is input i's point p, whose coordinates are the variables dim p .. dim p + dim
+    /// for the input's dimension (2 for `Point` and polygon corners, 3 for `Point3`; the
+    /// system's point dimension for the model to mean what it says). An `f64` input takes a
+    /// variable index as it is (a parameter's, such as the box's shear), and a polygon takes
+    /// as its corners every entry the other inputs leave. `bars.push_points(&[i, j], params)`
+    /// is `bars.push(&[2 i, 2 i + 1, 2 j, 2 j + 1], params)` for a 2D bar.
+    pub fn push_points(&mut self, points: &[usize], params: K::Params) -> Result<usize> {
+        let polygon = K::INPUTS.contains(&Input::Polygon);
+        let others = K::INPUTS.len() - usize::from(polygon);
+        let corners = points.len().saturating_sub(others);
+        if (polygon && (points.len() < others || corners < 3))
+            || (!polygon && points.len() != others)
+        {
+            let want = if polygon {
+                format!("{others} points and a polygon of at least 3 corners")
+            } else {
+                format!("{others} points")
+            };
+            return Err(RigidityError::Invalid(format!(
+                "constraint {}[{}]: {} points given, and the kernel `{}` reads {want}",
+                self.name,
+                self.params.len(),
+                points.len(),
+                K::NAME
+            )));
+        }
+        let mut stencil = Vec::new();
+        let mut entries = points.iter().copied();
+        for input in K::INPUTS {
+            match *input {
+                Input::Scalar => stencil.extend(entries.next()),
+                Input::Point(dim) => stencil.extend(
+                    entries.next().into_iter().flat_map(|p| (0..dim).map(move |c| dim * p + c)),
+                ),
+                Input::Polygon => {
+                    stencil.extend(entries.by_ref().take(corners).flat_map(|p| [2 * p, 2 * p + 1]))
+                }
+            }
+        }
+        self.push(&stencil, params)
     }
 
     /// Parameters of constraint `a`.

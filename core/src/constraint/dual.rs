@@ -155,6 +155,29 @@ where
     pub fn new(name: impl Into<String>, stencils: Vec<[usize; N]>, f: F) -> Self {
         Self { name: name.into(), stencils, f }
     }
+
+    /// Constraints over points: constraint `a` reads the coordinates of the points `points[a]`
+    /// in order, point p's being the variables `point_dim p .. point_dim (p + 1)` (the
+    /// system's layout). An error unless `point_dim` times P is the closure's N.
+    pub fn over_points<const P: usize>(
+        name: impl Into<String>,
+        point_dim: usize,
+        points: Vec<[usize; P]>,
+        f: F,
+    ) -> crate::error::Result<Self> {
+        let name = name.into();
+        if point_dim * P != N {
+            return Err(crate::error::RigidityError::Invalid(format!(
+                "constraint family `{name}`: {P} points of {point_dim} coordinates are {} values, and the closure reads {N}",
+                point_dim * P
+            )));
+        }
+        let stencils = points
+            .iter()
+            .map(|ps| std::array::from_fn(|k| point_dim * ps[k / point_dim] + k % point_dim))
+            .collect();
+        Ok(Self { name, stencils, f })
+    }
 }
 
 impl<F, const N: usize> ConstraintSet for FnSet<F, N>
@@ -218,6 +241,24 @@ impl<F> DynFnSet<F>
 where
     F: Fn(usize, &[Dual2DVec64]) -> Dual2DVec64 + Send + Sync,
 {
+    /// Constraints over points: constraint `a` reads the coordinates of the points `points[a]`
+    /// in order (a cell's corners), point p's being the variables `point_dim p .. point_dim (p +
+    /// 1)`.
+    pub fn over_points(
+        name: impl Into<String>,
+        point_dim: usize,
+        points: Vec<Vec<usize>>,
+        f: F,
+    ) -> Self {
+        let stencils = points
+            .iter()
+            .map(|ps| {
+                ps.iter().flat_map(|&p| (0..point_dim).map(move |c| point_dim * p + c)).collect()
+            })
+            .collect();
+        Self::new(name, stencils, f)
+    }
+
     /// Constraints `a = 0..stencils.len()`, constraint `a` reading `stencils[a]`.
     pub fn new(name: impl Into<String>, stencils: Vec<Vec<usize>>, f: F) -> Self {
         let mut offsets = vec![0];
@@ -332,5 +373,28 @@ mod tests {
             .map(|k| hex[2 * k] * hex[(2 * k + 3) % 12] - hex[(2 * k + 2) % 12] * hex[2 * k + 1])
             .sum();
         assert!((ev.values()[0] - (0.5 * shoelace - 1.0)).abs() < 1e-14);
+    }
+
+    #[test]
+    fn families_over_points_read_the_points_coordinates() {
+        let bar = |_a: usize, q: [Dual2SVec64<6>; 6]| {
+            let d: Vec<_> = (0..3).map(|k| q[3 + k] - q[k]).collect();
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - 1.0
+        };
+        let bars = FnSet::over_points("bar", 3, vec![[2, 0], [1, 3]], bar).unwrap();
+        assert_eq!(bars.stencil(0), [6, 7, 8, 0, 1, 2]);
+        assert_eq!(bars.stencil(1), [3, 4, 5, 9, 10, 11]);
+        // Two points of 2 coordinates are 4 values, not the closure's 6.
+        let e = FnSet::over_points("bar", 2, vec![[0, 1]], bar).err().unwrap().to_string();
+        assert!(
+            e.contains("2 points of 2 coordinates are 4 values, and the closure reads 6"),
+            "{e}"
+        );
+        let cells =
+            DynFnSet::over_points("area", 2, vec![vec![0, 1, 2], vec![3, 1, 0, 4]], |_a, q| {
+                twice_area_dyn(q)
+            });
+        assert_eq!(cells.stencil(0), [0, 1, 2, 3, 4, 5]);
+        assert_eq!(cells.stencil(1), [6, 7, 2, 3, 0, 1, 8, 9]);
     }
 }

@@ -545,19 +545,8 @@ fn analyze_command(
         }
     };
     let done = prepared.run(&mut progress)?;
-    let a = &done.analysis;
-    if let (Some(prefix), Some(bases), Some(gram)) = (npy, &a.bases, &a.gram) {
-        use rigidity_models::format::npy::write_npy;
-        let p = |s: &str| PathBuf::from(format!("{prefix}_{s}.npy"));
-        write_npy(&p("hessian"), &[a.hessian.values.len()], &a.hessian.values)?;
-        write_npy(&p("gram"), &[gram.values.len()], &gram.values)?;
-        write_npy(&p("prestress"), &[a.prestress.values.len()], &a.prestress.values)?;
-        let rows = |m: &rigidity_core::faer::Mat<f64>| -> Vec<f64> {
-            (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
-        };
-        let (z, s) = (&bases.nontrivial, &bases.self_stresses);
-        write_npy(&p("zero_modes"), &[z.nrows(), z.ncols()], &rows(z))?;
-        write_npy(&p("self_stresses"), &[s.nrows(), s.ncols()], &rows(s))?;
+    if let Some(prefix) = npy {
+        rigidity_models::format::npy::write_analysis(prefix, &done.analysis)?;
     }
     emit(&if json { done.report().to_json() } else { done.summary() })?;
     Ok(Outcome::Done)

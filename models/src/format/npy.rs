@@ -1,9 +1,42 @@
 //! NPY files (format version 1.0, little-endian f64, C order), written atomically, so eigenvalues,
 //! modes and stresses load with `numpy.load`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use rigidity_core::analysis::Analysis;
+use rigidity_core::faer::Mat;
 
 use crate::error::ModelError;
+
+/// The arrays of a dense analysis of any system as NPY files `PREFIX_hessian.npy`, `_gram.npy`,
+/// `_prestress.npy` (the eigenvalues), `_zero_modes.npy` (N_dof x m, the nontrivial zero modes)
+/// and `_self_stresses.npy` (M x N_s), each written atomically; the paths written, in that
+/// order. An error for a sparse analysis, which keeps no complete spectra or bases.
+pub fn write_analysis(prefix: &str, a: &Analysis) -> Result<Vec<PathBuf>, ModelError> {
+    let (Some(bases), Some(gram)) = (&a.bases, &a.gram) else {
+        return Err(ModelError::Invalid(
+            "NPY arrays need the dense analysis (--method dense)".into(),
+        ));
+    };
+    let rows = |m: &Mat<f64>| -> Vec<f64> {
+        (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect()
+    };
+    let (z, s) = (&bases.nontrivial, &bases.self_stresses);
+    let arrays: [(&str, Vec<usize>, Vec<f64>); 5] = [
+        ("hessian", vec![a.hessian.values.len()], a.hessian.values.clone()),
+        ("gram", vec![gram.values.len()], gram.values.clone()),
+        ("prestress", vec![a.prestress.values.len()], a.prestress.values.clone()),
+        ("zero_modes", vec![z.nrows(), z.ncols()], rows(z)),
+        ("self_stresses", vec![s.nrows(), s.ncols()], rows(s)),
+    ];
+    let mut written = Vec::new();
+    for (name, shape, data) in arrays {
+        let path = PathBuf::from(format!("{prefix}_{name}.npy"));
+        write_npy(&path, &shape, &data)?;
+        written.push(path);
+    }
+    Ok(written)
+}
 
 /// The bytes of an NPY file holding `data` with `shape` (row-major).
 pub fn npy_bytes(shape: &[usize], data: &[f64]) -> Result<Vec<u8>, ModelError> {

@@ -11,8 +11,6 @@ use rigidity_core::analysis::classify::EnergeticRigidity;
 use rigidity_core::analysis::modes::ZeroCount;
 use rigidity_core::analysis::{Analysis, AnalysisOptions, Spectrum};
 
-use crate::format::config::Kind;
-
 /// The format name.
 pub const REPORT_FORMAT: &str = "rigidity-report/1";
 
@@ -333,11 +331,12 @@ fn finite(x: f64) -> Option<f64> {
 }
 
 impl Report {
-    /// The report of `a`, analysed with `opts`, of a configuration of `kind`; `rattlers` are the
+    /// The report of `a`, analysed with `opts`, of a configuration of `kind` (a built-in kind's
+    /// name, [`crate::format::config::Kind::as_str`], or any name for a `System` built in Rust); `rattlers` are the
     /// disks left out of the analysed system (empty for other kinds), `warnings` the input's
     /// (they join the flags).
     pub fn new(
-        kind: Kind,
+        kind: &str,
         a: &Analysis,
         opts: &AnalysisOptions,
         rattlers: &[usize],
@@ -349,7 +348,7 @@ impl Report {
         Self {
             format: REPORT_FORMAT.into(),
             method: a.method.as_str().into(),
-            kind: kind.as_str().into(),
+            kind: kind.into(),
             n_dof: c.n_dof,
             n_constraints: c.n_constraints,
             rattlers: rattlers.to_vec(),
@@ -573,12 +572,12 @@ pub fn stressed_floppy(a: &Analysis) -> Option<Vec<usize>> {
     Some(rows.map(|(r, _)| r).collect())
 }
 
-/// A readable summary; `rattlers` as for [`Report::new`].
-pub fn summary(kind: Kind, a: &Analysis, rattlers: &[usize]) -> String {
+/// A readable summary; `kind` and `rattlers` as for [`Report::new`].
+pub fn summary(kind: &str, a: &Analysis, rattlers: &[usize]) -> String {
     let c = &a.counts;
     let mut s = format!(
         "{} with {} dofs and {} constraints ({} analysis)\n",
-        kind.as_str(),
+        kind,
         c.n_dof,
         c.n_constraints,
         a.method.as_str()

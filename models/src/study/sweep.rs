@@ -311,7 +311,7 @@ fn analyse_into(
     // The densities of states need every eigenvalue.
     let opts = AnalysisOptions { method: Method::Dense, ..Default::default() };
     let a = analyze(&mut model.system, &opts)?;
-    let report = Report::new(cfg.kind, &a, &opts, &model.rattlers, &model.warnings);
+    let report = Report::new(cfg.kind.as_str(), &a, &opts, &model.rattlers, &model.warnings);
     let gram = a.gram.as_ref().map(|g| g.values.clone());
     Ok(json!({
         "format": "rigidity-sample/1",
