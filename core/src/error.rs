@@ -63,6 +63,13 @@ pub enum RigidityError {
     Invalid(String),
 }
 
+impl RigidityError {
+    /// A decomposition of `what` that did not converge ([`RigidityError::Numerical`]).
+    pub fn numerical(what: impl Into<String>) -> Self {
+        Self::Numerical { what: what.into() }
+    }
+}
+
 fn at_var(var: Option<usize>, label: &str) -> String {
     match var {
         Some(v) => format!(" at variable {v} ({label})"),

@@ -1,7 +1,7 @@
 //! The second-order decision on hand-built forms whose answers are known exactly.
 
 use faer::Mat;
-use rigidity_core::analysis::second_order::{decide, SecondOrderOptions, Verdict};
+use rigidity_core::analysis::second_order::{decide, Method, SecondOrderOptions, Verdict};
 
 fn m(rows: &[&[f64]]) -> Mat<f64> {
     Mat::from_fn(rows.len(), rows.len(), |i, j| rows[i][j])
@@ -30,7 +30,7 @@ fn run(forms: &[Mat<f64>]) -> rigidity_core::analysis::second_order::FormDecisio
 #[test]
 fn no_zero_modes_is_first_order_rigid() {
     let d = decide(&[], &[], 0, &SecondOrderOptions::default()).unwrap();
-    assert_eq!(d.verdict, Verdict::FirstOrderRigid);
+    assert_eq!((d.verdict, d.method), (Verdict::FirstOrderRigid, Method::NoZeroModes));
 }
 
 #[test]
@@ -38,7 +38,7 @@ fn x2_minus_y2_and_xy_are_second_order_rigid_without_prestress_stability() {
     // c1 (x^2 - y^2) + c2 (2xy) has eigenvalues +-|c|: never definite; common zeros: only 0.
     let forms = [m(&[&[1.0, 0.0], &[0.0, -1.0]]), m(&[&[0.0, 1.0], &[1.0, 0.0]])];
     let d = run(&forms);
-    assert_eq!(d.verdict, Verdict::SecondOrderRigid);
+    assert_eq!((d.verdict, d.method), (Verdict::SecondOrderRigid, Method::TwoZeroModes));
     assert!(d.exact);
     assert!(d.certificate.is_none() && d.witness.is_none());
     // The best lambda_min is -|c| = -1 at |c| = 1.
@@ -63,7 +63,7 @@ fn calabi_two_forms_on_three_modes_share_a_zero() {
         m(&[&[0.0, 0.0, 0.0], &[0.0, 1.0, 0.0], &[0.0, 0.0, -1.0]]),
     ];
     let d = run(&forms);
-    assert_eq!(d.verdict, Verdict::NotSecondOrderRigid);
+    assert_eq!((d.verdict, d.method), (Verdict::NotSecondOrderRigid, Method::Calabi));
     assert!(d.exact);
     let (z, r) = d.witness.unwrap();
     assert!(r < 1e-9 && residual(&forms, &z) < 1e-9, "residual {r}");
@@ -78,7 +78,7 @@ fn calabi_two_forms_on_three_modes_share_a_zero() {
 fn a_single_indefinite_form_gives_a_null_witness() {
     let forms = [m(&[&[2.0, 0.0, 0.0], &[0.0, -0.5, 0.0], &[0.0, 0.0, 1.0]])];
     let d = run(&forms);
-    assert_eq!(d.verdict, Verdict::NotSecondOrderRigid);
+    assert_eq!((d.verdict, d.method), (Verdict::NotSecondOrderRigid, Method::OneForm));
     let (z, _) = d.witness.unwrap();
     assert!(residual(&forms, &z) < 1e-12);
     assert!(((z.iter().map(|x| x * x).sum::<f64>()) - 1.0).abs() < 1e-12);
@@ -301,6 +301,7 @@ fn a_planted_common_zero_is_found_by_the_witness_and_a_definite_combination_by_i
     }
     let d = run(&forms);
     assert_eq!(d.verdict, Verdict::NotSecondOrderRigid, "{}", d.note);
+    assert!(matches!(d.method, Method::CommonZeroSearch | Method::DualCertificate));
     let (z, _) = d.witness.clone().unwrap();
     assert!(residual(&forms, &z) < 1e-12, "{}", residual(&forms, &z));
     assert!(d.dual.unwrap().bound <= 1e-9);
@@ -309,6 +310,7 @@ fn a_planted_common_zero_is_found_by_the_witness_and_a_definite_combination_by_i
     (0..m).for_each(|i| definite[0][(i, i)] += shift);
     let d = run(&definite);
     assert_eq!(d.verdict, Verdict::PrestressStable, "{}", d.note);
+    assert_eq!(d.method, Method::DefiniteCombination);
     let (c, l) = d.certificate.unwrap();
     assert!(l > 0.0 && lambda_min(&definite, &c) > 0.0);
     assert!(d.dual.is_none());

@@ -518,6 +518,7 @@ fn many_floppy_and_many_overconstrained_parts_are_counted_by_inertia() {
         assert_eq!(t["self_stresses"]["clear"], true, "{method}: {t}");
         assert_eq!(t["self_stresses"]["bracketed"], method == "sparse", "{method}: {t}");
         assert_eq!(v["second_order"]["verdict"], "undetermined", "{method}");
+        assert_eq!(v["second_order"]["method"], "not-attempted", "{method}");
         if method == "dense" {
             let note = v["second_order"]["note"].as_str().unwrap();
             assert!(
@@ -552,6 +553,7 @@ fn a_collinear_k34_is_proved_not_prestress_stable_on_every_copy() {
         assert_eq!((so["zero_modes"].as_u64(), so["self_stresses"].as_u64()), (Some(5), Some(6)));
         assert!(so["certificate"].is_null(), "{so}");
         assert_ne!(so["verdict"], "prestress-stable");
+        assert_eq!(so["method"], "common-zero-search");
         let bound = so["dual_bound"].as_f64().unwrap();
         assert!(bound <= 1e-9 && so["dual_rank"].as_u64().unwrap() >= 1, "{so}");
     }

@@ -3,7 +3,7 @@
 //! relative (b^T H^+ b by a sparse Cholesky factorisation with the translations held), and the
 //! same second-order verdict wherever the sparse test decides.
 
-use rigidity_core::analysis::second_order::Verdict;
+use rigidity_core::analysis::second_order::{Method as How, Verdict};
 use rigidity_core::analysis::shear::shear_modulus_sparse;
 use rigidity_core::analysis::{analyze, Analysis, AnalysisOptions, Method};
 use rigidity_models::generate::{spring_network, vertex_model, Preparation};
@@ -58,6 +58,12 @@ fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
     let verdict = sparse.second_order.verdict;
     if verdict != Verdict::Undetermined {
         assert_eq!(verdict, a.second_order.verdict, "{}", sparse.second_order.note);
+    }
+    // The dense test proves prestress stability by a definite combination, the sparse one by
+    // Finsler's lemma on H.
+    if verdict == Verdict::PrestressStable {
+        assert_eq!(a.second_order.method, How::DefiniteCombination);
+        assert_eq!(sparse.second_order.method, How::Finsler);
     }
     (gd, verdict)
 }

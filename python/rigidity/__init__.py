@@ -205,6 +205,10 @@ class SecondOrder:
     dual_rank: Optional[int]
     """The rank of that X (1: X = u u^T, u a common zero)."""
     witness: Optional[Witness]
+    method: str
+    """How the verdict was reached: no-zero-modes, no-forms, definite-combination, finsler,
+    one-form, two-zero-modes, calabi, dual-certificate, common-zero-search, hessian-zero-mode,
+    not-attempted."""
     note: str
 
 

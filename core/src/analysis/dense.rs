@@ -196,6 +196,7 @@ fn second_order(
             certificate: None,
             witness: None,
             dual: None,
+            method: crate::analysis::second_order::Method::NotAttempted,
         });
     }
     let mut forms = Vec::new();
@@ -231,6 +232,7 @@ fn second_order(
         certificate,
         witness,
         dual: d.dual.as_ref().map(|d| (d.bound, d.rank)),
+        method: d.method,
     })
 }
 

@@ -203,6 +203,8 @@ pub struct SecondOrder {
     /// bound on lambda_min of every unit combination (relative to the form scale) and its rank
     /// ([`second_order::DualCertificate`]).
     pub dual: Option<(f64, usize)>,
+    /// How the verdict was reached.
+    pub method: second_order::Method,
 }
 
 /// One finished stage of an analysis, as the observer of [`analyze_observed`] sees it.

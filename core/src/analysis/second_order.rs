@@ -32,7 +32,7 @@
 use faer::{Mat, MatRef};
 
 use crate::error::Result;
-use crate::linalg::eigen::eigh;
+use crate::linalg::eigen::{eigh, symmetrize};
 use crate::random::SplitMix64;
 
 /// The verdict of the second-order test.
@@ -108,8 +108,57 @@ pub struct FormDecision {
     /// Where two or more forms have no positive definite combination: the dual certificate, its
     /// bound relative to the form scale.
     pub dual: Option<DualCertificate>,
+    /// How the verdict was reached ([`Method`]).
+    pub method: Method,
     /// What was done, in words.
     pub note: String,
+}
+
+/// How a second-order verdict was reached, named in `rigidity-report/1` as `second_order.method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// No nontrivial linear zero mode: first-order rigid.
+    NoZeroModes,
+    /// No self stress, or every form vanishes: any zero mode extends.
+    NoForms,
+    /// A combination of the forms positive definite on the zero modes (the certificate).
+    DefiniteCombination,
+    /// Sparse, one self stress: H = R^T R + c Q_S positive definite modulo the trivial motions
+    /// (Finsler's lemma).
+    Finsler,
+    /// One form, not definite: a null direction or a mix of opposite eigenvectors.
+    OneForm,
+    /// Two zero modes: the first form's zero lines tested against the others.
+    TwoZeroModes,
+    /// Two forms on three or more zero modes with no definite combination (Calabi's theorem).
+    Calabi,
+    /// A dual certificate of rank 1: u u^T with u a common zero.
+    DualCertificate,
+    /// A search for a common zero of three or more forms (found and verified, or not found).
+    CommonZeroSearch,
+    /// Sparse: a Hessian zero mode that the one self stress does not detect.
+    HessianZeroMode,
+    /// The test was not run (the sparse path's N_s >= 2, forms too large to form, ...).
+    NotAttempted,
+}
+
+impl Method {
+    /// The name used in `rigidity-report/1`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::NoZeroModes => "no-zero-modes",
+            Method::NoForms => "no-forms",
+            Method::DefiniteCombination => "definite-combination",
+            Method::Finsler => "finsler",
+            Method::OneForm => "one-form",
+            Method::TwoZeroModes => "two-zero-modes",
+            Method::Calabi => "calabi",
+            Method::DualCertificate => "dual-certificate",
+            Method::CommonZeroSearch => "common-zero-search",
+            Method::HessianZeroMode => "hessian-zero-mode",
+            Method::NotAttempted => "not-attempted",
+        }
+    }
 }
 
 /// Decide second-order rigidity from the forms `q` (each m x m) and their no-cancellation norms
@@ -128,10 +177,12 @@ pub fn decide(
         n_forms: 0,
         best_min_eigenvalue: None,
         dual: None,
+        method: Method::NotAttempted,
         note: String::new(),
     };
     if m == 0 {
         out.verdict = Verdict::FirstOrderRigid;
+        out.method = Method::NoZeroModes;
         out.exact = true;
         out.note = "no nontrivial linear zero mode".into();
         return Ok(out);
@@ -144,6 +195,7 @@ pub fn decide(
     out.n_forms = forms.len();
     if forms.is_empty() {
         out.verdict = Verdict::NotSecondOrderRigid;
+        out.method = Method::NoForms;
         out.exact = true;
         let mut z = vec![0.0; m];
         z[0] = 1.0;
@@ -167,6 +219,7 @@ pub fn decide(
         let ci: Vec<f64> =
             (0..k).map(|i| (0..forms.len()).map(|j| coeffs[(i, j)] * c_best[j]).sum()).collect();
         out.verdict = Verdict::PrestressStable;
+        out.method = Method::DefiniteCombination;
         out.exact = true;
         out.certificate = Some((ci, lmin));
         out.note =
@@ -191,12 +244,14 @@ pub fn decide(
     if forms.len() == 1 {
         let z = null_direction(&forms[0], tol)?;
         out.verdict = Verdict::NotSecondOrderRigid;
+        out.method = Method::OneForm;
         out.exact = true;
         out.witness = Some((z.clone(), residual(&z)));
         out.note = "the single form is not definite".into();
         return Ok(out);
     }
     if m == 2 {
+        out.method = Method::TwoZeroModes;
         // Zero set of the first form: one or two lines; test the others there.
         let lines = zero_lines_2x2(&forms[0], tol)?;
         for z in &lines {
@@ -217,6 +272,11 @@ pub fn decide(
         return Ok(out);
     }
     // m >= 3 with two or more forms: look for a common zero (the dual's, if it is one).
+    out.method = match (forms.len(), dual_zero.is_some()) {
+        (2, _) => Method::Calabi,
+        (_, true) => Method::DualCertificate,
+        _ => Method::CommonZeroSearch,
+    };
     let found = dual_zero.or_else(|| common_zero(&forms, tol, opts));
     match found {
         Some(z) if residual(&z) * fscale <= tol => {
@@ -306,17 +366,6 @@ fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>
         })
         .collect();
     Ok((forms, coeffs))
-}
-
-fn symmetrize(a: &mut Mat<f64>) {
-    let m = a.nrows();
-    for i in 0..m {
-        for j in i + 1..m {
-            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
-            a[(i, j)] = v;
-            a[(j, i)] = v;
-        }
-    }
 }
 
 fn combine(forms: &[Mat<f64>], c: &[f64]) -> Mat<f64> {
@@ -702,34 +751,13 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
     best.map(|b| b.1)
 }
 
-/// Solve A y = b for a small symmetric positive definite A by Cholesky.
+/// Solve A y = b for a small symmetric positive definite A by faer's dense Cholesky; `None`
+/// where A is not positive definite.
 fn solve_spd(a: &Mat<f64>, b: &[f64]) -> Option<Vec<f64>> {
-    let n = b.len();
-    let mut l = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..=i {
-            let s: f64 = (0..j).map(|p| l[i * n + p] * l[j * n + p]).sum();
-            if i == j {
-                let d = a[(i, i)] - s;
-                if d <= 0.0 {
-                    return None;
-                }
-                l[i * n + i] = d.sqrt();
-            } else {
-                l[i * n + j] = (a[(i, j)] - s) / l[j * n + j];
-            }
-        }
-    }
-    let mut y = b.to_vec();
-    for i in 0..n {
-        let s: f64 = (0..i).map(|p| l[i * n + p] * y[p]).sum();
-        y[i] = (y[i] - s) / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let s: f64 = (i + 1..n).map(|p| l[p * n + i] * y[p]).sum();
-        y[i] = (y[i] - s) / l[i * n + i];
-    }
-    Some(y)
+    use faer::linalg::solvers::Solve;
+    let llt = a.as_ref().llt(faer::Side::Lower).ok()?;
+    let y = llt.solve(Mat::from_fn(b.len(), 1, |i, _| b[i]));
+    Some((0..b.len()).map(|i| y[(i, 0)]).collect())
 }
 
 fn unit(k: usize, j: usize, s: f64) -> Vec<f64> {

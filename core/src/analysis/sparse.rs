@@ -29,7 +29,7 @@ use faer::Mat;
 use crate::analysis::active::ActiveRows;
 use crate::analysis::classify::energetic_case;
 use crate::analysis::modes::{check_trivial_motions, count_zeros_by_inertia, ModeCounts};
-use crate::analysis::second_order::Verdict;
+use crate::analysis::second_order::{Method as How, Verdict};
 use crate::analysis::shear::{pressure, shear_modulus_sparse_regularised};
 use crate::analysis::{
     case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
@@ -215,7 +215,7 @@ fn second_order(
     let Found { counts, hessian, h_vectors, p_max } = found;
     let (tol, n_trivial, n_s) = (opts.zero_tol, counts.trivial, counts.self_stress.count);
     let max_residual = norm_inf(&asm.residuals);
-    let decided = |verdict, exact, note: String, witness| SecondOrder {
+    let decided = |verdict, method, exact, note: String, witness| SecondOrder {
         verdict,
         exact,
         note,
@@ -224,20 +224,21 @@ fn second_order(
         certificate: None,
         witness,
         dual: None,
+        method,
     };
     if counts.nontrivial == 0 {
         let note = "no nontrivial linear zero mode".to_string();
-        return Ok(decided(Verdict::FirstOrderRigid, true, note, None));
+        return Ok(decided(Verdict::FirstOrderRigid, How::NoZeroModes, true, note, None));
     }
     if n_s == 0 {
         let note =
             "no state of self stress: every nontrivial linear zero mode extends to second order";
-        return Ok(decided(Verdict::NotSecondOrderRigid, true, note.to_string(), None));
+        return Ok(decided(Verdict::NotSecondOrderRigid, How::NoForms, true, note.into(), None));
     }
     let Some(s) = stress.filter(|_| n_s == 1 && max_residual > opts.unstressed_tol) else {
         let unstressed = if max_residual <= opts.unstressed_tol { ", unstressed" } else { "" };
         let note = format!("{n_s} self stresses{unstressed}: the sparse test decides N_s <= 1 at a stressed state; use the dense test");
-        return Ok(decided(Verdict::Undetermined, false, note, None));
+        return Ok(decided(Verdict::Undetermined, How::NotAttempted, false, note, None));
     };
     // f = c S at a stressed minimum (R^T f = grad E = 0): H = R^T R + c Q_S.
     let c: f64 = s.iter().zip(&asm.residuals).map(|(x, y)| x * y).sum();
@@ -250,20 +251,27 @@ fn second_order(
         let undetected = undetected_mode(asm, hessian, h_vectors, trivial, tol, p_max, form_tol)?;
         if let Some((u, r2, q)) = undetected {
             let note = format!("one self stress; a nontrivial linear zero mode u from the Hessian's {zeros} zero eigenvalues (|R u|^2 = {r2:.1e}) has u^T Q_S u = 0 to {q:.1e} of the scale of P: no self stress detects it (witness)");
-            return Ok(decided(Verdict::NotSecondOrderRigid, true, note, Some((u, q))));
+            let witness = Some((u, q));
+            return Ok(decided(
+                Verdict::NotSecondOrderRigid,
+                How::HessianZeroMode,
+                true,
+                note,
+                witness,
+            ));
         }
     }
     match hessian.values.get(n_trivial).copied() {
         Some(l) if parallel && negative == 0 && zeros == n_trivial && l >= tol => {
             let note = format!("one self stress, carried by the constraints (f = {c:.3e} S); H = R^T R + c Q_S is positive definite modulo the {n_trivial} trivial motions (lowest nontrivial eigenvalue {l:.3e}): Finsler's lemma with t = 1/c");
-            Ok(decided(Verdict::PrestressStable, true, note, None))
+            Ok(decided(Verdict::PrestressStable, How::Finsler, true, note, None))
         }
         _ => {
             let note = format!(
                 "one self stress, but H is not positive definite modulo the trivial motions ({zeros} zero, {negative} negative among the lowest {}) or f is not parallel to it: use the dense test",
                 hessian.values.len()
             );
-            Ok(decided(Verdict::Undetermined, false, note, None))
+            Ok(decided(Verdict::Undetermined, How::NotAttempted, false, note, None))
         }
     }
 }

@@ -23,10 +23,6 @@ use faer::{Conj, Mat, Par};
 
 use crate::error::{Result, RigidityError};
 
-fn numerical(what: &str) -> RigidityError {
-    RigidityError::Numerical { what: what.into() }
-}
-
 /// The lower triangle of A - sigma I (every diagonal entry present), for a Cholesky factorisation.
 /// Columns whose row indices ascend (as assembled) are copied in one pass; otherwise the triangle
 /// is built from triplets, which sorts them.
@@ -79,7 +75,8 @@ pub(crate) fn shifted_lower(
             t.push(Triplet::new(j, j, -sigma));
         }
     }
-    SparseColMat::try_new_from_triplets(n, n, &t).map_err(|_| numerical("building A - sigma I"))
+    SparseColMat::try_new_from_triplets(n, n, &t)
+        .map_err(|_| RigidityError::numerical("building A - sigma I"))
 }
 
 /// The lower triangle of A with every diagonal entry present, and each diagonal entry's position
@@ -169,7 +166,7 @@ impl ShiftedCholesky {
                         Default::default(),
                         Default::default(),
                     )
-                    .map_err(|_| numerical("the symbolic Cholesky analysis"))?,
+                    .map_err(|_| RigidityError::numerical("the symbolic Cholesky analysis"))?,
                 ),
                 r.map(|r| r.spare).unwrap_or_default(),
             ),

@@ -74,6 +74,17 @@ fn eigh_once(a: MatRef<'_, f64>, vectors: bool) -> Option<Eigen> {
     Some(Eigen { values, vectors })
 }
 
+/// Replace a square matrix that is symmetric up to rounding by its symmetric part.
+pub fn symmetrize(a: &mut Mat<f64>) {
+    for i in 0..a.nrows() {
+        for j in i + 1..a.ncols() {
+            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = v;
+            a[(j, i)] = v;
+        }
+    }
+}
+
 /// An orthonormal basis of the column space of `a`, dropping directions whose singular value is
 /// below `rel_tol` times the largest.
 pub fn orthonormal_basis(a: MatRef<'_, f64>, rel_tol: f64) -> Result<Mat<f64>> {

@@ -241,7 +241,11 @@ pub struct SecondOrderReport {
     pub dual_rank: Option<usize>,
     /// A flex that extends to second order.
     pub witness: Option<Witness>,
-    /// How the verdict was reached.
+    /// How the verdict was reached: one of the names of
+    /// [`rigidity_core::analysis::second_order::Method`].
+    #[serde(default)]
+    pub method: String,
+    /// How the verdict was reached, in words.
     pub note: String,
 }
 
@@ -485,6 +489,7 @@ fn second_order(a: &Analysis) -> SecondOrderReport {
             .map(|(s, l)| Certificate { stress: s.clone(), min_eigenvalue: *l }),
         dual_bound: so.dual.and_then(|(b, _)| finite(b)),
         dual_rank: so.dual.map(|(_, r)| r),
+        method: so.method.as_str().into(),
         witness: so
             .witness
             .as_ref()

@@ -40,7 +40,9 @@ use faer::Mat;
 use crate::analysis::modes::{count_zeros, ZeroCount};
 use crate::error::{Result, RigidityError};
 use crate::linalg::cholesky::{Cholesky, ShiftedCholesky};
-use crate::linalg::eigen::{eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec};
+use crate::linalg::eigen::{
+    eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec, symmetrize,
+};
 use crate::linalg::ldlt::{Ldlt, ShiftedLdlt};
 use crate::random::SplitMix64;
 
@@ -225,21 +227,6 @@ const IDLE_CYCLES: usize = 3;
 /// 2^-12 of the bracket below the lowest eigenvalue.
 const BISECTIONS: usize = 12;
 
-fn numerical(what: impl Into<String>) -> RigidityError {
-    RigidityError::Numerical { what: what.into() }
-}
-
-/// Replace a square matrix that is symmetric up to rounding by its symmetric part.
-fn symmetrize(t: &mut Mat<f64>) {
-    for i in 0..t.nrows() {
-        for j in i + 1..t.ncols() {
-            let v = 0.5 * (t[(i, j)] + t[(j, i)]);
-            t[(i, j)] = v;
-            t[(j, i)] = v;
-        }
-    }
-}
-
 /// Orthonormalise the columns of `x`: Cholesky QR twice ([`cholesky_qr2`]), or a Householder QR
 /// where that is not safe.
 fn orthonormalize(x: &Mat<f64>) -> Mat<f64> {
@@ -286,7 +273,7 @@ pub(crate) fn lowest_eigenpairs_with(
 ) -> Result<PartialSpectrum> {
     let n = a.nrows();
     if a.ncols() != n {
-        return Err(numerical("lowest eigenpairs of a non-square matrix"));
+        return Err(RigidityError::numerical("lowest eigenpairs of a non-square matrix"));
     }
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
@@ -391,7 +378,7 @@ pub(crate) fn lowest_eigenpairs_with(
             }
         }
     }
-    let llt = llt.ok_or_else(|| numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
+    let llt = llt.ok_or_else(|| RigidityError::numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
     let from_below = ShiftInvert {
         solver: Solver::Llt(&llt),
         deflated: faer::MatRef::from_column_major_slice(&[], n, 0),
@@ -518,8 +505,9 @@ fn run(
                         return Ok(s);
                     }
                     let kept = Stage { found: Some(&handed.locked), ..stage };
-                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, kept)?
-                        .map_err(|_| numerical("Lanczos handed over without being asked to"))?;
+                    let mut s = block_lanczos(a, op, sigma, k, scale, opts, false, kept)?.map_err(
+                        |_| RigidityError::numerical("Lanczos handed over without being asked to"),
+                    )?;
                     spent += s.solves;
                     if s.converged {
                         s.solves = spent;
@@ -535,7 +523,7 @@ fn run(
             Ok(s)
         }
         PartialMethod::Lanczos => block_lanczos(a, op, sigma, k, scale, opts, false, stage)?
-            .map_err(|_| numerical("Lanczos handed over without being asked to")),
+            .map_err(|_| RigidityError::numerical("Lanczos handed over without being asked to")),
         PartialMethod::SubspaceIteration => subspace(a, op, sigma, k, scale, opts, stage),
     }
 }
@@ -551,7 +539,9 @@ pub fn count_lowest_zeros(
     opts: &PartialOptions,
 ) -> Result<(ZeroCount, PartialSpectrum)> {
     let found = count_lowest_zeros_upto(a, start, a.nrows(), tolerance, clear_ratio, opts)?;
-    found.ok_or_else(|| numerical("the zero count of a matrix with every eigenvalue computed"))
+    found.ok_or_else(|| {
+        RigidityError::numerical("the zero count of a matrix with every eigenvalue computed")
+    })
 }
 
 /// As [`count_lowest_zeros`], asking for at most `limit` eigenpairs: `None` when all of them
