@@ -121,6 +121,20 @@ pub struct Spec {
 }
 
 impl Spec {
+    /// Whether the function's value is `pos(..)`, f_+ = max(f, 0) >= 0: a one-sided constraint
+    /// (a cable that only pulls, a contact that only pushes), whose self stresses must be >= 0
+    /// on it.
+    pub fn one_sided(&self) -> bool {
+        let mut e = &self.body;
+        while let Expr::Paren(p) = e {
+            e = &p.expr;
+        }
+        match e {
+            Expr::Call(c) => matches!(&*c.func, Expr::Path(p) if p.path.is_ident("pos")),
+            _ => false,
+        }
+    }
+
     /// Whether a constraint can call this function: no parameters and no polygon.
     pub fn callable(&self) -> bool {
         self.params.is_empty() && self.inputs.iter().all(|i| i.kind != InputKind::Polygon)

@@ -84,6 +84,8 @@ pub struct Tape {
     pub outer: Block,
     /// The term of each cyclic sum (its variables: fixed slots and corner slots).
     pub sums: Vec<Block>,
+    /// The value is `pos(..)` ([`Spec::one_sided`]).
+    pub one_sided: bool,
 }
 
 impl Tape {
@@ -99,6 +101,7 @@ impl Tape {
             params: spec.params.iter().map(|p| (p.name.to_string(), p.kind)).collect(),
             outer,
             sums,
+            one_sided: spec.one_sided(),
         }
     }
 

@@ -70,6 +70,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
     let polygon = spec.inputs.iter().any(|i| i.kind == InputKind::Polygon);
     let fixed: usize = spec.inputs.iter().map(|i| i.kind.fixed_slots()).sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
+    let one_sided = spec.one_sided();
     let input_kinds: Vec<TokenStream> = spec
         .inputs
         .iter()
@@ -119,6 +120,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             const SOURCE: &'static str = #source;
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;
             const INPUTS: &'static [::rigidity_core::constraint::dsl::Input] = &[#(#input_kinds),*];
+            const ONE_SIDED: bool = #one_sided;
 
             #[inline]
             #[allow(unused_variables, unused_mut, unused_unsafe, clippy::all)]

@@ -79,6 +79,40 @@ fn every_example_model_has_the_counts_and_verdict_of_its_physics() {
         signs[..3].iter().all(|&s| s == signs[0]) && signs[3..].iter().all(|&s| s != signs[0]),
         "struts and cables carry opposite signs: {stress:?}"
     );
+    // The cables are `pos(..)`, one-sided: the certificate's stress is >= 0 on every one of them.
+    assert_eq!(r["second_order"]["improper_rows"], serde_json::json!([]), "{}", r["second_order"]);
+}
+
+#[test]
+fn a_stress_that_asks_a_cable_to_push_is_named() {
+    // The prism's struts written as cables, made taut (rest lengths 0.95 of the struts', below
+    // their lengths, so active): the geometry and its one self stress are the same, and the
+    // stress compresses the struts, which a cable cannot carry. The three strut rows are named.
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("tensegrity_prism")).unwrap())
+            .unwrap();
+    let struts = &mut doc["constraints"][0];
+    struts["function"] = Value::from("cable");
+    for l in struts["params"]["l0"].as_array_mut().unwrap() {
+        *l = Value::from(l.as_f64().unwrap() * 0.95);
+    }
+    let path = scratch("prism_cables_for_struts.json");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let r = report(&path);
+    assert_eq!(r["inactive_constraints"], serde_json::json!([]), "{r}");
+    assert_eq!(r["second_order"]["verdict"], "prestress-stable");
+    assert_eq!(
+        r["second_order"]["improper_rows"],
+        serde_json::json!([0, 1, 2]),
+        "{}",
+        r["second_order"]
+    );
+    let out = rigidity(&["analyze", path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("its stress is negative on 3 one-sided constraints (rows 0, 1, 2)"),
+        "{text}"
+    );
 }
 
 /// The fibre network with families removed, written next to the example.

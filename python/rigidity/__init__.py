@@ -205,6 +205,8 @@ class SecondOrder:
     dual_rank: Optional[int]
     """The rank of that X (1: X = u u^T, u a common zero)."""
     witness: Optional[Witness]
+    improper_rows: Optional[List[int]]
+    """One-sided rows on which the certificate's stress is negative (empty: proper)."""
     method: str
     """How the verdict was reached: no-zero-modes, no-forms, definite-combination, finsler,
     one-form, two-zero-modes, calabi, dual-certificate, common-zero-search, hessian-zero-mode,

@@ -353,3 +353,19 @@ fn constraints_pushed_by_their_points_read_the_points_coordinates() {
     let v = system.unwrap().evaluate(Order::Value).unwrap().values().to_vec();
     assert_eq!(v[0], v[1]);
 }
+
+/// A rope: it pulls when stretched and is slack otherwise.
+#[constraint]
+fn rope(a: Point, b: Point, #[param] l0: f64) -> f64 {
+    (pos(norm(b - a) - l0))
+}
+
+#[test]
+fn a_function_whose_value_is_pos_is_one_sided_in_both_back_ends() {
+    assert!(KernelSet::<Rope>::new().one_sided());
+    assert!(TapeSet::new(Kernel::compile_one(Rope::SOURCE).unwrap()).one_sided());
+    assert!(!KernelSet::<Facet>::new().one_sided());
+    assert!(!TapeSet::new(Kernel::compile_one(MeanEdge::SOURCE).unwrap()).one_sided());
+    let wrapped = rigidity_core::constraint::one_sided::OneSided::new(KernelSet::<Facet>::new());
+    assert!(wrapped.one_sided());
+}

@@ -197,6 +197,7 @@ fn second_order(
             witness: None,
             dual: None,
             method: crate::analysis::second_order::Method::NotAttempted,
+            improper_rows: None,
         });
     }
     let mut forms = Vec::new();
@@ -223,6 +224,7 @@ fn second_order(
             (0..z.nrows()).map(|i| (0..m).map(|j| z[(i, j)] * zc[j]).sum()).collect();
         (mode, *r)
     });
+    let improper_rows = certificate.as_ref().and_then(|(stress, _)| improper_rows(system, stress));
     Ok(SecondOrder {
         verdict: d.verdict,
         exact: d.exact,
@@ -233,7 +235,23 @@ fn second_order(
         witness,
         dual: d.dual.as_ref().map(|d| (d.bound, d.rank)),
         method: d.method,
+        improper_rows,
     })
+}
+
+/// The one-sided rows (a set whose [`crate::ConstraintSet::one_sided`] holds) on which `stress`
+/// is negative beyond 1e-9 of its largest entry; `None` where the system has no one-sided row.
+fn improper_rows(system: &System, stress: &[f64]) -> Option<Vec<usize>> {
+    let rows: Vec<usize> = (0..system.sets().len())
+        .filter(|&s| system.sets()[s].one_sided())
+        .flat_map(|s| (0..system.sets()[s].len()).map(move |a| (s, a)))
+        .map(|(s, a)| system.row(s, a))
+        .collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let big = norm_inf(stress);
+    Some(rows.into_iter().filter(|&r| stress[r] < -1e-9 * big).collect())
 }
 
 /// Inertia (positive, zero, negative) of Z^T P Z.

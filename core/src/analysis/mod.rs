@@ -205,6 +205,11 @@ pub struct SecondOrder {
     pub dual: Option<(f64, usize)>,
     /// How the verdict was reached.
     pub method: second_order::Method,
+    /// Dense, a certificate and one-sided constraints in the system
+    /// ([`crate::ConstraintSet::one_sided`]): the one-sided rows on which the certificate's stress
+    /// is negative (a cable asked to push), empty where the stress is proper (>= 0 on all of
+    /// them, within 1e-9 of its largest entry).
+    pub improper_rows: Option<Vec<usize>>,
 }
 
 /// One finished stage of an analysis, as the observer of [`analyze_observed`] sees it.

@@ -225,6 +225,7 @@ fn second_order(
         witness,
         dual: None,
         method,
+        improper_rows: None,
     };
     if counts.nontrivial == 0 {
         let note = "no nontrivial linear zero mode".to_string();

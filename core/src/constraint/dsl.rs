@@ -33,6 +33,8 @@ pub trait LocalKernel: Send + Sync + 'static {
     const FIXED_SLOTS: Option<usize>;
     /// The inputs, in order ([`KernelSet::push_points`] maps point indices through them).
     const INPUTS: &'static [Input];
+    /// The value is `pos(..)`: one-sided ([`ConstraintSet::one_sided`]).
+    const ONE_SIDED: bool;
     /// Value, and what `out` asks for, at stencil values `q`.
     fn evaluate(
         params: &Self::Params,
@@ -152,6 +154,9 @@ impl<K: LocalKernel> ConstraintSet for KernelSet<K> {
     }
     fn max_stencil(&self) -> usize {
         self.stencils.max_len()
+    }
+    fn one_sided(&self) -> bool {
+        K::ONE_SIDED
     }
     #[inline]
     fn evaluate(

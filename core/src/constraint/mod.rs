@@ -138,6 +138,13 @@ pub trait ConstraintSet: Send + Sync {
         (0..self.len()).map(|a| self.stencil(a).len()).max().unwrap_or(0)
     }
 
+    /// Whether every constraint of the set is one-sided, f_+ = max(f, 0) >= 0 (a cable that only
+    /// pulls, a contact that only pushes): a state of self stress a tensegrity can carry is >= 0
+    /// on such rows. [`one_sided::OneSided`] and constraints whose value is `pos(..)` say so.
+    fn one_sided(&self) -> bool {
+        false
+    }
+
     /// Value and derivatives of constraint `a` at local values `q` (gathered in stencil order).
     /// `out` arrives zeroed and sized for `q.len()`; write what [`out.order()`](Local::order)
     /// asks for.
@@ -260,6 +267,9 @@ impl ConstraintSet for Box<dyn ConstraintSet> {
     }
     fn max_stencil(&self) -> usize {
         (**self).max_stencil()
+    }
+    fn one_sided(&self) -> bool {
+        (**self).one_sided()
     }
     fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> Result<(), LocalError> {
         (**self).evaluate(a, q, out)

@@ -42,6 +42,9 @@ impl<S: ConstraintSet> ConstraintSet for OneSided<S> {
     fn max_stencil(&self) -> usize {
         self.inner.max_stencil()
     }
+    fn one_sided(&self) -> bool {
+        true
+    }
     #[inline]
     fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> Result<(), LocalError> {
         self.inner.evaluate(a, q, out)?;

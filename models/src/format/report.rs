@@ -245,6 +245,10 @@ pub struct SecondOrderReport {
     /// [`rigidity_core::analysis::second_order::Method`].
     #[serde(default)]
     pub method: String,
+    /// Dense, with a certificate and one-sided constraints: the one-sided rows on which the
+    /// certificate's stress is negative (empty: a proper tensegrity stress).
+    #[serde(default)]
+    pub improper_rows: Option<Vec<usize>>,
     /// How the verdict was reached, in words.
     pub note: String,
 }
@@ -490,6 +494,7 @@ fn second_order(a: &Analysis) -> SecondOrderReport {
         dual_bound: so.dual.and_then(|(b, _)| finite(b)),
         dual_rank: so.dual.map(|(_, r)| r),
         method: so.method.as_str().into(),
+        improper_rows: so.improper_rows.clone(),
         witness: so
             .witness
             .as_ref()
@@ -713,6 +718,20 @@ fn second_order_lines(a: &Analysis) -> String {
     let mut s = format!("second order: {} ({how}) - {}\n", so.verdict.as_str(), so.note);
     if let Some((_, l)) = &so.certificate {
         s += &format!("  certificate: a self-stress combination with smallest eigenvalue {l:.3e} on the zero modes\n");
+    }
+    match so.improper_rows.as_deref() {
+        Some([]) => s += "  its stress is proper: >= 0 on every one-sided constraint\n",
+        Some(rows) => {
+            let list: Vec<String> = rows.iter().take(20).map(|r| r.to_string()).collect();
+            s += &format!(
+                "  its stress is negative on {} one-sided constraint{} (rows {}{}): prestress stable as a bar framework, not with those constraints one-sided\n",
+                rows.len(),
+                if rows.len() == 1 { "" } else { "s" },
+                list.join(", "),
+                if rows.len() > 20 { ", ..." } else { "" }
+            );
+        }
+        None => {}
     }
     if let Some((_, r)) = &so.witness {
         s += &format!("  witness: a nontrivial linear zero mode with relative residual {r:.1e}\n");

@@ -209,6 +209,9 @@ impl ConstraintSet for TapeSet {
     fn max_stencil(&self) -> usize {
         self.stencils.max_len()
     }
+    fn one_sided(&self) -> bool {
+        self.kernel.tape().one_sided
+    }
     fn evaluate(
         &self,
         a: usize,
