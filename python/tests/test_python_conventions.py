@@ -33,8 +33,9 @@ def test_the_gil_is_released_while_the_engine_works():
     assert elapsed > 0.2 and ticks > 50, (elapsed, ticks)
 
 
-def test_ctrl_c_stops_a_minimisation_and_keeps_the_state_reached():
-    m = rigidity.spring_network(cells=20000, seed=2, l0=0.55, relax=0)
+def _interrupted_minimisation_keeps_its_state(m):
+    """Ctrl-C half a second into a long minimisation of `m`: KeyboardInterrupt, and the positions
+    left at a finite state of lower energy than the start."""
     x0 = m.positions
     e0 = m.assemble().energy
     timer = threading.Timer(0.5, _thread.interrupt_main)
@@ -45,6 +46,11 @@ def test_ctrl_c_stops_a_minimisation_and_keeps_the_state_reached():
     x = m.positions
     assert np.isfinite(x).all() and not np.array_equal(x, x0)
     assert m.assemble().energy < e0
+
+
+def test_ctrl_c_stops_a_minimisation_and_keeps_the_state_reached():
+    m = rigidity.spring_network(cells=20000, seed=2, l0=0.55, relax=0)
+    _interrupted_minimisation_keeps_its_state(m)
 
 
 def _fields(cls):
@@ -94,13 +100,4 @@ def test_ctrl_c_stops_a_disk_minimisation_and_keeps_the_state_reached():
             "radii": [0.5] * n,
         }
     )
-    x0 = m.positions
-    e0 = m.assemble().energy
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        m.minimize(progress=False, fire_steps=10**7)
-    timer.cancel()
-    x = m.positions
-    assert np.isfinite(x).all() and not np.array_equal(x, x0)
-    assert m.assemble().energy < e0
+    _interrupted_minimisation_keeps_its_state(m)

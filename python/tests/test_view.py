@@ -182,39 +182,35 @@ def bar_length(cfg: dict, e: list) -> float:
     return math.hypot(dx, dy)
 
 
+def _tip_at(browser, page, point_js):
+    """The hover text with the pointer at the page point `point_js` returns, at phase 0."""
+    p = Page(browser, page)
+    try:
+        p.js("window.rigidityView.setPhase(0)")
+        x, y = p.js(point_js)
+        p.page.mouse.move(x, y)
+        return p.page.inner_text("#tip")
+    finally:
+        p.close()
+
+
 def test_hover_reports_the_element(browser, configs, pages):
     cfg = json.loads(configs["spring"].read_text())
     inside = [k for k, e in enumerate(cfg["edges"]) if e[2] == 0 and e[3] == 0]
     k = inside[len(inside) // 2]
-    p = Page(browser, pages["spring"])
-    try:
-        p.js("window.rigidityView.setPhase(0)")
-        x, y = p.js(f"window.rigidityView.barMidpoint({k})")
-        p.page.mouse.move(x, y)
-        text = p.page.inner_text("#tip")
-        assert f"bar {k} " in text, text
-        shown = float(text.strip().splitlines()[-1].split("length ")[1])
-        assert shown == pytest.approx(bar_length(cfg, cfg["edges"][k]), rel=1e-4)
-    finally:
-        p.close()
+    text = _tip_at(browser, pages["spring"], f"window.rigidityView.barMidpoint({k})")
+    assert f"bar {k} " in text, text
+    shown = float(text.strip().splitlines()[-1].split("length ")[1])
+    assert shown == pytest.approx(bar_length(cfg, cfg["edges"][k]), rel=1e-4)
     cfg = json.loads(configs["vertex"].read_text())
     c = next(k for k, cell in enumerate(cfg["cells"]) if all(v[1] == 0 and v[2] == 0 for v in cell))
-    p = Page(browser, pages["vertex"])
-    try:
-        p.js("window.rigidityView.setPhase(0)")
-        x, y = p.js(f"window.rigidityView.polygonCentroid({c})")
-        p.page.mouse.move(x, y)
-        text = p.page.inner_text("#tip")
-        assert f"cell {c} " in text, text
-        corners = [cfg["positions"][v[0]] for v in cfg["cells"][c]]
-        area = 0.5 * sum(
-            a[0] * b[1] - b[0] * a[1] for a, b in zip(corners, corners[1:] + corners[:1])
-        )
-        measures = text.strip().splitlines()[-1]  # "area A, perimeter P"
-        shown = float(measures.split("area ")[1].split(",")[0])
-        assert shown == pytest.approx(area, rel=1e-4)
-    finally:
-        p.close()
+    text = _tip_at(browser, pages["vertex"], f"window.rigidityView.polygonCentroid({c})")
+    assert f"cell {c} " in text, text
+    corners = [cfg["positions"][v[0]] for v in cfg["cells"][c]]
+    area = 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(corners, corners[1:] + corners[:1]))
+    measures = text.strip().splitlines()[-1]  # "area A, perimeter P"
+    shown = float(measures.split("area ")[1].split(",")[0])
+    assert shown == pytest.approx(area, rel=1e-4)
 
 
 def test_3d_turns_with_the_mouse(browser, pages):
