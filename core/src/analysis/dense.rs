@@ -5,7 +5,9 @@
 //! smaller Gram matrix's eigenvectors ([`modes`]); G from one dense solve with the trivial
 //! motions held when they are H's only zero modes, and from H's eigenpairs otherwise; the
 //! eigenvectors of H are formed only when something needs them (that G, the quartic probe, or
-//! the caller).
+//! the caller). The second-order test forms one m x m matrix per self stress; above 2^27
+//! entries together it is left undetermined with their size, as no estimate made before the
+//! counts can foresee them.
 
 use faer::Mat;
 

@@ -1,6 +1,6 @@
 //! The second-order test of the paper's Eq. 5.
 //!
-//! One file of about 660 lines: the decision below is one chain of cases over the same reduced
+//! One file of about 800 lines: the decision below is one chain of cases over the same reduced
 //! forms, and its parts (the reduction, the certificate search, the two-line and Calabi cases,
 //! the common-zero search) are read in that order.
 //!
@@ -28,6 +28,12 @@
 //! * three or more forms: a search for a common zero (Levenberg-Marquardt on the unit sphere from
 //!   many starts); found: not second-order rigid with the witness; not found: undetermined, with
 //!   the evidence (smallest residual reached).
+//!
+//! Where two or more forms have no definite combination, the dual certificate says so: a density
+//! matrix X on the zero modes (X >= 0, tr X = 1, from the cutting planes' minimum-norm point) with
+//! |(tr Q_I X)_I| small bounds lambda_min of every unit combination, since
+//! lambda_min(C) <= tr(C X). An X of rank 1 is u u^T with u a common zero: the witness.
+//! [`FormDecision::method`] names the case that decided.
 
 use faer::{Mat, MatRef};
 

@@ -7,6 +7,9 @@
 //!   side that has few zeros (a floppy network has ~N/2 zero modes and few self stresses, an
 //!   overconstrained framework the reverse). The other count follows from Maxwell-Calladine,
 //!   N0 - N_s = N_dof - M, which holds exactly as the two share their nonzero eigenvalues.
+//!   Where even that side has more than 64 zeros (many floppy parts beside many overconstrained
+//!   ones), they are counted by the inertia of LDL^T factorisations at shifts a decade apart
+//!   ([`crate::analysis::modes::count_zeros_by_inertia`]), without eigenvectors.
 //! * The lowest k eigenpairs of H and of P (and of R^T R) by the same method.
 //! * G by Eq. 1 as b^T H^+ b from a sparse Cholesky factorisation of H with the trivial motions
 //!   held ([`crate::analysis::shear::shear_modulus_sparse`]); a floppy H (more zero modes than trivial
