@@ -338,19 +338,20 @@ fn count_modes(
         Some(rrt) => (rrt, "R R^T"),
         None => (gram, "R^T R"),
     };
-    let found = count_lowest_zeros_upto(smaller, 4, EIGEN_COUNT_LIMIT, tol, clear, &opts.partial)?;
-    if let Some((_, spec)) = found {
+    let from_pairs = |spec: PartialSpectrum| {
         let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
         let what = format!("{side}, {} solves", spec.solves);
-        return Ok((counts, rrt.is_some().then_some(spec), what));
+        (counts, rrt.is_some().then_some(spec), what)
+    };
+    let found = count_lowest_zeros_upto(smaller, 4, EIGEN_COUNT_LIMIT, tol, clear, &opts.partial)?;
+    if let Some((_, spec)) = found {
+        return Ok(from_pairs(spec));
     }
     let Some(z) = count_zeros_by_inertia(smaller, tol, clear)? else {
         // No shift gave pivots to trust: the eigenpairs, however many.
         let (_, spec) =
             count_lowest_zeros(smaller, 2 * EIGEN_COUNT_LIMIT, tol, clear, &opts.partial)?;
-        let counts = ModeCounts::from_smaller_gram(&spec.values, n, m, tol, clear);
-        let what = format!("{side}, {} solves", spec.solves);
-        return Ok((counts, rrt.is_some().then_some(spec), what));
+        return Ok(from_pairs(spec));
     };
     Ok((ModeCounts::from_smaller_count(z, n, m), None, format!("{side}, by inertia")))
 }
