@@ -8,7 +8,8 @@ use rigidity_models::generate::{spring_network, Preparation};
 use rigidity_models::model::minimize::{minimize, MinimizeOptions};
 
 fn bench(c: &mut Criterion) {
-    let cfg = spring_network(&Preparation { cells: 500, seed: 1, lloyd: 5 }, 2.0, 0.61).unwrap();
+    let cfg = spring_network(&Preparation { cells: 500, seed: 1, lloyd: 5, spv: None }, 2.0, 0.61)
+        .unwrap();
     let fire_only = MinimizeOptions { newton_steps: 0, ..Default::default() };
     let with_newton = MinimizeOptions::default();
     for (name, opts) in [("FIRE alone", &fire_only), ("FIRE + Newton", &with_newton)] {

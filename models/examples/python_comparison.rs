@@ -55,8 +55,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (k_l, l0) = (2.0, 0.60);
 
     let t = Instant::now();
-    let mut cfg =
-        spring_network(&Preparation { cells: 500, seed: 1, lloyd: DEFAULT_LLOYD }, k_l, l0)?;
+    let mut cfg = spring_network(
+        &Preparation { cells: 500, seed: 1, lloyd: DEFAULT_LLOYD, spv: None },
+        k_l,
+        l0,
+    )?;
     let generate = t.elapsed().as_secs_f64();
     let start = cfg.positions.clone();
     let mut model = build_system(&cfg)?;

@@ -15,6 +15,7 @@ use crate::model::minimize::{
     handover_for, minimize_observed, minimize_vertex_observed, MinimizeOptions, MinimizeReport,
     Observer,
 };
+use crate::model::voronoi::relax::minimize_voronoi_observed;
 use crate::model::{build_system, Model};
 use crate::view::{page, scene, Limits, Source};
 
@@ -27,6 +28,17 @@ pub struct T1Counts {
     pub refused: usize,
     /// Restarts at a tiling met before.
     pub revisits: usize,
+}
+
+/// The flips of a Voronoi model's minimisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FlipCounts {
+    /// Rebuilds on new Delaunay neighbours.
+    pub flips: usize,
+    /// Rounds that ended on neighbours met before.
+    pub revisits: usize,
+    /// It stopped on a Voronoi edge of length zero.
+    pub on_a_flip: bool,
 }
 
 /// What a minimisation of a configuration did.
@@ -46,6 +58,8 @@ pub struct Minimized {
     pub schedule: Option<MinimizeReport>,
     /// A vertex model's T1 transitions.
     pub t1: Option<T1Counts>,
+    /// A Voronoi model's flips.
+    pub flips: Option<FlipCounts>,
 }
 
 impl Minimized {
@@ -58,18 +72,24 @@ impl Minimized {
             converged: r.converged,
             schedule: Some(r),
             t1,
+            flips: None,
         }
     }
 
     /// The record kept in the configuration's `metadata.minimization`.
     pub fn metadata(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut m = serde_json::json!({
             "fire_steps": self.fire_steps,
             "newton_steps": self.newton_steps,
             "energy": self.energy,
             "max_force": self.max_force,
             "converged": self.converged,
-        })
+        });
+        if let Some(f) = self.flips {
+            m["flips"] = f.flips.into();
+            m["on_a_flip"] = f.on_a_flip.into();
+        }
+        m
     }
 }
 
@@ -110,6 +130,7 @@ pub fn minimize_configuration(
             converged: r.converged,
             schedule: None,
             t1: None,
+            flips: None,
         }
     } else {
         let mut model = build_system(cfg)?;
@@ -118,7 +139,11 @@ pub fn minimize_configuration(
         if settings.fire_only {
             opts.newton_steps = 0;
         }
-        if cfg.kind == Kind::Vertex {
+        if cfg.kind == Kind::Voronoi {
+            let v = minimize_voronoi_observed(cfg, &opts, observe)?;
+            let flips = FlipCounts { flips: v.flips, revisits: v.revisits, on_a_flip: v.on_a_flip };
+            Minimized { flips: Some(flips), ..Minimized::from_schedule(v.minimize, None) }
+        } else if cfg.kind == Kind::Vertex {
             let v = minimize_vertex_observed(cfg, &opts, &Default::default(), observe)?;
             let t1 =
                 T1Counts { transitions: v.transitions, refused: v.refused, revisits: v.revisits };

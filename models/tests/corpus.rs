@@ -14,7 +14,7 @@ use serde_json::{json, Value};
 
 /// The valid documents mutated: one of every kind.
 fn documents() -> Vec<(&'static str, Value)> {
-    let prep = Preparation { cells: 9, seed: 1, lloyd: 2 };
+    let prep = Preparation { cells: 9, seed: 1, lloyd: 2, spv: None };
     let icosahedron: Value = serde_json::from_str(
         &std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),

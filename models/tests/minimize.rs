@@ -7,9 +7,14 @@ use rigidity_models::model::minimize::{minimize_vertex, MinimizeOptions, T1Optio
 use rigidity_models::model::vertex::validate;
 
 fn minimised(seed: u64, p0: f64) -> (f64, f64, usize) {
-    let mut cfg =
-        vertex_model(&Preparation { cells: 100, seed, lloyd: DEFAULT_LLOYD }, 1.0, 1.0, 1.0, p0)
-            .unwrap();
+    let mut cfg = vertex_model(
+        &Preparation { cells: 100, seed, lloyd: DEFAULT_LLOYD, spv: None },
+        1.0,
+        1.0,
+        1.0,
+        p0,
+    )
+    .unwrap();
     let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     // The reported force is the configuration's own.
@@ -59,7 +64,7 @@ fn newton_polishes_after_fire_runs_out_of_steps() {
     // last point (it used to return FIRE's point unpolished whenever FIRE ran out of steps), and
     // its report must describe the configuration it returns.
     let mut cfg = vertex_model(
-        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD },
+        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD, spv: None },
         1.0,
         1.0,
         1.0,
@@ -90,7 +95,7 @@ fn a_tiling_met_again_refuses_the_transitions_that_cycled() {
     // to the same tiling and the same energy. A restart at a tiling met before refuses the T1s
     // taken from it last time, and the minimisation reaches double precision.
     let mut cfg = vertex_model(
-        &Preparation { cells: 500, seed: 6, lloyd: DEFAULT_LLOYD },
+        &Preparation { cells: 500, seed: 6, lloyd: DEFAULT_LLOYD, spv: None },
         1.0,
         1.0,
         1.0,
@@ -114,7 +119,7 @@ fn rounds_of_fire_and_newton_go_on_while_the_budget_lasts() {
     // does not converge; the minimiser goes on with rounds of FIRE alone and a polish while the
     // total FIRE budget (four runs, 400 steps) lasts, and here that reaches the tolerance.
     let mut cfg = vertex_model(
-        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD },
+        &Preparation { cells: 64, seed: 3, lloyd: DEFAULT_LLOYD, spv: None },
         1.0,
         1.0,
         1.0,
@@ -140,8 +145,14 @@ fn fold_no_transition_undoes_restarts_fire_from_the_last_valid_tiling() {
     // of a four-sided cell across the opposite edge (a bow tie, which no area term resists) and
     // no T1 of the cell's edges unfolds it. FIRE restarts at rest from the last valid
     // configuration and reaches the floppy minimum (E = 0).
-    let mut cfg =
-        vertex_model(&Preparation { cells: 100, seed: 4, lloyd: 20 }, 0.0, 1.0, 1.0, 3.85).unwrap();
+    let mut cfg = vertex_model(
+        &Preparation { cells: 100, seed: 4, lloyd: 20, spv: None },
+        0.0,
+        1.0,
+        1.0,
+        3.85,
+    )
+    .unwrap();
     let r = minimize_vertex(&mut cfg, &MinimizeOptions::default(), &T1Options::default()).unwrap();
     validate(&cfg).unwrap();
     assert!(r.minimize.converged && r.minimize.max_force < 1e-12, "{r:?}");

@@ -69,7 +69,8 @@ fn compare(cfg: &Configuration, dofs: usize) -> (f64, Verdict) {
 }
 
 fn spring(l0: f64) -> Configuration {
-    let mut cfg = spring_network(&Preparation { cells: 500, seed: 3, lloyd: 5 }, 2.0, l0).unwrap();
+    let mut cfg =
+        spring_network(&Preparation { cells: 500, seed: 3, lloyd: 5, spv: None }, 2.0, l0).unwrap();
     let mut model = build_system(&cfg).unwrap();
     minimize(&mut model.system, &MinimizeOptions::default()).unwrap();
     cfg.positions = model.system.coordinates().to_vec();
@@ -78,7 +79,8 @@ fn spring(l0: f64) -> Configuration {
 
 fn vertex(k_a: f64, p0: f64) -> Configuration {
     let mut cfg =
-        vertex_model(&Preparation { cells: 500, seed: 3, lloyd: 5 }, k_a, 1.0, 1.0, p0).unwrap();
+        vertex_model(&Preparation { cells: 500, seed: 3, lloyd: 5, spv: None }, k_a, 1.0, 1.0, p0)
+            .unwrap();
     minimize_vertex(&mut cfg, &MinimizeOptions::default(), &Default::default()).unwrap();
     cfg
 }

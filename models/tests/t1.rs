@@ -8,7 +8,8 @@ use rigidity_models::model::vertex::validate;
 fn t1_on_every_edge_keeps_the_tiling_valid() {
     for seed in 0..3 {
         let base =
-            vertex_model(&Preparation { cells: 36, seed, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+            vertex_model(&Preparation { cells: 36, seed, lloyd: 2, spv: None }, 1.0, 1.0, 1.0, 3.8)
+                .unwrap();
         validate(&base).unwrap();
         let mut done = 0;
         for (a, k, _) in edge_lengths(&base) {

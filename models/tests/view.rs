@@ -122,8 +122,9 @@ fn a_pinned_framework() {
 
 #[test]
 fn a_spring_network_by_both_methods() {
-    let cfg =
-        minimized(spring_network(&Preparation { cells: 32, seed: 3, lloyd: 5 }, 2.0, 0.5).unwrap());
+    let cfg = minimized(
+        spring_network(&Preparation { cells: 32, seed: 3, lloyd: 5, spv: None }, 2.0, 0.5).unwrap(),
+    );
     for method in [Method::Dense, Method::Sparse] {
         let (s, f, m) = analysed_scene(&cfg, method);
         check(&s, &f, m, &[]);
@@ -140,7 +141,7 @@ fn a_spring_network_by_both_methods() {
 
 #[test]
 fn a_vertex_model_paints_area_and_perimeter() {
-    let prep = Preparation { cells: 16, seed: 2, lloyd: 5 };
+    let prep = Preparation { cells: 16, seed: 2, lloyd: 5, spv: None };
     let cfg = minimized(vertex_model(&prep, 1.0, 1.0, 1.0, 3.7).unwrap());
     let (s, f, m) = analysed_scene(&cfg, Method::Dense);
     check(&s, &f, m, &[]);

@@ -24,7 +24,7 @@ Build a model, then work on it::
     m.view().save("spring.html")   # the modes on the network, in a browser
 
 Models: :func:`framework` (bars in 2D or 3D), :func:`spring_network`, :func:`vertex_model`,
-:func:`jammed_disks`, :func:`custom` (constraints in the constraint language, compiled at run
+:func:`voronoi_model`, :func:`jammed_disks`, :func:`custom` (constraints in the constraint language, compiled at run
 time), :func:`load` / :meth:`Model.save` (the ``rigidity/1`` files of the ``rigidity`` command).
 Errors are :class:`RigidityError` (a ``ValueError``) with the message the command line gives,
 naming the key, item or index at fault; a file that cannot be read or written is an ``OSError``.
@@ -55,6 +55,7 @@ __all__ = [
     "framework",
     "spring_network",
     "vertex_model",
+    "voronoi_model",
     "jammed_disks",
     "custom",
     "load",
@@ -625,6 +626,23 @@ def vertex_model(
     """A vertex model on the cells of a periodic Voronoi tessellation,
     E = sum_i [k_a (A_i - a0)^2 + k_p (P_i - p0)^2], unminimised (``rigidity generate vertex``)."""
     return Model(_native.Model.vertex_model(cells, seed, p0, k_a, k_p, a0, relax))
+
+
+def voronoi_model(
+    cells: int,
+    seed: int,
+    p0: float,
+    k_a: float = 1.0,
+    k_p: float = 1.0,
+    a0: float = 1.0,
+    relax: int = 5,
+    spv_steps: int = 0,
+) -> Model:
+    """A Voronoi (SPV) model: the degrees of freedom are `cells` random cell centres (relaxed by
+    `relax` Lloyd steps, then `spv_steps` steps of self-propelled Voronoi dynamics), each cell the
+    Voronoi cell of its centre, E = sum_i [k_a (A_i - a0)^2 + k_p (P_i - p0)^2], unminimised
+    (``rigidity generate voronoi``). ``minimize`` follows the Delaunay flips."""
+    return Model(_native.Model.voronoi_model(cells, seed, p0, k_a, k_p, a0, relax, spv_steps))
 
 
 def jammed_disks(n: int, seed: int, polydispersity: float = 0.2) -> Model:

@@ -26,6 +26,17 @@ class Model:
         cells: int, seed: int, p0: float, k_a: float = 1.0, k_p: float = 1.0, a0: float = 1.0, relax: int = 5
     ) -> Model: ...
     @staticmethod
+    def voronoi_model(
+        cells: int,
+        seed: int,
+        p0: float,
+        k_a: float = 1.0,
+        k_p: float = 1.0,
+        a0: float = 1.0,
+        relax: int = 5,
+        spv_steps: int = 0,
+    ) -> Model: ...
+    @staticmethod
     def jammed_disks(n: int, seed: int, polydispersity: float = 0.2) -> Model: ...
     def save(self, path: Union[str, PathLike]) -> None: ...
     def to_json(self) -> str: ...

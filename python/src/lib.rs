@@ -225,7 +225,7 @@ impl Model {
         k_l: f64,
         relax: usize,
     ) -> PyResult<Self> {
-        let prep = Preparation { cells, seed, lloyd: relax };
+        let prep = Preparation { cells, seed, lloyd: relax, spv: None };
         let cfg = engine(py, || rigidity_models::generate::spring_network(&prep, k_l, l0))
             .map_err(to_py)?;
         Ok(Self { cfg })
@@ -245,8 +245,34 @@ impl Model {
         a0: f64,
         relax: usize,
     ) -> PyResult<Self> {
-        let prep = Preparation { cells, seed, lloyd: relax };
+        let prep = Preparation { cells, seed, lloyd: relax, spv: None };
         let cfg = engine(py, || rigidity_models::generate::vertex_model(&prep, k_a, k_p, a0, p0))
+            .map_err(to_py)?;
+        Ok(Self { cfg })
+    }
+
+    /// A Voronoi (SPV) model: `cells` random centres relaxed by `relax` Lloyd steps and then
+    /// `spv_steps` steps of SPV dynamics (cellGPU's defaults), the energy of their Voronoi cells
+    /// E = sum_i [k_a (A_i - a0)^2 + k_p (P_i - p0)^2], unminimised.
+    #[staticmethod]
+    #[pyo3(signature = (cells, seed, p0, k_a=1.0, k_p=1.0, a0=1.0, relax=5, spv_steps=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn voronoi_model(
+        py: Python<'_>,
+        cells: usize,
+        seed: u64,
+        p0: f64,
+        k_a: f64,
+        k_p: f64,
+        a0: f64,
+        relax: usize,
+        spv_steps: usize,
+    ) -> PyResult<Self> {
+        use rigidity_models::model::voronoi::spv::SpvOptions;
+        let spv =
+            (spv_steps > 0).then(|| SpvOptions { steps: spv_steps, seed, ..Default::default() });
+        let prep = Preparation { cells, seed, lloyd: relax, spv };
+        let cfg = engine(py, || rigidity_models::generate::voronoi_model(&prep, k_a, k_p, a0, p0))
             .map_err(to_py)?;
         Ok(Self { cfg })
     }
@@ -262,7 +288,7 @@ impl Model {
         Ok(Self { cfg: j.config })
     }
 
-    /// The kind: "framework", "spring", "vertex", "disks" or "model".
+    /// The kind: "framework", "spring", "vertex", "voronoi", "disks" or "model".
     #[getter]
     fn kind(&self) -> &'static str {
         self.cfg.kind.as_str()

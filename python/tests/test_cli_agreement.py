@@ -23,8 +23,9 @@ def _cli_report(cli, path, *extra):
         lambda: rigidity.spring_network(cells=40, seed=3, l0=0.55),
         lambda: rigidity.spring_network(cells=40, seed=4, l0=0.70),
         lambda: rigidity.vertex_model(cells=30, seed=2, p0=3.7),
+        lambda: rigidity.voronoi_model(cells=30, seed=2, p0=3.7, spv_steps=20),
     ],
-    ids=["spring-rigid", "spring-floppy", "vertex"],
+    ids=["spring-rigid", "spring-floppy", "vertex", "voronoi"],
 )
 @pytest.mark.parametrize("method", ["dense", "sparse"])
 def test_report_equals_the_cli_report_byte_for_byte(tmp_path, cli, make, method):

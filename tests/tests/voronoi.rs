@@ -44,10 +44,18 @@ fn minimised_with(mut cfg: Configuration, opts: &MinimizeOptions) -> Configurati
 #[test]
 fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
     for seed in 0..3 {
-        let cfg = spring_network(&Preparation { cells: CELLS, seed, lloyd: 5 }, 2.0, 0.6).unwrap();
+        let cfg =
+            spring_network(&Preparation { cells: CELLS, seed, lloyd: 5, spv: None }, 2.0, 0.6)
+                .unwrap();
         assert_eq!((cfg.n_points(), cfg.edges.len()), (2 * CELLS, 3 * CELLS));
-        let v = vertex_model(&Preparation { cells: CELLS, seed, lloyd: 5 }, 1.0, 1.0, 1.0, 3.8)
-            .unwrap();
+        let v = vertex_model(
+            &Preparation { cells: CELLS, seed, lloyd: 5, spv: None },
+            1.0,
+            1.0,
+            1.0,
+            3.8,
+        )
+        .unwrap();
         assert_eq!(v.cells.len(), CELLS);
         rigidity_models::model::vertex::validate(&v).unwrap();
         // Maxwell-Cremona: a raw Voronoi network has exactly one self stress (the bond tensions
@@ -61,7 +69,7 @@ fn voronoi_tessellations_have_the_counts_and_one_self_stress() {
 #[test]
 fn spring_networks_rigid_and_floppy() {
     for seed in 1..=3 {
-        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5, spv: None };
         let n = 2 * CELLS;
         let rigid = analyse(&minimised(spring_network(&prep, 2.0, 0.55).unwrap()));
         assert_eq!(rigid.counts.rigidity.count, n / 2 + 1, "seed {seed}");
@@ -84,7 +92,7 @@ fn spring_networks_rigid_and_floppy() {
 #[test]
 fn vertex_models_rigid_and_floppy() {
     for seed in [2u64, 3, 4] {
-        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5, spv: None };
         let rigid = analyse(&minimised(vertex_model(&prep, 1.0, 1.0, 1.0, 3.6).unwrap()));
         assert_eq!(rigid.counts.rigidity.count, 2 * CELLS + 2, "seed {seed}");
         assert_eq!(rigid.counts.self_stress.count, 2);
@@ -118,7 +126,7 @@ fn vertex_models_rigid_and_floppy() {
 #[test]
 fn vertex_model_without_area_terms_floppy() {
     for seed in 1..=3 {
-        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5, spv: None };
         let floppy = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 4.0).unwrap()));
         assert_eq!(floppy.counts.rigidity.count, 3 * CELLS, "seed {seed}");
         assert_eq!(floppy.counts.self_stress.count, 0);
@@ -130,7 +138,7 @@ fn vertex_model_without_area_terms_floppy() {
 #[test]
 fn vertex_model_without_area_terms_rigid() {
     for seed in 1..=2 {
-        let prep = Preparation { cells: CELLS, seed, lloyd: 5 };
+        let prep = Preparation { cells: CELLS, seed, lloyd: 5, spv: None };
         let rigid = analyse(&minimised(vertex_model(&prep, 0.0, 1.0, 1.0, 3.5).unwrap()));
         assert_eq!(rigid.counts.self_stress.count, 1);
         assert_eq!(rigid.counts.rigidity.count, 3 * CELLS + 1);
@@ -143,7 +151,8 @@ fn vertex_model_without_area_terms_rigid() {
 #[test]
 fn bad_vertex_models_are_named() {
     let base =
-        vertex_model(&Preparation { cells: 16, seed: 1, lloyd: 2 }, 1.0, 1.0, 1.0, 3.8).unwrap();
+        vertex_model(&Preparation { cells: 16, seed: 1, lloyd: 2, spv: None }, 1.0, 1.0, 1.0, 3.8)
+            .unwrap();
     // Reversed corner order: not counterclockwise.
     let mut c = base.clone();
     c.cells[3].reverse();
@@ -175,7 +184,8 @@ fn locally_stressed_floppy_states_are_reported() {
     // converges slowly.
     let fire = MinimizeOptions { newton_steps: 0, ..Default::default() };
     let cfg = minimised_with(
-        vertex_model(&Preparation { cells, seed: 2, lloyd: 5 }, 1.0, 1.0, 1.0, 3.9).unwrap(),
+        vertex_model(&Preparation { cells, seed: 2, lloyd: 5, spv: None }, 1.0, 1.0, 1.0, 3.9)
+            .unwrap(),
         &fire,
     );
     let a = analyse(&cfg);

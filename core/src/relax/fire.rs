@@ -90,6 +90,25 @@ impl Fire {
         })
     }
 
+    /// Carry on with another system of the same degrees of freedom at its configuration (the
+    /// same energy written on new constraints, as after a topology change), keeping the
+    /// velocities, the step and the mixing: the forces are re-evaluated there.
+    pub fn rebind(&mut self, system: &System) -> Result<()> {
+        if system.n_dof() != self.v.len() {
+            return Err(crate::error::RigidityError::Invalid(format!(
+                "FIRE carried over to a system of {} degrees of freedom from one of {}",
+                system.n_dof(),
+                self.v.len()
+            )));
+        }
+        self.evaluation = system.evaluate(Order::Gradient)?;
+        self.evaluation.energy_gradient_into(system, &mut self.f);
+        self.f.iter_mut().for_each(|x| *x = -*x);
+        self.energy = self.evaluation.energy();
+        self.max_force = norm_inf(&self.f);
+        Ok(())
+    }
+
     /// Whether max |F| <= force_tol.
     pub fn converged(&self) -> bool {
         self.max_force <= self.options.force_tol

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use rigidity_core::analysis::{AnalysisOptions, Stage};
 use rigidity_core::linalg::partial::{PartialMethod, PartialOptions};
+use rigidity_models::generate::Preparation;
 use rigidity_models::work::PreparedAnalysis;
 use rigidity_models::{Configuration, ModelError};
 
@@ -28,6 +29,60 @@ struct Cli {
     command: Command,
 }
 
+/// How the random centres of a tessellation are made more uniform before use.
+#[derive(clap::Args, Debug, Clone, Copy)]
+struct PrepArgs {
+    /// lloyd (each centre moved to its cell's centroid, --relax times) or spv (the paper's:
+    /// self-propelled Voronoi dynamics, --spv-steps steps).
+    #[arg(long, default_value = "lloyd")]
+    prepare: PrepareKind,
+    /// Lloyd steps [default: 5 with --prepare lloyd, 0 with --prepare spv].
+    #[arg(long)]
+    relax: Option<usize>,
+    /// SPV time steps.
+    #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_SPV_STEPS)]
+    spv_steps: usize,
+    /// SPV self-propulsion speed v0.
+    #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+    v0: f64,
+    /// SPV rotational diffusion D_r.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    dr: f64,
+    /// SPV time step dt.
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+    dt: f64,
+}
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+enum PrepareKind {
+    Lloyd,
+    Spv,
+}
+
+impl PrepArgs {
+    fn preparation(&self, cells: usize, seed: u64) -> Result<Preparation, ModelError> {
+        use rigidity_models::generate::DEFAULT_LLOYD;
+        use rigidity_models::model::voronoi::spv::SpvOptions;
+        Ok(match self.prepare {
+            PrepareKind::Lloyd => {
+                Preparation { cells, seed, lloyd: self.relax.unwrap_or(DEFAULT_LLOYD), spv: None }
+            }
+            PrepareKind::Spv => {
+                let spv = SpvOptions {
+                    steps: self.spv_steps,
+                    v0: self.v0,
+                    dr: self.dr,
+                    dt: self.dt,
+                    seed,
+                    ..Default::default()
+                };
+                spv.check()?;
+                Preparation { cells, seed, lloyd: self.relax.unwrap_or(0), spv: Some(spv) }
+            }
+        })
+    }
+}
+
 #[derive(Subcommand)]
 enum Generate {
     /// A spring network on the edges of a periodic Voronoi tessellation (unminimised).
@@ -44,9 +99,9 @@ enum Generate {
         /// Spring constant k_l (E = k_l sum (L - l0)^2).
         #[arg(long = "k-l", default_value_t = 2.0, allow_hyphen_values = true)]
         k_l: f64,
-        /// Lloyd steps making the cells more uniform.
-        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
-        relax: usize,
+        /// How the centres are prepared.
+        #[command(flatten)]
+        prep: PrepArgs,
         /// Output file.
         #[arg(short, long)]
         output: PathBuf,
@@ -71,9 +126,36 @@ enum Generate {
         /// Perimeter stiffness k_p.
         #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
         k_p: f64,
-        /// Lloyd steps making the cells more uniform.
-        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
-        relax: usize,
+        /// How the centres are prepared.
+        #[command(flatten)]
+        prep: PrepArgs,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// A Voronoi (SPV) model: random cell centres, their Voronoi cells (unminimised).
+    Voronoi {
+        /// Number of cells N_cell.
+        #[arg(long)]
+        cells: usize,
+        /// Seed of the random centres.
+        #[arg(long)]
+        seed: u64,
+        /// Preferred perimeter p0.
+        #[arg(long, default_value_t = 3.8, allow_hyphen_values = true)]
+        p0: f64,
+        /// Preferred area a0.
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        a0: f64,
+        /// Area stiffness k_a (0 drops the area constraints).
+        #[arg(long = "k-a", default_value_t = 1.0, allow_hyphen_values = true)]
+        k_a: f64,
+        /// Perimeter stiffness k_p.
+        #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
+        k_p: f64,
+        /// How the centres are prepared.
+        #[command(flatten)]
+        prep: PrepArgs,
         /// Output file.
         #[arg(short, long)]
         output: PathBuf,
@@ -125,7 +207,7 @@ enum Command {
     /// Run a parameter sweep: every sample generated, minimised, analysed and written as its own
     /// JSON file; a rerun skips finished samples.
     Sweep {
-        /// spring, vertex, vertex-ka0 or disks.
+        /// spring, vertex, vertex-ka0, voronoi or disks.
         kind: String,
         /// name=start:stop:step (l0 for springs, p0 for vertex models; none for disks).
         #[arg(long)]
@@ -139,9 +221,9 @@ enum Command {
         /// One of N disjoint slices, K/N.
         #[arg(long)]
         shard: Option<String>,
-        /// Lloyd steps of the Voronoi start (spring and vertex kinds).
-        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_LLOYD)]
-        relax: usize,
+        /// How the centres are prepared (spring, vertex and Voronoi kinds).
+        #[command(flatten)]
+        prep: PrepArgs,
         /// Output folder.
         #[arg(short, long)]
         output: PathBuf,
@@ -302,8 +384,8 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
         Command::Minimize { config, output, fire_only, handover, fire_steps } => {
             minimize_command(config, output, fire_only, handover, fire_steps)
         }
-        Command::Sweep { kind, param, samples, cells, shard, relax, output } => {
-            sweep_command(kind, param, samples, cells, shard, relax, output)
+        Command::Sweep { kind, param, samples, cells, shard, prep, output } => {
+            sweep_command(kind, param, samples, cells, shard, prep, output)
         }
         Command::Merge { dirs, output } => {
             let n = rigidity_models::study::sweep::merge(&dirs, &output)?;
@@ -370,20 +452,23 @@ fn run(cli: Cli) -> Result<Outcome, ModelError> {
 
 /// `generate`: a spring network, a vertex model or a jammed packing, written to its output.
 fn generate_command(g: Generate) -> Result<Outcome, ModelError> {
-    use rigidity_models::generate::{spring_network, vertex_model, Preparation};
+    use rigidity_models::generate::{spring_network, vertex_model, voronoi_model};
+    let is_voronoi = matches!(g, Generate::Voronoi { .. });
     let (cfg, out) = match g {
-        Generate::Spring { cells, seed, l0, k_l, relax, output } => {
+        Generate::Spring { cells, seed, l0, k_l, prep, output } => {
             non_negative("l0", l0, "a rest length")?;
             non_negative("k-l", k_l, "a stiffness")?;
-            (spring_network(&Preparation { cells, seed, lloyd: relax }, k_l, l0)?, output)
+            (spring_network(&prep.preparation(cells, seed)?, k_l, l0)?, output)
         }
-        Generate::Vertex { cells, seed, p0, a0, k_a, k_p, relax, output } => {
+        Generate::Vertex { cells, seed, p0, a0, k_a, k_p, prep, output }
+        | Generate::Voronoi { cells, seed, p0, a0, k_a, k_p, prep, output } => {
             non_negative("p0", p0, "a perimeter")?;
             non_negative("a0", a0, "an area")?;
             non_negative("k-a", k_a, "a stiffness")?;
             non_negative("k-p", k_p, "a stiffness")?;
-            let prep = Preparation { cells, seed, lloyd: relax };
-            (vertex_model(&prep, k_a, k_p, a0, p0)?, output)
+            let p = prep.preparation(cells, seed)?;
+            let make = if is_voronoi { voronoi_model } else { vertex_model };
+            (make(&p, k_a, k_p, a0, p0)?, output)
         }
         Generate::Disks { n, seed, polydispersity, verbose, output } => {
             use rigidity_models::model::jamming::{jam, JammingOptions};
@@ -436,6 +521,17 @@ fn minimize_command(
             t1.transitions, t1.refused, t1.revisits
         );
     }
+    if let Some(f) = r.flips {
+        eprintln!(
+            "{} rebuilds on new Delaunay neighbours{}",
+            f.flips,
+            if f.on_a_flip {
+                "; stopped on a Voronoi edge of length zero (four centres on one circle), where the energy is not differentiable: the state before it is kept"
+            } else {
+                ""
+            }
+        );
+    }
     match &r.schedule {
         Some(s) => eprintln!("{}", schedule_line(s)),
         None => eprintln!(
@@ -484,7 +580,7 @@ fn sweep_command(
     samples: usize,
     cells: usize,
     shard: Option<String>,
-    relax: usize,
+    prep: PrepArgs,
     output: PathBuf,
 ) -> Result<Outcome, ModelError> {
     use rigidity_models::study::sweep::{
@@ -496,7 +592,8 @@ fn sweep_command(
     let shard = shard.as_deref().map(Shard::parse).transpose()?;
     check_output_dir(&output)?;
     let mut sweep = Sweep::new(kind, param, samples, cells)?;
-    sweep.lloyd = relax;
+    let p = prep.preparation(cells, 0)?;
+    (sweep.lloyd, sweep.spv) = (p.lloyd, p.spv);
     let t = std::time::Instant::now();
     let s = run_sweep(&sweep, &output, shard, true)?;
     eprintln!(

@@ -24,6 +24,9 @@ pub enum Kind {
     Framework,
     /// Constraints of the user's own, in the constraint language, E = sum f^2 / 2.
     Model,
+    /// Voronoi (SPV) model: the positions are cell centres, the cells their Voronoi cells,
+    /// E = sum k_a (A - a0)^2 + k_p (P - p0)^2.
+    Voronoi,
 }
 
 impl Kind {
@@ -35,6 +38,7 @@ impl Kind {
             Kind::Disks => "disks",
             Kind::Framework => "framework",
             Kind::Model => "model",
+            Kind::Voronoi => "voronoi",
         }
     }
 }
@@ -53,7 +57,7 @@ pub struct Edge {
 }
 
 /// A cell corner `[v, sx, sy]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Corner {
     /// The vertex.
     pub v: usize,
@@ -208,11 +212,14 @@ impl Configuration {
             Some("disks") => Kind::Disks,
             Some("framework") => Kind::Framework,
             Some("model") => Kind::Model,
+            Some("voronoi") => Kind::Voronoi,
             Some(other) => {
                 let other = shortened(other);
                 return Err(bad(
                     "kind",
-                    format!("unknown kind \"{other}\" (spring, vertex, disks, framework or model)"),
+                    format!(
+                        "unknown kind \"{other}\" (spring, vertex, voronoi, disks, framework or model)"
+                    ),
                 ));
             }
             None => return Err(bad("kind", "expected a string")),
@@ -459,9 +466,12 @@ impl Configuration {
                     }
                 }
             }
-            Kind::Vertex => {
-                if self.cells.is_empty() {
+            Kind::Vertex | Kind::Voronoi => {
+                if self.kind == Kind::Vertex && self.cells.is_empty() {
                     return Err(bad("cells", "a vertex model needs at least one cell"));
+                }
+                if self.kind == Kind::Voronoi {
+                    self.check_voronoi()?;
                 }
                 for (k, what) in [
                     ("k_a", "a stiffness"),
@@ -492,6 +502,25 @@ impl Configuration {
         }
         if !self.pinned.is_empty() && !matches!(self.kind, Kind::Framework | Kind::Model) {
             return Err(bad("pinned", "pinned positions are only for frameworks and models"));
+        }
+        Ok(())
+    }
+
+    /// A Voronoi model's content: centres only (the cells follow from them), at least four.
+    fn check_voronoi(&self) -> Result<(), ModelError> {
+        for (key, n) in [("edges", self.edges.len()), ("cells", self.cells.len())] {
+            if n > 0 {
+                return Err(bad(
+                    key,
+                    "a Voronoi model has no edges or cells in the file: they follow from the centres",
+                ));
+            }
+        }
+        if self.n_points() < 4 {
+            return Err(bad(
+                "positions",
+                format!("a Voronoi model needs at least 4 cell centres, found {}", self.n_points()),
+            ));
         }
         Ok(())
     }

@@ -1,33 +1,47 @@
 //! Unminimised starting configurations from periodic Voronoi tessellations.
 
+pub mod delaunay;
 pub mod voronoi;
+
+use std::ops::ControlFlow;
 
 use serde_json::{json, Map, Value};
 
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind, PeriodicBox};
-use crate::generate::voronoi::{random_tessellation, Tessellation};
+use crate::generate::voronoi::{random_tessellation, tessellate, Tessellation};
+use crate::model::voronoi::spv::{run_spv, SpvOptions};
 
 /// How a tessellation was prepared; recorded in every configuration made from it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Preparation {
     /// Number of cells.
     pub cells: usize,
-    /// Seed of the random points.
+    /// Seed of the random points (and of the SPV directors).
     pub seed: u64,
     /// Lloyd steps.
     pub lloyd: usize,
+    /// SPV steps after the Lloyd steps, the paper's preparation (its seed is `seed`).
+    pub spv: Option<SpvOptions>,
 }
+
+/// The energy the SPV preparation moves the centres with: k_a = k_p = 1, a0 = 1 and this p0
+/// (cellGPU's `examples/voronoi.cpp`).
+pub const SPV_P0: f64 = 3.8;
 
 /// The documented default number of Lloyd steps.
 pub const DEFAULT_LLOYD: usize = 5;
 
+/// The documented default number of SPV steps of `--prepare spv` (a time of 1 at dt = 0.01).
+pub const DEFAULT_SPV_STEPS: usize = 100;
+
 fn metadata(prep: &Preparation) -> Map<String, Value> {
+    let mut p = json!({ "generator": "periodic Voronoi tessellation", "cells": prep.cells, "seed": prep.seed, "lloyd_steps": prep.lloyd });
+    if let Some(s) = prep.spv {
+        p["spv"] = json!({ "steps": s.steps, "v0": s.v0, "dr": s.dr, "dt": s.dt, "mu": s.mu, "p0": SPV_P0 });
+    }
     let mut m = Map::new();
-    m.insert(
-        "preparation".into(),
-        json!({ "generator": "periodic Voronoi tessellation", "cells": prep.cells, "seed": prep.seed, "lloyd_steps": prep.lloyd }),
-    );
+    m.insert("preparation".into(), p);
     m
 }
 
@@ -36,7 +50,27 @@ fn tessellation(prep: &Preparation) -> Result<Tessellation, ModelError> {
         return Err(ModelError::Invalid(format!("--cells must be at least 4, got {}", prep.cells)));
     }
     check_memory(prep.cells, GENERATE_BYTES_PER_CELL, "generate")?;
-    random_tessellation(prep.cells, prep.seed, prep.lloyd)
+    let t = random_tessellation(prep.cells, prep.seed, prep.lloyd)?;
+    let Some(spv) = prep.spv else { return Ok(t) };
+    let mut params = Map::new();
+    for (k, v) in [("k_a", 1.0), ("k_p", 1.0), ("a0", 1.0), ("p0", SPV_P0)] {
+        params.insert(k.into(), json!(v));
+    }
+    let mut cfg = Configuration {
+        kind: Kind::Voronoi,
+        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0 }),
+        dim: 2,
+        positions: t.points,
+        params,
+        edges: Vec::new(),
+        cells: Vec::new(),
+        radii: Vec::new(),
+        pinned: Vec::new(),
+        model: None,
+        metadata: Map::new(),
+    };
+    run_spv(&mut cfg, &SpvOptions { seed: prep.seed, ..spv }, &mut |_| ControlFlow::Continue(()))?;
+    tessellate(&cfg.positions, t.side)
 }
 
 /// Bytes per cell that generating a network takes at most (0.74 GB for the 5 x 10^5 cells of a
@@ -104,6 +138,24 @@ pub fn vertex_model(
     a0: f64,
     p0: f64,
 ) -> Result<Configuration, ModelError> {
+    cell_model(Kind::Vertex, prep, [k_a, k_p, a0, p0])
+}
+
+/// A Voronoi model: the tessellation's points as the cell centres, unminimised (its cells are the
+/// Voronoi cells of the centres).
+pub fn voronoi_model(
+    prep: &Preparation,
+    k_a: f64,
+    k_p: f64,
+    a0: f64,
+    p0: f64,
+) -> Result<Configuration, ModelError> {
+    cell_model(Kind::Voronoi, prep, [k_a, k_p, a0, p0])
+}
+
+/// A vertex or Voronoi model with the parameters (k_a, k_p, a0, p0).
+fn cell_model(kind: Kind, prep: &Preparation, p: [f64; 4]) -> Result<Configuration, ModelError> {
+    let [k_a, k_p, a0, p0] = p;
     non_negative("p0", p0, "a perimeter")?;
     non_negative("a0", a0, "an area")?;
     non_negative("k_a", k_a, "a stiffness")?;
@@ -113,14 +165,16 @@ pub fn vertex_model(
     for (k, v) in [("k_a", k_a), ("k_p", k_p), ("a0", a0), ("p0", p0)] {
         params.insert(k.into(), json!(v));
     }
+    let (positions, cells) =
+        if kind == Kind::Voronoi { (t.points, Vec::new()) } else { (t.vertices, t.cells) };
     Ok(Configuration {
-        kind: Kind::Vertex,
+        kind,
         periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0 }),
         dim: 2,
-        positions: t.vertices,
+        positions,
         params,
         edges: Vec::new(),
-        cells: t.cells,
+        cells,
         radii: Vec::new(),
         pinned: Vec::new(),
         model: None,

@@ -1,6 +1,6 @@
 //! Periodic Voronoi tessellations (Appendix C): N_cell random points in a periodic square of side
 //! sqrt(N_cell), a few Lloyd steps to make the cells more uniform, then the tessellation, from the
-//! Delaunay triangulation (spade) of the points and their eight images.
+//! periodic Delaunay triangulation of the points ([`super::delaunay`]).
 //!
 //! The result has 2 N_cell vertices of degree 3, 3 N_cell edges and N_cell cells, every image
 //! shift explicit: a Voronoi vertex is the circumcentre of one Delaunay triangle (up to lattice
@@ -9,24 +9,10 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 use crate::error::ModelError;
-use crate::format::config::{Corner, Edge};
-
-#[derive(Debug, Clone, Copy)]
-struct Site {
-    pos: Point2<f64>,
-    id: usize,
-    image: [i32; 2],
-}
-
-impl HasPosition for Site {
-    type Scalar = f64;
-    fn position(&self) -> Point2<f64> {
-        self.pos
-    }
-}
+use crate::format::config::{Corner, Edge, PeriodicBox};
+use crate::generate::delaunay::{circumcentre, periodic_triangles, Triangle};
 
 /// A periodic Voronoi tessellation of a square box of side `side`.
 #[derive(Debug, Clone)]
@@ -78,110 +64,12 @@ pub fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessell
     // (A margin that is not positive could not grow: all eight images.)
     let mut margin = if margin > 0.0 { margin.min(side) } else { side };
     loop {
-        if let Some(triangles) = periodic_triangles(points, side, margin)? {
+        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0 };
+        if let Some(triangles) = periodic_triangles(points, &square, margin)? {
             return tessellation_of(points, side, triangles);
         }
         margin = (2.0 * margin).min(side);
     }
-}
-
-/// A triangle of the periodic triangulation: its points and image shifts, the first point the one
-/// of smallest index (and of smallest shift among its images), in the central image, and the
-/// corners counterclockwise.
-type Triangle = [(usize, [i32; 2]); 3];
-
-/// The triangles of the periodic Delaunay triangulation, each once and sorted, from the points and
-/// their images within `margin` of the box; None if a triangle's circumdisk leaves the margin
-/// (unless the margin is the whole box, every image).
-fn periodic_triangles(
-    points: &[f64],
-    side: f64,
-    margin: f64,
-) -> Result<Option<Vec<Triangle>>, ModelError> {
-    let n = points.len() / 2;
-    let all = margin >= side;
-    let mut sites = Vec::with_capacity(if all {
-        9 * n
-    } else {
-        n + (4.0 * margin * (side + margin)) as usize + 64
-    });
-    for iy in -1..=1 {
-        for ix in -1..=1 {
-            for i in 0..n {
-                let (x, y) =
-                    (points[2 * i] + ix as f64 * side, points[2 * i + 1] + iy as f64 * side);
-                if all || (x >= -margin && x < side + margin && y >= -margin && y < side + margin) {
-                    sites.push(Site { pos: Point2::new(x, y), id: i, image: [ix, iy] });
-                }
-            }
-        }
-    }
-    let tri: DelaunayTriangulation<Site> = DelaunayTriangulation::bulk_load(sites)
-        .map_err(|e| ModelError::Invalid(format!("Delaunay triangulation failed: {e:?}")))?;
-    let mut triangles: Vec<Triangle> = Vec::with_capacity(2 * n);
-    for face in tri.inner_faces() {
-        let v = face.vertices();
-        let mut s = [*v[0].data(), *v[1].data(), *v[2].data()];
-        // Counterclockwise.
-        let cross = (s[1].pos.x - s[0].pos.x) * (s[2].pos.y - s[0].pos.y)
-            - (s[1].pos.y - s[0].pos.y) * (s[2].pos.x - s[0].pos.x);
-        if cross < 0.0 {
-            s.swap(1, 2);
-        }
-        // Each periodic triangle once: the translate whose first vertex (smallest point index,
-        // then smallest shift; translation keeps that order) is in the central image.
-        let r = (0..3).min_by_key(|&k| (s[k].id, s[k].image)).expect("three vertices");
-        if s[r].image != [0, 0] {
-            continue;
-        }
-        if !all {
-            let (a, b, c) = (s[0].pos, s[1].pos, s[2].pos);
-            let Some((ux, uy)) = circumcentre((a.x, a.y), (b.x, b.y), (c.x, c.y)) else {
-                return Err(ModelError::Invalid(
-                    "a degenerate (collinear) Delaunay triangle".into(),
-                ));
-            };
-            let radius = (ux - a.x).hypot(uy - a.y);
-            // A little slack for the rounding of the centre and radius.
-            let reach = radius * (1.0 + 1e-9) + 1e-9 * side;
-            if ux - reach < -margin
-                || ux + reach > side + margin
-                || uy - reach < -margin
-                || uy + reach > side + margin
-            {
-                return Ok(None);
-            }
-        }
-        let t = [s[r], s[(r + 1) % 3], s[(r + 2) % 3]];
-        let rel = |x: &Site| [x.image[0] - t[0].image[0], x.image[1] - t[0].image[1]];
-        triangles.push([(t[0].id, [0, 0]), (t[1].id, rel(&t[1])), (t[2].id, rel(&t[2]))]);
-    }
-    if triangles.len() != 2 * n {
-        if !all {
-            return Ok(None);
-        }
-        return Err(ModelError::Invalid(format!(
-            "the periodic Delaunay triangulation has {} triangles, expected 2 N_cell = {} (points too few or degenerate)",
-            triangles.len(),
-            2 * n
-        )));
-    }
-    // An order that does not depend on the triangulation's internal one (the Hilbert numbering
-    // below breaks its ties by it).
-    triangles.sort_unstable();
-    Ok(Some(triangles))
-}
-
-/// The circumcentre of a triangle; None if it is degenerate (collinear).
-fn circumcentre(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
-    let d = 2.0 * (a.0 * (b.1 - c.1) + b.0 * (c.1 - a.1) + c.0 * (a.1 - b.1));
-    if d.abs() < 1e-14 {
-        return None;
-    }
-    let (a2, b2, c2) = (a.0 * a.0 + a.1 * a.1, b.0 * b.0 + b.1 * b.1, c.0 * c.0 + c.1 * c.1);
-    let ux = (a2 * (b.1 - c.1) + b2 * (c.1 - a.1) + c2 * (a.1 - b.1)) / d;
-    let uy = (a2 * (c.0 - b.0) + b2 * (a.0 - c.0) + c2 * (b.0 - a.0)) / d;
-    Some((ux, uy))
 }
 
 /// The tessellation dual to the periodic triangulation `triangles` of `points`.
@@ -431,10 +319,11 @@ mod tests {
         let side = 20.0;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let points: Vec<f64> = (0..800).map(|_| rng.random_range(0.0..side)).collect();
-        assert!(periodic_triangles(&points, side, 0.1).unwrap().is_none());
+        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0 };
+        assert!(periodic_triangles(&points, &square, 0.1).unwrap().is_none());
         assert_eq!(
-            periodic_triangles(&points, side, 8.0).unwrap().unwrap(),
-            periodic_triangles(&points, side, side).unwrap().unwrap()
+            periodic_triangles(&points, &square, 8.0).unwrap().unwrap(),
+            periodic_triangles(&points, &square, side).unwrap().unwrap()
         );
     }
 

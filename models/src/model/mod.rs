@@ -10,6 +10,7 @@ pub mod spring;
 pub mod t1;
 pub mod user;
 pub mod vertex;
+pub mod voronoi;
 
 use rigidity_core::System;
 
@@ -35,6 +36,7 @@ pub fn build_system(cfg: &Configuration) -> Result<Model, ModelError> {
         Kind::Framework => crate::model::framework::framework_system(cfg)?,
         Kind::Spring => crate::model::spring::spring_system(cfg)?,
         Kind::Model => crate::model::user::user_system(cfg)?,
+        Kind::Voronoi => crate::model::voronoi::voronoi_system(cfg)?,
         Kind::Vertex => {
             let (system, warnings) = crate::model::vertex::vertex_system_with_warnings(cfg)?;
             return Ok(Model { system, kind: cfg.kind, rattlers: Vec::new(), warnings });

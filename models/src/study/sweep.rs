@@ -13,9 +13,11 @@ use rigidity_core::analysis::{analyze, AnalysisOptions, Method};
 use crate::error::ModelError;
 use crate::format::config::Configuration;
 use crate::format::report::Report;
-use crate::generate::{spring_network, vertex_model, Preparation, DEFAULT_LLOYD};
+use crate::generate::{spring_network, vertex_model, voronoi_model, Preparation, DEFAULT_LLOYD};
 use crate::model::jamming::{jam, JammingOptions};
 use crate::model::minimize::{minimize, minimize_vertex, MinimizeOptions};
+use crate::model::voronoi::relax::minimize_voronoi;
+use crate::model::voronoi::spv::SpvOptions;
 
 /// What a sweep varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -28,6 +30,8 @@ pub enum SweepKind {
     VertexKa0,
     /// Jammed disk packings (no parameter: samples are seeds).
     Disks,
+    /// Voronoi model k_a = k_p = 1, a0 = 1, varying p0.
+    Voronoi,
 }
 
 impl SweepKind {
@@ -38,6 +42,7 @@ impl SweepKind {
             Self::Vertex => "vertex",
             Self::VertexKa0 => "vertex-ka0",
             Self::Disks => "disks",
+            Self::Voronoi => "voronoi",
         }
     }
 
@@ -48,9 +53,10 @@ impl SweepKind {
             "vertex" => Self::Vertex,
             "vertex-ka0" => Self::VertexKa0,
             "disks" => Self::Disks,
+            "voronoi" => Self::Voronoi,
             _ => {
                 return Err(ModelError::Invalid(format!(
-                    "unknown sweep kind \"{s}\" (spring, vertex, vertex-ka0 or disks)"
+                    "unknown sweep kind \"{s}\" (spring, vertex, vertex-ka0, voronoi or disks)"
                 )))
             }
         })
@@ -60,7 +66,7 @@ impl SweepKind {
     pub fn parameter(self) -> Option<&'static str> {
         match self {
             Self::Spring => Some("l0"),
-            Self::Vertex | Self::VertexKa0 => Some("p0"),
+            Self::Vertex | Self::VertexKa0 | Self::Voronoi => Some("p0"),
             Self::Disks => None,
         }
     }
@@ -150,16 +156,18 @@ pub struct Sample {
     pub size: usize,
     /// Lloyd steps of the Voronoi start (spring and vertex kinds).
     pub lloyd: usize,
+    /// SPV steps after them (the paper's preparation), if any.
+    pub spv: Option<SpvOptions>,
 }
 
 impl Sample {
     /// The result's file name: kind, value, seed, size.
     pub fn file_name(&self) -> String {
         // The preparation enters the name only when it is not the default.
-        let prep = if self.lloyd == DEFAULT_LLOYD || self.kind == SweepKind::Disks {
+        let prep = if self.kind == SweepKind::Disks {
             String::new()
         } else {
-            format!("_lloyd{}", self.lloyd)
+            preparation_tag(self.lloyd, self.spv)
         };
         match (self.kind.parameter(), self.value) {
             (Some(p), Some(v)) => format!(
@@ -171,6 +179,22 @@ impl Sample {
             _ => format!("{}_n{}_seed{}.json", self.kind.as_str(), self.size, self.seed),
         }
     }
+}
+
+/// The preparation in a file or folder name: empty for the default (5 Lloyd steps, or none
+/// before SPV steps), else `_lloyd<k>`; then `_spv<n>` for SPV steps, with `_v0.._dr.._dt..`
+/// where those are not the defaults.
+pub fn preparation_tag(lloyd: usize, spv: Option<SpvOptions>) -> String {
+    let usual = if spv.is_some() { 0 } else { DEFAULT_LLOYD };
+    let mut tag = if lloyd == usual { String::new() } else { format!("_lloyd{lloyd}") };
+    if let Some(o) = spv {
+        tag.push_str(&format!("_spv{}", o.steps));
+        let d = SpvOptions::default();
+        if (o.v0, o.dr, o.dt) != (d.v0, d.dr, d.dt) {
+            tag.push_str(&format!("_v0{}_dr{}_dt{}", o.v0, o.dr, o.dt));
+        }
+    }
+    tag
 }
 
 /// A sweep: kind, values, seeds, size.
@@ -186,6 +210,8 @@ pub struct Sweep {
     pub size: usize,
     /// Lloyd steps of the Voronoi start.
     pub lloyd: usize,
+    /// SPV steps after them, if any (their seed is each sample's).
+    pub spv: Option<SpvOptions>,
 }
 
 impl Sweep {
@@ -228,7 +254,7 @@ impl Sweep {
             }
             (None, None) => Vec::new(),
         };
-        Ok(Self { kind, values, samples, size, lloyd: DEFAULT_LLOYD })
+        Ok(Self { kind, values, samples, size, lloyd: DEFAULT_LLOYD, spv: None })
     }
 
     /// Every sample, in a fixed order (value-major).
@@ -242,6 +268,7 @@ impl Sweep {
                     seed,
                     size: self.size,
                     lloyd: self.lloyd,
+                    spv: self.spv,
                 })
                 .collect()
         } else {
@@ -254,6 +281,7 @@ impl Sweep {
                         seed,
                         size: self.size,
                         lloyd: self.lloyd,
+                        spv: self.spv,
                     })
                 })
                 .collect()
@@ -265,7 +293,8 @@ impl Sweep {
 /// minimised configuration, its full spectra, the minimisation and the configuration itself.
 pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
     let t = std::time::Instant::now();
-    let prep = Preparation { cells: s.size, seed: s.seed, lloyd: s.lloyd };
+    let spv = s.spv.map(|o| SpvOptions { seed: s.seed, ..o });
+    let prep = Preparation { cells: s.size, seed: s.seed, lloyd: s.lloyd, spv };
     let opts = MinimizeOptions::default();
     let (cfg, minimization) = match s.kind {
         SweepKind::Spring => {
@@ -286,6 +315,15 @@ pub fn run_sample(s: &Sample) -> Result<Value, ModelError> {
             (
                 cfg,
                 json!({ "fire_steps": m.fire_steps, "newton_steps": m.newton_steps, "energy": m.energy, "max_force": m.max_force, "converged": m.converged, "t1_transitions": r.transitions }),
+            )
+        }
+        SweepKind::Voronoi => {
+            let mut cfg = voronoi_model(&prep, 1.0, 1.0, 1.0, s.value.unwrap_or(3.8))?;
+            let r = minimize_voronoi(&mut cfg, &opts)?;
+            let m = r.minimize;
+            (
+                cfg,
+                json!({ "fire_steps": m.fire_steps, "newton_steps": m.newton_steps, "energy": m.energy, "max_force": m.max_force, "converged": m.converged, "flips": r.flips, "on_a_flip": r.on_a_flip }),
             )
         }
         SweepKind::Disks => {
@@ -321,6 +359,7 @@ fn analyse_into(
         "seed": s.seed,
         "size": s.size,
         "lloyd_steps": s.lloyd,
+        "spv_steps": s.spv.map(|o| o.steps),
         "minimization": minimization,
         "report": report,
         "spectra": {

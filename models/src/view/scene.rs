@@ -198,8 +198,35 @@ pub(crate) fn elements(cfg: &Configuration) -> Result<Elements, ModelError> {
             el.families.push(f);
         }
         Kind::Model => user_elements(cfg, &mut el)?,
+        Kind::Voronoi => voronoi_elements(cfg, &mut el)?,
     }
     Ok(el)
+}
+
+/// A Voronoi model's cells, drawn through their Delaunay neighbours: each centre's bonds to its
+/// neighbours as bars (the cells' corners are not points of the system, so the picture moves with
+/// the modes of the centres), the area and perimeter rows on the ring of each centre's neighbours.
+fn voronoi_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelError> {
+    let b = cfg.periodic_box.ok_or_else(|| ModelError::Invalid("no box".into()))?;
+    let rings = crate::model::voronoi::neighbour_rings(&cfg.positions, &b)?;
+    for (i, ring) in rings.iter().enumerate() {
+        el.bars.extend(
+            ring.iter().filter(|c| (c.v, c.shift) > (i, [0, 0])).map(|c| bar(i, c.v, c.shift)),
+        );
+    }
+    let n = rings.len();
+    el.polygons =
+        rings.iter().map(|r| (r.iter().map(|c| (c.v, c.shift)).collect(), true)).collect();
+    let all: Vec<usize> = (0..n).collect();
+    if cfg.param("k_a")? > 0.0 {
+        let mut f = FamilyRows::new("area", "polygons", all.clone(), Paint::Fill);
+        f.meaning = "f ~ A - a0 of the Voronoi cell: above a0 red, below blue";
+        el.families.push(f);
+    }
+    let mut f = FamilyRows::new("perimeter", "polygons", all, Paint::Stroke);
+    f.meaning = "f ~ P - p0 of the Voronoi cell: above p0 red, below blue";
+    el.families.push(f);
+    Ok(())
 }
 
 fn bar(i: usize, j: usize, s: [i32; 2]) -> [i32; 4] {

@@ -388,3 +388,47 @@ pub(super) fn disks(study: &Study<'_>, preset: &Preset) -> Vec<Claim> {
     });
     claims
 }
+
+/// The Voronoi model against Sussman and Merkel (Soft Matter 2018): energy-minimised
+/// configurations have no unjamming transition. Samples whose minimisation ended on a flip (the
+/// minimum on a Voronoi edge of length zero, where E is not differentiable) or short of the force
+/// cutoff are in no phase and counted in the note, with the zero counts and G by p0.
+pub(super) fn voronoi(obs: &[Obs<'_>], cells: usize) -> Claim {
+    let smooth: Vec<&Obs<'_>> = obs.iter().filter(|o| o.converged).collect();
+    let rigid = smooth.iter().filter(|o| o.rigid()).count();
+    let floppy = smooth.iter().filter(|o| o.floppy()).count();
+    let on_flip =
+        obs.iter().filter(|o| o.v["minimization"]["on_a_flip"].as_bool() == Some(true)).count();
+    let mut values: Vec<f64> = obs.iter().map(|o| o.value).collect();
+    values.sort_by(f64::total_cmp);
+    values.dedup();
+    let by_p0: Vec<String> = values
+        .iter()
+        .map(|&x| {
+            let at: Vec<&&Obs<'_>> = smooth.iter().filter(|o| o.value == x).collect();
+            let all = obs.iter().filter(|o| o.value == x).count();
+            let (g, _) = mean_std(&at.iter().map(|o| o.g).collect::<Vec<_>>());
+            let r = at.iter().filter(|o| o.rigid()).count();
+            format!("{x:.2}: {}/{all} minima, {r} rigid, G {g:.2e}", at.len())
+        })
+        .collect();
+    let mut counts: Vec<(i64, i64)> =
+        smooth.iter().map(|o| (o.count("rigidity"), o.count("self_stresses"))).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    let gs: Vec<f64> = smooth.iter().filter(|o| o.rigid()).map(|o| o.g).collect();
+    let (lo, hi) = gs.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &g| (a.min(g), b.max(g)));
+    Claim {
+        claim: "Voronoi model: energy minima rigid at every p0, no unjamming transition".into(),
+        paper: "no unjamming transition (Sussman & Merkel 2018)".into(),
+        measured: format!("{rigid} of {} minima rigid, {floppy} floppy", smooth.len()),
+        spread: if gs.is_empty() { "-".into() } else { format!("G {lo:.1e} .. {hi:.1e}") },
+        agree: floppy == 0 && rigid > 0,
+        note: format!(
+            "N_cell = {cells}, {} samples; {on_flip} minimisations end on a flip and {} more short of the force cutoff (in no phase); (N0, N_s) of the minima: {counts:?}; by p0: {}",
+            obs.len(),
+            obs.len() - smooth.len() - on_flip,
+            by_p0.join("; ")
+        ),
+    }
+}

@@ -132,7 +132,7 @@ pub(super) fn shear_modulus(
     cells: usize,
     measured: f64,
 ) -> Result<(), ModelError> {
-    let Transition { name, param, paper, stem, .. } = *t;
+    let Transition { name, param, paper, stem, reference, .. } = *t;
     let m = measured;
     let mut values: Vec<f64> = obs.iter().map(|o| o.value).collect();
     values.sort_by(f64::total_cmp);
@@ -151,7 +151,7 @@ pub(super) fn shear_modulus(
     let mut s = Series::line("G (mean over seeds, ± s.d.)", pts, PALETTE[0]);
     s.markers = true;
     s.errors = errs;
-    let mut vlines = vec![(paper, format!("paper {param}* = {paper}"))];
+    let mut vlines = vec![(paper, format!("{reference} {param}* = {paper}"))];
     if m.is_finite() {
         vlines.push((m, format!("measured {param}* = {m:.3}")));
     }

@@ -49,6 +49,12 @@ pub struct Preset {
     pub disks: usize,
     /// Packings.
     pub disk_samples: usize,
+    /// N_cell of Voronoi models.
+    pub cells_voronoi: usize,
+    /// p0 values of the Voronoi model.
+    pub p0_voronoi: String,
+    /// Seeds per value of the Voronoi model.
+    pub voronoi_samples: usize,
 }
 
 impl Preset {
@@ -64,6 +70,9 @@ impl Preset {
             samples: 8,
             disks: 128,
             disk_samples: 4,
+            cells_voronoi: 100,
+            p0_voronoi: "p0=3.70:4.00:0.02".into(),
+            voronoi_samples: 8,
         }
     }
 
@@ -80,6 +89,9 @@ impl Preset {
             samples: 10,
             disks: 1000,
             disk_samples: 10,
+            cells_voronoi: 100,
+            p0_voronoi: "p0=3.70:4.00:0.02".into(),
+            voronoi_samples: 16,
         }
     }
 
@@ -104,22 +116,36 @@ impl Preset {
                 self.samples,
                 self.cells_vertex,
             )?,
+            Sweep::new(
+                SweepKind::Voronoi,
+                Some(ParamRange::parse(&self.p0_voronoi)?),
+                self.voronoi_samples,
+                self.cells_voronoi,
+            )?,
         ])
     }
 
     /// The preparation studies of both vertex models: the same sweeps from Voronoi starts relaxed
-    /// by [`PREPARATION_LLOYD`] Lloyd steps (the main sweeps use the default, 5), at most 4 seeds.
+    /// by [`PREPARATION_LLOYD`] Lloyd steps (the main sweeps use the default, 5), and prepared the
+    /// paper's way, by [`PREPARATION_SPV`] steps of SPV dynamics from the random centres; at most
+    /// 4 seeds.
     fn preparation_sweeps(&self) -> Result<Vec<Sweep>, ModelError> {
+        use crate::model::voronoi::spv::SpvOptions;
         let mut out = Vec::new();
         for (kind, range) in [(SweepKind::VertexKa0, &self.p0_ka0), (SweepKind::Vertex, &self.p0)] {
-            for &k in &PREPARATION_LLOYD {
+            let preps = PREPARATION_LLOYD.iter().map(|&k| (k, None)).chain(
+                PREPARATION_SPV
+                    .iter()
+                    .map(|&n| (0, Some(SpvOptions { steps: n, ..Default::default() }))),
+            );
+            for (lloyd, spv) in preps {
                 let mut sw = Sweep::new(
                     kind,
                     Some(ParamRange::parse(range)?),
                     self.samples.min(4),
                     self.cells_vertex,
                 )?;
-                sw.lloyd = k;
+                (sw.lloyd, sw.spv) = (lloyd, spv);
                 out.push(sw);
             }
         }
@@ -130,6 +156,9 @@ impl Preset {
 /// Lloyd steps of the preparation studies.
 pub const PREPARATION_LLOYD: [usize; 2] = [0, 20];
 
+/// SPV steps of the preparation studies (dt = 0.01: times 0.1 and 1).
+pub const PREPARATION_SPV: [usize; 2] = [10, 100];
+
 /// A transition the paper locates: its model, control parameter, the paper's critical value
 /// with the tolerance of agreement, and the stem of its G figure.
 #[derive(Debug, Clone, Copy)]
@@ -139,6 +168,8 @@ struct Transition {
     paper: f64,
     tol: f64,
     stem: &'static str,
+    /// Whose value `paper` is, for the figure.
+    reference: &'static str,
 }
 
 const TRANSITIONS: [Transition; 3] = [
@@ -148,6 +179,7 @@ const TRANSITIONS: [Transition; 3] = [
         paper: 0.63,
         tol: 0.03,
         stem: "fig4a_spring_shear_modulus",
+        reference: "paper",
     },
     Transition {
         name: "vertex k_a = 1",
@@ -155,6 +187,7 @@ const TRANSITIONS: [Transition; 3] = [
         paper: 3.84,
         tol: 0.03,
         stem: "fig6a_vertex_shear_modulus",
+        reference: "paper",
     },
     Transition {
         name: "vertex k_a = 0",
@@ -162,8 +195,19 @@ const TRANSITIONS: [Transition; 3] = [
         paper: 3.78,
         tol: 0.03,
         stem: "figA_vertex_ka0_shear_modulus",
+        reference: "paper",
     },
 ];
+
+/// The Voronoi model's G figure, against the dynamical SPV transition (Bi et al., PRX 2016).
+const VORONOI: Transition = Transition {
+    name: "Voronoi model",
+    param: "p0",
+    paper: 3.81,
+    tol: 0.0,
+    stem: "figV_voronoi_shear_modulus",
+    reference: "SPV glass transition (Bi 2016)",
+};
 
 /// The samples of the four main sweeps at the preset's sizes.
 struct Study<'a> {
@@ -173,13 +217,13 @@ struct Study<'a> {
     disks: Vec<Obs<'a>>,
 }
 
-/// Where a sweep's samples go: `samples/<kind>`, or `samples/<kind>-lloyd<k>` for a preparation
-/// study.
+/// Where a sweep's samples go: `samples/<kind>`, or `samples/<kind>-lloyd<k>` (`-spv<n>`) for a
+/// preparation study.
 fn sample_dir(out: &Path, sw: &Sweep) -> std::path::PathBuf {
-    if sw.lloyd == crate::generate::DEFAULT_LLOYD {
-        out.join("samples").join(sw.kind.as_str())
-    } else {
-        out.join("samples").join(format!("{}-lloyd{}", sw.kind.as_str(), sw.lloyd))
+    let tag = crate::study::sweep::preparation_tag(sw.lloyd, sw.spv);
+    match tag.strip_prefix('_') {
+        None => out.join("samples").join(sw.kind.as_str()),
+        Some(t) => out.join("samples").join(format!("{}-{t}", sw.kind.as_str())),
     }
 }
 
@@ -206,7 +250,7 @@ fn run_sweeps(sweeps: &[Sweep], out: &Path, progress: bool) -> Result<Vec<Value>
                 secs
             );
         }
-        timings.push(json!({ "sweep": sw.kind.as_str(), "lloyd_steps": sw.lloyd, "samples": s.total, "ran": s.ran, "skipped": s.skipped, "failed": s.failed, "seconds": secs }));
+        timings.push(json!({ "sweep": sw.kind.as_str(), "lloyd_steps": sw.lloyd, "spv_steps": sw.spv.map(|o| o.steps), "samples": s.total, "ran": s.ran, "skipped": s.skipped, "failed": s.failed, "seconds": secs }));
     }
     Ok(timings)
 }
@@ -218,7 +262,11 @@ fn preparation_moves(prep: &[Sweep], kind: SweepKind, out: &Path) -> Result<Stri
     for sw in prep.iter().filter(|sw| sw.kind == kind) {
         let ys = critical_points_of(&collect(&[sample_dir(out, sw)])?);
         let (pm, ps) = mean_std(&ys);
-        moves.push(format!("{} Lloyd steps: {pm:.4} +- {ps:.4} ({} seeds)", sw.lloyd, ys.len()));
+        let how = match sw.spv {
+            Some(o) => format!("{} SPV steps", o.steps),
+            None => format!("{} Lloyd steps", sw.lloyd),
+        };
+        moves.push(format!("{how}: {pm:.4} +- {ps:.4} ({} seeds)", ys.len()));
     }
     Ok(moves.join("; "))
 }
@@ -260,6 +308,11 @@ pub fn reproduce(preset: &Preset, out: &Path, progress: bool) -> Result<Vec<Clai
     claims.extend(claims::phase_counts(&study, preset));
     claims::exceptions(&study, &mut claims);
     claims.extend(claims::disks(&study, preset));
+    let voronoi = load(SweepKind::Voronoi)?;
+    let voronoi = at(&voronoi, preset.cells_voronoi);
+    claims.push(claims::voronoi(&voronoi, preset.cells_voronoi));
+    let smooth: Vec<Obs<'_>> = voronoi.iter().filter(|o| o.converged).cloned().collect();
+    figures::shear_modulus(&figs, &VORONOI, &smooth, preset.cells_voronoi, f64::NAN)?;
     figures::densities_of_states(&figs, &study, preset.disks)?;
     figures::networks(&figs, &study)?;
     pages::pages(&figs, &study)?;
