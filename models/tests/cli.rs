@@ -647,3 +647,88 @@ fn a_cell_that_is_not_simple_is_analysed_with_a_warning_naming_it() {
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("cell "), "{err}");
 }
+
+#[test]
+fn a_voronoi_model_is_generated_moved_minimised_analysed_and_swept() {
+    let dir = std::env::temp_dir().join(format!("rigidity-cli-voronoi-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = |n: &str| dir.join(n).display().to_string();
+    let (code, _, err) = run(&[
+        "generate",
+        "voronoi",
+        "--cells",
+        "40",
+        "--seed",
+        "3",
+        "--p0",
+        "3.7",
+        "--prepare",
+        "spv",
+        "--spv-steps",
+        "20",
+        "-o",
+        &f("v.json"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(f("v.json")).unwrap()).unwrap();
+    assert_eq!(v["kind"], "voronoi");
+    assert_eq!(v["positions"].as_array().unwrap().len(), 40);
+    assert_eq!(v["preparation"]["spv"]["steps"], 20);
+    let (code, _, err) =
+        run(&["spv", &f("v.json"), "--steps", "30", "--seed", "2", "-o", &f("s.json")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("SPV 30 steps"), "{err}");
+    let (code, _, err) = run(&["minimize", &f("s.json"), "-o", &f("m.json")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("rebuilds on new Delaunay neighbours"), "{err}");
+    let (code, out, err) = run(&["analyze", &f("m.json"), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["kind"], "voronoi");
+    // A solid Voronoi model: the two translations only, two self stresses, G > 0.
+    assert_eq!(r["zero_modes"]["rigidity"], 2);
+    assert_eq!(r["zero_modes"]["self_stresses"], 2);
+    assert!(r["shear_modulus"].as_f64().unwrap() > 0.0);
+    let (code, _, err) = run(&[
+        "sweep",
+        "voronoi",
+        "--param",
+        "p0=3.7:3.72:0.02",
+        "--samples",
+        "1",
+        "--cells",
+        "30",
+        "-o",
+        &f("sweep"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_dir(f("sweep")).unwrap().count(), 2);
+    // SPV moves only a Voronoi model's centres.
+    let (code, _, err) =
+        run(&["generate", "spring", "--cells", "20", "--seed", "1", "-o", &f("g.json")]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(&["spv", &f("g.json"), "-o", &f("x.json")]);
+    assert!(code != 0 && err.contains("kind voronoi, not spring"), "{err}");
+    let (code, _, err) = run(&[
+        "generate",
+        "vertex",
+        "--cells",
+        "20",
+        "--seed",
+        "1",
+        "--prepare",
+        "spv",
+        "--dt",
+        "0",
+        "-o",
+        &f("x.json"),
+    ]);
+    assert!(code != 0 && err.contains("SPV dt must be a positive number"), "{err}");
+    // A Voronoi file holds centres only.
+    let mut bad = v.clone();
+    bad["cells"] = serde_json::json!([[[0, 0, 0], [1, 0, 0], [2, 0, 0]]]);
+    std::fs::write(f("bad.json"), bad.to_string()).unwrap();
+    let (code, _, err) = run(&["analyze", &f("bad.json")]);
+    assert!(code != 0 && err.contains("cells") && err.contains("follow from the centres"), "{err}");
+}

@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 
 use rigidity_core::analysis::AnalysisOptions;
 use rigidity_core::Method;
-use rigidity_models::generate::{spring_network, vertex_model, Preparation};
+use rigidity_models::generate::{spring_network, vertex_model, voronoi_model, Preparation};
 use rigidity_models::model::jamming::{jam, JammingOptions};
 use rigidity_models::view::{page, scene, scene::Scene, Limits, Source};
 use rigidity_models::work::{analyze_configuration, minimize_configuration, MinimizeSettings};
@@ -155,6 +155,40 @@ fn a_vertex_model_paints_area_and_perimeter() {
             cell.iter().flat_map(|k| [k.v as i32, k.shift[0], k.shift[1]]).collect();
         assert_eq!(got, want.as_slice(), "cell {c}");
     }
+}
+
+#[test]
+fn a_voronoi_model_draws_its_cells_and_moves_their_corners_with_the_centres() {
+    let prep = Preparation { cells: 20, seed: 4, lloyd: 3, spv: None };
+    let cfg = minimized(voronoi_model(&prep, 1.0, 1.0, 1.0, 3.7).unwrap());
+    let (s, f, m) = analysed_scene(&cfg, Method::Dense);
+    check(&s, &f, m, &[]);
+    // The centres first, drawn as dots, then each cell's corners, the points of its polygon.
+    assert_eq!(s.dots, 20);
+    let points = f32s(&s.points);
+    let offsets = i32s(&s.polygon_offsets);
+    let corners = i32s(&s.polygon_corners);
+    assert_eq!(offsets.len(), 21);
+    assert_eq!(s.n_points, 20 + *offsets.last().unwrap() as usize);
+    let mut area = 0.0f64;
+    for c in 0..20 {
+        let ks: Vec<usize> = (offsets[c] as usize..offsets[c + 1] as usize)
+            .map(|k| corners[3 * k] as usize)
+            .collect();
+        assert!(ks.iter().all(|&p| p >= 20), "cell {c} is drawn on corners, not centres");
+        let xy = |p: usize| (points[2 * p] as f64, points[2 * p + 1] as f64);
+        let n = ks.len();
+        area += (0..n)
+            .map(|k| {
+                let (a, b) = (xy(ks[k]), xy(ks[(k + 1) % n]));
+                a.0 * b.1 - b.0 * a.1
+            })
+            .sum::<f64>()
+            / 2.0;
+    }
+    // The drawn cells tile the box.
+    let b = cfg.periodic_box.unwrap();
+    assert!((area - b.lx * b.ly).abs() < 1e-4 * b.lx * b.ly, "{area}");
 }
 
 #[test]

@@ -185,6 +185,33 @@ enum Command {
     /// Write an unminimised starting configuration (rigidity/1).
     #[command(subcommand)]
     Generate(Generate),
+    /// Run self-propelled Voronoi dynamics on a Voronoi model's centres (kind voronoi):
+    /// dr/dt = mu F + v0 n, the directors diffusing at D_r; Euler-Maruyama, seeded.
+    Spv {
+        /// The configuration file.
+        config: PathBuf,
+        /// Output file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Time steps.
+        #[arg(long, default_value_t = rigidity_models::generate::DEFAULT_SPV_STEPS)]
+        steps: usize,
+        /// Self-propulsion speed v0.
+        #[arg(long, default_value_t = 0.1, allow_hyphen_values = true)]
+        v0: f64,
+        /// Rotational diffusion D_r.
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        dr: f64,
+        /// Time step dt.
+        #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+        dt: f64,
+        /// Mobility mu.
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        mu: f64,
+        /// Seed of the directors and their noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
     /// Minimise a configuration's energy: FIRE, then Newton with the exact Hessian.
     Minimize {
         /// The configuration file.
@@ -381,6 +408,10 @@ fn emit(text: &str) -> Result<(), ModelError> {
 fn run(cli: Cli) -> Result<Outcome, ModelError> {
     match cli.command {
         Command::Generate(g) => generate_command(g),
+        Command::Spv { config, output, steps, v0, dr, dt, mu, seed } => {
+            use rigidity_models::model::voronoi::spv::SpvOptions;
+            spv_command(config, output, SpvOptions { steps, v0, dr, dt, mu, seed })
+        }
         Command::Minimize { config, output, fire_only, handover, fire_steps } => {
             minimize_command(config, output, fire_only, handover, fire_steps)
         }
@@ -492,6 +523,47 @@ fn generate_command(g: Generate) -> Result<Outcome, ModelError> {
     };
     cfg.write(&out)?;
     eprintln!("wrote {} ({} points)", out.display(), cfg.n_points());
+    Ok(Outcome::Done)
+}
+
+/// `spv`: SPV dynamics on a Voronoi model's centres, a line of progress every tenth of the run.
+fn spv_command(
+    config: PathBuf,
+    output: PathBuf,
+    opts: rigidity_models::model::voronoi::spv::SpvOptions,
+) -> Result<Outcome, ModelError> {
+    use rigidity_models::model::voronoi::spv::run_spv;
+    let mut cfg = Configuration::read(&config)?;
+    if cfg.kind != rigidity_models::Kind::Voronoi {
+        return Err(ModelError::Key {
+            key: "kind".into(),
+            message: format!(
+                "SPV dynamics moves the centres of kind voronoi, not {}",
+                cfg.kind.as_str()
+            ),
+        });
+    }
+    let t = std::time::Instant::now();
+    let every = (opts.steps / 10).max(1);
+    let r = run_spv(&mut cfg, &opts, &mut |step| {
+        if step % every == 0 {
+            eprintln!("[{:7.1} s] SPV step {step} of {}", t.elapsed().as_secs_f64(), opts.steps);
+        }
+        std::ops::ControlFlow::Continue(())
+    })?;
+    cfg.metadata.insert(
+        "spv".into(),
+        serde_json::json!({ "steps": r.steps, "v0": opts.v0, "dr": opts.dr, "dt": opts.dt, "mu": opts.mu, "seed": opts.seed }),
+    );
+    cfg.write(&output)?;
+    eprintln!(
+        "SPV {} steps in {:.1} s (time {:.3}): energy {:.6e}, max force {:.3e} at the last step",
+        r.steps,
+        t.elapsed().as_secs_f64(),
+        r.steps as f64 * opts.dt,
+        r.energy,
+        r.max_force
+    );
     Ok(Outcome::Done)
 }
 

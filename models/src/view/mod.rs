@@ -20,7 +20,7 @@ use crate::format::report::Report;
 use crate::model::build_system;
 use crate::view::encode::f32_base64;
 use crate::view::scene::{
-    analysis_fields, analysis_modes, elements, field, BoxView, DofMap, Mode, Scene,
+    analysis_fields, analysis_modes, elements, field, BoxView, DofMap, Mode, Scene, VoronoiCorners,
 };
 use crate::work::Analyzed;
 
@@ -64,12 +64,16 @@ pub fn scene(cfg: &Configuration, source: Source<'_>, limits: Limits) -> Result<
             (fields, modes, r.clone(), None, rattlers)
         }
     };
-    let points: Vec<f32> = cfg.positions.iter().map(|&x| x as f32).collect();
+    let mut points: Vec<f32> = cfg.positions.iter().map(|&x| x as f32).collect();
+    if cfg.kind == Kind::Voronoi {
+        points.extend(VoronoiCorners::of(cfg)?.points().iter().map(|&x| x as f32));
+    }
     Ok(Scene {
         format: "rigidity-view/1",
         kind: cfg.kind.as_str(),
         dim: cfg.dim,
-        n_points: cfg.n_points(),
+        n_points: points.len() / cfg.dim,
+        dots: cfg.n_points(),
         points: f32_base64(&points),
         periodic_box: cfg.periodic_box.map(|b| BoxView { lx: b.lx, ly: b.ly, gamma: b.gamma }),
         pinned: cfg.pinned.clone(),
@@ -92,7 +96,8 @@ pub fn scene(cfg: &Configuration, source: Source<'_>, limits: Limits) -> Result<
 fn dof_map(cfg: &Configuration, model: &crate::Model) -> Result<DofMap, ModelError> {
     let keep: Vec<usize> = (0..cfg.n_points()).filter(|p| !model.rattlers.contains(p)).collect();
     let keep = (!model.rattlers.is_empty()).then_some(keep.as_slice());
-    Ok(DofMap::new(&model.system, cfg, keep))
+    let map = DofMap::new(&model.system, cfg, keep);
+    Ok(if cfg.kind == Kind::Voronoi { map.with_corners(VoronoiCorners::of(cfg)?) } else { map })
 }
 
 /// The fields and modes of a report: the residuals evaluated at `cfg`, the certificate's stress

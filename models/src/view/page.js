@@ -115,7 +115,7 @@
   function summaryTable() {
     const z = R.zero_modes || {}, so = R.second_order || {}, tol = R.tolerances || {};
     const rows = [
-      ["points", n + (dim === 3 ? " (3D)" : "")],
+      [S.kind === "voronoi" ? "cell centres" : "points", S.dots + (dim === 3 ? " (3D)" : "")],
       ["method", R.method], ["N_dof", R.n_dof], ["M", R.n_constraints],
       ["N0", counted(z.rigidity, tol.rigidity)],
       ["N_s", counted(z.self_stresses, tol.self_stresses)],
@@ -397,7 +397,7 @@
     if (!radii && S.kind !== "spring" && S.kind !== "vertex" && n <= 20000) {
       const r = Math.max(1.5, Math.min(5, 0.12 * scaleLength * s));
       g.beginPath();
-      for (let p = 0; p < n; p++) { if (pinned.has(p)) continue; screen(p, 0, 0, A); g.moveTo(A[0] + r, A[1]); g.arc(A[0], A[1], r, 0, 2 * Math.PI); }
+      for (let p = 0; p < S.dots; p++) { if (pinned.has(p)) continue; screen(p, 0, 0, A); g.moveTo(A[0] + r, A[1]); g.arc(A[0], A[1], r, 0, 2 * Math.PI); }
       g.fillStyle = "#333"; g.fill();
       g.beginPath();
       for (const p of pinned) { screen(p, 0, 0, A); g.rect(A[0] - 1.4 * r, A[1] - 1.4 * r, 2.8 * r, 2.8 * r); }

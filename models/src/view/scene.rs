@@ -128,6 +128,9 @@ pub struct Scene {
     pub dim: usize,
     /// Points.
     pub n_points: usize,
+    /// The first points, drawn as dots where the kind draws points (a Voronoi model's centres,
+    /// before its cells' corners).
+    pub dots: usize,
     /// Positions, base64 f32, `dim` per point.
     pub points: String,
     /// The box, or none.
@@ -203,21 +206,16 @@ pub(crate) fn elements(cfg: &Configuration) -> Result<Elements, ModelError> {
     Ok(el)
 }
 
-/// A Voronoi model's cells, drawn through their Delaunay neighbours: each centre's bonds to its
-/// neighbours as bars (the cells' corners are not points of the system, so the picture moves with
-/// the modes of the centres), the area and perimeter rows on the ring of each centre's neighbours.
+/// A Voronoi model's cells as the polygons of their corners, which the page holds as points after
+/// the centres (see [`VoronoiCorners`]); the area and perimeter rows on them.
 fn voronoi_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelError> {
-    let b = cfg.periodic_box.ok_or_else(|| ModelError::Invalid("no box".into()))?;
-    let rings = crate::model::voronoi::neighbour_rings(&cfg.positions, &b)?;
-    for (i, ring) in rings.iter().enumerate() {
-        el.bars.extend(
-            ring.iter().filter(|c| (c.v, c.shift) > (i, [0, 0])).map(|c| bar(i, c.v, c.shift)),
-        );
+    let corners = VoronoiCorners::of(cfg)?;
+    let mut next = cfg.n_points();
+    for ring in &corners.rings {
+        el.polygons.push(((next..next + ring.len()).map(|p| (p, [0, 0])).collect(), true));
+        next += ring.len();
     }
-    let n = rings.len();
-    el.polygons =
-        rings.iter().map(|r| (r.iter().map(|c| (c.v, c.shift)).collect(), true)).collect();
-    let all: Vec<usize> = (0..n).collect();
+    let all: Vec<usize> = (0..corners.rings.len()).collect();
     if cfg.param("k_a")? > 0.0 {
         let mut f = FamilyRows::new("area", "polygons", all.clone(), Paint::Fill);
         f.meaning = "f ~ A - a0 of the Voronoi cell: above a0 red, below blue";
@@ -227,6 +225,51 @@ fn voronoi_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelE
     f.meaning = "f ~ P - p0 of the Voronoi cell: above p0 red, below blue";
     el.families.push(f);
     Ok(())
+}
+
+/// The corners of a Voronoi model's cells, drawn as points after the centres: each cell's own
+/// copy of its corners, unwrapped next to its centre. A mode u of the centres moves them by the
+/// derivative of the circumcentres along u, taken by a central difference on the fixed rings
+/// (step 1e-5 of the mean spacing; the error, O(step^2), is far below what a picture shows).
+#[derive(Debug, Clone)]
+pub(crate) struct VoronoiCorners {
+    positions: Vec<f64>,
+    periodic_box: crate::format::config::PeriodicBox,
+    rings: Vec<Vec<crate::format::config::Corner>>,
+}
+
+impl VoronoiCorners {
+    pub fn of(cfg: &Configuration) -> Result<Self, ModelError> {
+        let b = cfg.periodic_box.ok_or_else(|| ModelError::Invalid("no box".into()))?;
+        let rings = crate::model::voronoi::neighbour_rings(&cfg.positions, &b)?;
+        Ok(Self { positions: cfg.positions.clone(), periodic_box: b, rings })
+    }
+
+    /// The corners at the centres `x`, flat.
+    fn at(&self, x: &[f64]) -> Vec<f64> {
+        crate::model::voronoi::cell_polygons(x, &self.periodic_box, &self.rings)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .collect()
+    }
+
+    /// The corners, flat, at the configuration's centres.
+    pub fn points(&self) -> Vec<f64> {
+        self.at(&self.positions)
+    }
+
+    /// The corners' displacement along the centres' displacement `u` (flat).
+    fn along(&self, u: &[f64]) -> Vec<f64> {
+        let spacing = (self.periodic_box.volume() / self.rings.len() as f64).sqrt();
+        let h = 1e-5 * spacing;
+        let shifted = |sign: f64| {
+            let x: Vec<f64> = self.positions.iter().zip(u).map(|(x, u)| x + sign * h * u).collect();
+            self.at(&x)
+        };
+        let (plus, minus) = (shifted(1.0), shifted(-1.0));
+        plus.iter().zip(&minus).map(|(p, m)| (p - m) / (2.0 * h)).collect()
+    }
 }
 
 fn bar(i: usize, j: usize, s: [i32; 2]) -> [i32; 4] {
@@ -276,6 +319,8 @@ pub(crate) struct DofMap {
     points: Vec<(usize, usize)>,
     n_points: usize,
     dim: usize,
+    /// A Voronoi model's corners, drawn after the centres.
+    corners: Option<VoronoiCorners>,
 }
 
 impl DofMap {
@@ -290,7 +335,13 @@ impl DofMap {
                 (keep.map_or(p, |k| k[p]), v % dim)
             })
             .collect();
-        Self { points, n_points: cfg.n_points(), dim }
+        Self { points, n_points: cfg.n_points(), dim, corners: None }
+    }
+
+    /// With a Voronoi model's corners moving with the centres.
+    pub fn with_corners(mut self, corners: VoronoiCorners) -> Self {
+        self.corners = Some(corners);
+        self
     }
 
     /// A vector over the dofs as one displacement per point, scaled to a largest point
@@ -299,6 +350,10 @@ impl DofMap {
         let mut u = vec![0.0f64; self.n_points * self.dim];
         for (&(p, c), &v) in self.points.iter().zip(x) {
             u[self.dim * p + c] = v;
+        }
+        if let Some(corners) = &self.corners {
+            let du = corners.along(&u);
+            u.extend(du);
         }
         let largest = u
             .chunks(self.dim)

@@ -174,7 +174,7 @@ fn explore(
     Ok(Explored { steps: fire.iterations, changes, degenerate: false })
 }
 
-/// FIRE steps of a window of [`Window::stalled`].
+/// FIRE steps of a window in which the force must halve while the rings change.
 pub const WINDOW: usize = 2000;
 
 /// Rebuilds within a window above which the minimisation is crossing flips back and forth.
