@@ -25,13 +25,21 @@ compressed = int(np.sum(length < l0))
 z = r.get("zero_modes", {})
 so = r.get("second_order", {})
 low = r.get("lowest_eigenvalues", {})
-pr, half = float("nan"), -1
+pr, half, near, near_compressed = float("nan"), -1, float("nan"), -1
+tension = length - l0
 w = (so.get("witness") or {}).get("mode")
 if w:
     u = np.asarray(w).reshape(-1, 2)
     a = np.sum(u * u, 1)
     pr = a.sum() ** 2 / (len(a) * np.sum(a * a))
-    half = int(np.searchsorted(np.cumsum(np.sort(a)[::-1]) / a.sum(), 0.5) + 1)
+    order = np.argsort(a)[::-1]
+    half = int(np.searchsorted(np.cumsum(a[order]) / a.sum(), 0.5) + 1)
+    # The springs at the vertices holding half the witness: their tensions L - l0.
+    core = np.zeros(len(x), bool)
+    core[order[:half]] = True
+    at = core[i] | core[j]
+    near = float(np.median(np.abs(tension[at])))
+    near_compressed = int(np.sum(tension[at] < 0))
 row = {
     "vertices": len(x), "seed": cfg.get("preparation", {}).get("seed"), "l0": l0,
     "max_force": cfg.get("minimization", {}).get("max_force"),
@@ -41,5 +49,8 @@ row = {
     "prestress_below_shift": low.get("prestress_below_shift"),
     "case": r.get("energetic_case"), "verdict": so.get("verdict"), "method": so.get("method"),
     "shear_modulus": r.get("shear_modulus"), "witness_pr": pr, "witness_half": half,
+    "median_abs_tension": float(np.median(np.abs(tension))),
+    "witness_median_abs_tension": near, "witness_compressed": near_compressed,
+    "smallest_abs_tension": float(np.min(np.abs(tension))),
 }
 print(json.dumps(row))

@@ -186,6 +186,10 @@ class Witness:
     mode: List[float]
     """u over the dofs."""
     relative_residual: float
+    participation_ratio: Optional[float] = None
+    """(sum_p |u_p|^2)^2 / (n sum_p |u_p|^4) over the n points: 1 spread evenly, 1/n on one."""
+    points_holding_half: Optional[int] = None
+    """The fewest points holding half of sum_p |u_p|^2."""
 
 
 @dataclass(frozen=True)

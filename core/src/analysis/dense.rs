@@ -200,6 +200,7 @@ fn second_order(
             dual: None,
             method: crate::analysis::second_order::Method::NotAttempted,
             improper_rows: None,
+            witness_localisation: None,
         });
     }
     let mut forms = Vec::new();
@@ -238,6 +239,7 @@ fn second_order(
         dual: d.dual.as_ref().map(|d| (d.bound, d.rank)),
         method: d.method,
         improper_rows,
+        witness_localisation: None,
     })
 }
 

@@ -210,6 +210,41 @@ pub struct SecondOrder {
     /// is negative (a cable asked to push), empty where the stress is proper (>= 0 on all of
     /// them, within 1e-9 of its largest entry).
     pub improper_rows: Option<Vec<usize>>,
+    /// Where the witness lives ([`Localisation`]).
+    pub witness_localisation: Option<Localisation>,
+}
+
+/// How a mode u spreads over the points: with a_p = |u_p|^2 its weight on point p, the
+/// participation ratio PR = (sum_p a_p)^2 / (n sum_p a_p^2) over the n points (1 for a mode
+/// spread evenly, 1/n for one point), and the fewest points holding half of sum_p a_p.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Localisation {
+    /// PR, in [1/n, 1].
+    pub participation_ratio: f64,
+    /// The fewest points holding half the weight.
+    pub points_holding_half: usize,
+}
+
+impl Localisation {
+    /// The localisation of `u` over the dofs of `system`.
+    pub fn of(system: &System, u: &[f64]) -> Result<Self> {
+        let mut a: Vec<f64> =
+            system.per_point(u)?.iter().map(|p| p.iter().map(|x| x * x).sum()).collect();
+        let total: f64 = a.iter().sum();
+        let squares: f64 = a.iter().map(|x| x * x).sum();
+        let participation_ratio =
+            if squares > 0.0 { total * total / (a.len() as f64 * squares) } else { 0.0 };
+        a.sort_by(|x, y| y.total_cmp(x));
+        let mut held = 0.0;
+        let points_holding_half = a
+            .iter()
+            .position(|x| {
+                held += x;
+                held >= 0.5 * total
+            })
+            .map_or(a.len(), |k| k + 1);
+        Ok(Self { participation_ratio, points_holding_half })
+    }
 }
 
 /// One finished stage of an analysis, as the observer of [`analyze_observed`] sees it.
@@ -310,7 +345,7 @@ pub fn analyze_observed(
         }
         None => opts,
     };
-    match method {
+    let mut a = match method {
         Method::Sparse => {
             // The local derivatives are in the assembly now; at 10^6 vertices they are as
             // large as it is.
@@ -318,7 +353,11 @@ pub fn analyze_observed(
             sparse::analyze_sparse(system, asm, &active, opts, &mut clock)
         }
         _ => dense::analyze_dense(system, &ev, asm, &active, opts, &mut clock),
+    }?;
+    if let Some((w, _)) = &a.second_order.witness {
+        a.second_order.witness_localisation = Some(Localisation::of(system, w)?);
     }
+    Ok(a)
 }
 
 /// Times the stages and tells the observer.

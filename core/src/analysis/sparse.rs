@@ -229,6 +229,7 @@ fn second_order(
         dual: None,
         method,
         improper_rows: None,
+        witness_localisation: None,
     };
     if counts.nontrivial == 0 {
         let note = "no nontrivial linear zero mode".to_string();

@@ -269,6 +269,13 @@ pub struct Witness {
     pub mode: Vec<f64>,
     /// max_I |u^T Q_I u| relative to the forms' scale.
     pub relative_residual: f64,
+    /// How u spreads over the points: (sum_p |u_p|^2)^2 / (n sum_p |u_p|^4), 1 spread evenly,
+    /// 1/n on one point.
+    #[serde(default)]
+    pub participation_ratio: Option<f64>,
+    /// The fewest points holding half of sum_p |u_p|^2.
+    #[serde(default)]
+    pub points_holding_half: Option<usize>,
 }
 
 /// `energetic_case_inputs`.
@@ -495,10 +502,12 @@ fn second_order(a: &Analysis) -> SecondOrderReport {
         dual_rank: so.dual.map(|(_, r)| r),
         method: so.method.as_str().into(),
         improper_rows: so.improper_rows.clone(),
-        witness: so
-            .witness
-            .as_ref()
-            .map(|(z, r)| Witness { mode: z.clone(), relative_residual: *r }),
+        witness: so.witness.as_ref().map(|(z, r)| Witness {
+            mode: z.clone(),
+            relative_residual: *r,
+            participation_ratio: so.witness_localisation.map(|l| l.participation_ratio),
+            points_holding_half: so.witness_localisation.map(|l| l.points_holding_half),
+        }),
         note: so.note.clone(),
     }
 }
@@ -735,6 +744,12 @@ fn second_order_lines(a: &Analysis) -> String {
     }
     if let Some((_, r)) = &so.witness {
         s += &format!("  witness: a nontrivial linear zero mode with relative residual {r:.1e}\n");
+        if let Some(l) = so.witness_localisation {
+            s += &format!(
+                "  it spreads over {} points holding half its weight (participation ratio {:.2e})\n",
+                l.points_holding_half, l.participation_ratio
+            );
+        }
     }
     if let Some(p) = a.self_stress_positive {
         s += &format!("the self stress {} one sign\n", if p { "has" } else { "does not have" });
