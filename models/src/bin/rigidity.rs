@@ -29,6 +29,23 @@ struct Cli {
     command: Command,
 }
 
+/// A vertex or Voronoi model's energy, E = sum k_a (A - a0)^2 + k_p (P - p0)^2.
+#[derive(clap::Args, Debug, Clone, Copy)]
+struct CellEnergy {
+    /// Preferred perimeter p0.
+    #[arg(long, default_value_t = 3.8, allow_hyphen_values = true)]
+    p0: f64,
+    /// Preferred area a0.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    a0: f64,
+    /// Area stiffness k_a (0 drops the area constraints).
+    #[arg(long = "k-a", default_value_t = 1.0, allow_hyphen_values = true)]
+    k_a: f64,
+    /// Perimeter stiffness k_p.
+    #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
+    k_p: f64,
+}
+
 /// How the random centres of a tessellation are made more uniform before use.
 #[derive(clap::Args, Debug, Clone, Copy)]
 struct PrepArgs {
@@ -114,18 +131,9 @@ enum Generate {
         /// Seed of the random points.
         #[arg(long)]
         seed: u64,
-        /// Preferred perimeter p0.
-        #[arg(long, default_value_t = 3.8, allow_hyphen_values = true)]
-        p0: f64,
-        /// Preferred area a0.
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-        a0: f64,
-        /// Area stiffness k_a (0 drops the area constraints).
-        #[arg(long = "k-a", default_value_t = 1.0, allow_hyphen_values = true)]
-        k_a: f64,
-        /// Perimeter stiffness k_p.
-        #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
-        k_p: f64,
+        /// The cells' energy.
+        #[command(flatten)]
+        energy: CellEnergy,
         /// How the centres are prepared.
         #[command(flatten)]
         prep: PrepArgs,
@@ -141,18 +149,9 @@ enum Generate {
         /// Seed of the random centres.
         #[arg(long)]
         seed: u64,
-        /// Preferred perimeter p0.
-        #[arg(long, default_value_t = 3.8, allow_hyphen_values = true)]
-        p0: f64,
-        /// Preferred area a0.
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-        a0: f64,
-        /// Area stiffness k_a (0 drops the area constraints).
-        #[arg(long = "k-a", default_value_t = 1.0, allow_hyphen_values = true)]
-        k_a: f64,
-        /// Perimeter stiffness k_p.
-        #[arg(long = "k-p", default_value_t = 1.0, allow_hyphen_values = true)]
-        k_p: f64,
+        /// The cells' energy.
+        #[command(flatten)]
+        energy: CellEnergy,
         /// How the centres are prepared.
         #[command(flatten)]
         prep: PrepArgs,
@@ -491,8 +490,9 @@ fn generate_command(g: Generate) -> Result<Outcome, ModelError> {
             non_negative("k-l", k_l, "a stiffness")?;
             (spring_network(&prep.preparation(cells, seed)?, k_l, l0)?, output)
         }
-        Generate::Vertex { cells, seed, p0, a0, k_a, k_p, prep, output }
-        | Generate::Voronoi { cells, seed, p0, a0, k_a, k_p, prep, output } => {
+        Generate::Vertex { cells, seed, energy, prep, output }
+        | Generate::Voronoi { cells, seed, energy, prep, output } => {
+            let CellEnergy { p0, a0, k_a, k_p } = energy;
             non_negative("p0", p0, "a perimeter")?;
             non_negative("a0", a0, "an area")?;
             non_negative("k-a", k_a, "a stiffness")?;
