@@ -98,6 +98,13 @@ fn an_unstressed_pocket_is_a_mechanism_of_a_rigid_network_not_a_precision_floor(
     let zeros = a.hessian.values.iter().filter(|l| l.abs() < 1e-10).count();
     assert_eq!(zeros, 4, "{:?}", &a.hessian.values[..6]);
     assert_eq!(a.hessian.values.iter().filter(|l| l.abs() >= 1e-10 && **l < 1e-4).count(), 0);
+    assert!(a.hessian.counts_known() && a.hessian.zeros.count == 4 && !a.hessian.zeros.bracketed);
+    // Fewer eigenpairs than zeros: the count comes whole from H's inertia, the same.
+    let few = AnalysisOptions { lowest: 3, ..opts.clone() };
+    let c = analyze(&mut model.system, &few).unwrap();
+    assert!(c.hessian.values.iter().all(|l| l.abs() < 1e-10), "{:?}", c.hessian.values);
+    assert!(c.hessian.counts_known() && c.hessian.zeros.bracketed, "{:?}", c.hessian.zeros);
+    assert_eq!(c.hessian.zeros.count, 4);
     assert_eq!(a.second_order.verdict, Verdict::NotSecondOrderRigid);
     let (w, _) = a.second_order.witness.clone().expect("a witness");
     let loc = a.second_order.witness_localisation.unwrap();

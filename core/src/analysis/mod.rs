@@ -155,11 +155,15 @@ impl Spectrum {
         (s, p.vectors)
     }
 
-    /// Whether every eigenvalue below the zero tolerance is among `values`, so that the zero
-    /// and negative counts are the matrix's: the spectrum is complete, or its largest computed
-    /// eigenvalue is at least the tolerance (the computed ones are the lowest).
+    /// Whether the zero and negative counts are the matrix's: the spectrum is complete, or its
+    /// largest computed eigenvalue is at least the tolerance (the computed ones are the lowest,
+    /// so every eigenvalue below the tolerance is among them), or the zeros were counted by
+    /// inertia ([`ZeroCount::bracketed`]; no eigenvalue computed is then below -tolerance, so
+    /// none is).
     pub fn counts_known(&self) -> bool {
-        self.complete || self.values.last().is_some_and(|v| *v >= self.zeros.tolerance)
+        self.complete
+            || self.zeros.bracketed
+            || self.values.last().is_some_and(|v| *v >= self.zeros.tolerance)
     }
 
     /// Largest |lambda| among `values`.

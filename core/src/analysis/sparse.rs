@@ -103,7 +103,14 @@ pub(super) fn analyze_sparse(
     let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
     let k = opts.lowest.max(ground.len() + 1);
     let h = lowest_eigenpairs_with(&asm.hessian, k, &opts.partial, Some(&mut hessian_chol))?;
-    let (hessian, h_vectors) = Spectrum::lowest(h, tol, clear);
+    let (mut hessian, h_vectors) = Spectrum::lowest(h, tol, clear);
+    if !hessian.counts_known() {
+        // Every eigenvalue computed is a zero (unstressed pockets of a large network): H's zeros
+        // are counted whole by inertia.
+        if let Some(z) = count_zeros_by_inertia(&asm.hessian, tol, clear)? {
+            hessian.zeros = z;
+        }
+    }
     clock.lap("Hessian", lowest_detail(&hessian));
     // P = sum f d2f is assembled on the pattern of H (each constraint's stencil block), so H's
     // ordering and symbolic analysis serve it: no second ordering. (ShiftedCholesky::new compares
