@@ -28,14 +28,17 @@
 //! a helper only);
 //! and cyclic sums over one polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
 //! `p[k + 1]`, `p[k - 1]` (any integer offset, wrapping around) and per-corner parameters the same
-//! way; `n` is the polygon's number of corners. An outer expression of several sums (the shape
+//! way, and is a scalar or a point (a sum of vectors is one sum per component, as the vector area
+//! `sum(k, cross(p[k], p[k + 1]))` of a `Polygon3`); `n` is the polygon's number of corners. An outer expression of several sums (the shape
 //! index P / sqrt(A) - p0) is differentiated by the chain rule through the sums.
 //!
 //! Inputs (differentiated): `Point` (2 stencil slots), `Point3` (3), `f64` (1), `Polygon` (2 per
-//! corner, the number of corners known at run time; at most one). Parameters, `#[param]`: `f64`,
-//! `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`), `Polygon` (one 2-vector per corner). `abs`
-//! has derivative sign(x), taken as 0 at 0. Compiled with [`Options::periodic`], a constraint
-//! reads its 2D points and corners as images in a sheared, dilated box ([`spec::Spec::periodic`]).
+//! corner, the number of corners known at run time) or `Polygon3` (3 per corner; at most one
+//! polygon). Parameters, `#[param]`: `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`),
+//! `Polygon` (one 2-vector per corner), `Polygon3` (one 3-vector per corner, with a `Polygon3`
+//! input). `abs` has derivative sign(x), taken as 0 at 0. Compiled with [`Options::periodic`], a
+//! constraint reads its points and corners as images in a sheared, dilated box, 2D or 3D by the
+//! points' dimension ([`spec::Spec::periodic`]).
 //!
 //! The stages: [`spec`] reads a function (from tokens or from a string, [`source`]); [`lower`]
 //! turns it into scalar [`graph`]s, one for the outer expression and one per cyclic sum;

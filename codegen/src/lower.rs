@@ -301,13 +301,14 @@ impl<'a> Lowerer<'a> {
                     Ok(Val::V(match self.spec.periodic.as_ref().and_then(|pb| pb.shift[i]) {
                         Some(sp) => {
                             let low = self.low(ctx);
-                            let s = [low.param(ParamRef::Vector(sp, 0)), low.param(ParamRef::Vector(sp, 1))];
-                            self.image(ctx, p, s)
+                            let s: Vec<Id> =
+                                (0..d).map(|comp| low.param(ParamRef::Vector(sp, comp))).collect();
+                            self.image(ctx, p, &s)
                         }
                         None => p,
                     }))
                 }
-                InputKind::Polygon => Err(err(ident.span(), format!("the polygon `{ident}` must be indexed inside a sum, as sum(k, ... {ident}[k] ...)"))),
+                InputKind::Polygon | InputKind::Polygon3 => Err(err(ident.span(), format!("the polygon `{ident}` must be indexed inside a sum, as sum(k, ... {ident}[k] ...)"))),
             };
         }
         if let Some(i) = self.spec.params.iter().position(|p| &p.name == ident) {
@@ -320,10 +321,10 @@ impl<'a> Lowerer<'a> {
                     let c: Vec<Id> = (0..d).map(|comp| low.param(ParamRef::Vector(i, comp))).collect();
                     Ok(Val::V(Vector::new(&c)))
                 }
-                ParamKind::Corners => Err(err(ident.span(), format!("the per-corner parameter `{ident}` must be indexed inside a sum, as {ident}[k]"))),
+                ParamKind::Corners | ParamKind::Corners3 => Err(err(ident.span(), format!("the per-corner parameter `{ident}` must be indexed inside a sum, as {ident}[k]"))),
             };
         }
-        if ident == "n" && self.spec.inputs.iter().any(|i| i.kind == InputKind::Polygon) {
+        if ident == "n" && self.spec.corner_dim().is_some() {
             return Ok(Val::S(self.low(ctx).param(ParamRef::CornerCount)));
         }
         if ident == "k" || ident == "i" || ident == "j" {
@@ -335,14 +336,16 @@ impl<'a> Lowerer<'a> {
         ))
     }
 
-    /// The periodic image (1 + eps) (p + sx a1 + sy a2) of a 2D point `p` with shift `s`.
-    fn image(&mut self, ctx: Ctx, p: Vector, s: [Id; 2]) -> Vector {
+    /// The periodic image (1 + eps) (p + sx a1 + sy a2 [+ sz a3]) of a point `p` with shift `s`
+    /// (module docs of [`crate::spec`]): a1 = (lx, 0, 0), a2 = (gamma ly, ly, 0), a3 = (0, 0, lz).
+    fn image(&mut self, ctx: Ctx, p: Vector, s: &[Id]) -> Vector {
         let pb = self.spec.periodic.as_ref().expect("images are taken in a periodic box");
-        let (gi, ei, lxi, lyi) = (pb.gamma, pb.eps, pb.lx, pb.ly);
+        let (gi, ei, lxi, lyi, lzi) = (pb.gamma, pb.eps, pb.lx, pb.ly, pb.lz);
         let low = self.low(ctx);
         let gamma = low.var(Slot::Fixed { input: gi, comp: 0 });
         let eps = low.var(Slot::Fixed { input: ei, comp: 0 });
         let (lx, ly) = (low.param(ParamRef::Scalar(lxi)), low.param(ParamRef::Scalar(lyi)));
+        let lz = lzi.map(|i| low.param(ParamRef::Scalar(i)));
         let g = &mut low.graph;
         let one = g.c(1.0);
         let scale = g.add(one, eps);
@@ -352,7 +355,13 @@ impl<'a> Lowerer<'a> {
         let dx = g.add(sxlx, tilt);
         let x = g.add(p.c[0], dx);
         let y = g.add(p.c[1], syly);
-        Vector::new(&[g.mul(scale, x), g.mul(scale, y)])
+        let mut c = vec![g.mul(scale, x), g.mul(scale, y)];
+        if let (3, Some(lz)) = (p.dim, lz) {
+            let szlz = g.mul(s[2], lz);
+            let z = g.add(p.c[2], szlz);
+            c.push(g.mul(scale, z));
+        }
+        Vector::new(&c)
     }
 
     /// A call of a helper function: its arguments are lowered here, its body with only its own
@@ -468,34 +477,34 @@ impl<'a> Lowerer<'a> {
         };
         let offset = parse_offset(index, &k)?;
         if let Some(i) = self.spec.inputs.iter().position(|p| &p.name == name) {
-            if self.spec.inputs[i].kind != InputKind::Polygon {
+            let Some(d) = self.spec.inputs[i].kind.corner_dim() else {
                 return Err(err(
                     base.span(),
                     format!("`{name}` is not a polygon and cannot be indexed"),
                 ));
-            }
+            };
             let low = self.low(ctx);
-            let x = low.var(Slot::Corner { offset, comp: 0 });
-            let y = low.var(Slot::Corner { offset, comp: 1 });
-            let p = Vector::new(&[x, y]);
+            let c: Vec<Id> = (0..d).map(|comp| low.var(Slot::Corner { offset, comp })).collect();
+            let p = Vector::new(&c);
             return Ok(Val::V(match self.spec.periodic.as_ref().and_then(|pb| pb.shift[i]) {
                 Some(sp) => {
                     let low = self.low(ctx);
-                    let s =
-                        [0, 1].map(|comp| low.param(ParamRef::Corner { param: sp, offset, comp }));
-                    self.image(ctx, p, s)
+                    let s: Vec<Id> = (0..d)
+                        .map(|comp| low.param(ParamRef::Corner { param: sp, offset, comp }))
+                        .collect();
+                    self.image(ctx, p, &s)
                 }
                 None => p,
             }));
         }
         if let Some(i) = self.spec.params.iter().position(|p| &p.name == name) {
-            if self.spec.params[i].kind != ParamKind::Corners {
+            let Some(d) = self.spec.params[i].kind.corner_dim() else {
                 return Err(err(base.span(), format!("`{name}` is a parameter of one value, not one per corner (declare it `#[param] {name}: Polygon`)")));
-            }
+            };
             let low = self.low(ctx);
-            let x = low.param(ParamRef::Corner { param: i, offset, comp: 0 });
-            let y = low.param(ParamRef::Corner { param: i, offset, comp: 1 });
-            return Ok(Val::V(Vector::new(&[x, y])));
+            let c: Vec<Id> =
+                (0..d).map(|comp| low.param(ParamRef::Corner { param: i, offset, comp })).collect();
+            return Ok(Val::V(Vector::new(&c)));
         }
         let _ = span;
         Err(err(
@@ -676,7 +685,7 @@ impl<'a> Lowerer<'a> {
             if ctx != Ctx::Outer {
                 return Err(err(fname.span(), "sums cannot be nested"));
             }
-            if !self.spec.inputs.iter().any(|i| i.kind == InputKind::Polygon) {
+            if self.spec.corner_dim().is_none() {
                 return Err(err(
                     fname.span(),
                     "sum(k, ...) runs over the corners of a polygon input, and this constraint has none",
@@ -694,12 +703,22 @@ impl<'a> Lowerer<'a> {
                     "the first argument of sum is the index name, as sum(k, ...)",
                 ));
             };
-            let j = self.sums.len();
-            self.sums.push((Lowered::default(), 0, k));
-            let v = self.expr(Ctx::Window(j), args[1], scope)?;
-            let term = self.scalar(v, args[1].span(), "a sum's term")?;
-            self.sums[j].1 = term;
-            return Ok(Val::S(self.outer.var(Slot::Sum(j))));
+            // A vector term is one sum per component, each its own window graph.
+            let mut comps = Vec::with_capacity(3);
+            let mut dim = 1;
+            while comps.len() < dim {
+                let j = self.sums.len();
+                self.sums.push((Lowered::default(), 0, k.clone()));
+                self.sums[j].1 = match self.expr(Ctx::Window(j), args[1], scope)? {
+                    Val::S(t) => t,
+                    Val::V(p) => {
+                        dim = p.dim;
+                        p.c[comps.len()]
+                    }
+                };
+                comps.push(self.outer.var(Slot::Sum(j)));
+            }
+            return Ok(if dim == 1 { Val::S(comps[0]) } else { Val::V(Vector::new(&comps)) });
         }
         if name == "powi" {
             arity(2)?;

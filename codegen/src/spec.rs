@@ -7,7 +7,9 @@
 //! sheared, dilated box: x -> (1 + eps) (x + sx a1 + sy a2), a1 = (lx, 0), a2 = (gamma ly, ly),
 //! with the shift (sx, sy) a parameter of each point (and of each corner), the shear gamma and the
 //! dilation eps two scalar inputs appended to the stencil, and lx, ly two parameters appended to
-//! the parameters.
+//! the parameters. In a 3D box x -> (1 + eps) (x + sx a1 + sy a2 + sz a3) with a1 = (lx, 0, 0),
+//! a2 = (gamma ly, ly, 0), a3 = (0, 0, lz): the shear is x += gamma y, the shift (sx, sy, sz), and
+//! lz a third parameter after lx and ly.
 
 use syn::spanned::Spanned;
 use syn::{Attribute, Expr, FnArg, Ident, ItemFn, Pat, ReturnType, Stmt, Type, Visibility};
@@ -21,8 +23,10 @@ pub enum InputKind {
     Point3,
     /// One stencil slot.
     Scalar,
-    /// A polygon's corners, known only at run time: 2 n stencil slots.
+    /// A polygon's corners in the plane, known only at run time: 2 n stencil slots.
     Polygon,
+    /// A polygon's corners in space (a face of a 3D tiling, a patch of a sheet): 3 n slots.
+    Polygon3,
 }
 
 /// A parameter (read at run time, not differentiated).
@@ -36,6 +40,8 @@ pub enum ParamKind {
     Vector3,
     /// `Polygon`: one 2-vector per corner (`Vec<[f64; 2]>` at run time).
     Corners,
+    /// `Polygon3`: one 3-vector per corner (`Vec<[f64; 3]>` at run time).
+    Corners3,
 }
 
 impl InputKind {
@@ -45,8 +51,22 @@ impl InputKind {
             InputKind::Point => 2,
             InputKind::Point3 => 3,
             InputKind::Scalar => 1,
-            InputKind::Polygon => 0,
+            InputKind::Polygon | InputKind::Polygon3 => 0,
         }
+    }
+
+    /// Components of a polygon's corner (2 or 3), or `None` for a point or a scalar.
+    pub fn corner_dim(self) -> Option<usize> {
+        match self {
+            InputKind::Polygon => Some(2),
+            InputKind::Polygon3 => Some(3),
+            _ => None,
+        }
+    }
+
+    /// Whether the input is a polygon (of either dimension).
+    pub fn is_polygon(self) -> bool {
+        self.corner_dim().is_some()
     }
 
     /// Components of a point input (2 or 3), or `None` for a scalar or a polygon.
@@ -67,6 +87,16 @@ impl ParamKind {
             ParamKind::Vector => 2,
             ParamKind::Vector3 => 3,
             ParamKind::Corners => 2 * nc,
+            ParamKind::Corners3 => 3 * nc,
+        }
+    }
+
+    /// Components of a per-corner parameter's entry (2 or 3), or `None` for the others.
+    pub fn corner_dim(self) -> Option<usize> {
+        match self {
+            ParamKind::Corners => Some(2),
+            ParamKind::Corners3 => Some(3),
+            _ => None,
         }
     }
 }
@@ -101,6 +131,8 @@ pub struct Periodic {
     /// Parameter indices of the box sides lx and ly.
     pub lx: usize,
     pub ly: usize,
+    /// Parameter index of the side lz of a 3D box.
+    pub lz: Option<usize>,
     /// For each input: the parameter index of its image shift (points and the polygon).
     pub shift: Vec<Option<usize>>,
 }
@@ -137,17 +169,32 @@ impl Spec {
 
     /// Whether a constraint can call this function: no parameters and no polygon.
     pub fn callable(&self) -> bool {
-        self.params.is_empty() && self.inputs.iter().all(|i| i.kind != InputKind::Polygon)
+        self.params.is_empty() && !self.inputs.iter().any(|i| i.kind.is_polygon())
+    }
+
+    /// The components of the polygon's corners (2 or 3), if the constraint reads a polygon.
+    pub fn corner_dim(&self) -> Option<usize> {
+        self.inputs.iter().find_map(|i| i.kind.corner_dim())
     }
 
     /// The constraint read in a periodic box (module docs): appends the inputs `gamma` and `eps`
-    /// to the stencil, and to the parameters an image shift per point (a `Point`), one per
-    /// corner for the polygon (a `Polygon`), then `lx` and `ly`.
+    /// to the stencil, and to the parameters an image shift per point (a `Point` or `Point3`), one
+    /// per corner for the polygon (a `Polygon` or `Polygon3`), then `lx`, `ly` and, in a 3D box,
+    /// `lz`. The box has the dimension of the points the constraint reads (2 without points); a
+    /// constraint reading points of both dimensions is an error.
     pub fn periodic(mut self) -> syn::Result<Spec> {
-        if let Some(p) = self.inputs.iter().find(|i| i.kind == InputKind::Point3) {
+        let dim_of = |k: InputKind| k.point_dim().or(k.corner_dim());
+        let first = self.inputs.iter().find_map(|i| dim_of(i.kind).map(|d| (d, &i.name)));
+        let dim = first.map_or(2, |(d, _)| d);
+        if let Some(p) = self.inputs.iter().find(|i| dim_of(i.kind).is_some_and(|d| d != dim)) {
+            let (_, a) = first.expect("a point was found");
             return Err(syn::Error::new(
                 p.name.span(),
-                format!("a periodic box is two-dimensional, and `{}` is a Point3", p.name),
+                format!(
+                    "a periodic box has one dimension: `{a}` is {dim}D and `{}` is {}D",
+                    p.name,
+                    5 - dim
+                ),
             ));
         }
         let ident = |n: &str| Ident::new(n, proc_macro2::Span::call_site());
@@ -156,8 +203,10 @@ impl Spec {
             let input = &self.inputs[i];
             let kind = match input.kind {
                 InputKind::Point => ParamKind::Vector,
+                InputKind::Point3 => ParamKind::Vector3,
                 InputKind::Polygon => ParamKind::Corners,
-                _ => {
+                InputKind::Polygon3 => ParamKind::Corners3,
+                InputKind::Scalar => {
                     shift.push(None);
                     continue;
                 }
@@ -171,10 +220,12 @@ impl Spec {
             self.inputs.push(Input { name: ident(n), kind: InputKind::Scalar });
         }
         let (lx, ly) = (self.params.len(), self.params.len() + 1);
-        for n in ["__lx", "__ly"] {
+        let lz = (dim == 3).then_some(self.params.len() + 2);
+        let sides: &[&str] = if dim == 3 { &["__lx", "__ly", "__lz"] } else { &["__lx", "__ly"] };
+        for n in sides {
             self.params.push(Param { name: ident(n), kind: ParamKind::Scalar });
         }
-        self.periodic = Some(Periodic { gamma, eps, lx, ly, shift });
+        self.periodic = Some(Periodic { gamma, eps, lx, ly, lz, shift });
         Ok(self)
     }
 }
@@ -251,8 +302,9 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                 Some("Point") | Some("[f64; 2]") => ParamKind::Vector,
                 Some("Point3") | Some("[f64; 3]") => ParamKind::Vector3,
                 Some("Polygon") => ParamKind::Corners,
+                Some("Polygon3") => ParamKind::Corners3,
                 _ => {
-                    errors.push(syn::Error::new(pt.ty.span(), "a parameter is `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`), or `Polygon` (one 2-vector per corner)"));
+                    errors.push(syn::Error::new(pt.ty.span(), "a parameter is `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`), `Polygon` (one 2-vector per corner) or `Polygon3` (one 3-vector per corner)"));
                     continue;
                 }
             };
@@ -262,7 +314,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                 Some("f64") => InputKind::Scalar,
                 Some("Point") => InputKind::Point,
                 Some("Point3") => InputKind::Point3,
-                Some("Polygon") => {
+                Some(t @ ("Polygon" | "Polygon3")) => {
                     polygons += 1;
                     if polygons > 1 {
                         errors.push(syn::Error::new(
@@ -270,12 +322,16 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
                             "a constraint reads at most one polygon",
                         ));
                     }
-                    InputKind::Polygon
+                    if t == "Polygon" {
+                        InputKind::Polygon
+                    } else {
+                        InputKind::Polygon3
+                    }
                 }
                 _ => {
                     errors.push(syn::Error::new(
                         pt.ty.span(),
-                        "an input is `f64`, `Point`, `Point3` or `Polygon` (mark constants with `#[param]`)",
+                        "an input is `f64`, `Point`, `Point3`, `Polygon` or `Polygon3` (mark constants with `#[param]`)",
                     ));
                     continue;
                 }
@@ -283,17 +339,31 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             inputs.push(Input { name, kind });
         }
     }
-    if polygons == 0 {
-        for arg in &sig.inputs {
-            if let FnArg::Typed(pt) = arg {
-                let is_param = pt.attrs.iter().any(|a| a.path().is_ident("param"));
-                if is_param && type_name(&pt.ty).as_deref() == Some("Polygon") {
-                    errors.push(syn::Error::new(
-                        pt.ty.span(),
-                        "a per-corner parameter needs a polygon input, whose corners it follows",
-                    ));
-                }
-            }
+    let corner_dim = inputs.iter().find_map(|i: &Input| i.kind.corner_dim());
+    for arg in &sig.inputs {
+        let FnArg::Typed(pt) = arg else { continue };
+        let is_param = pt.attrs.iter().any(|a| a.path().is_ident("param"));
+        let dim = match type_name(&pt.ty).as_deref() {
+            Some("Polygon") => 2,
+            Some("Polygon3") => 3,
+            _ => continue,
+        };
+        if !is_param {
+            continue;
+        }
+        match corner_dim {
+            None => errors.push(syn::Error::new(
+                pt.ty.span(),
+                "a per-corner parameter needs a polygon input, whose corners it follows",
+            )),
+            Some(d) if d != dim => errors.push(syn::Error::new(
+                pt.ty.span(),
+                format!(
+                    "a per-corner parameter has the dimension of the polygon's corners: declare it `{}`",
+                    if d == 2 { "Polygon" } else { "Polygon3" }
+                ),
+            )),
+            _ => {}
         }
     }
     let mut lets = Vec::new();
@@ -335,7 +405,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
     if returns != Returns::Scalar && (polygons > 0 || !params.is_empty()) {
         errors.push(syn::Error::new(
             sig.ident.span(),
-            "a function returning a point is a helper: its arguments are `f64`, `Point` and `Point3`, without `#[param]` or `Polygon`",
+            "a function returning a point is a helper: its arguments are `f64`, `Point` and `Point3`, without `#[param]` or a polygon",
         ));
     }
     if !errors.is_empty() {

@@ -13,7 +13,7 @@
 use crate::derive::derivatives;
 use crate::graph::{Graph, Id, Op};
 use crate::lower::{Lowered, ParamRef, Program, Slot};
-use crate::spec::{InputKind, ParamKind, Spec};
+use crate::spec::{InputKind, ParamKind, Periodic, Spec};
 
 /// A register: the index of the instruction that writes it.
 pub type Reg = u32;
@@ -86,6 +86,8 @@ pub struct Tape {
     pub sums: Vec<Block>,
     /// The value is `pos(..)` ([`Spec::one_sided`]).
     pub one_sided: bool,
+    /// Where a periodic constraint's implicit inputs and parameters sit ([`Spec::periodic`]).
+    pub periodic: Option<Periodic>,
 }
 
 impl Tape {
@@ -102,13 +104,19 @@ impl Tape {
             outer,
             sums,
             one_sided: spec.one_sided(),
+            periodic: spec.periodic.clone(),
         }
     }
 
-    /// Whether the constraint reads a polygon (its stencil length is then 2 per corner plus the
-    /// fixed slots).
+    /// Whether the constraint reads a polygon (its stencil length is then 2 or 3 per corner plus
+    /// the fixed slots).
     pub fn has_polygon(&self) -> bool {
-        self.inputs.iter().any(|(_, k)| *k == InputKind::Polygon)
+        self.corner_dim().is_some()
+    }
+
+    /// The components of the polygon's corners (2 or 3), if the constraint reads a polygon.
+    pub fn corner_dim(&self) -> Option<usize> {
+        self.inputs.iter().find_map(|(_, k)| k.corner_dim())
     }
 
     /// Stencil slots of the inputs other than the polygon.

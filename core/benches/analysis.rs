@@ -18,7 +18,7 @@ fn network() -> (System, f64) {
     let n = coords.len() / 2;
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
     let mut b = System::builder(coords, 2);
-    let le = b.periodic_box(PeriodicBox { lx: side, ly: side, gamma: 0.0 });
+    let le = b.periodic_box(PeriodicBox { lx: side, ly: side, gamma: 0.0, lz: None });
     let sys = b
         .constraints(HandSpringSet::new(springs, le, 2.0))
         .trivial_motions(translations(n, 2, &dof, 2 * n))

@@ -6,8 +6,7 @@ use rigidity_core::{Order, System};
 
 fn network(n: usize) -> System {
     let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le =
-        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le = LeesEdwards::square(side, coords.len());
     System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)

@@ -41,8 +41,7 @@ fn bench_set(c: &mut Criterion, group: &str, sets: &[(&str, &dyn ConstraintSet)]
 
 fn springs(c: &mut Criterion) {
     let (coords, springs, side) = triangulated_lattice(20, 0.2, 0.9, 1);
-    let le =
-        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le = LeesEdwards::square(side, coords.len());
     let mut vars = coords.clone();
     vars.extend([0.01, 0.0]);
     let hand = HandSpringSet::new(springs.clone(), le, 2.0);

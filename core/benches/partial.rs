@@ -10,8 +10,7 @@ use rigidity_core::System;
 
 fn hessian(n: usize) -> rigidity_core::faer::sparse::SparseColMat<usize, f64> {
     let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le =
-        LeesEdwards { lx: side, ly: side, gamma_var: coords.len(), dilation_var: coords.len() + 1 };
+    let le = LeesEdwards::square(side, coords.len());
     let system = System::builder(coords, 2)
         .parameter("gamma", 0.0)
         .parameter("dilation", 0.0)

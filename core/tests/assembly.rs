@@ -137,6 +137,7 @@ fn spring_system(coords: Vec<f64>, springs: Vec<Spring>) -> Result<System, Rigid
     let le = rigidity_core::constraint::spring::LeesEdwards {
         lx: 5.0,
         ly: 5.0,
+        lz: None,
         gamma_var: n,
         dilation_var: n + 1,
     };
@@ -180,6 +181,7 @@ fn bad_input_gives_named_errors() {
     let le = rigidity_core::constraint::spring::LeesEdwards {
         lx: 5.0,
         ly: 5.0,
+        lz: None,
         gamma_var: 6,
         dilation_var: 7,
     };
@@ -207,6 +209,7 @@ fn pinned_points_are_not_dofs() {
     let le = rigidity_core::constraint::spring::LeesEdwards {
         lx: 5.0,
         ly: 5.0,
+        lz: None,
         gamma_var: n,
         dilation_var: n + 1,
     };

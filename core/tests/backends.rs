@@ -13,7 +13,7 @@ const FD_TOL: f64 = 1e-7;
 
 /// One spring through the hand-written, num-dual and DSL back-ends.
 fn three_springs(q: [f64; 4], shift: [i32; 2], gamma: f64, eps: f64) -> (System, System, System) {
-    let lattice = LeesEdwards { lx: 3.0, ly: 2.5, gamma_var: 4, dilation_var: 5 };
+    let lattice = LeesEdwards { lx: 3.0, ly: 2.5, lz: None, gamma_var: 4, dilation_var: 5 };
     let springs = vec![Spring { i: 0, j: 1, shift, rest_length: 0.8 }];
     let build = |set: Box<dyn ConstraintSet>| {
         System::builder(q.to_vec(), 2)

@@ -11,7 +11,7 @@ use rigidity_core::System;
 fn lattice_system() -> System {
     let l = common::lattice(4, 0.1, 1.0, 3);
     let mut b = System::builder(l.coords.clone(), 2);
-    let le = b.periodic_box(PeriodicBox { lx: l.lx, ly: l.ly, gamma: 0.0 });
+    let le = b.periodic_box(PeriodicBox { lx: l.lx, ly: l.ly, gamma: 0.0, lz: None });
     b.constraints(HandSpringSet::new(l.springs.clone(), le, 2.0)).build().unwrap()
 }
 

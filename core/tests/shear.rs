@@ -16,7 +16,7 @@ fn network(gamma: f64) -> (System, f64) {
     let n = l.coords.len() / 2;
     let dof: Vec<Option<usize>> = (0..2 * n).map(Some).collect();
     let mut b = System::builder(l.coords.clone(), 2);
-    let le = b.periodic_box(PeriodicBox { lx: l.lx, ly: l.ly, gamma });
+    let le = b.periodic_box(PeriodicBox { lx: l.lx, ly: l.ly, gamma, lz: None });
     assert_eq!(le, common::lees_edwards(&l));
     let sys = b
         .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))

@@ -20,7 +20,7 @@ use quote::{format_ident, quote};
 use rigidity_codegen::derive::{depends_on, derivatives, Derivs};
 use rigidity_codegen::graph::{Graph, Id, Op};
 use rigidity_codegen::lower::{Lowered, ParamRef, Program, Slot};
-use rigidity_codegen::spec::{InputKind, ParamKind, Spec};
+use rigidity_codegen::spec::Spec;
 
 /// Stack space for the sums' gradient buffers; larger stencils use the heap.
 const STACK: usize = 64;
@@ -242,6 +242,8 @@ struct Layout {
     offset: Vec<TokenStream>,
     fixed: usize,
     polygon: Option<usize>,
+    /// Components of a corner (2 or 3).
+    corner_dim: usize,
 }
 
 fn layout(spec: &Spec) -> Layout {
@@ -249,16 +251,18 @@ fn layout(spec: &Spec) -> Layout {
     let mut after_polygon = false;
     let mut offset = Vec::new();
     let mut polygon = None;
+    let corner_dim = spec.corner_dim().unwrap_or(2);
+    let d = proc_macro2::Literal::usize_unsuffixed(corner_dim);
     for (i, inp) in spec.inputs.iter().enumerate() {
         let base = fixed;
-        offset.push(if after_polygon { quote!((#base + 2 * __nc)) } else { quote!(#base) });
-        if inp.kind == InputKind::Polygon {
+        offset.push(if after_polygon { quote!((#base + #d * __nc)) } else { quote!(#base) });
+        if inp.kind.is_polygon() {
             after_polygon = true;
             polygon = Some(i);
         }
         fixed += inp.kind.fixed_slots();
     }
-    Layout { offset, fixed, polygon }
+    Layout { offset, fixed, polygon, corner_dim }
 }
 
 fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
@@ -298,7 +302,8 @@ fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
         Slot::Corner { offset, comp } => {
             let base = &lay.offset[lay.polygon.expect("corner slots need a polygon")];
             let k = corner_ident(offset);
-            quote!((#base + 2 * #k + #comp))
+            let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
+            quote!((#base + #d * #k + #comp))
         }
         Slot::Sum(_) => unreachable!("sum values are not stencil slots"),
     }
@@ -359,16 +364,17 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let mut prelude = TokenStream::new();
     prelude.extend(quote!(let __n = q.len();));
     if lay.polygon.is_some() {
-        let min = fixed + 6;
+        let min = fixed + 3 * lay.corner_dim;
+        let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
+        let message = format!("constraint `{{}}` reads {{}} fixed slots and a polygon of at least 3 corners ({} slots each); the stencil has {{}}", lay.corner_dim);
         prelude.extend(quote!(
-            if __n < #min || (__n - #fixed) % 2 != 0 {
-                return Err(::rigidity_core::LocalError::singular(None, format!(
-                    "constraint `{}` reads {} fixed slots and a polygon of at least 3 corners (2 slots each); the stencil has {}", #name, #fixed, __n)));
+            if __n < #min || (__n - #fixed) % #d != 0 {
+                return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, __n)));
             }
-            let __nc = (__n - #fixed) / 2;
+            let __nc = (__n - #fixed) / #d;
         ));
         for p in &spec.params {
-            if p.kind == ParamKind::Corners {
+            if p.kind.corner_dim().is_some() {
                 let pn = &p.name;
                 let ps = pn.to_string();
                 prelude.extend(quote!(

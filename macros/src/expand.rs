@@ -64,10 +64,11 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
                 ParamKind::Vector => quote!(pub #n: [f64; 2]),
                 ParamKind::Vector3 => quote!(pub #n: [f64; 3]),
                 ParamKind::Corners => quote!(pub #n: ::std::vec::Vec<[f64; 2]>),
+                ParamKind::Corners3 => quote!(pub #n: ::std::vec::Vec<[f64; 3]>),
             }
         })
         .collect();
-    let polygon = spec.inputs.iter().any(|i| i.kind == InputKind::Polygon);
+    let polygon = spec.corner_dim().is_some();
     let fixed: usize = spec.inputs.iter().map(|i| i.kind.fixed_slots()).sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
     let one_sided = spec.one_sided();
@@ -78,7 +79,8 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             InputKind::Point => quote!(::rigidity_core::constraint::dsl::Input::Point(2)),
             InputKind::Point3 => quote!(::rigidity_core::constraint::dsl::Input::Point(3)),
             InputKind::Scalar => quote!(::rigidity_core::constraint::dsl::Input::Scalar),
-            InputKind::Polygon => quote!(::rigidity_core::constraint::dsl::Input::Polygon),
+            InputKind::Polygon => quote!(::rigidity_core::constraint::dsl::Input::Polygon(2)),
+            InputKind::Polygon3 => quote!(::rigidity_core::constraint::dsl::Input::Polygon(3)),
         })
         .collect();
     let layout: Vec<String> = spec
@@ -93,6 +95,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
                     InputKind::Point3 => "point (3 slots)",
                     InputKind::Scalar => "scalar (1 slot)",
                     InputKind::Polygon => "polygon (2 slots per corner)",
+                    InputKind::Polygon3 => "polygon (3 slots per corner)",
                 }
             )
         })

@@ -120,7 +120,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .map(|e| Spring { i: e.i, j: e.j, shift: e.shift, rest_length: l0 })
         .collect();
-    let le = LeesEdwards { lx: bx.lx, ly: bx.ly, gamma_var: 2 * n, dilation_var: 2 * n + 1 };
+    let le =
+        LeesEdwards { lx: bx.lx, ly: bx.ly, lz: None, gamma_var: 2 * n, dilation_var: 2 * n + 1 };
     let assemble = |set: Box<dyn ConstraintSet>| -> Result<f64, Box<dyn std::error::Error>> {
         let mut b = System::builder(cfg.positions.clone(), 2);
         assert_eq!(b.periodic_box(bx), le);

@@ -106,7 +106,7 @@ fn packings_of_1000_disks_have_one_self_stress_and_two_zero_modes() {
 
 /// All pairs closer than `cut` (relative), by brute force over images.
 fn brute(d: &Disks<'_>, skin: f64) -> Vec<Pair> {
-    let PeriodicBox { lx, ly, gamma } = d.bx;
+    let PeriodicBox { lx, ly, gamma, .. } = d.bx;
     let mut out = Vec::new();
     for i in 0..d.len() {
         for j in i + 1..d.len() {
@@ -139,7 +139,7 @@ proptest! {
         let positions: Vec<f64> = (0..2 * n).map(|_| 3.0 * rng.random::<f64>() - 1.0).collect();
         let rmean = 0.45 * (lx * ly / n as f64).sqrt();
         let radii: Vec<f64> = (0..n).map(|_| rmean * (0.7 + 0.6 * rng.random::<f64>())).collect();
-        let d = Disks { positions: &positions, radii: &radii, bx: PeriodicBox { lx, ly, gamma } };
+        let d = Disks { positions: &positions, radii: &radii, bx: PeriodicBox { lx, ly, gamma, lz: None } };
         prop_assume!(d.validate().is_ok());
         prop_assert_eq!(d.pairs_within(skin), brute(&d, skin));
     }

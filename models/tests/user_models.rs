@@ -61,6 +61,9 @@ fn every_example_model_has_the_counts_and_verdict_of_its_physics() {
         // at q = 0 (the areas tile the box) and at the three M points of the Brillouin zone, so
         // N_s = 4 and N0 = 32 - (16 - 4) = 20.
         ("voronoi_cells", (20, 4, 2, v("not-second-order-rigid"))),
+        // A simple cubic lattice braced by its face diagonals in a 3D box: rigid, the three
+        // translations trivial, 72 springs on 24 - 3 = 21 independent motions (N_s = 51).
+        ("cubic_box", (3, 51, 3, v("first-order-rigid"))),
     ];
     for (name, want) in cases {
         let r = report(&example(name));
@@ -232,6 +235,27 @@ fn a_perturbed_tensegrity_relaxes_back_to_a_prestress_stable_state() {
 }
 
 /// The error `rigidity analyze` gives for the example `name` with `edit` applied.
+#[test]
+fn a_cubic_lattice_in_a_3d_box_has_the_elastic_constants_of_its_springs() {
+    // Shear x += gamma y of a Bravais lattice is affine: only the xy face diagonals, (1, +-1, 0),
+    // stretch, by gamma / 2 each at rest length sqrt 2, so G = C44 = k_diagonal / a = 0.5.
+    let r = report(&example("cubic_box"));
+    let g = r["shear_modulus"].as_f64().unwrap();
+    assert!((g - 0.5).abs() < 1e-12, "G = {g}");
+    assert!(r["pressure"].as_f64().unwrap().abs() < 1e-15, "{}", r["pressure"]);
+    // Nearest neighbours stretched (l0 = 0.9 against 1), still at force balance by symmetry:
+    // p = -(dE/deps) / (3 V) = -(sum k (L - l0) L) / (3 V) = -(3 x 0.1 per site) / 3 = -0.1.
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("cubic_box")).unwrap()).unwrap();
+    doc["constraints"][0]["params"]["l0"] = Value::from(0.9);
+    let path = scratch("cubic_box_stretched.json");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let r = report(&path);
+    let p = r["pressure"].as_f64().unwrap();
+    assert!((p + 0.1).abs() < 1e-14, "p = {p}");
+    assert!(r["max_force"].as_f64().unwrap() < 1e-14, "{}", r["max_force"]);
+}
+
 fn error_of(name: &str, edit: impl FnOnce(&mut Value)) -> String {
     let mut doc: Value =
         serde_json::from_str(&std::fs::read_to_string(example(name)).unwrap()).unwrap();
@@ -276,6 +300,16 @@ fn a_model_that_cannot_be_built_gets_an_error_naming_the_key_and_the_place() {
          "key `trivial`: a periodic box has no rotations"),
         ("cube", Box::new(|d: &mut Value| { d.as_object_mut().unwrap().remove("source"); }),
          "key `source`: missing required key"),
+        ("cubic_box", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0][1] = serde_json::json!([1, 0, 0])),
+         "key `constraints[0].stencils[0][1]`: expected a point index or [i, sx, sy, sz] for the input `b`"),
+        ("cubic_box", Box::new(|d: &mut Value| d["positions"][2] = serde_json::json!([0.0, 1.0])),
+         "key `positions[2]`: expected [x, y, z] in a 3D box, found 2 components"),
+        ("cubic_box", Box::new(|d: &mut Value| { d["box"].as_object_mut().unwrap().remove("lz"); }),
+         "key `positions[0]`: has 3 components, and the box is 2D: a 3D box gives its side `lz`"),
+        ("cubic_box", Box::new(|d: &mut Value| d["box"]["lz"] = (-1.0).into()),
+         "key `box.lz`: box side must be positive, found -1"),
+        ("voronoi_cells", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0][0] = serde_json::json!([0, 0, 0, 0])),
+         "expected a point index or [i, sx, sy] for the input"),
     ];
     for (name, edit, want) in cases {
         let e = error_of(name, edit);

@@ -688,8 +688,9 @@ def custom(
     `source` holds functions such as ``fn bar(a: Point, b: Point, #[param] l0: f64) -> f64
     { norm(b - a) - l0 }``; each entry of `constraints` is ``{"function": name, "stencils":
     [...], "params": {...}}`` with one stencil per constraint (point indices, in a box ``[i, sx,
-    sy]``, polygons as lists of them). `box` is ``{"lx": .., "ly": .., "gamma": 0}`` for a
-    periodic box; `trivial` is "euclidean", "translations" or "none" (default by the boundary).
+    sy]`` or in a 3D box ``[i, sx, sy, sz]``, polygons as lists of them). `box` is ``{"lx": ..,
+    "ly": .., "gamma": 0}`` for a periodic box, with ``"lz"`` for a 3D one (3D positions);
+    `trivial` is "euclidean", "translations" or "none" (default by the boundary).
     """
 
     def plain(v: Any) -> Any:

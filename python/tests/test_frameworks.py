@@ -143,3 +143,37 @@ def test_a_relative_zero_tolerance_counts_heavily_duplicated_bars_right():
     # 1e-12 of the largest eigenvalue, which lies between the stiffness of one copy and of all.
     assert 1e-12 * 3000 <= tol.zero <= 1e-12 * 4 * 6 * 3000
     assert report.second_order.verdict == "first-order-rigid"
+
+
+def test_a_3d_box_of_springs_has_the_shear_modulus_of_its_face_diagonals():
+    # A simple cubic lattice (2 x 2 x 2, spacing 1) with face diagonals of stiffness k2 = 0.5:
+    # shear x += gamma y is affine on a Bravais lattice, G = C44 = k2 / a.
+    n = 2
+    idx = lambda x, y, z: (x % n) + n * ((y % n) + n * (z % n))
+    sites = [(x, y, z) for z in range(n) for y in range(n) for x in range(n)]
+
+    def bonds(dirs):
+        out = []
+        for (x, y, z) in sites:
+            for d in dirs:
+                X, Y, Z = x + d[0], y + d[1], z + d[2]
+                out.append([[idx(x, y, z), 0, 0, 0], [idx(X, Y, Z), X // n, Y // n, Z // n]])
+        return out
+
+    src = "fn spring(a: Point3, b: Point3, #[param] l0: f64, #[param] k: f64) -> f64 { sqrt(k) * (norm(b - a) - l0) }"
+    nn = [(1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    diag = [(1, 1, 0), (1, -1, 0), (1, 0, 1), (1, 0, -1), (0, 1, 1), (0, 1, -1)]
+    m = rigidity.custom(
+        src,
+        np.array(sites, float),
+        [
+            {"function": "spring", "stencils": bonds(nn), "params": {"l0": 1.0, "k": 1.0}},
+            {"function": "spring", "stencils": bonds(diag), "params": {"l0": 2**0.5, "k": 0.5}},
+        ],
+        box={"lx": 2.0, "ly": 2.0, "lz": 2.0, "gamma": 0.0},
+    )
+    r = m.analyze(progress=False)
+    assert r.shear_modulus == pytest.approx(0.5, abs=1e-12)
+    assert (r.zero_modes.rigidity, r.zero_modes.trivial) == (3, 3)
+    assert r.second_order.verdict == "first-order-rigid"
+    assert m.to_dict()["box"]["lz"] == 2.0

@@ -7,7 +7,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
 use rigidity_core::constraint::dual::FnSet;
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::constraint::spring::{DslSpring, DslSpringParams};
 use rigidity_core::constraint::tape::{Kernel, Options, TapeSet};
 use rigidity_core::{constraint, ConstraintSet, Order, System};
@@ -17,36 +16,7 @@ type D9 = num_dual::Dual2SVec64<9>;
 type D8 = num_dual::Dual2SVec64<8>;
 use num_dual::DualNum;
 
-/// Every value and local derivative of two systems of one layout, to `tol` of each row's scale.
-fn agree(a: &System, b: &System, tol: f64, what: &str) {
-    for order in [Order::Value, Order::Gradient, Order::Hessian] {
-        let (ea, eb) = (a.evaluate(order).unwrap(), b.evaluate(order).unwrap());
-        for r in 0..a.n_constraints() {
-            let mut sa = vec![ea.values()[r]];
-            let mut sb = vec![eb.values()[r]];
-            if order >= Order::Gradient {
-                sa.extend_from_slice(ea.local_gradient(a, r));
-                sb.extend_from_slice(eb.local_gradient(b, r));
-            }
-            if order >= Order::Hessian {
-                sa.extend_from_slice(ea.local_hessian(a, r));
-                sb.extend_from_slice(eb.local_hessian(b, r));
-            }
-            let scale = sb.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
-            for (k, (x, y)) in sa.iter().zip(&sb).enumerate() {
-                assert!(
-                    (x - y).abs() <= tol * scale,
-                    "{what}, {order:?}, row {r}, entry {k}: {x} vs {y}"
-                );
-            }
-        }
-    }
-}
-
-fn fd_ok(system: &System, what: &str) {
-    let r = check_constraints(system, &FdOptions::default()).unwrap();
-    assert!(r.worst_error() < 1e-7, "{what}: {r}");
-}
+use crate::common::{agree, fd_ok};
 
 fn random_coords(n: usize, seed: u64) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -313,12 +283,12 @@ fn errors_of_the_grown_language_name_what_is_wrong() {
         assert!(e.contains(want), "{source}\n  gives: {e}\n  wanted: {want}");
     }
     let e = Kernel::compile_with(
-        "fn f(a: Point3, b: Point3) -> f64 { norm(a - b) }",
+        "fn f(a: Point3, p: Polygon) -> f64 { a.z + sum(k, p[k].x) }",
         Options { periodic: true },
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("a periodic box is two-dimensional, and `a` is a Point3"), "{e}");
+    assert!(e.contains("a periodic box has one dimension: `a` is 3D and `p` is 2D"), "{e}");
 }
 
 #[test]

@@ -1,11 +1,13 @@
 //! The cross-crate integration tests as one binary: each file below is a module,
 //! so the engine is compiled and linked once for all of them.
 
+mod common;
 mod dsl;
 mod frameworks;
 mod inactive;
 mod language;
 mod pockets;
+mod space;
 mod tape;
 mod trivial_motions;
 mod voronoi;

@@ -16,33 +16,7 @@ use rigidity_models::model::constraints::{
     CellPerimeter, CellPerimeterParams, CellShapeIndex, CellShapeIndexParams,
 };
 
-/// Every value, local gradient and local Hessian of two systems of one layout, to `tol` relative
-/// to the largest entry of each constraint's output.
-fn systems_agree(a: &System, b: &System, what: &str) {
-    for order in [Order::Value, Order::Gradient, Order::Hessian] {
-        let (ea, eb) = (a.evaluate(order).unwrap(), b.evaluate(order).unwrap());
-        for r in 0..a.n_constraints() {
-            let (va, vb) = (ea.values()[r], eb.values()[r]);
-            let mut sa = vec![va];
-            let mut sb = vec![vb];
-            if order >= Order::Gradient {
-                sa.extend_from_slice(ea.local_gradient(a, r));
-                sb.extend_from_slice(eb.local_gradient(b, r));
-            }
-            if order >= Order::Hessian {
-                sa.extend_from_slice(ea.local_hessian(a, r));
-                sb.extend_from_slice(eb.local_hessian(b, r));
-            }
-            let scale = sb.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
-            for (k, (x, y)) in sa.iter().zip(&sb).enumerate() {
-                assert!(
-                    (x - y).abs() <= 1e-14 * scale,
-                    "{what}, {order:?}, row {r}, entry {k}: {x} vs {y}"
-                );
-            }
-        }
-    }
-}
+use crate::common::agree;
 
 /// A random periodic spring network: `m` springs between `n` points in a sheared box, through
 /// images -1..=1, as compiled kernels and as a tape of the same source.
@@ -78,7 +52,7 @@ fn springs(n: usize, m: usize, seed: u64) -> (System, System) {
 fn spring_networks_agree_in_full_blocks_and_remainders() {
     for m in [1, LANES - 1, LANES, 3 * LANES + 5, 2500] {
         let (compiled, tape) = springs(40, m, m as u64);
-        systems_agree(&tape, &compiled, &format!("{m} springs"));
+        agree(&tape, &compiled, 1e-14, &format!("{m} springs"));
     }
 }
 
@@ -132,7 +106,7 @@ fn cell_tissues_agree_constraint_by_constraint() {
             .build()
             .unwrap()
     };
-    systems_agree(&build(Box::new(tp), Box::new(ts)), &build(Box::new(cp), Box::new(cs)), "cells");
+    agree(&build(Box::new(tp), Box::new(ts)), &build(Box::new(cp), Box::new(cs)), 1e-14, "cells");
 }
 
 /// A random expression of the language over scalars x, y, a point u and a parameter w, printed

@@ -86,7 +86,7 @@ fn a_pinned_point_leaves_the_rotations_about_it() {
 #[test]
 fn a_periodic_box_allows_the_translations_and_none_with_a_point_pinned() {
     let x = vec![0.1, 0.2, 0.5, 0.6, 0.9, 0.3];
-    let bx = PeriodicBox { lx: 1.0, ly: 1.0, gamma: 0.0 };
+    let bx = PeriodicBox { lx: 1.0, ly: 1.0, gamma: 0.0, lz: None };
     let mut b = System::builder(x.clone(), 2);
     b.periodic_box(bx);
     let system = b.build().unwrap();

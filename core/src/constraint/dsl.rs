@@ -16,8 +16,9 @@ pub enum Input {
     Point(usize),
     /// One variable (an `f64` input: a coordinate or a parameter such as the box's shear).
     Scalar,
-    /// A polygon of any number of 2D corners (the last input).
-    Polygon,
+    /// A polygon of any number of corners of this many coordinates (`Polygon`: 2,
+    /// `Polygon3`: 3).
+    Polygon(usize),
 }
 
 /// Value, gradient and Hessian of one constraint family, generated at compile time.
@@ -91,10 +92,11 @@ impl<K: LocalKernel> KernelSet<K> {
     /// for the input's dimension (2 for `Point` and polygon corners, 3 for `Point3`; the
     /// system's point dimension for the model to mean what it says). An `f64` input takes a
     /// variable index as it is (a parameter's, such as the box's shear), and a polygon takes
-    /// as its corners every entry the other inputs leave. `bars.push_points(&[i, j], params)`
+    /// as its corners every entry the other inputs leave (corner p of a `Polygon3` is 3 p ..
+    /// 3 p + 3). `bars.push_points(&[i, j], params)`
     /// is `bars.push(&[2 i, 2 i + 1, 2 j, 2 j + 1], params)` for a 2D bar.
     pub fn push_points(&mut self, points: &[usize], params: K::Params) -> Result<usize> {
-        let polygon = K::INPUTS.contains(&Input::Polygon);
+        let polygon = K::INPUTS.iter().any(|i| matches!(i, Input::Polygon(_)));
         let others = K::INPUTS.len() - usize::from(polygon);
         let corners = points.len().saturating_sub(others);
         if (polygon && (points.len() < others || corners < 3))
@@ -121,9 +123,9 @@ impl<K: LocalKernel> KernelSet<K> {
                 Input::Point(dim) => stencil.extend(
                     entries.next().into_iter().flat_map(|p| (0..dim).map(move |c| dim * p + c)),
                 ),
-                Input::Polygon => {
-                    stencil.extend(entries.by_ref().take(corners).flat_map(|p| [2 * p, 2 * p + 1]))
-                }
+                Input::Polygon(dim) => stencil.extend(
+                    entries.by_ref().take(corners).flat_map(|p| (0..dim).map(move |c| dim * p + c)),
+                ),
             }
         }
         self.push(&stencil, params)

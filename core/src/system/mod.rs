@@ -23,6 +23,7 @@ pub use pattern::MAX_STENCIL;
 struct BoxParameters {
     lx: f64,
     ly: f64,
+    lz: Option<f64>,
     shear: usize,
     dilation: usize,
 }
@@ -82,10 +83,11 @@ impl SystemBuilder {
         self.periodic = Some(BoxParameters {
             lx: b.lx,
             ly: b.ly,
+            lz: b.lz,
             shear: gamma_var - first,
             dilation: dilation_var - first,
         });
-        LeesEdwards { lx: b.lx, ly: b.ly, gamma_var, dilation_var }
+        LeesEdwards { lx: b.lx, ly: b.ly, lz: b.lz, gamma_var, dilation_var }
     }
 
     /// Declare a global parameter (chaining form of [`add_parameter`](Self::add_parameter)).
@@ -157,6 +159,15 @@ impl SystemBuilder {
                         n_vars,
                     });
                 }
+            }
+        }
+        if let Some(b) = self.periodic {
+            let box_dim = if b.lz.is_some() { 3 } else { 2 };
+            if box_dim != self.point_dim {
+                return Err(RigidityError::Invalid(format!(
+                    "the periodic box is {box_dim}D and the points have {} coordinates",
+                    self.point_dim
+                )));
             }
         }
         let layout = Layout::new(&self.pinned, self.params.len(), &self.sets);
@@ -382,7 +393,12 @@ impl System {
 
     /// The periodic box at the current shear, if the system has one.
     pub fn periodic_box(&self) -> Option<PeriodicBox> {
-        self.periodic.map(|b| PeriodicBox { lx: b.lx, ly: b.ly, gamma: self.params[b.shear].value })
+        self.periodic.map(|b| PeriodicBox {
+            lx: b.lx,
+            ly: b.ly,
+            lz: b.lz,
+            gamma: self.params[b.shear].value,
+        })
     }
 
     /// Index (into [`parameters`](Self::parameters)) of the box shear gamma, if the system has
@@ -397,9 +413,9 @@ impl System {
         self.periodic.map(|b| b.dilation)
     }
 
-    /// The box volume V = lx ly, if the system has a periodic box.
+    /// The box volume V = lx ly (lx ly lz in 3D), if the system has a periodic box.
     pub fn volume(&self) -> Option<f64> {
-        self.periodic.map(|b| b.lx * b.ly)
+        self.periodic.map(|b| b.lx * b.ly * b.lz.unwrap_or(1.0))
     }
 
     /// Set parameter `k` (index into [`parameters`](Self::parameters)).

@@ -19,7 +19,7 @@ pub fn lattice(n: usize, jitter: f64, rest_length: f64, seed: u64) -> Lattice {
 /// Global variable indices of gamma and dilation for a system with `n_coords` coordinates.
 pub fn lees_edwards(l: &Lattice) -> LeesEdwards {
     let n_coords = l.coords.len();
-    LeesEdwards { lx: l.lx, ly: l.ly, gamma_var: n_coords, dilation_var: n_coords + 1 }
+    LeesEdwards { lx: l.lx, ly: l.ly, lz: None, gamma_var: n_coords, dilation_var: n_coords + 1 }
 }
 
 /// Relative difference of two numbers against a scale.

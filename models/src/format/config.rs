@@ -239,7 +239,21 @@ impl Configuration {
                     None => 0.0,
                     Some(g) => number(g, "box.gamma")?,
                 };
-                for (k, v) in [("box.lx", lx), ("box.ly", ly)] {
+                let lz = match bo.get("lz") {
+                    None | Some(Value::Null) => None,
+                    Some(_) if kind != Kind::Model => {
+                        return Err(bad(
+                            "box.lz",
+                            format!(
+                                "a 3D box is for kind \"model\"; kind \"{}\" is two-dimensional in a box",
+                                kind.as_str()
+                            ),
+                        ))
+                    }
+                    Some(z) => Some(number(z, "box.lz")?),
+                };
+                let sides = [("box.lx", lx), ("box.ly", ly), ("box.lz", lz.unwrap_or(1.0))];
+                for (k, v) in sides {
                     if v <= 0.0 {
                         return Err(bad(k, format!("box side must be positive, found {v}")));
                     }
@@ -247,7 +261,7 @@ impl Configuration {
                         return Err(bad(k, format!("box side {v:e} is below the supported 1e-50")));
                     }
                 }
-                Some(PeriodicBox { lx, ly, gamma })
+                Some(PeriodicBox { lx, ly, gamma, lz })
             }
         };
         if periodic_box.is_none() && !matches!(kind, Kind::Framework | Kind::Model) {
@@ -262,7 +276,24 @@ impl Configuration {
         for (p, v) in pos.iter().enumerate() {
             let key = format!("positions[{p}]");
             let xs = array(v, &key)?;
-            let allowed3 = matches!(kind, Kind::Framework | Kind::Model) && periodic_box.is_none();
+            let box3 = periodic_box.is_some_and(|b| b.lz.is_some());
+            if box3 && xs.len() != 3 {
+                return Err(bad(
+                    &key,
+                    format!("expected [x, y, z] in a 3D box, found {} components", xs.len()),
+                ));
+            }
+            let allowed3 = match kind {
+                Kind::Framework => periodic_box.is_none(),
+                Kind::Model => periodic_box.is_none() || box3,
+                _ => false,
+            };
+            if xs.len() == 3 && kind == Kind::Model && !allowed3 {
+                return Err(bad(
+                    &key,
+                    "has 3 components, and the box is 2D: a 3D box gives its side `lz`",
+                ));
+            }
             if !(xs.len() == 2 || (xs.len() == 3 && allowed3)) {
                 return Err(bad(
                     &key,
@@ -568,7 +599,10 @@ impl Configuration {
         obj.insert(
             "box".into(),
             match self.periodic_box {
-                Some(b) => json!({ "lx": b.lx, "ly": b.ly, "gamma": b.gamma }),
+                Some(b) => match b.lz {
+                    Some(lz) => json!({ "lx": b.lx, "ly": b.ly, "lz": lz, "gamma": b.gamma }),
+                    None => json!({ "lx": b.lx, "ly": b.ly, "gamma": b.gamma }),
+                },
                 None => Value::Null,
             },
         );

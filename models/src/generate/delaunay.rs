@@ -198,11 +198,11 @@ mod tests {
         let (lx, ly) = (8.0, 8.0);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let points: Vec<f64> = (0..128).map(|_| rng.random_range(0.0..8.0)).collect();
-        let square = PeriodicBox { lx, ly, gamma: 0.0 };
+        let square = PeriodicBox { lx, ly, gamma: 0.0, lz: None };
         let t0 = triangulate(&points, &square, 3.0).unwrap();
         let every = periodic_triangles(&points, &square, 0.0).unwrap().unwrap();
         assert_eq!(t0, every);
-        let sheared = PeriodicBox { lx, ly, gamma: 1.0 };
+        let sheared = PeriodicBox { lx, ly, gamma: 1.0, lz: None };
         let (w, k) = wrap_into(&sheared, &points);
         let t1 = triangulate(&w, &sheared, 3.0).unwrap();
         assert_eq!(t1.len(), t0.len());
@@ -218,7 +218,7 @@ mod tests {
 
     #[test]
     fn a_too_narrow_band_is_seen() {
-        let b = PeriodicBox { lx: 20.0, ly: 20.0, gamma: 0.1 };
+        let b = PeriodicBox { lx: 20.0, ly: 20.0, gamma: 0.1, lz: None };
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let points: Vec<f64> = (0..800).map(|_| rng.random_range(0.0..18.0)).collect();
         let (w, _) = wrap_into(&b, &points);

@@ -58,7 +58,7 @@ fn tessellation(prep: &Preparation) -> Result<Tessellation, ModelError> {
     }
     let mut cfg = Configuration {
         kind: Kind::Voronoi,
-        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0 }),
+        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0, lz: None }),
         dim: 2,
         positions: t.points,
         params,
@@ -117,7 +117,7 @@ pub fn spring_network(prep: &Preparation, k_l: f64, l0: f64) -> Result<Configura
     params.insert("l0".into(), json!(l0));
     Ok(Configuration {
         kind: Kind::Spring,
-        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0 }),
+        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0, lz: None }),
         dim: 2,
         positions: t.vertices,
         params,
@@ -169,7 +169,7 @@ fn cell_model(kind: Kind, prep: &Preparation, p: [f64; 4]) -> Result<Configurati
         if kind == Kind::Voronoi { (t.points, Vec::new()) } else { (t.vertices, t.cells) };
     Ok(Configuration {
         kind,
-        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0 }),
+        periodic_box: Some(PeriodicBox { lx: t.side, ly: t.side, gamma: 0.0, lz: None }),
         dim: 2,
         positions,
         params,

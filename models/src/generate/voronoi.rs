@@ -64,7 +64,7 @@ pub fn tessellate_from(points: &[f64], side: f64, margin: f64) -> Result<Tessell
     // (A margin that is not positive could not grow: all eight images.)
     let mut margin = if margin > 0.0 { margin.min(side) } else { side };
     loop {
-        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0 };
+        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0, lz: None };
         if let Some(triangles) = periodic_triangles(points, &square, margin)? {
             return tessellation_of(points, side, triangles);
         }
@@ -319,7 +319,7 @@ mod tests {
         let side = 20.0;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let points: Vec<f64> = (0..800).map(|_| rng.random_range(0.0..side)).collect();
-        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0 };
+        let square = PeriodicBox { lx: side, ly: side, gamma: 0.0, lz: None };
         assert!(periodic_triangles(&points, &square, 0.1).unwrap().is_none());
         assert_eq!(
             periodic_triangles(&points, &square, 8.0).unwrap().unwrap(),

@@ -52,7 +52,7 @@ impl Disks<'_> {
     /// Minimum-image separation from `i` to `j` in the sheared box: (shift, d) with
     /// d = x_j - x_i + shift . (a1, a2). Exact for pairs closer than half the box widths.
     pub fn separation(&self, i: usize, j: usize) -> ([i32; 2], [f64; 2]) {
-        let PeriodicBox { lx, ly, gamma } = self.bx;
+        let PeriodicBox { lx, ly, gamma, .. } = self.bx;
         let p = self.positions;
         let (dx, dy) = (p[2 * j] - p[2 * i], p[2 * j + 1] - p[2 * i + 1]);
         let sy = -(dy / ly).round();
@@ -78,7 +78,7 @@ impl Disks<'_> {
         let n = self.len();
         let rmax = self.radii.iter().fold(0.0f64, |a, &r| a.max(r));
         let cutoff = 2.0 * rmax * (1.0 + skin);
-        let PeriodicBox { lx, ly, gamma } = self.bx;
+        let PeriodicBox { lx, ly, gamma, .. } = self.bx;
         // Fractional coordinates u = (x - gamma y) / lx, v = y / ly: a pair within the cutoff
         // differs by at most cutoff (1 + |gamma|) / lx in u and cutoff / ly in v.
         let ncx = ((lx / (cutoff * (1.0 + gamma.abs()))).floor() as usize).min(1 << 12);

@@ -360,7 +360,7 @@ fn stage(positions: &[f64], radii: &[f64], bx: PeriodicBox, r: Relaxed) -> Stage
 /// Run the protocol. `progress` sees every stage as it finishes.
 pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Jammed, ModelError> {
     let (mut positions, mut radii) = initial(opts)?;
-    let bx = PeriodicBox { lx: 1.0, ly: 1.0, gamma: 0.0 };
+    let bx = PeriodicBox { lx: 1.0, ly: 1.0, gamma: 0.0, lz: None };
     Disks { positions: &positions, radii: &radii, bx }.validate()?;
     let r = relax(&mut positions, &radii, bx, opts, &mut |_| ControlFlow::Continue(()))?;
     let first = stage(&positions, &radii, bx, r);

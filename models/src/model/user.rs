@@ -3,11 +3,12 @@
 //! E = sum_a f_a^2 / 2.
 //!
 //! A stencil has one entry per input of its function, in order: a point index `i` (or, in a
-//! periodic box, `[i, sx, sy]`, the image x_i + sx a1 + sy a2) for a `Point` or `Point3`; the
-//! name of a global parameter for an `f64`; an array of such point entries, counterclockwise, for
-//! a `Polygon`. In a box the function is compiled periodic: every point is read as its image,
-//! scaled by (1 + eps), with the shear gamma and the dilation eps appended to each stencil, so
-//! the analysis differentiates the energy in both (G and p) exactly as for the built-in models.
+//! periodic box, `[i, sx, sy]`, the image x_i + sx a1 + sy a2, and `[i, sx, sy, sz]` in a 3D box)
+//! for a `Point` or `Point3`; the name of a global parameter for an `f64`; an array of such point
+//! entries, counterclockwise, for a `Polygon` or `Polygon3`. In a box the function is compiled
+//! periodic: every point is read as its image, scaled by (1 + eps), with the shear gamma and the
+//! dilation eps appended to each stencil, so the analysis differentiates the energy in both (G
+//! and p) exactly as for the built-in models.
 
 use std::collections::HashMap;
 
@@ -29,8 +30,9 @@ pub fn user_system(cfg: &Configuration) -> Result<System, ModelError> {
 /// The points one constraint reads, as its stencil names them (for drawing it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConstraintSites {
-    /// Each point input and polygon corner in input order: the point and its image shift.
-    pub points: Vec<(usize, [i32; 2])>,
+    /// Each point input and polygon corner in input order: the point and its image shift (sz
+    /// is 0 outside a 3D box).
+    pub points: Vec<(usize, [i32; 3])>,
     /// The constraint reads a polygon (its corners are `points`, counterclockwise).
     pub polygon: bool,
 }
@@ -110,14 +112,14 @@ struct Stencil {
     slots: Vec<usize>,
     shifts: Vec<i32>,
     corners: usize,
-    points: Vec<(usize, [i32; 2])>,
+    points: Vec<(usize, [i32; 3])>,
 }
 
 /// A point as a stencil names it: the point and its image shift.
 #[derive(Debug, Clone, Copy)]
 struct Site {
     point: usize,
-    shift: [i32; 2],
+    shift: [i32; 3],
 }
 
 impl Reader<'_> {
@@ -181,10 +183,13 @@ impl Reader<'_> {
                 })?;
                 param_values(v, &pk, *kind, a, count, corners, &mut values)?;
             }
-            if let Some(l) = self.lattice {
+            if let (Some(l), Some(p)) = (self.lattice, tape.periodic.as_ref()) {
                 stencil.extend([l.gamma_var, l.dilation_var]);
                 values.extend(shifts.iter().map(|&s| s as f64));
                 values.extend([l.lx, l.ly]);
+                if p.lz.is_some() {
+                    values.extend(l.lz);
+                }
             }
             set.push(&stencil, &values).map_err(|e| bad(&sk, e.to_string()))?;
         }
@@ -208,7 +213,7 @@ impl Reader<'_> {
                     let site = self.site(e, &ek, name, kind.fixed_slots())?;
                     self.push_site(site, &mut st);
                 }
-                InputKind::Polygon => {
+                InputKind::Polygon | InputKind::Polygon3 => {
                     let cs = array(e, &ek)?;
                     if cs.len() < 3 {
                         return Err(bad(
@@ -221,7 +226,8 @@ impl Reader<'_> {
                     }
                     st.corners = cs.len();
                     for (k, c) in cs.iter().enumerate() {
-                        let site = self.site(c, &format!("{ek}[{k}]"), name, 2)?;
+                        let dim = kind.corner_dim().unwrap_or(2);
+                        let site = self.site(c, &format!("{ek}[{k}]"), name, dim)?;
                         self.push_site(site, &mut st);
                     }
                 }
@@ -248,7 +254,7 @@ impl Reader<'_> {
         })
     }
 
-    /// A point entry: `i`, or `[i, sx, sy]` in a periodic box.
+    /// A point entry: `i`, or `[i, sx, sy]` in a periodic box (`[i, sx, sy, sz]` in a 3D box).
     fn site(&self, e: &Value, key: &str, input: &str, dim: usize) -> Result<Site, ModelError> {
         if self.cfg.dim != dim {
             return Err(bad(
@@ -260,28 +266,32 @@ impl Reader<'_> {
             ));
         }
         let n = self.cfg.n_points();
+        let box_dim = self.lattice.map(|l| if l.lz.is_some() { 3 } else { 2 });
+        let form = if box_dim == Some(3) { "[i, sx, sy, sz]" } else { "[i, sx, sy]" };
         match e {
-            Value::Array(xs) if xs.len() == 3 => {
-                if self.lattice.is_none() {
-                    return Err(bad(key, "image shifts need a periodic box"));
-                }
+            Value::Array(xs) if xs.len().checked_sub(1) == box_dim => {
                 let point = index(&xs[0], &format!("{key}[0]"), n, "position")?;
-                let shift =
-                    [shift(&xs[1], &format!("{key}[1]"))?, shift(&xs[2], &format!("{key}[2]"))?];
-                Ok(Site { point, shift })
+                let mut s = [0; 3];
+                for c in 1..xs.len() {
+                    s[c - 1] = shift(&xs[c], &format!("{key}[{c}]"))?;
+                }
+                Ok(Site { point, shift: s })
             }
-            Value::Array(_) => Err(bad(
-                key,
-                format!("expected a point index or [i, sx, sy] for the input `{input}`"),
-            )),
-            _ => Ok(Site { point: index(e, key, n, "position")?, shift: [0, 0] }),
+            Value::Array(xs) if box_dim.is_none() && (xs.len() == 3 || xs.len() == 4) => {
+                Err(bad(key, "image shifts need a periodic box"))
+            }
+            Value::Array(_) => {
+                Err(bad(key, format!("expected a point index or {form} for the input `{input}`")))
+            }
+            _ => Ok(Site { point: index(e, key, n, "position")?, shift: [0; 3] }),
         }
     }
 
     fn push_site(&self, s: Site, st: &mut Stencil) {
         let d = self.cfg.dim;
         st.slots.extend(d * s.point..d * (s.point + 1));
-        st.shifts.extend(s.shift);
+        let box_dim = self.lattice.map_or(0, |l| if l.lz.is_some() { 3 } else { 2 });
+        st.shifts.extend(&s.shift[..box_dim]);
         st.points.push((s.point, s.shift));
     }
 }
@@ -295,8 +305,8 @@ fn listing<K: std::fmt::Debug>(items: &[(String, K)]) -> String {
 }
 
 /// The values of one parameter for constraint `a` of `count`: one value for all, or an array of
-/// one per constraint; a per-corner parameter is one array of `corners` 2-vectors per
-/// constraint.
+/// one per constraint; a per-corner parameter is one array of `corners` 2-vectors (3-vectors for
+/// a `Polygon3`) per constraint.
 fn param_values(
     v: &Value,
     key: &str,
@@ -341,17 +351,18 @@ fn param_values(
                 vector(&x, &k, d, out)?;
             }
         }
-        ParamKind::Corners => {
+        ParamKind::Corners | ParamKind::Corners3 => {
+            let d = kind.len(1);
             let (x, k) = per_constraint(v)?;
             let cs = array(&x, &k)?;
             if cs.len() != corners {
                 return Err(bad(
                     &k,
-                    format!("expected one 2-vector per corner ({corners}), found {}", cs.len()),
+                    format!("expected one {d}-vector per corner ({corners}), found {}", cs.len()),
                 ));
             }
             for (c, p) in cs.iter().enumerate() {
-                vector(p, &format!("{k}[{c}]"), 2, out)?;
+                vector(p, &format!("{k}[{c}]"), d, out)?;
             }
         }
     }

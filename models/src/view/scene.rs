@@ -279,6 +279,11 @@ fn bar(i: usize, j: usize, s: [i32; 2]) -> [i32; 4] {
 /// A user model's constraints: two points a bar, a polygon input a closed polygon, any other
 /// stencil of points an open one (one family per configuration family).
 fn user_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelError> {
+    if cfg.periodic_box.is_some_and(|b| b.lz.is_some()) {
+        return Err(ModelError::Invalid(
+            "the viewer draws 3D models with a free boundary and 2D ones in a box; a 3D periodic box is not drawn".into(),
+        ));
+    }
     let (_, sites) = user_system_with_sites(cfg)?;
     let spec = cfg.model.as_ref().ok_or_else(|| ModelError::Invalid("no model".into()))?;
     let mut row = 0;
@@ -289,15 +294,16 @@ fn user_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelErro
         let targets: Vec<usize> = if as_bar {
             let first = el.bars.len();
             el.bars.extend(rows.iter().map(|s| {
-                let ((i, _), (j, sj)) = (s.points[0], s.points[1]);
+                let ((i, s0), (j, sj)) = (s.points[0], s.points[1]);
                 // The bar from the first point's image to the second's, shifted to start at x_i.
-                let s0 = s.points[0].1;
                 bar(i, j, [sj[0] - s0[0], sj[1] - s0[1]])
             }));
             (first..el.bars.len()).collect()
         } else {
             let first = el.polygons.len();
-            el.polygons.extend(rows.iter().map(|s| (s.points.clone(), s.polygon)));
+            el.polygons.extend(rows.iter().map(|s| {
+                (s.points.iter().map(|&(p, sh)| (p, [sh[0], sh[1]])).collect(), s.polygon)
+            }));
             (first..el.polygons.len()).collect()
         };
         let closed = rows.iter().any(|s| s.polygon);

@@ -149,7 +149,7 @@ pub(super) fn polygons(
     s.lane_at.push(0);
     s.pstarts.clear();
     for c in 0..ncells {
-        let nc = (cells.q_at[c + 1] - cells.q_at[c] - lay.fixed) / 2;
+        let nc = (cells.q_at[c + 1] - cells.q_at[c] - lay.fixed) / lay.corner_dim;
         s.corners.push(nc);
         s.lane_at.push(s.lane_at[c] + nc);
         lay.param_starts(nc, &mut s.starts);
@@ -161,7 +161,7 @@ pub(super) fn polygons(
     let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
     let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
 
-    // Per corner lane: where its cell's polygon and parameters start, and 2 (k + o) mod nc for
+    // Per corner lane: where its cell's polygon and parameters start, and d ((k + o) mod nc) for
     // every corner offset o a term reads, so that a corner load is one indexed copy.
     s.lane_q.clear();
     s.lane_p.clear();
@@ -190,7 +190,7 @@ pub(super) fn polygons(
         if s.wraps.iter().all(|(x, _)| *x != o) {
             let mut tab = Vec::with_capacity(lanes);
             for &nc in corners.iter() {
-                tab.extend(wrapped(o, nc).map(|kk| 2 * kk));
+                tab.extend(wrapped(o, nc).map(|kk| lay.corner_dim * kk));
             }
             s.wraps.push((o, tab));
         }
@@ -419,7 +419,7 @@ impl Plan {
             match var {
                 Slot::Corner { offset, comp } => {
                     let base = lay.slot(Slot::Corner { offset: 0, comp }, 0, nc);
-                    wrapped(offset, nc).map(|kk| base + 2 * kk).collect()
+                    wrapped(offset, nc).map(|kk| base + lay.corner_dim * kk).collect()
                 }
                 slot => vec![lay.slot(slot, 0, nc); nc],
             }

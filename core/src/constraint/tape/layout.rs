@@ -1,12 +1,13 @@
 //! Where a kernel's inputs sit in its stencil and its parameters in its parameter vector.
 //!
 //! Stencil: the inputs in declaration order, a `Point` 2 slots, a `Point3` 3, a scalar 1, the
-//! polygon 2 per corner (x then y of corner 0, then corner 1, ...); the inputs after the polygon
-//! start 2 n slots later for n corners. Parameters: declaration order, `f64` 1 value, `Point` 2,
-//! `Point3` 3, `Polygon` 2 per corner, flat.
+//! polygon d per corner for corners of d = 2 (`Polygon`) or 3 (`Polygon3`) components (x, y [, z]
+//! of corner 0, then corner 1, ...); the inputs after the polygon start d n slots later for n
+//! corners. Parameters: declaration order, `f64` 1 value, `Point` 2, `Point3` 3, `Polygon` 2 per
+//! corner, `Polygon3` 3 per corner, flat.
 
 use rigidity_codegen::lower::{ParamRef, Slot};
-use rigidity_codegen::spec::{InputKind, ParamKind};
+use rigidity_codegen::spec::ParamKind;
 use rigidity_codegen::tape::Tape;
 
 /// The stencil and parameter layout of one kernel.
@@ -18,6 +19,8 @@ pub(super) struct Layout {
     after_polygon: Vec<bool>,
     /// First slot of the polygon.
     polygon: Option<usize>,
+    /// Components of a corner (2 or 3; 2 without a polygon).
+    pub corner_dim: usize,
     /// Slots of the inputs other than the polygon.
     pub fixed: usize,
     params: Vec<ParamKind>,
@@ -29,26 +32,28 @@ impl Layout {
         for (_, kind) in &tape.inputs {
             start.push(fixed);
             after.push(polygon.is_some());
-            if *kind == InputKind::Polygon {
+            if kind.is_polygon() {
                 polygon = Some(fixed);
             }
             fixed += kind.fixed_slots();
         }
         let params = tape.params.iter().map(|(_, k)| *k).collect();
-        Self { input_start: start, after_polygon: after, polygon, fixed, params }
+        let corner_dim = tape.corner_dim().unwrap_or(2);
+        Self { input_start: start, after_polygon: after, polygon, fixed, corner_dim, params }
     }
 
     /// The number of corners a stencil of `len` slots holds (`None` without a polygon), or why
     /// the length does not fit.
     pub fn corners(&self, len: usize) -> Result<Option<usize>, String> {
+        let d = self.corner_dim;
         match self.polygon {
             None if len == self.fixed => Ok(None),
             None => Err(format!("the kernel reads exactly {}", self.fixed)),
-            Some(_) if len >= self.fixed + 6 && (len - self.fixed) % 2 == 0 => {
-                Ok(Some((len - self.fixed) / 2))
+            Some(_) if len >= self.fixed + 3 * d && (len - self.fixed) % d == 0 => {
+                Ok(Some((len - self.fixed) / d))
             }
             Some(_) => Err(format!(
-                "the kernel reads {} fixed slots and a polygon of at least 3 corners (2 slots each)",
+                "the kernel reads {} fixed slots and a polygon of at least 3 corners ({d} slots each)",
                 self.fixed
             )),
         }
@@ -74,10 +79,11 @@ impl Layout {
     pub fn slot(&self, s: Slot, k: usize, nc: usize) -> usize {
         match s {
             Slot::Fixed { input, comp } => {
-                self.input_start[input] + comp + if self.after_polygon[input] { 2 * nc } else { 0 }
+                let corners = if self.after_polygon[input] { self.corner_dim * nc } else { 0 };
+                self.input_start[input] + comp + corners
             }
             Slot::Corner { offset, comp } => {
-                self.polygon.unwrap_or(0) + 2 * wrap(k, offset, nc) + comp
+                self.polygon.unwrap_or(0) + self.corner_dim * wrap(k, offset, nc) + comp
             }
             Slot::Sum(_) => usize::MAX,
         }
@@ -92,7 +98,7 @@ impl Layout {
             ParamRef::Scalar(i) => Some(starts[i]),
             ParamRef::Vector(i, c) => Some(starts[i] + c),
             ParamRef::Corner { param, offset, comp } => {
-                Some(starts[param] + 2 * wrap(k, offset, nc) + comp)
+                Some(starts[param] + self.corner_dim * wrap(k, offset, nc) + comp)
             }
             ParamRef::CornerCount => None,
         }

@@ -27,11 +27,12 @@
 //! plus F_xx and the cross terms) as the compiled kernel does.
 //!
 //! Layouts are those of the compiled kernels: the stencil lists the inputs in declaration order
-//! (a `Point` 2 slots, a `Point3` 3, a scalar 1, the polygon 2 per corner); the parameters of one
-//! constraint are a flat vector in declaration order (`f64` 1 value, `Point` 2, `Point3` 3,
-//! `Polygon` 2 per corner). A kernel compiled periodic ([`Options`]) reads two more stencil
-//! slots, gamma and eps, and after its own parameters an image shift per point (2 values), per
-//! polygon corner (2 each), then lx and ly.
+//! (a `Point` 2 slots, a `Point3` 3, a scalar 1, the polygon 2 per corner, 3 for a `Polygon3`);
+//! the parameters of one constraint are a flat vector in declaration order (`f64` 1 value,
+//! `Point` 2, `Point3` 3, `Polygon` 2 per corner, `Polygon3` 3 per corner). A kernel compiled
+//! periodic ([`Options`]) reads two more stencil slots, gamma and eps, and after its own
+//! parameters an image shift per point (2 values, 3 in a 3D box), per polygon corner (the same),
+//! then lx and ly, and lz in a 3D box.
 
 mod eval;
 mod exec;
@@ -106,7 +107,7 @@ impl Kernel {
 
     /// The stencil length for `corners` polygon corners (ignored without a polygon).
     pub fn stencil_len(&self, corners: usize) -> usize {
-        self.layout.fixed + if self.tape.has_polygon() { 2 * corners } else { 0 }
+        self.layout.fixed + self.tape.corner_dim().map_or(0, |d| d * corners)
     }
 
     /// The number of parameter values of one constraint with `corners` polygon corners.
