@@ -3,6 +3,7 @@
 
 mod common;
 mod dsl;
+mod fibres;
 mod frameworks;
 mod inactive;
 mod language;

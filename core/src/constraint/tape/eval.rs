@@ -30,8 +30,10 @@ pub(super) struct Scratch {
     wraps: Vec<(i64, Vec<usize>)>,
 }
 
-/// Cells of a polygon kernel per register block (their corners are the lanes of the sums).
-pub const CELL_LANES: usize = 16;
+/// Cells of a polygon kernel per register block (their corners are the lanes of the sums): 32
+/// was 1.08x faster than 16 on the hexagonal cells' gradient and Hessian, 64 no faster than 32
+/// (`cargo bench -p rigidity-models --bench cells -- "run-time tape"`).
+pub const CELL_LANES: usize = 32;
 
 /// The code an evaluation to `order` runs.
 fn code(b: &Block, order: Order) -> &[rigidity_codegen::tape::Instr] {
@@ -328,25 +330,27 @@ fn cell_derivatives(
             slot => gradient[lay.slot(slot, 0, nc)] += outer(r),
         }
     }
-    for (((w, regs), &wt), idx) in t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.gradient) {
-        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
-            for (&i, &x) in at.iter().zip(corner(regs, r, cell)) {
-                gradient[i] += wt * x;
+    // dS_j as well, for the outer second derivatives that involve a sum, in the same pass.
+    let with_ds = hessian.is_some();
+    s.ds.resize(t.sums.len(), Vec::new());
+    for ((((w, regs), &wt), idx), ds) in
+        t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.gradient).zip(&mut s.ds)
+    {
+        ds.clear();
+        if with_ds {
+            ds.resize(n, 0.0);
+            for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
+                let x = corner(regs, r, cell);
+                scatter(gradient, at, x, wt);
+                scatter(ds, at, x, 1.0);
+            }
+        } else {
+            for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
+                scatter(gradient, at, corner(regs, r, cell), wt);
             }
         }
     }
     let Some(hessian) = hessian else { return };
-    // dS_j, for the outer second derivatives that involve a sum.
-    s.ds.resize(t.sums.len(), Vec::new());
-    for (((w, regs), ds), idx) in t.sums.iter().zip(&s.sums).zip(&mut s.ds).zip(&plan.gradient) {
-        ds.clear();
-        ds.resize(n, 0.0);
-        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
-            for (&i, &x) in at.iter().zip(corner(regs, r, cell)) {
-                ds[i] += x;
-            }
-        }
-    }
     for &(a, b, r) in &o.hessian {
         let h = outer(r);
         match (o.vars[a], o.vars[b]) {
@@ -388,15 +392,19 @@ fn cell_derivatives(
             w.hessian.iter().zip(upper.chunks_exact(nc).zip(lower.chunks_exact(nc)))
         {
             let x = corner(regs, r, cell);
-            for (&i, &x) in up.iter().zip(x) {
-                hessian[i] += wt * x;
-            }
+            scatter(hessian, up, x, wt);
             if a != b {
-                for (&i, &x) in lo.iter().zip(x) {
-                    hessian[i] += wt * x;
-                }
+                scatter(hessian, lo, x, wt);
             }
         }
+    }
+}
+
+/// `out[i] += w x` for each planned index i of `at` and value x of `xs`.
+#[inline(always)]
+fn scatter(out: &mut [f64], at: &[usize], xs: &[f64], w: f64) {
+    for (&i, &x) in at.iter().zip(xs) {
+        out[i] += w * x;
     }
 }
 
