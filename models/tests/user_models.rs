@@ -300,6 +300,8 @@ fn a_model_that_cannot_be_built_gets_an_error_naming_the_key_and_the_place() {
          "key `trivial`: a periodic box has no rotations"),
         ("cube", Box::new(|d: &mut Value| { d.as_object_mut().unwrap().remove("source"); }),
          "key `source`: missing required key"),
+        ("cube", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0][0] = serde_json::json!([])),
+         "key `constraints[0].stencils[0][0]`: expected a point index or [i, sx, sy] for the input `a`"),
         ("cubic_box", Box::new(|d: &mut Value| d["constraints"][0]["stencils"][0][1] = serde_json::json!([1, 0, 0])),
          "key `constraints[0].stencils[0][1]`: expected a point index or [i, sx, sy, sz] for the input `b`"),
         ("cubic_box", Box::new(|d: &mut Value| d["positions"][2] = serde_json::json!([0.0, 1.0])),

@@ -269,7 +269,7 @@ impl Reader<'_> {
         let box_dim = self.lattice.map(|l| if l.lz.is_some() { 3 } else { 2 });
         let form = if box_dim == Some(3) { "[i, sx, sy, sz]" } else { "[i, sx, sy]" };
         match e {
-            Value::Array(xs) if xs.len().checked_sub(1) == box_dim => {
+            Value::Array(xs) if box_dim.is_some() && xs.len().checked_sub(1) == box_dim => {
                 let point = index(&xs[0], &format!("{key}[0]"), n, "position")?;
                 let mut s = [0; 3];
                 for c in 1..xs.len() {
