@@ -248,14 +248,42 @@ fn type_name(ty: &Type) -> Option<String> {
 /// Read the function; every problem is returned with its span.
 pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
     let mut errors = Vec::new();
-    let mut inputs = Vec::new();
-    let mut params = Vec::new();
     let sig = &item.sig;
     if !sig.generics.params.is_empty() {
         errors
             .push(syn::Error::new(sig.generics.span(), "a constraint takes no generic parameters"));
     }
-    let returns = match &sig.output {
+    let returns = returns(sig, &mut errors);
+    let (inputs, params, polygons) = arguments(sig, &mut errors);
+    check_corner_params(sig, &inputs, &mut errors);
+    let Some((lets, body)) = statements(&item, &mut errors) else {
+        return Err(errors);
+    };
+    if returns != Returns::Scalar && (polygons > 0 || !params.is_empty()) {
+        errors.push(syn::Error::new(
+            sig.ident.span(),
+            "a function returning a point is a helper: its arguments are `f64`, `Point` and `Point3`, without `#[param]` or a polygon",
+        ));
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    Ok(Spec {
+        vis: item.vis.clone(),
+        name: sig.ident.clone(),
+        attrs: item.attrs.iter().filter(|a| a.path().is_ident("doc")).cloned().collect(),
+        inputs,
+        params,
+        lets,
+        body,
+        returns,
+        periodic: None,
+    })
+}
+
+/// What the function returns.
+fn returns(sig: &syn::Signature, errors: &mut Vec<syn::Error>) -> Returns {
+    match &sig.output {
         ReturnType::Type(_, ty) => match type_name(ty).as_deref() {
             Some("f64") => Returns::Scalar,
             Some("Point") => Returns::Point,
@@ -272,7 +300,17 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             errors.push(syn::Error::new(other.span(), "a constraint returns `f64`"));
             Returns::Scalar
         }
-    };
+    }
+}
+
+/// The differentiated inputs and the `#[param]` parameters, and how many polygons are among
+/// the inputs.
+fn arguments(
+    sig: &syn::Signature,
+    errors: &mut Vec<syn::Error>,
+) -> (Vec<Input>, Vec<Param>, usize) {
+    let mut inputs = Vec::new();
+    let mut params = Vec::new();
     let mut polygons = 0;
     for arg in &sig.inputs {
         let FnArg::Typed(pt) = arg else {
@@ -339,6 +377,11 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             inputs.push(Input { name, kind });
         }
     }
+    (inputs, params, polygons)
+}
+
+/// A per-corner parameter needs a polygon input of its own dimension.
+fn check_corner_params(sig: &syn::Signature, inputs: &[Input], errors: &mut Vec<syn::Error>) {
     let corner_dim = inputs.iter().find_map(|i: &Input| i.kind.corner_dim());
     for arg in &sig.inputs {
         let FnArg::Typed(pt) = arg else { continue };
@@ -366,6 +409,10 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             _ => {}
         }
     }
+}
+
+/// The let-bindings and the final expression, or `None` without one.
+fn statements(item: &ItemFn, errors: &mut Vec<syn::Error>) -> Option<(Vec<(Ident, Expr)>, Expr)> {
     let mut lets = Vec::new();
     let mut body = None;
     let n = item.block.stmts.len();
@@ -400,26 +447,7 @@ pub fn parse(item: ItemFn) -> Result<Spec, Vec<syn::Error>> {
             item.block.span(),
             "the body must end with the constraint's value (an expression without `;`)",
         ));
-        return Err(errors);
+        return None;
     };
-    if returns != Returns::Scalar && (polygons > 0 || !params.is_empty()) {
-        errors.push(syn::Error::new(
-            sig.ident.span(),
-            "a function returning a point is a helper: its arguments are `f64`, `Point` and `Point3`, without `#[param]` or a polygon",
-        ));
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    Ok(Spec {
-        vis: item.vis.clone(),
-        name: sig.ident.clone(),
-        attrs: item.attrs.iter().filter(|a| a.path().is_ident("doc")).cloned().collect(),
-        inputs,
-        params,
-        lets,
-        body,
-        returns,
-        periodic: None,
-    })
+    Some((lets, body))
 }

@@ -206,119 +206,9 @@ impl Configuration {
             }
             None => return Err(bad("format", "expected the string \"rigidity/1\"")),
         }
-        let kind = match get("kind")?.as_str() {
-            Some("spring") => Kind::Spring,
-            Some("vertex") => Kind::Vertex,
-            Some("disks") => Kind::Disks,
-            Some("framework") => Kind::Framework,
-            Some("model") => Kind::Model,
-            Some("voronoi") => Kind::Voronoi,
-            Some(other) => {
-                let other = shortened(other);
-                return Err(bad(
-                    "kind",
-                    format!(
-                        "unknown kind \"{other}\" (spring, vertex, voronoi, disks, framework or model)"
-                    ),
-                ));
-            }
-            None => return Err(bad("kind", "expected a string")),
-        };
-        let periodic_box = match obj.get("box") {
-            None | Some(Value::Null) => None,
-            Some(b) => {
-                let bo = b.as_object().ok_or_else(|| {
-                    bad("box", format!("expected an object, found {}", type_name(b)))
-                })?;
-                let f = |k: &str| -> Result<f64, ModelError> {
-                    let key = at("box", k);
-                    number(bo.get(k).ok_or_else(|| bad(&key, "missing required key"))?, &key)
-                };
-                let (lx, ly) = (f("lx")?, f("ly")?);
-                let gamma = match bo.get("gamma") {
-                    None => 0.0,
-                    Some(g) => number(g, "box.gamma")?,
-                };
-                let lz = match bo.get("lz") {
-                    None | Some(Value::Null) => None,
-                    Some(_) if kind != Kind::Model => {
-                        return Err(bad(
-                            "box.lz",
-                            format!(
-                                "a 3D box is for kind \"model\"; kind \"{}\" is two-dimensional in a box",
-                                kind.as_str()
-                            ),
-                        ))
-                    }
-                    Some(z) => Some(number(z, "box.lz")?),
-                };
-                let sides = [("box.lx", lx), ("box.ly", ly), ("box.lz", lz.unwrap_or(1.0))];
-                for (k, v) in sides {
-                    if v <= 0.0 {
-                        return Err(bad(k, format!("box side must be positive, found {v}")));
-                    }
-                    if v < 1.0 / MAX_MAGNITUDE {
-                        return Err(bad(k, format!("box side {v:e} is below the supported 1e-50")));
-                    }
-                }
-                Some(PeriodicBox { lx, ly, gamma, lz })
-            }
-        };
-        if periodic_box.is_none() && !matches!(kind, Kind::Framework | Kind::Model) {
-            return Err(bad(
-                "box",
-                format!("a periodic box is required for kind \"{}\"", kind.as_str()),
-            ));
-        }
-        let pos = array(get("positions")?, "positions")?;
-        let mut dim = 0;
-        let mut positions = Vec::with_capacity(2 * pos.len());
-        for (p, v) in pos.iter().enumerate() {
-            let key = format!("positions[{p}]");
-            let xs = array(v, &key)?;
-            let box3 = periodic_box.is_some_and(|b| b.lz.is_some());
-            if box3 && xs.len() != 3 {
-                return Err(bad(
-                    &key,
-                    format!("expected [x, y, z] in a 3D box, found {} components", xs.len()),
-                ));
-            }
-            let allowed3 = match kind {
-                Kind::Framework => periodic_box.is_none(),
-                Kind::Model => periodic_box.is_none() || box3,
-                _ => false,
-            };
-            if xs.len() == 3 && kind == Kind::Model && !allowed3 {
-                return Err(bad(
-                    &key,
-                    "has 3 components, and the box is 2D: a 3D box gives its side `lz`",
-                ));
-            }
-            if !(xs.len() == 2 || (xs.len() == 3 && allowed3)) {
-                return Err(bad(
-                    &key,
-                    format!(
-                        "expected [x, y]{}, found {} components",
-                        if allowed3 { " or [x, y, z]" } else { "" },
-                        xs.len()
-                    ),
-                ));
-            }
-            if dim == 0 {
-                dim = xs.len();
-            } else if xs.len() != dim {
-                return Err(bad(
-                    &key,
-                    format!("has {} components, earlier positions have {dim}", xs.len()),
-                ));
-            }
-            for (c, x) in xs.iter().enumerate() {
-                positions.push(number(x, &format!("{key}[{c}]"))?);
-            }
-        }
-        if dim == 0 {
-            dim = 2;
-        }
+        let kind = read_kind(obj)?;
+        let periodic_box = read_box(obj, kind)?;
+        let (dim, positions) = read_positions(obj, kind, periodic_box)?;
         let n = positions.len() / dim;
         let params = match obj.get("params") {
             None | Some(Value::Null) => Map::new(),
@@ -327,111 +217,11 @@ impl Configuration {
                 return Err(bad("params", format!("expected an object, found {}", type_name(v))))
             }
         };
-        let mut edges = Vec::new();
-        if let Some(ev) = obj.get("edges") {
-            for (e, v) in array(ev, "edges")?.iter().enumerate() {
-                let key = format!("edges[{e}]");
-                let xs = array(v, &key)?;
-                if xs.len() != 2 && xs.len() != 4 {
-                    return Err(bad(
-                        &key,
-                        format!("expected [i, j] or [i, j, sx, sy], found {} entries", xs.len()),
-                    ));
-                }
-                let i = index(&xs[0], &format!("{key}[0]"), n, "position")?;
-                let j = index(&xs[1], &format!("{key}[1]"), n, "position")?;
-                let s = if xs.len() == 4 {
-                    [shift(&xs[2], &format!("{key}[2]"))?, shift(&xs[3], &format!("{key}[3]"))?]
-                } else {
-                    [0, 0]
-                };
-                if periodic_box.is_none() && s != [0, 0] {
-                    return Err(bad(&key, "image shifts need a periodic box"));
-                }
-                edges.push(Edge { i, j, shift: s });
-            }
-        }
-        let mut cells = Vec::new();
-        if let Some(cv) = obj.get("cells") {
-            for (c, v) in array(cv, "cells")?.iter().enumerate() {
-                let key = format!("cells[{c}]");
-                let corners = array(v, &key)?;
-                if corners.len() < 3 {
-                    return Err(bad(
-                        &key,
-                        format!("a cell needs at least 3 corners, found {}", corners.len()),
-                    ));
-                }
-                let mut cell = Vec::with_capacity(corners.len());
-                for (k, cv) in corners.iter().enumerate() {
-                    let ck = format!("{key}[{k}]");
-                    let xs = array(cv, &ck)?;
-                    if xs.len() != 3 {
-                        return Err(bad(
-                            &ck,
-                            format!("expected [v, sx, sy], found {} entries", xs.len()),
-                        ));
-                    }
-                    let vtx = index(&xs[0], &format!("{ck}[0]"), n, "position")?;
-                    let corner = Corner {
-                        v: vtx,
-                        shift: [
-                            shift(&xs[1], &format!("{ck}[1]"))?,
-                            shift(&xs[2], &format!("{ck}[2]"))?,
-                        ],
-                    };
-                    if let Some(j) = cell.iter().position(|c: &Corner| *c == corner) {
-                        return Err(bad(
-                            &ck,
-                            format!(
-                                "repeats corner {j} of the cell (vertex {vtx}, shift {:?})",
-                                corner.shift
-                            ),
-                        ));
-                    }
-                    cell.push(corner);
-                }
-                cells.push(cell);
-            }
-        }
-        let mut radii = Vec::new();
-        if let Some(rv) = obj.get("radii") {
-            for (i, v) in array(rv, "radii")?.iter().enumerate() {
-                let key = format!("radii[{i}]");
-                let r = number(v, &key)?;
-                if r <= 0.0 {
-                    return Err(bad(&key, format!("radius must be positive, found {r}")));
-                }
-                radii.push(r);
-            }
-        }
-        let mut pinned = Vec::new();
-        if let Some(pv) = obj.get("pinned") {
-            for (k, v) in array(pv, "pinned")?.iter().enumerate() {
-                pinned.push(index(v, &format!("pinned[{k}]"), n, "position")?);
-            }
-        }
-        let metadata = obj
-            .iter()
-            .filter(|(k, _)| {
-                let k = k.as_str();
-                let common = [
-                    "format",
-                    "kind",
-                    "box",
-                    "positions",
-                    "params",
-                    "edges",
-                    "cells",
-                    "radii",
-                    "pinned",
-                ];
-                let read =
-                    common.contains(&k) || (kind == Kind::Model && ModelSpec::KEYS.contains(&k));
-                !read
-            })
-            .map(|(k, v)| (k.clone(), v.clone()))
-            .collect();
+        let edges = read_edges(obj, n, periodic_box.is_some())?;
+        let cells = read_cells(obj, n)?;
+        let radii = read_radii(obj)?;
+        let pinned = read_pinned(obj, n)?;
+        let metadata = read_metadata(obj, kind);
         let model = if kind == Kind::Model { Some(ModelSpec::from_object(obj)?) } else { None };
         let cfg = Configuration {
             model,
@@ -655,4 +445,265 @@ impl Configuration {
             serde_json::to_string_pretty(&self.to_value()).expect("a JSON value always serialises");
         crate::format::io::write_atomic(path, text.as_bytes())
     }
+}
+
+/// The key `kind`.
+fn read_kind(obj: &Map<String, Value>) -> Result<Kind, ModelError> {
+    let get = |k: &str| obj.get(k).ok_or_else(|| bad(k, "missing required key"));
+    Ok(match get("kind")?.as_str() {
+        Some("spring") => Kind::Spring,
+        Some("vertex") => Kind::Vertex,
+        Some("disks") => Kind::Disks,
+        Some("framework") => Kind::Framework,
+        Some("model") => Kind::Model,
+        Some("voronoi") => Kind::Voronoi,
+        Some(other) => {
+            let other = shortened(other);
+            return Err(bad(
+                "kind",
+                format!(
+                    "unknown kind \"{other}\" (spring, vertex, voronoi, disks, framework or model)"
+                ),
+            ));
+        }
+        None => return Err(bad("kind", "expected a string")),
+    })
+}
+
+/// The key `box`: a 2D box, or a 3D one (with `lz`) for kind `model`.
+fn read_box(obj: &Map<String, Value>, kind: Kind) -> Result<Option<PeriodicBox>, ModelError> {
+    let periodic_box = match obj.get("box") {
+        None | Some(Value::Null) => None,
+        Some(b) => {
+            let bo = b
+                .as_object()
+                .ok_or_else(|| bad("box", format!("expected an object, found {}", type_name(b))))?;
+            let f = |k: &str| -> Result<f64, ModelError> {
+                let key = at("box", k);
+                number(bo.get(k).ok_or_else(|| bad(&key, "missing required key"))?, &key)
+            };
+            let (lx, ly) = (f("lx")?, f("ly")?);
+            let gamma = match bo.get("gamma") {
+                None => 0.0,
+                Some(g) => number(g, "box.gamma")?,
+            };
+            let lz = match bo.get("lz") {
+                None | Some(Value::Null) => None,
+                Some(_) if kind != Kind::Model => {
+                    return Err(bad(
+                        "box.lz",
+                        format!(
+                        "a 3D box is for kind \"model\"; kind \"{}\" is two-dimensional in a box",
+                        kind.as_str()
+                    ),
+                    ))
+                }
+                Some(z) => Some(number(z, "box.lz")?),
+            };
+            let sides = [("box.lx", lx), ("box.ly", ly), ("box.lz", lz.unwrap_or(1.0))];
+            for (k, v) in sides {
+                if v <= 0.0 {
+                    return Err(bad(k, format!("box side must be positive, found {v}")));
+                }
+                if v < 1.0 / MAX_MAGNITUDE {
+                    return Err(bad(k, format!("box side {v:e} is below the supported 1e-50")));
+                }
+            }
+            Some(PeriodicBox { lx, ly, gamma, lz })
+        }
+    };
+    if periodic_box.is_none() && !matches!(kind, Kind::Framework | Kind::Model) {
+        return Err(bad(
+            "box",
+            format!("a periodic box is required for kind \"{}\"", kind.as_str()),
+        ));
+    }
+    Ok(periodic_box)
+}
+
+/// The key `positions`: their dimension (2 or 3, as the kind and the box allow) and the
+/// coordinates, flat.
+fn read_positions(
+    obj: &Map<String, Value>,
+    kind: Kind,
+    periodic_box: Option<PeriodicBox>,
+) -> Result<(usize, Vec<f64>), ModelError> {
+    let get = |k: &str| obj.get(k).ok_or_else(|| bad(k, "missing required key"));
+    let pos = array(get("positions")?, "positions")?;
+    let mut dim = 0;
+    let mut positions = Vec::with_capacity(2 * pos.len());
+    for (p, v) in pos.iter().enumerate() {
+        let key = format!("positions[{p}]");
+        let xs = array(v, &key)?;
+        let box3 = periodic_box.is_some_and(|b| b.lz.is_some());
+        if box3 && xs.len() != 3 {
+            return Err(bad(
+                &key,
+                format!("expected [x, y, z] in a 3D box, found {} components", xs.len()),
+            ));
+        }
+        let allowed3 = match kind {
+            Kind::Framework => periodic_box.is_none(),
+            Kind::Model => periodic_box.is_none() || box3,
+            _ => false,
+        };
+        if xs.len() == 3 && kind == Kind::Model && !allowed3 {
+            return Err(bad(
+                &key,
+                "has 3 components, and the box is 2D: a 3D box gives its side `lz`",
+            ));
+        }
+        if !(xs.len() == 2 || (xs.len() == 3 && allowed3)) {
+            return Err(bad(
+                &key,
+                format!(
+                    "expected [x, y]{}, found {} components",
+                    if allowed3 { " or [x, y, z]" } else { "" },
+                    xs.len()
+                ),
+            ));
+        }
+        if dim == 0 {
+            dim = xs.len();
+        } else if xs.len() != dim {
+            return Err(bad(
+                &key,
+                format!("has {} components, earlier positions have {dim}", xs.len()),
+            ));
+        }
+        for (c, x) in xs.iter().enumerate() {
+            positions.push(number(x, &format!("{key}[{c}]"))?);
+        }
+    }
+    if dim == 0 {
+        dim = 2;
+    }
+    Ok((dim, positions))
+}
+
+/// The key `edges`, over `n` points.
+fn read_edges(obj: &Map<String, Value>, n: usize, periodic: bool) -> Result<Vec<Edge>, ModelError> {
+    let mut edges = Vec::new();
+    if let Some(ev) = obj.get("edges") {
+        for (e, v) in array(ev, "edges")?.iter().enumerate() {
+            let key = format!("edges[{e}]");
+            let xs = array(v, &key)?;
+            if xs.len() != 2 && xs.len() != 4 {
+                return Err(bad(
+                    &key,
+                    format!("expected [i, j] or [i, j, sx, sy], found {} entries", xs.len()),
+                ));
+            }
+            let i = index(&xs[0], &format!("{key}[0]"), n, "position")?;
+            let j = index(&xs[1], &format!("{key}[1]"), n, "position")?;
+            let s = if xs.len() == 4 {
+                [shift(&xs[2], &format!("{key}[2]"))?, shift(&xs[3], &format!("{key}[3]"))?]
+            } else {
+                [0, 0]
+            };
+            if !periodic && s != [0, 0] {
+                return Err(bad(&key, "image shifts need a periodic box"));
+            }
+            edges.push(Edge { i, j, shift: s });
+        }
+    }
+    Ok(edges)
+}
+
+/// The key `cells`, over `n` points.
+fn read_cells(obj: &Map<String, Value>, n: usize) -> Result<Vec<Vec<Corner>>, ModelError> {
+    let mut cells = Vec::new();
+    if let Some(cv) = obj.get("cells") {
+        for (c, v) in array(cv, "cells")?.iter().enumerate() {
+            let key = format!("cells[{c}]");
+            let corners = array(v, &key)?;
+            if corners.len() < 3 {
+                return Err(bad(
+                    &key,
+                    format!("a cell needs at least 3 corners, found {}", corners.len()),
+                ));
+            }
+            let mut cell = Vec::with_capacity(corners.len());
+            for (k, cv) in corners.iter().enumerate() {
+                let ck = format!("{key}[{k}]");
+                let xs = array(cv, &ck)?;
+                if xs.len() != 3 {
+                    return Err(bad(
+                        &ck,
+                        format!("expected [v, sx, sy], found {} entries", xs.len()),
+                    ));
+                }
+                let vtx = index(&xs[0], &format!("{ck}[0]"), n, "position")?;
+                let corner = Corner {
+                    v: vtx,
+                    shift: [
+                        shift(&xs[1], &format!("{ck}[1]"))?,
+                        shift(&xs[2], &format!("{ck}[2]"))?,
+                    ],
+                };
+                if let Some(j) = cell.iter().position(|c: &Corner| *c == corner) {
+                    return Err(bad(
+                        &ck,
+                        format!(
+                            "repeats corner {j} of the cell (vertex {vtx}, shift {:?})",
+                            corner.shift
+                        ),
+                    ));
+                }
+                cell.push(corner);
+            }
+            cells.push(cell);
+        }
+    }
+    Ok(cells)
+}
+
+/// The key `radii`.
+fn read_radii(obj: &Map<String, Value>) -> Result<Vec<f64>, ModelError> {
+    let mut radii = Vec::new();
+    if let Some(rv) = obj.get("radii") {
+        for (i, v) in array(rv, "radii")?.iter().enumerate() {
+            let key = format!("radii[{i}]");
+            let r = number(v, &key)?;
+            if r <= 0.0 {
+                return Err(bad(&key, format!("radius must be positive, found {r}")));
+            }
+            radii.push(r);
+        }
+    }
+    Ok(radii)
+}
+
+/// The key `pinned`, over `n` points.
+fn read_pinned(obj: &Map<String, Value>, n: usize) -> Result<Vec<usize>, ModelError> {
+    let mut pinned = Vec::new();
+    if let Some(pv) = obj.get("pinned") {
+        for (k, v) in array(pv, "pinned")?.iter().enumerate() {
+            pinned.push(index(v, &format!("pinned[{k}]"), n, "position")?);
+        }
+    }
+    Ok(pinned)
+}
+
+/// The top-level keys the format does not read, kept as they are.
+fn read_metadata(obj: &Map<String, Value>, kind: Kind) -> Map<String, Value> {
+    obj.iter()
+        .filter(|(k, _)| {
+            let k = k.as_str();
+            let common = [
+                "format",
+                "kind",
+                "box",
+                "positions",
+                "params",
+                "edges",
+                "cells",
+                "radii",
+                "pinned",
+            ];
+            let read = common.contains(&k) || (kind == Kind::Model && ModelSpec::KEYS.contains(&k));
+            !read
+        })
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect()
 }
