@@ -253,8 +253,8 @@ pub fn decide(
             format!("combination of {} forms positive definite on {m} zero modes", forms.len());
         return Ok(out);
     }
-    let residual =
-        |z: &[f64]| forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / fscale;
+    let ctx = Indefinite { forms: &forms, fscale, tol, m };
+    let residual = |z: &[f64]| ctx.residual(z);
     if forms.len() >= 2 {
         let mut d = dual_certificate(&forms, tol)?;
         d.bound /= fscale;
@@ -278,93 +278,134 @@ pub fn decide(
         return Ok(out);
     }
     if m == 2 {
-        out.method = Method::TwoZeroModes;
-        // Zero set of the first form: one or two lines; test the others there.
-        let lines = zero_lines_2x2(&forms[0], tol)?;
-        for z in &lines {
-            if forms.iter().all(|f| quad(f, z).abs() <= tol) {
-                out.verdict = Verdict::NotSecondOrderRigid;
-                out.exact = true;
-                out.witness = Some((z.clone(), residual(z)));
-                out.note = "two zero modes: the forms share a zero line".into();
-                return Ok(out);
-            }
-        }
-        out.verdict = Verdict::SecondOrderRigid;
-        out.exact = true;
-        out.note = format!(
-            "two zero modes: the {} forms share no zero line, and no combination is definite",
-            forms.len()
-        );
-        return Ok(out);
+        return two_zero_modes(&ctx, out);
     }
     // Three or more forms on m >= 3 zero modes: the certified homotopy, where it applies.
-    if forms.len() >= 3 && forms.len() >= m - 1 && m - 1 <= MAX_UNKNOWNS && dual_zero.is_none() {
-        let (found, evidence) = real_common_zeros(&forms, tol, opts.seed);
-        let of = if forms.len() == m - 1 {
-            format!("the {} forms (their common zeros)", forms.len())
-        } else {
-            format!("{} random combinations of the {} forms", m - 1, forms.len())
-        };
-        let counts = format!(
-            "{} of the {} zeros of {of} certified (alpha test), {} real",
-            evidence.certified, evidence.paths, evidence.real
-        );
-        out.homotopy = Some(evidence);
-        match found {
-            Found::NoRealCommonZero => {
-                out.verdict = Verdict::SecondOrderRigid;
-                out.method = Method::Homotopy;
-                out.exact = true;
-                out.note = format!(
-                    "homotopy: {counts}, none a zero of every form; no combination is definite"
-                );
-                return Ok(out);
-            }
-            Found::CommonZero(z) => {
-                out.verdict = Verdict::NotSecondOrderRigid;
-                out.method = Method::Homotopy;
-                out.exact = true;
-                out.witness = Some((z.clone(), residual(&z)));
-                out.note = format!("homotopy: {counts}; a real zero of every form is the witness");
-                return Ok(out);
-            }
-            Found::Open => {}
+    let homotopy_applies =
+        forms.len() >= 3 && forms.len() >= m - 1 && m - 1 <= MAX_UNKNOWNS && dual_zero.is_none();
+    if homotopy_applies && by_homotopy(&ctx, opts, &mut out) {
+        return Ok(out);
+    }
+    by_common_zero(&ctx, dual_zero, lmin, opts, out)
+}
+
+/// The reduced forms with no definite combination, their scale and the zero tolerance, on m
+/// zero modes.
+struct Indefinite<'a> {
+    forms: &'a [Mat<f64>],
+    fscale: f64,
+    tol: f64,
+    m: usize,
+}
+
+impl Indefinite<'_> {
+    /// max_J |z^T Q_J z| relative to the forms' scale.
+    fn residual(&self, z: &[f64]) -> f64 {
+        self.forms.iter().map(|f| quad(f, z).abs()).fold(0.0f64, f64::max) / self.fscale
+    }
+}
+
+/// Two zero modes: the zero set of the first form is one or two lines; the others are tested
+/// there.
+fn two_zero_modes(ctx: &Indefinite<'_>, mut out: FormDecision) -> Result<FormDecision> {
+    out.method = Method::TwoZeroModes;
+    let lines = zero_lines_2x2(&ctx.forms[0], ctx.tol)?;
+    for z in &lines {
+        if ctx.forms.iter().all(|f| quad(f, z).abs() <= ctx.tol) {
+            out.verdict = Verdict::NotSecondOrderRigid;
+            out.exact = true;
+            out.witness = Some((z.clone(), ctx.residual(z)));
+            out.note = "two zero modes: the forms share a zero line".into();
+            return Ok(out);
         }
     }
+    out.verdict = Verdict::SecondOrderRigid;
+    out.exact = true;
+    out.note = format!(
+        "two zero modes: the {} forms share no zero line, and no combination is definite",
+        ctx.forms.len()
+    );
+    Ok(out)
+}
+
+/// The certified homotopy ([`real_common_zeros`]); `true` when it decided (`out` then holds the
+/// decision), `false` when the search must decide.
+fn by_homotopy(ctx: &Indefinite<'_>, opts: &SecondOrderOptions, out: &mut FormDecision) -> bool {
+    let (found, evidence) = real_common_zeros(ctx.forms, ctx.tol, opts.seed);
+    let of = if ctx.forms.len() == ctx.m - 1 {
+        format!("the {} forms (their common zeros)", ctx.forms.len())
+    } else {
+        format!("{} random combinations of the {} forms", ctx.m - 1, ctx.forms.len())
+    };
+    let counts = format!(
+        "{} of the {} zeros of {of} certified (alpha test), {} real",
+        evidence.certified, evidence.paths, evidence.real
+    );
+    out.homotopy = Some(evidence);
+    match found {
+        Found::NoRealCommonZero => {
+            out.verdict = Verdict::SecondOrderRigid;
+            out.method = Method::Homotopy;
+            out.exact = true;
+            out.note = format!(
+                "homotopy: {counts}, none a zero of every form; no combination is definite"
+            );
+            true
+        }
+        Found::CommonZero(z) => {
+            out.verdict = Verdict::NotSecondOrderRigid;
+            out.method = Method::Homotopy;
+            out.exact = true;
+            out.witness = Some((z.clone(), ctx.residual(&z)));
+            out.note = format!("homotopy: {counts}; a real zero of every form is the witness");
+            true
+        }
+        Found::Open => false,
+    }
+}
+
+/// m >= 3 with two or more forms: a common zero (the dual certificate's, if it is one, else the
+/// search's) is the witness; Calabi's theorem decides two forms without one.
+fn by_common_zero(
+    ctx: &Indefinite<'_>,
+    dual_zero: Option<Vec<f64>>,
+    lmin: f64,
+    opts: &SecondOrderOptions,
+    mut out: FormDecision,
+) -> Result<FormDecision> {
     // m >= 3 with two or more forms: look for a common zero (the dual's, if it is one).
-    out.method = match (forms.len(), dual_zero.is_some()) {
+    out.method = match (ctx.forms.len(), dual_zero.is_some()) {
         (2, _) => Method::Calabi,
         (_, true) => Method::DualCertificate,
         _ => Method::CommonZeroSearch,
     };
-    let found = dual_zero.or_else(|| common_zero(&forms, tol, opts));
+    let found = dual_zero.or_else(|| common_zero(ctx.forms, ctx.tol, opts));
     match found {
-        Some(z) if residual(&z) * fscale <= tol => {
+        Some(z) if ctx.residual(&z) * ctx.fscale <= ctx.tol => {
             out.verdict = Verdict::NotSecondOrderRigid;
             out.exact = true;
-            out.witness = Some((z.clone(), residual(&z)));
-            out.note = if forms.len() == 2 {
+            out.witness = Some((z.clone(), ctx.residual(&z)));
+            out.note = if ctx.forms.len() == 2 {
                 "two forms with no definite combination on >= 3 zero modes share a zero (Calabi); found".into()
             } else {
-                format!("common zero of {} forms found and verified", forms.len())
+                format!("common zero of {} forms found and verified", ctx.forms.len())
             };
         }
         best => {
-            if forms.len() == 2 {
+            if ctx.forms.len() == 2 {
                 // Calabi's theorem guarantees the zero exists; the verdict stands, the witness is the
                 // best point reached.
                 out.verdict = Verdict::NotSecondOrderRigid;
                 out.exact = true;
                 out.witness = best.map(|z| {
-                    let r = residual(&z);
+                    let r = ctx.residual(&z);
                     (z, r)
                 });
                 out.note = "two forms with no definite combination on >= 3 zero modes share a zero (Calabi); the search did not reach it to tolerance".into();
             } else {
                 out.verdict = Verdict::Undetermined;
                 out.exact = false;
-                let r = best.as_ref().map(|z| residual(z));
+                let r = best.as_ref().map(|z| ctx.residual(z));
                 let dual = out.dual.as_ref().map_or(String::new(), |d| {
                     format!(
                         "; no combination exceeds lambda_min {:.3e} relative (a density matrix of rank {} on the zero modes nearly annihilates every form)",
@@ -376,18 +417,18 @@ pub fn decide(
                         "; the homotopy certified {} of the {} zeros of {} combinations (the others are singular, on a curve or surface of zeros, or their paths were lost)",
                         h.certified,
                         h.paths,
-                        m - 1
+                        ctx.m - 1
                     ),
-                    None if forms.len() < m - 1 => format!(
+                    None if ctx.forms.len() < ctx.m - 1 => format!(
                         "; fewer forms than m - 1 = {}, so their complex common zeros are not isolated and the homotopy does not apply",
-                        m - 1
+                        ctx.m - 1
                     ),
                     None => String::new(),
                 };
                 out.note = format!(
                     "no definite combination of {} forms (best lambda_min {:.3e} relative{dual}), and no common zero found from {} starts (smallest residual {:.3e} relative){homotopy}",
-                    forms.len(),
-                    lmin / fscale,
+                    ctx.forms.len(),
+                    lmin / ctx.fscale,
                     opts.starts,
                     r.unwrap_or(f64::NAN)
                 );
