@@ -660,65 +660,13 @@ impl<'a> Lowerer<'a> {
         span: Span,
     ) -> syn::Result<Val> {
         let name = fname.to_string();
-        let arity = |n: usize| -> syn::Result<()> {
-            if args.len() == n {
-                Ok(())
-            } else {
-                Err(err(
-                    span,
-                    format!(
-                        "`{name}` takes {n} argument{}, found {}",
-                        if n == 1 { "" } else { "s" },
-                        args.len()
-                    ),
-                ))
-            }
-        };
+        let arity = |n: usize| check_arity(&name, args.len(), n, span);
         if let Some(h) = self.helpers.iter().find(|h| h.name == *fname) {
             return self.inline(ctx, h, args, scope, span);
         }
         if name == "sum" {
             arity(2)?;
-            if self.barrier.is_some() {
-                return Err(err(fname.span(), "a helper function cannot hold a sum"));
-            }
-            if ctx != Ctx::Outer {
-                return Err(err(fname.span(), "sums cannot be nested"));
-            }
-            if self.spec.corner_dim().is_none() {
-                return Err(err(
-                    fname.span(),
-                    "sum(k, ...) runs over the corners of a polygon input, and this constraint has none",
-                ));
-            }
-            let Expr::Path(ip) = args[0] else {
-                return Err(err(
-                    args[0].span(),
-                    "the first argument of sum is the index name, as sum(k, ...)",
-                ));
-            };
-            let Some(k) = ip.path.get_ident().cloned() else {
-                return Err(err(
-                    args[0].span(),
-                    "the first argument of sum is the index name, as sum(k, ...)",
-                ));
-            };
-            // A vector term is one sum per component, each its own window graph.
-            let mut comps = Vec::with_capacity(3);
-            let mut dim = 1;
-            while comps.len() < dim {
-                let j = self.sums.len();
-                self.sums.push((Lowered::default(), 0, k.clone()));
-                self.sums[j].1 = match self.expr(Ctx::Window(j), args[1], scope)? {
-                    Val::S(t) => t,
-                    Val::V(p) => {
-                        dim = p.dim;
-                        p.c[comps.len()]
-                    }
-                };
-                comps.push(self.outer.var(Slot::Sum(j)));
-            }
-            return Ok(if dim == 1 { Val::S(comps[0]) } else { Val::V(Vector::new(&comps)) });
+            return self.sum(ctx, fname, args, scope);
         }
         if name == "powi" {
             arity(2)?;
@@ -731,6 +679,64 @@ impl<'a> Lowerer<'a> {
         for a in args {
             vals.push(self.expr(ctx, a, scope)?);
         }
+        self.function(ctx, fname, args, &vals, span)
+    }
+
+    /// `sum(k, term)`: a window graph per component of the term (module docs).
+    fn sum(&mut self, ctx: Ctx, fname: &Ident, args: &[&Expr], scope: usize) -> syn::Result<Val> {
+        if self.barrier.is_some() {
+            return Err(err(fname.span(), "a helper function cannot hold a sum"));
+        }
+        if ctx != Ctx::Outer {
+            return Err(err(fname.span(), "sums cannot be nested"));
+        }
+        if self.spec.corner_dim().is_none() {
+            return Err(err(
+                fname.span(),
+                "sum(k, ...) runs over the corners of a polygon input, and this constraint has none",
+            ));
+        }
+        let Expr::Path(ip) = args[0] else {
+            return Err(err(
+                args[0].span(),
+                "the first argument of sum is the index name, as sum(k, ...)",
+            ));
+        };
+        let Some(k) = ip.path.get_ident().cloned() else {
+            return Err(err(
+                args[0].span(),
+                "the first argument of sum is the index name, as sum(k, ...)",
+            ));
+        };
+        // A vector term is one sum per component, each its own window graph.
+        let mut comps = Vec::with_capacity(3);
+        let mut dim = 1;
+        while comps.len() < dim {
+            let j = self.sums.len();
+            self.sums.push((Lowered::default(), 0, k.clone()));
+            self.sums[j].1 = match self.expr(Ctx::Window(j), args[1], scope)? {
+                Val::S(t) => t,
+                Val::V(p) => {
+                    dim = p.dim;
+                    p.c[comps.len()]
+                }
+            };
+            comps.push(self.outer.var(Slot::Sum(j)));
+        }
+        Ok(if dim == 1 { Val::S(comps[0]) } else { Val::V(Vector::new(&comps)) })
+    }
+
+    /// A function of the language applied to its lowered arguments `vals`.
+    fn function(
+        &mut self,
+        ctx: Ctx,
+        fname: &Ident,
+        args: &[&Expr],
+        vals: &[Val],
+        span: Span,
+    ) -> syn::Result<Val> {
+        let name = fname.to_string();
+        let arity = |n: usize| check_arity(&name, args.len(), n, span);
         let s = |me: &Self, i: usize| me.scalar(vals[i], args[i].span(), &format!("`{name}`"));
         let p = |me: &Self, i: usize| me.point_arg(vals[i], args[i], &format!("`{name}`"));
         let unary = ["sqrt", "exp", "ln", "sin", "cos", "tan", "acos", "asin", "abs", "pos"];
@@ -846,6 +852,15 @@ impl<'a> Lowerer<'a> {
             )),
         }
     }
+}
+
+/// That a call of `name` has the `n` arguments it takes.
+fn check_arity(name: &str, found: usize, n: usize, span: Span) -> syn::Result<()> {
+    if found == n {
+        return Ok(());
+    }
+    let plural = if n == 1 { "" } else { "s" };
+    Err(err(span, format!("`{name}` takes {n} argument{plural}, found {found}")))
 }
 
 /// sum_i a_i b_i.

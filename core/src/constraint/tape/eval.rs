@@ -127,21 +127,10 @@ fn wrapped(offset: i64, nc: usize) -> impl Iterator<Item = usize> {
     (start..nc).chain(0..start)
 }
 
-/// A kernel over a polygon, for several cells at once. Each sum's term S_j = sum_k g_j(corner k)
-/// runs over lanes that are the corners of all the cells side by side; the outer F(S, x) over
-/// lanes that are the cells. Then, per cell and as `order` asks, dF = sum_j F_{S_j} dS_j + F_x
-/// and d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T + F_xx + the cross terms
-/// F_{S_j x}. Writes `values[c]`, and the gradients (n_c each) and Hessians (n_c^2 each) back to
-/// back, zeroed first.
-pub(super) fn polygons(
-    k: &Kernel,
-    order: Order,
-    cells: &Cells<'_>,
-    s: &mut Scratch,
-    values: &mut [f64],
-    gradients: &mut [f64],
-    hessians: &mut [f64],
-) {
+/// The lane tables of a chunk of cells: each cell's corners, first corner lane and parameter
+/// starts; per corner lane where its cell's polygon and parameters start; and for every corner
+/// offset o a term reads, d ((k + o) mod nc) per lane.
+fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
     let (t, lay) = (&*k.tape, &*k.layout);
     let nparams = t.params.len();
     let ncells = cells.q_at.len() - 1;
@@ -159,8 +148,6 @@ pub(super) fn polygons(
     }
     let lanes = s.lane_at[ncells];
     let (corners, lane_at, pstarts) = (&s.corners, &s.lane_at, &s.pstarts);
-    let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
-    let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
     let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
 
     // Per corner lane: where its cell's polygon and parameters start, and d ((k + o) mod nc) for
@@ -197,6 +184,32 @@ pub(super) fn polygons(
             s.wraps.push((o, tab));
         }
     }
+}
+
+/// A kernel over a polygon, for several cells at once. Each sum's term S_j = sum_k g_j(corner k)
+/// runs over lanes that are the corners of all the cells side by side; the outer F(S, x) over
+/// lanes that are the cells. Then, per cell and as `order` asks, dF = sum_j F_{S_j} dS_j + F_x
+/// and d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T + F_xx + the cross terms
+/// F_{S_j x}. Writes `values[c]`, and the gradients (n_c each) and Hessians (n_c^2 each) back to
+/// back, zeroed first.
+pub(super) fn polygons(
+    k: &Kernel,
+    order: Order,
+    cells: &Cells<'_>,
+    s: &mut Scratch,
+    values: &mut [f64],
+    gradients: &mut [f64],
+    hessians: &mut [f64],
+) {
+    let (t, lay) = (&*k.tape, &*k.layout);
+    let nparams = t.params.len();
+    let ncells = cells.q_at.len() - 1;
+    lane_tables(k, cells, s);
+    let lanes = s.lane_at[ncells];
+    let (corners, lane_at, pstarts) = (&s.corners, &s.lane_at, &s.pstarts);
+    let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
+    let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
+    let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
     let (lane_q, lane_p, wraps) = (&s.lane_q, &s.lane_p, &s.wraps);
     let wrap_of =
         |o: i64| &wraps.iter().find(|(x, _)| *x == o).expect("every offset has a table").1;
