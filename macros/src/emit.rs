@@ -336,8 +336,6 @@ fn hess_store(
 /// The body of `LocalKernel::evaluate`.
 pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let lay = layout(spec);
-    let fixed = lay.fixed;
-    let name = spec.name.to_string();
     let outer_vars = prog.outer.vars.clone();
     let od = derivatives(&mut prog.outer.graph, prog.value, outer_vars.len());
     let sum_derivs: Vec<Derivs> = prog
@@ -360,60 +358,9 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let assign = prog.sums.is_empty();
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
 
-    // Checks on the stencil length and per-corner parameters.
-    let mut prelude = TokenStream::new();
-    prelude.extend(quote!(let __n = q.len();));
-    if lay.polygon.is_some() {
-        let min = fixed + 3 * lay.corner_dim;
-        let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
-        let message = format!("constraint `{{}}` reads {{}} fixed slots and a polygon of at least 3 corners ({} slots each); the stencil has {{}}", lay.corner_dim);
-        prelude.extend(quote!(
-            if __n < #min || (__n - #fixed) % #d != 0 {
-                return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, __n)));
-            }
-            let __nc = (__n - #fixed) / #d;
-        ));
-        for p in &spec.params {
-            if p.kind.corner_dim().is_some() {
-                let pn = &p.name;
-                let ps = pn.to_string();
-                prelude.extend(quote!(
-                    if params.#pn.len() != __nc {
-                        return Err(::rigidity_core::LocalError::singular(None, format!(
-                            "parameter `{}` has {} entries for a polygon of {} corners", #ps, params.#pn.len(), __nc)));
-                    }
-                ));
-            }
-        }
-    } else {
-        prelude.extend(quote!(
-            if __n != #fixed {
-                return Err(::rigidity_core::LocalError::singular(None, format!("constraint `{}` reads {} slots; the stencil has {}", #name, #fixed, __n)));
-            }
-        ));
-    }
+    let prelude = prelude(spec, &lay);
 
-    // Corner indices k + o (mod n) for every offset any window reads.
-    let mut offsets: Vec<i64> = prog.sums.iter().flat_map(|(w, _)| w.offsets()).collect();
-    offsets.sort();
-    offsets.dedup();
-    let corner_indices: TokenStream = offsets
-        .iter()
-        .map(|&o| {
-            let k = corner_ident(o);
-            // The polygon has at least 3 corners, so offsets up to 2 wrap with one comparison.
-            let m = o.unsigned_abs() as usize;
-            if o == 0 {
-                quote!(let #k = __k;)
-            } else if o > 0 && m < 3 {
-                quote!(let #k = if __k + #m >= __nc { __k + #m - __nc } else { __k + #m };)
-            } else if o < 0 && m < 3 {
-                quote!(let #k = if __k >= #m { __k - #m } else { __k + __nc - #m };)
-            } else {
-                quote!(let #k = ((__k as i64 + #o).rem_euclid(__nc as i64)) as usize;)
-            }
-        })
-        .collect();
+    let corner_indices = corner_indices(prog);
 
     // Sums whose outer weight F_{S_j} does not depend on any sum (F linear in the sums, as for a
     // cell's area or perimeter): one pass over the corners gives value, gradient and Hessian.
@@ -439,18 +386,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         );
     }
 
-    // Pass 1: the sums' values.
-    let mut pass1 = TokenStream::new();
-    for (j, (w, t)) in prog.sums.iter().enumerate() {
-        let s = format_ident!("__s{}", j);
-        let wv = window_var(&lay, w);
-        let wp = |i: usize| param_expr(spec, w.params[i]);
-        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
-        let body = we.emit(&[*t]);
-        let tv = we.get(*t);
-        pass1.extend(quote!(let mut #s = 0.0f64;));
-        pass1.extend(quote!(for __k in 0..__nc { #corner_indices #body #s += #tv; }));
-    }
+    let pass1 = sum_values(spec, prog, &lay, &corner_indices);
 
     let value_code = oe.emit(&[prog.value]);
     let value = oe.get(prog.value);
@@ -572,6 +508,92 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         }
         Ok(())
     }
+}
+
+/// Checks on the stencil length and the per-corner parameters' lengths; `__n` is the stencil
+/// length and, with a polygon, `__nc` its number of corners.
+fn prelude(spec: &Spec, lay: &Layout) -> TokenStream {
+    let fixed = lay.fixed;
+    let name = spec.name.to_string();
+    let mut prelude = TokenStream::new();
+    prelude.extend(quote!(let __n = q.len();));
+    if lay.polygon.is_some() {
+        let min = fixed + 3 * lay.corner_dim;
+        let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
+        let message = format!("constraint `{{}}` reads {{}} fixed slots and a polygon of at least 3 corners ({} slots each); the stencil has {{}}", lay.corner_dim);
+        prelude.extend(quote!(
+            if __n < #min || (__n - #fixed) % #d != 0 {
+                return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, __n)));
+            }
+            let __nc = (__n - #fixed) / #d;
+        ));
+        for p in &spec.params {
+            if p.kind.corner_dim().is_some() {
+                let pn = &p.name;
+                let ps = pn.to_string();
+                prelude.extend(quote!(
+                    if params.#pn.len() != __nc {
+                        return Err(::rigidity_core::LocalError::singular(None, format!(
+                            "parameter `{}` has {} entries for a polygon of {} corners", #ps, params.#pn.len(), __nc)));
+                    }
+                ));
+            }
+        }
+    } else {
+        prelude.extend(quote!(
+            if __n != #fixed {
+                return Err(::rigidity_core::LocalError::singular(None, format!("constraint `{}` reads {} slots; the stencil has {}", #name, #fixed, __n)));
+            }
+        ));
+    }
+
+    prelude
+}
+
+/// Corner indices k + o (mod n) for every offset any window reads.
+fn corner_indices(prog: &Program) -> TokenStream {
+    let mut offsets: Vec<i64> = prog.sums.iter().flat_map(|(w, _)| w.offsets()).collect();
+    offsets.sort();
+    offsets.dedup();
+    offsets
+        .iter()
+        .map(|&o| {
+            let k = corner_ident(o);
+            // The polygon has at least 3 corners, so offsets up to 2 wrap with one comparison.
+            let m = o.unsigned_abs() as usize;
+            if o == 0 {
+                quote!(let #k = __k;)
+            } else if o > 0 && m < 3 {
+                quote!(let #k = if __k + #m >= __nc { __k + #m - __nc } else { __k + #m };)
+            } else if o < 0 && m < 3 {
+                quote!(let #k = if __k >= #m { __k - #m } else { __k + __nc - #m };)
+            } else {
+                quote!(let #k = ((__k as i64 + #o).rem_euclid(__nc as i64)) as usize;)
+            }
+        })
+        .collect()
+}
+
+/// Pass 1: the sums' values `__s{j}`, each one loop over the corners.
+fn sum_values(
+    spec: &Spec,
+    prog: &Program,
+    lay: &Layout,
+    corner_indices: &TokenStream,
+) -> TokenStream {
+    let mut pass1 = TokenStream::new();
+    for (j, (w, t)) in prog.sums.iter().enumerate() {
+        let s = format_ident!("__s{}", j);
+        let wv = window_var(lay, w);
+        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let body = we.emit(&[*t]);
+        let tv = we.get(*t);
+        pass1.extend(quote!(let mut #s = 0.0f64;));
+        pass1.extend(quote!(for __k in 0..__nc { #corner_indices #body #s += #tv; }));
+    }
+
+    pass1
 }
 
 /// One pass over the corners when F is linear in every sum: the weights F_{S_j} are known before
