@@ -397,88 +397,10 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let hess_code = oe.emit(&hess_roots);
     let (grad_store, hess_store_code) =
         fixed_stores(&oe, &lay, &od, &outer_vars, &fixed_vars, assign);
-    let h_of = |i: usize, j: usize| od.h(i, j);
 
     // Pass 2: window gradients into dS_j, and window Hessians weighted by F_{S_j}.
-    let mut buffers = TokenStream::new();
-    let mut pass2 = TokenStream::new();
-    let mut sum_grad = TokenStream::new();
-    let mut sum_hess = TokenStream::new();
-    for (j, ((w, _), wd)) in prog.sums.iter().zip(&sum_derivs).enumerate() {
-        let Some(sv) = sum_var(j) else { continue };
-        let ds = format_ident!("__ds{}", j);
-        let ds_stack = format_ident!("__ds{}_stack", j);
-        let ds_heap = format_ident!("__ds{}_heap", j);
-        buffers.extend(quote!(
-            let mut #ds_stack = [0.0f64; #STACK];
-            let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
-            let #ds: &mut [f64] = if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
-        ));
-        let wv = window_var(&lay, w);
-        let wp = |i: usize| param_expr(spec, w.params[i]);
-        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
-        let mut body = we.emit(&wd.grad);
-        for (v, &gid) in wd.grad.iter().enumerate() {
-            if w.graph.constant(gid) == Some(0.0) {
-                continue;
-            }
-            let s = slot_expr(&lay, w.vars[v]);
-            let gv = we.get(gid);
-            body.extend(quote!(unsafe { *#ds.get_unchecked_mut(#s) += #gv; }));
-        }
-        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
-        let hbody = we.emit(&roots);
-        let weight = oe.get(od.grad[sv]);
-        let mut hstore = TokenStream::new();
-        for a in 0..w.vars.len() {
-            for b in a..w.vars.len() {
-                let h = wd.hess[a][b - a];
-                if w.graph.constant(h) == Some(0.0) {
-                    continue;
-                }
-                let (sa, sb) = (slot_expr(&lay, w.vars[a]), slot_expr(&lay, w.vars[b]));
-                let hv = we.get(h);
-                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
-            }
-        }
-        if g.constant(od.grad[sv]) != Some(0.0) {
-            body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
-        }
-        pass2.extend(quote!({ #body }));
-
-        // Gradient: F_{S_j} dS_j.
-        if g.constant(od.grad[sv]) != Some(0.0) {
-            sum_grad.extend(quote!(for __a in 0..__n { out.gradient[__a] += #weight * #ds[__a]; }));
-        }
-        // Hessian: cross terms with fixed variables and with other sums.
-        for &i in &fixed_vars {
-            let h = h_of(i, sv);
-            if g.constant(h) == Some(0.0) {
-                continue;
-            }
-            let si = slot_expr(&lay, outer_vars[i]);
-            let hv = oe.get(h);
-            sum_hess.extend(quote!(for __a in 0..__n {
-                let __v = #hv * #ds[__a];
-                out.hessian[__a * __n + #si] += __v;
-                out.hessian[#si * __n + __a] += __v;
-            }));
-        }
-        for l in j..prog.sums.len() {
-            let Some(lv) = sum_var(l) else { continue };
-            let h = h_of(sv, lv);
-            if g.constant(h) == Some(0.0) {
-                continue;
-            }
-            let hv = oe.get(h);
-            let dl = format_ident!("__ds{}", l);
-            sum_hess.extend(if l == j {
-                quote!(for __a in 0..__n { let __v = #hv * #ds[__a]; if __v != 0.0 { for __b in 0..__n { out.hessian[__a * __n + __b] += __v * #ds[__b]; } } })
-            } else {
-                quote!(for __a in 0..__n { for __b in 0..__n { out.hessian[__a * __n + __b] += #hv * (#ds[__a] * #dl[__b] + #dl[__a] * #ds[__b]); } })
-            });
-        }
-    }
+    let SumChain { buffers, pass2, sum_grad, sum_hess } =
+        sum_chain(spec, prog, &lay, &od, &sum_derivs, &oe, &outer_vars, &fixed_vars);
     let pass2 = if prog.sums.is_empty() {
         TokenStream::new()
     } else {
@@ -508,6 +430,112 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         }
         Ok(())
     }
+}
+
+/// Pass 2 and the chain rule through the sums: per sum j the dS_j buffer, the corner loop's
+/// body accumulating dS_j and the window Hessian weighted by F_{S_j}, F_{S_j} dS_j into the
+/// gradient, and the outer second derivatives involving S_j.
+struct SumChain {
+    buffers: TokenStream,
+    pass2: TokenStream,
+    sum_grad: TokenStream,
+    sum_hess: TokenStream,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sum_chain(
+    spec: &Spec,
+    prog: &Program,
+    lay: &Layout,
+    od: &Derivs,
+    sum_derivs: &[Derivs],
+    oe: &Emitter<'_>,
+    outer_vars: &[Slot],
+    fixed_vars: &[usize],
+) -> SumChain {
+    let g = &prog.outer.graph;
+    let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
+    let h_of = |i: usize, j: usize| od.h(i, j);
+    let mut buffers = TokenStream::new();
+    let mut pass2 = TokenStream::new();
+    let mut sum_grad = TokenStream::new();
+    let mut sum_hess = TokenStream::new();
+    for (j, ((w, _), wd)) in prog.sums.iter().zip(sum_derivs).enumerate() {
+        let Some(sv) = sum_var(j) else { continue };
+        let ds = format_ident!("__ds{}", j);
+        let ds_stack = format_ident!("__ds{}_stack", j);
+        let ds_heap = format_ident!("__ds{}_heap", j);
+        buffers.extend(quote!(
+            let mut #ds_stack = [0.0f64; #STACK];
+            let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
+            let #ds: &mut [f64] = if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
+        ));
+        let wv = window_var(lay, w);
+        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let mut body = we.emit(&wd.grad);
+        for (v, &gid) in wd.grad.iter().enumerate() {
+            if w.graph.constant(gid) == Some(0.0) {
+                continue;
+            }
+            let s = slot_expr(lay, w.vars[v]);
+            let gv = we.get(gid);
+            body.extend(quote!(unsafe { *#ds.get_unchecked_mut(#s) += #gv; }));
+        }
+        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
+        let hbody = we.emit(&roots);
+        let weight = oe.get(od.grad[sv]);
+        let mut hstore = TokenStream::new();
+        for a in 0..w.vars.len() {
+            for b in a..w.vars.len() {
+                let h = wd.hess[a][b - a];
+                if w.graph.constant(h) == Some(0.0) {
+                    continue;
+                }
+                let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
+                let hv = we.get(h);
+                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
+            }
+        }
+        if g.constant(od.grad[sv]) != Some(0.0) {
+            body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
+        }
+        pass2.extend(quote!({ #body }));
+
+        // Gradient: F_{S_j} dS_j.
+        if g.constant(od.grad[sv]) != Some(0.0) {
+            sum_grad.extend(quote!(for __a in 0..__n { out.gradient[__a] += #weight * #ds[__a]; }));
+        }
+        // Hessian: cross terms with fixed variables and with other sums.
+        for &i in fixed_vars {
+            let h = h_of(i, sv);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let si = slot_expr(lay, outer_vars[i]);
+            let hv = oe.get(h);
+            sum_hess.extend(quote!(for __a in 0..__n {
+                let __v = #hv * #ds[__a];
+                out.hessian[__a * __n + #si] += __v;
+                out.hessian[#si * __n + __a] += __v;
+            }));
+        }
+        for l in j..prog.sums.len() {
+            let Some(lv) = sum_var(l) else { continue };
+            let h = h_of(sv, lv);
+            if g.constant(h) == Some(0.0) {
+                continue;
+            }
+            let hv = oe.get(h);
+            let dl = format_ident!("__ds{}", l);
+            sum_hess.extend(if l == j {
+                quote!(for __a in 0..__n { let __v = #hv * #ds[__a]; if __v != 0.0 { for __b in 0..__n { out.hessian[__a * __n + __b] += __v * #ds[__b]; } } })
+            } else {
+                quote!(for __a in 0..__n { for __b in 0..__n { out.hessian[__a * __n + __b] += #hv * (#ds[__a] * #dl[__b] + #dl[__a] * #ds[__b]); } })
+            });
+        }
+    }
+    SumChain { buffers, pass2, sum_grad, sum_hess }
 }
 
 /// Checks on the stencil length and the per-corner parameters' lengths; `__n` is the stencil
