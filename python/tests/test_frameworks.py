@@ -177,3 +177,29 @@ def test_a_3d_box_of_springs_has_the_shear_modulus_of_its_face_diagonals():
     assert (r.zero_modes.rigidity, r.zero_modes.trivial) == (3, 3)
     assert r.second_order.verdict == "first-order-rigid"
     assert m.to_dict()["box"]["lz"] == 2.0
+
+
+def test_faces_in_space_as_polygon3_constraints():
+    # A unit cube's six faces as Polygon3 areas (half the norm of the vector area) and its
+    # twelve edges as bars: at rest every residual is 0, and every derivative checks out.
+    x = np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float)
+    faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    edges = [[i, j] for i in range(8) for j in range(i + 1, 8) if np.sum(np.abs(x[i] - x[j])) == 1]
+    src = [
+        "fn bar(a: Point3, b: Point3, #[param] l0: f64) -> f64 { norm(b - a) - l0 }",
+        "fn face(p: Polygon3, #[param] a0: f64) -> f64 { norm(sum(k, cross(p[k], p[k + 1]))) / 2.0 - a0 }",
+    ]
+    m = rigidity.custom(
+        "\n".join(src),
+        x,
+        [
+            {"function": "bar", "stencils": edges, "params": {"l0": 1.0}},
+            {"function": "face", "stencils": [[f] for f in faces], "params": {"a0": 1.0}},
+        ],
+    )
+    a = m.assemble()
+    assert len(edges) == 12 and a.residuals.shape == (18,)
+    assert np.abs(a.residuals).max() < 1e-15
+    assert m.check_derivatives().ok
+    m.positions = x + 0.05 * np.sin(np.arange(24.0)).reshape(8, 3)
+    assert m.check_derivatives().ok
