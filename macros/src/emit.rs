@@ -432,6 +432,29 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     }
 }
 
+/// The stores of a window's Hessian, weighted by `__wt` (F_{S_j}), into the output: every
+/// entry that is not the constant 0, at its corner's slots.
+fn weighted_window_hessian(
+    lay: &Layout,
+    w: &Lowered,
+    wd: &Derivs,
+    we: &Emitter<'_>,
+) -> TokenStream {
+    let mut hstore = TokenStream::new();
+    for a in 0..w.vars.len() {
+        for b in a..w.vars.len() {
+            let h = wd.hess[a][b - a];
+            if w.graph.constant(h) == Some(0.0) {
+                continue;
+            }
+            let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
+            let hv = we.get(h);
+            hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
+        }
+    }
+    hstore
+}
+
 /// Pass 2 and the chain rule through the sums: per sum j the dS_j buffer, the corner loop's
 /// body accumulating dS_j and the window Hessian weighted by F_{S_j}, F_{S_j} dS_j into the
 /// gradient, and the outer second derivatives involving S_j.
@@ -485,18 +508,7 @@ fn sum_chain(
         let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
         let hbody = we.emit(&roots);
         let weight = oe.get(od.grad[sv]);
-        let mut hstore = TokenStream::new();
-        for a in 0..w.vars.len() {
-            for b in a..w.vars.len() {
-                let h = wd.hess[a][b - a];
-                if w.graph.constant(h) == Some(0.0) {
-                    continue;
-                }
-                let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
-                let hv = we.get(h);
-                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
-            }
-        }
+        let hstore = weighted_window_hessian(lay, w, wd, &we);
         if g.constant(od.grad[sv]) != Some(0.0) {
             body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
         }
@@ -694,18 +706,7 @@ fn fused(
         }
         let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
         let hess = we.emit(&roots);
-        let mut hstore = TokenStream::new();
-        for a in 0..w.vars.len() {
-            for b in a..w.vars.len() {
-                let h = wd.hess[a][b - a];
-                if w.graph.constant(h) == Some(0.0) {
-                    continue;
-                }
-                let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
-                let hv = we.get(h);
-                hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
-            }
-        }
+        let hstore = weighted_window_hessian(lay, w, wd, &we);
         body.extend(quote!({
             #value
             #s += #tv;
