@@ -66,180 +66,183 @@ pub(super) fn critical_point(
 
 /// The zero counts, cases and verdicts the paper states on each side of each transition.
 pub(super) fn phase_counts(study: &Study<'_>, preset: &Preset) -> Vec<Claim> {
-    let (spring, vertex, ka0, disks) = (&study.spring, &study.vertex, &study.ka0, &study.disks);
+    let mut claims = network_counts(study, preset);
+    claims.extend(disk_counts(study));
+    claims
+}
+
+/// One claim over the samples of one phase: how many of `pool` satisfy `ok`, the first four
+/// exceptions named by their `what` (the swept parameter) and seed.
+fn count_claim(
+    claim: String,
+    paper: String,
+    pool: Vec<&Obs<'_>>,
+    ok: &dyn Fn(&Obs<'_>) -> bool,
+    what: &str,
+) -> Claim {
+    let good = pool.iter().filter(|o| ok(o)).count();
+    let agree = !pool.is_empty() && good == pool.len();
+    let bad: Vec<String> = pool
+        .iter()
+        .filter(|o| !ok(o))
+        .take(4)
+        .map(|o| {
+            let r = &o.v["report"];
+            let sign = match r["self_stress_positive"].as_bool() {
+                Some(true) => ", self stress of one sign",
+                Some(false) => ", self stress of both signs",
+                None => "",
+            };
+            format!(
+                "{what}={} seed {} (N0 = {}, N_s = {}, Hessian zeros {}, case {}, {}{sign}, max force {:.1e}, minimisation {})",
+                o.value,
+                o.seed,
+                o.count("rigidity"),
+                o.count("self_stresses"),
+                o.count("hessian"),
+                o.case(),
+                o.verdict(),
+                r["max_force"].as_f64().unwrap_or(f64::NAN),
+                if o.v["minimization"]["converged"].as_bool() == Some(true) { "converged" } else { "not converged" }
+            )
+        })
+        .collect();
+    Claim {
+        claim,
+        paper,
+        measured: format!("{good}/{} samples", pool.len()),
+        spread: String::new(),
+        agree,
+        note: if pool.is_empty() {
+            "no sample in this phase in the swept range".into()
+        } else if agree {
+            String::new()
+        } else {
+            format!("exceptions: {}", bad.join(", "))
+        },
+    }
+}
+
+/// The spring networks' and both vertex models' counts, cases and G in each phase.
+fn network_counts(study: &Study<'_>, preset: &Preset) -> Vec<Claim> {
+    let (spring, vertex, ka0) = (&study.spring, &study.vertex, &study.ka0);
     let mut claims = Vec::new();
-    let count_claim = |claims: &mut Vec<Claim>,
-                       claim: String,
-                       paper: String,
-                       pool: Vec<&Obs<'_>>,
-                       ok: &dyn Fn(&Obs<'_>) -> bool,
-                       what: &str| {
-        let good = pool.iter().filter(|o| ok(o)).count();
-        let agree = !pool.is_empty() && good == pool.len();
-        let bad: Vec<String> = pool
-            .iter()
-            .filter(|o| !ok(o))
-            .take(4)
-            .map(|o| {
-                let r = &o.v["report"];
-                let sign = match r["self_stress_positive"].as_bool() {
-                    Some(true) => ", self stress of one sign",
-                    Some(false) => ", self stress of both signs",
-                    None => "",
-                };
-                format!(
-                    "{what}={} seed {} (N0 = {}, N_s = {}, Hessian zeros {}, case {}, {}{sign}, max force {:.1e}, minimisation {})",
-                    o.value,
-                    o.seed,
-                    o.count("rigidity"),
-                    o.count("self_stresses"),
-                    o.count("hessian"),
-                    o.case(),
-                    o.verdict(),
-                    r["max_force"].as_f64().unwrap_or(f64::NAN),
-                    if o.v["minimization"]["converged"].as_bool() == Some(true) { "converged" } else { "not converged" }
-                )
-            })
-            .collect();
-        claims.push(Claim {
-            claim,
-            paper,
-            measured: format!("{good}/{} samples", pool.len()),
-            spread: String::new(),
-            agree,
-            note: if pool.is_empty() {
-                "no sample in this phase in the swept range".into()
-            } else if agree {
-                String::new()
-            } else {
-                format!("exceptions: {}", bad.join(", "))
-            },
-        });
-    };
     let (cs, cv) = (preset.cells_spring as i64, preset.cells_vertex as i64);
-    count_claim(
-        &mut claims,
+    claims.push(count_claim(
         "spring rigid: N0 = N/2 + 1, N_s = 1".into(),
         format!("N0 = {}, N_s = 1", cs + 1),
         spring.iter().filter(|o| o.rigid()).collect(),
         &|o| o.count("rigidity") == cs + 1 && o.count("self_stresses") == 1,
         "l0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "spring floppy: N0 = N/2, N_s = 0".into(),
         format!("N0 = {cs}, N_s = 0"),
         spring.iter().filter(|o| o.floppy()).collect(),
         &|o| o.count("rigidity") == cs && o.count("self_stresses") == 0,
         "l0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 1 rigid: N0 = 2 N_cell + 2, N_s = 2".into(),
         format!("N0 = {}, N_s = 2", 2 * cv + 2),
         vertex.iter().filter(|o| o.rigid()).collect(),
         &|o| o.count("rigidity") == 2 * cv + 2 && o.count("self_stresses") == 2,
         "p0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 1 floppy: N0 = 2 N_cell + 1, N_s = 1".into(),
         format!("N0 = {}, N_s = 1", 2 * cv + 1),
         vertex.iter().filter(|o| o.floppy()).collect(),
         &|o| o.count("rigidity") == 2 * cv + 1 && o.count("self_stresses") == 1,
         "p0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 0 rigid: N_s = 1".into(),
         "N_s = 1".into(),
         ka0.iter().filter(|o| o.rigid()).collect(),
         &|o| o.count("self_stresses") == 1 && o.count("rigidity") == 3 * cv + 1,
         "p0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 0 floppy: N0 = 3 N_cell".into(),
         format!("N0 = {}", 3 * cv),
         ka0.iter().filter(|o| o.floppy()).collect(),
         &|o| o.count("rigidity") == 3 * cv && o.count("self_stresses") == 0,
         "p0",
-    );
+    ));
     let rigid_all: Vec<&Obs<'_>> =
         spring.iter().chain(vertex).chain(ka0).filter(|o| o.rigid()).collect();
-    count_claim(
-        &mut claims,
+    claims.push(count_claim(
         "two Hessian zero modes in every rigid phase (springs, both vertex models)".into(),
         "2".into(),
         rigid_all,
         &|o| o.count("hessian") == 2,
         "value",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "spring rigid: energetic case 2B, prestress stable".into(),
         "2B".into(),
         spring.iter().filter(|o| o.rigid()).collect(),
         &|o| o.case() == "2B" && o.verdict() == "prestress-stable",
         "l0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 1 rigid: case 2C, second-order rigid".into(),
         "2C".into(),
         vertex.iter().filter(|o| o.rigid()).collect(),
         &|o| o.case() == "2C" && matches!(o.verdict(), "second-order-rigid" | "prestress-stable"),
         "p0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "vertex k_a = 0 rigid: case 2B (P positive semi-definite)".into(),
         "2B".into(),
         ka0.iter().filter(|o| o.rigid()).collect(),
         &|o| o.case() == "2B",
         "p0",
-    );
-    count_claim(
-        &mut claims,
+    ));
+    claims.push(count_claim(
         "G = 0 in every floppy phase (|G| < 1e-10)".into(),
         "0".into(),
         spring.iter().chain(vertex).chain(ka0).filter(|o| o.floppy()).collect(),
         &|o| o.g.abs() < 1e-10,
         "value",
-    );
-    count_claim(
-        &mut claims,
-        "disks: N_s = 1 after rattler removal".into(),
-        "1".into(),
-        disks.iter().collect(),
-        &|o| o.count("self_stresses") == 1,
-        "seed",
-    );
-    count_claim(
-        &mut claims,
-        "disks: two zero modes each in H and Gram".into(),
-        "2, 2".into(),
-        disks.iter().collect(),
-        &|o| o.count("hessian") == 2 && o.count("gram") == 2,
-        "seed",
-    );
-    count_claim(
-        &mut claims,
-        "disks: two zero modes in P (counted against P's own scale, P ~ pressure)".into(),
-        "2".into(),
-        disks.iter().collect(),
-        &|o| o.count("prestress_relative") == 2,
-        "seed",
-    );
-    count_claim(
-        &mut claims,
-        "disks: energetic case 2C (compressive prestress)".into(),
-        "2C".into(),
-        disks.iter().collect(),
-        &|o| o.case() == "2C",
-        "seed",
-    );
+    ));
     claims
+}
+
+/// The jammed packings' counts and case.
+fn disk_counts(study: &Study<'_>) -> Vec<Claim> {
+    let disks = &study.disks;
+    vec![
+        count_claim(
+            "disks: N_s = 1 after rattler removal".into(),
+            "1".into(),
+            disks.iter().collect(),
+            &|o| o.count("self_stresses") == 1,
+            "seed",
+        ),
+        count_claim(
+            "disks: two zero modes each in H and Gram".into(),
+            "2, 2".into(),
+            disks.iter().collect(),
+            &|o| o.count("hessian") == 2 && o.count("gram") == 2,
+            "seed",
+        ),
+        count_claim(
+            "disks: two zero modes in P (counted against P's own scale, P ~ pressure)".into(),
+            "2".into(),
+            disks.iter().collect(),
+            &|o| o.count("prestress_relative") == 2,
+            "seed",
+        ),
+        count_claim(
+            "disks: energetic case 2C (compressive prestress)".into(),
+            "2C".into(),
+            disks.iter().collect(),
+            &|o| o.case() == "2C",
+            "seed",
+        ),
+    ]
 }
 
 /// Samples that did not converge, and stressed samples with G ~ 0 (in neither phase), named in
