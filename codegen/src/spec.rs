@@ -186,14 +186,14 @@ impl Spec {
         let dim_of = |k: InputKind| k.point_dim().or(k.corner_dim());
         let first = self.inputs.iter().find_map(|i| dim_of(i.kind).map(|d| (d, &i.name)));
         let dim = first.map_or(2, |(d, _)| d);
-        if let Some(p) = self.inputs.iter().find(|i| dim_of(i.kind).is_some_and(|d| d != dim)) {
-            let (_, a) = first.expect("a point was found");
+        let other =
+            self.inputs.iter().find_map(|i| dim_of(i.kind).filter(|&d| d != dim).map(|d| (d, i)));
+        if let (Some((_, a)), Some((d, p))) = (first, other) {
             return Err(syn::Error::new(
                 p.name.span(),
                 format!(
-                    "a periodic box has one dimension: `{a}` is {dim}D and `{}` is {}D",
+                    "a periodic box has one dimension: `{a}` is {dim}D and `{}` is {d}D",
                     p.name,
-                    5 - dim
                 ),
             ));
         }

@@ -27,11 +27,6 @@ pub struct PeriodicBox {
 }
 
 impl PeriodicBox {
-    /// A 2D box.
-    pub fn new(lx: f64, ly: f64, gamma: f64) -> Self {
-        Self { lx, ly, gamma, lz: None }
-    }
-
     /// V = lx ly, or lx ly lz in 3D.
     pub fn volume(&self) -> f64 {
         self.lx * self.ly * self.lz.unwrap_or(1.0)
@@ -69,6 +64,15 @@ pub struct LeesEdwards {
 }
 
 impl LeesEdwards {
+    /// The box's dimension, 2 or 3.
+    pub fn dim(&self) -> usize {
+        if self.lz.is_some() {
+            3
+        } else {
+            2
+        }
+    }
+
     /// A square 2D box of side `side` whose shear and dilation are the global variables `first`
     /// and `first + 1` (the parameters declared right after the coordinates).
     pub fn square(side: f64, first: usize) -> Self {

@@ -535,7 +535,7 @@ fn read_positions(
     for (p, v) in pos.iter().enumerate() {
         let key = format!("positions[{p}]");
         let xs = array(v, &key)?;
-        let box3 = periodic_box.is_some_and(|b| b.lz.is_some());
+        let box3 = periodic_box.is_some_and(|b| b.dim() == 3);
         if box3 && xs.len() != 3 {
             return Err(bad(
                 &key,

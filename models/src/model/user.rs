@@ -266,7 +266,7 @@ impl Reader<'_> {
             ));
         }
         let n = self.cfg.n_points();
-        let box_dim = self.lattice.map(|l| if l.lz.is_some() { 3 } else { 2 });
+        let box_dim = self.lattice.map(|l| l.dim());
         let form = if box_dim == Some(3) { "[i, sx, sy, sz]" } else { "[i, sx, sy]" };
         match e {
             Value::Array(xs) if box_dim.is_some() && xs.len().checked_sub(1) == box_dim => {
@@ -290,7 +290,7 @@ impl Reader<'_> {
     fn push_site(&self, s: Site, st: &mut Stencil) {
         let d = self.cfg.dim;
         st.slots.extend(d * s.point..d * (s.point + 1));
-        let box_dim = self.lattice.map_or(0, |l| if l.lz.is_some() { 3 } else { 2 });
+        let box_dim = self.lattice.map_or(0, |l| l.dim());
         st.shifts.extend(&s.shift[..box_dim]);
         st.points.push((s.point, s.shift));
     }

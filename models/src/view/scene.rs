@@ -279,7 +279,7 @@ fn bar(i: usize, j: usize, s: [i32; 2]) -> [i32; 4] {
 /// A user model's constraints: two points a bar, a polygon input a closed polygon, any other
 /// stencil of points an open one (one family per configuration family).
 fn user_elements(cfg: &Configuration, el: &mut Elements) -> Result<(), ModelError> {
-    if cfg.periodic_box.is_some_and(|b| b.lz.is_some()) {
+    if cfg.periodic_box.is_some_and(|b| b.dim() == 3) {
         return Err(ModelError::Invalid(
             "the viewer draws 3D models with a free boundary and 2D ones in a box; a 3D periodic box is not drawn".into(),
         ));

@@ -352,14 +352,12 @@ fn cell_derivatives(
         ds.clear();
         if with_ds {
             ds.resize(n, 0.0);
-            for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
-                let x = corner(regs, r, cell);
-                scatter(gradient, at, x, wt);
+        }
+        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
+            let x = corner(regs, r, cell);
+            scatter(gradient, at, x, wt);
+            if with_ds {
                 scatter(ds, at, x, 1.0);
-            }
-        } else {
-            for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
-                scatter(gradient, at, corner(regs, r, cell), wt);
             }
         }
     }
