@@ -61,6 +61,10 @@ pub enum RigidityError {
     /// Input data (a model description, a vector) has the wrong size or content.
     #[error("{0}")]
     Invalid(String),
+
+    /// The observer of a long computation asked it to stop; the state reached is kept.
+    #[error("interrupted: the state reached so far is kept")]
+    Interrupted,
 }
 
 impl RigidityError {

@@ -20,9 +20,19 @@ pub enum ModelError {
     Invalid(String),
     /// The engine reported an error.
     #[error(transparent)]
-    Core(#[from] RigidityError),
+    Core(RigidityError),
     /// The observer of a long computation asked it to stop (Ctrl-C in Python); the state it had
     /// reached is kept.
     #[error("interrupted: the state reached so far is kept")]
     Interrupted,
+}
+
+impl From<RigidityError> for ModelError {
+    /// The engine's error, its interruption kept as [`ModelError::Interrupted`].
+    fn from(e: RigidityError) -> Self {
+        match e {
+            RigidityError::Interrupted => Self::Interrupted,
+            e => Self::Core(e),
+        }
+    }
 }

@@ -2,20 +2,23 @@
 //! finite differences (1e-7) and an independent num-dual implementation (1e-12), across the
 //! periodic boundary and under shear; the areas tiling the box (an identity); G of Eq. 1 against
 //! the second difference of the relaxed energy under shear (1e-4); minimisation through flips;
-//! SPV dynamics making the cells more uniform.
+//! SPV dynamics making the cells more uniform; a user's Voronoi model (the num-dual cells)
+//! re-tessellated through the minimiser's topology hook.
 
 use num_dual::{Dual2DVec64, DualNum};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::dual::DynFnSet;
 use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
-use rigidity_core::{Order, System};
+use rigidity_core::relax::schedule::minimize_observed;
+use rigidity_core::relax::topology::{minimize_topology, Offer, Start, Topology};
+use rigidity_core::{Order, RigidityError, System};
 use rigidity_models::format::config::{Corner, PeriodicBox};
 use rigidity_models::generate::{voronoi_model, Preparation};
 use rigidity_models::model::minimize::MinimizeOptions;
 use rigidity_models::model::voronoi::relax::minimize_voronoi;
 use rigidity_models::model::voronoi::spv::{run_spv, SpvOptions};
-use rigidity_models::model::voronoi::{cell_polygons, neighbour_rings, system_of};
+use rigidity_models::model::voronoi::{cell_polygons, neighbour_rings, still_delaunay, system_of};
 use rigidity_models::{build_system, Configuration};
 
 fn model(cells: usize, seed: u64, p0: f64, gamma: f64) -> Configuration {
@@ -73,6 +76,7 @@ fn dual_system(cfg: &Configuration, rings: &[Vec<Corner>]) -> System {
         .collect();
     let (ra, rp) = (rings.to_vec(), rings.to_vec());
     let c = 2f64.sqrt();
+    let p0 = cfg.param("p0").unwrap();
     let area = move |a: usize, q: &[Dual2DVec64]| {
         let h = corners(q, &ra[a], &b);
         let m = h.len();
@@ -92,7 +96,7 @@ fn dual_system(cfg: &Configuration, rings: &[Vec<Corner>]) -> System {
             let (dx, dy) = (&n[0] - &p[0], &n[1] - &p[1]);
             per += (&dx * &dx + &dy * &dy).sqrt();
         }
-        (per - 3.7) * c
+        (per - p0) * c
     };
     builder
         .constraints(DynFnSet::new("area", stencils.clone(), area))
@@ -263,4 +267,128 @@ fn spv_steps_make_the_cells_more_uniform_and_are_reproducible() {
     run_spv(&mut c, &SpvOptions { seed: 6, ..opts }, &mut |_| std::ops::ControlFlow::Continue(()))
         .unwrap();
     assert_ne!(a.positions, c.positions);
+}
+
+/// A user's Voronoi model, its cells the num-dual closures of [`dual_system`], kept on the
+/// Delaunay rings of its centres through the minimiser's topology hook: a state whose rings are
+/// no longer Delaunay (after FIRE steps, or at Newton's end) is re-tessellated.
+struct Retessellated {
+    cfg: Configuration,
+    rings: Vec<Vec<Corner>>,
+    flips: usize,
+}
+
+impl Topology for Retessellated {
+    type Error = RigidityError;
+
+    fn system(&mut self, _: Start) -> Result<System, RigidityError> {
+        Ok(dual_system(&self.cfg, &self.rings))
+    }
+
+    fn coordinates(&self) -> &[f64] {
+        &self.cfg.positions
+    }
+
+    fn set_coordinates(&mut self, x: &[f64]) {
+        self.cfg.positions.copy_from_slice(x);
+    }
+
+    /// Any placement of the centres is a Voronoi tiling.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn mend(&mut self) -> Result<bool, RigidityError> {
+        Ok(false)
+    }
+
+    fn change(&mut self, _: Offer) -> Result<bool, RigidityError> {
+        let b = self.cfg.periodic_box.unwrap();
+        if still_delaunay(&self.cfg.positions, &b, &self.rings) {
+            return Ok(false);
+        }
+        let now = neighbour_rings(&self.cfg.positions, &b)
+            .map_err(|e| RigidityError::Invalid(e.to_string()))?;
+        let changed = now != self.rings;
+        self.flips += usize::from(changed);
+        self.rings = now;
+        Ok(changed)
+    }
+}
+
+#[test]
+fn a_users_voronoi_model_minimised_through_the_topology_hook_reaches_a_voronoi_minimum() {
+    let cfg = model(60, 8, 3.6, 0.0);
+    let b = cfg.periodic_box.unwrap();
+    let rings = neighbour_rings(&cfg.positions, &b).unwrap();
+    let opts = MinimizeOptions::default();
+    let go_on = &mut |_| std::ops::ControlFlow::Continue(());
+    // On its first rings alone, the centres leave the rings' Delaunay region: a Voronoi edge
+    // passes through length zero (no gradient), or FIRE ends short of a minimum, or the minimum
+    // reached is one of the wrong energy, its centres having other Delaunay neighbours.
+    let mut fixed = dual_system(&cfg, &rings);
+    let short = MinimizeOptions { fire_steps: 20_000, ..opts };
+    match minimize_observed(&mut fixed, &short, go_on) {
+        Err(e) => assert!(matches!(e, RigidityError::NonFiniteOutput { .. }), "{e}"),
+        Ok(r) => assert!(!r.converged || !still_delaunay(fixed.coordinates(), &b, &rings)),
+    }
+    // Through the hook, the rings follow the centres to a minimum of the Voronoi energy.
+    let mut user = Retessellated { cfg, rings, flips: 0 };
+    let r = minimize_topology(&mut user, &opts, go_on).unwrap();
+    assert!(r.converged && r.max_force < 1e-12, "{r:?}");
+    assert!(user.flips > 0);
+    assert_eq!(neighbour_rings(&user.cfg.positions, &b).unwrap(), user.rings);
+    // The built-in model, triangulating the centres afresh, agrees that it is a minimum.
+    let built = build_system(&user.cfg).unwrap().system;
+    let g = built.evaluate(Order::Gradient).unwrap().energy_gradient(&built);
+    let max = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(max < 1e-12, "max |F| of the built-in model at the minimum: {max:e}");
+}
+
+/// A model that takes every change offered at Newton's end, its rings kept: changes that undo
+/// nothing, offered without end.
+struct Restless(Retessellated);
+
+impl Topology for Restless {
+    type Error = RigidityError;
+
+    fn system(&mut self, start: Start) -> Result<System, RigidityError> {
+        self.0.system(start)
+    }
+
+    fn coordinates(&self) -> &[f64] {
+        self.0.coordinates()
+    }
+
+    fn set_coordinates(&mut self, x: &[f64]) {
+        self.0.set_coordinates(x);
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn mend(&mut self) -> Result<bool, RigidityError> {
+        Ok(false)
+    }
+
+    fn change(&mut self, offer: Offer) -> Result<bool, RigidityError> {
+        self.0.flips += usize::from(offer == Offer::Newton);
+        Ok(offer == Offer::Newton)
+    }
+}
+
+#[test]
+fn changes_offered_without_end_exhaust_the_budgets_instead_of_hanging() {
+    let cfg = model(30, 3, 3.6, 0.0);
+    let rings = neighbour_rings(&cfg.positions, &cfg.periodic_box.unwrap()).unwrap();
+    let opts = MinimizeOptions { fire_steps: 200, newton_steps: 4, ..Default::default() };
+    let mut restless = Restless(Retessellated { cfg, rings, flips: 0 });
+    let r = minimize_topology(&mut restless, &opts, &mut |_| std::ops::ControlFlow::Continue(()))
+        .unwrap();
+    // The budgets are checked before each run, so the last run may overshoot by one run's limit.
+    let budgets = rigidity_core::relax::topology::RUN_BUDGETS;
+    assert!(r.fire_steps <= (budgets + 1) * opts.fire_steps, "{r:?}");
+    assert!(r.newton_steps <= (budgets + 1) * opts.newton_steps, "{r:?}");
+    assert!(restless.0.flips > 1, "{} changes at Newton's end", restless.0.flips);
 }

@@ -225,7 +225,7 @@ fn relax(
             let told = tell(observe, Progress::Fire { steps, max_force: fire.max_force, target });
             if let Err(e) = told {
                 positions.copy_from_slice(sys.coordinates());
-                return Err(e);
+                return Err(e.into());
             }
             if moved_too_far(sys.coordinates()) {
                 rebuild = true;

@@ -78,7 +78,7 @@ pub fn minimize_voronoi_observed(
         let left = MinimizeOptions { fire_steps: 0, ..*opts };
         let start = cfg.positions.clone();
         let r = match minimize_observed(&mut system, &left, observe) {
-            Err(ModelError::Core(RigidityError::NonFiniteOutput { .. })) => {
+            Err(RigidityError::NonFiniteOutput { .. }) => {
                 cfg.positions = start;
                 return Ok(stopped_on_a_flip(cfg, &b, &rings, fire_steps, flips, revisits));
             }
