@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use rigidity_core::analysis::shear::pressure;
 use rigidity_core::relax::fire::{Fire, FireOptions};
 use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
+use rigidity_core::System;
 use serde_json::{json, Map};
 
 use crate::error::ModelError;
@@ -164,6 +165,62 @@ struct Relaxed {
     converged: bool,
 }
 
+/// The lengths one minimisation at fixed radii works in.
+struct Scales {
+    n: usize,
+    /// The mean diameter.
+    mean_d: f64,
+    /// The smallest diameter.
+    dmin: f64,
+    /// The neighbour list's skin, relative to a pair's contact distance.
+    skin: f64,
+}
+
+impl Scales {
+    fn new(radii: &[f64], bx: PeriodicBox, opts: &JammingOptions) -> Self {
+        let n = radii.len();
+        let rmax = radii.iter().fold(0.0f64, |a, &r| a.max(r));
+        Self {
+            n,
+            mean_d: 2.0 * radii.iter().sum::<f64>() / n as f64,
+            dmin: 2.0 * radii.iter().fold(f64::INFINITY, |a, &r| a.min(r)),
+            // The list must stay within half the box: cutoff 2 rmax (1 + skin) < L / 2.
+            skin: opts.skin.min(0.24 * bx.lx.min(bx.ly) / rmax - 1.0).max(0.0),
+        }
+    }
+
+    /// The contact-force scale sqrt(k) h_rms / d, with h_rms from E = sum f^2 / 2 over the
+    /// contacts.
+    fn force(&self, sys: &System, energy: f64) -> Result<f64, ModelError> {
+        let contacts = sys.residuals()?.iter().filter(|&&f| f > 0.0).count().max(1);
+        Ok((2.0 * energy / contacts as f64).sqrt() / self.mean_d)
+    }
+
+    /// Whether the energy vanishes to rounding: no disks overlap.
+    fn no_overlap(&self, energy: f64) -> bool {
+        energy <= 1e-30 * self.n as f64
+    }
+
+    /// Whether a disk of `x` has moved from `start` by half the skin: the list must be rebuilt.
+    fn moved_too_far(&self, x: &[f64], start: &[f64]) -> bool {
+        x.chunks(2)
+            .zip(start.chunks(2))
+            .any(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 0.5 * self.skin * self.dmin)
+    }
+}
+
+/// The counts and targets of one minimisation at fixed radii, across its rounds.
+struct Rounds {
+    fire_total: usize,
+    newton_total: usize,
+    /// FIRE hands over to Newton at this fraction of the contact-force scale.
+    fire_fraction: f64,
+    /// Rounds that ended unconverged (rebuilds of the list do not count).
+    unconverged: usize,
+    /// The force FIRE hands over at, last computed (for the observer).
+    target: f64,
+}
+
 /// Minimise at fixed radii; positions updated in place.
 ///
 /// Rounds of FIRE (down to a fraction of the contact-force scale, tighter each round) and Newton,
@@ -176,100 +233,46 @@ fn relax(
     opts: &JammingOptions,
     observe: Observer<'_>,
 ) -> Result<Relaxed, ModelError> {
-    let n = radii.len();
-    let mean_d = 2.0 * radii.iter().sum::<f64>() / n as f64;
-    let dmin = 2.0 * radii.iter().fold(f64::INFINITY, |a, &r| a.min(r));
-    let rmax = radii.iter().fold(0.0f64, |a, &r| a.max(r));
-    // The list must stay within half the box: cutoff 2 rmax (1 + skin) < L / 2.
-    let skin = opts.skin.min(0.24 * bx.lx.min(bx.ly) / rmax - 1.0).max(0.0);
-    let fire_opts = FireOptions {
-        dt: 1e-3 * mean_d,
-        dt_max: 0.1 * mean_d,
-        force_tol: 0.0,
-        ..Default::default()
-    };
-    // Contact-force scale sqrt(k) h_rms / d, with h_rms from E = sum f^2 / 2 over the contacts.
-    let force_scale = |sys: &rigidity_core::System, energy: f64| -> Result<f64, ModelError> {
-        let contacts = sys.residuals()?.iter().filter(|&&f| f > 0.0).count().max(1);
-        Ok((2.0 * energy / contacts as f64).sqrt() / mean_d)
-    };
-    let (mut fire_total, mut newton_total) = (0, 0);
+    let scales = Scales::new(radii, bx, opts);
+    let mut rounds =
+        Rounds { fire_total: 0, newton_total: 0, fire_fraction: 1e-3, unconverged: 0, target: 0.0 };
     // All FIRE steps of this minimisation, rebuilds included, are bounded by 2 fire_steps.
     let fire_cap = 2 * opts.fire_steps;
-    let mut fire_fraction = 1e-3;
-    // Rounds that ended unconverged (rebuilds of the list do not count).
-    let mut unconverged = 0usize;
-    // The force FIRE hands over at, last computed (for the observer).
-    let mut target = 0.0;
     for _round in 0..10_000 {
         let disks = Disks { positions, radii, bx };
-        let pairs = disks.pairs_within(skin);
+        let pairs = disks.pairs_within(scales.skin);
         let mut sys = pair_system(&disks, &pairs, opts.k)?;
         let start = positions.to_vec();
-        let moved_too_far = |x: &[f64]| {
-            x.chunks(2)
-                .zip(start.chunks(2))
-                .any(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) > 0.5 * skin * dmin)
-        };
-        let mut fire = Fire::new(&sys, fire_opts)?;
-        let mut rebuild = false;
         // FIRE crawls near jamming (from either side); Newton gets its turn after a budget that
         // doubles with every round.
-        let budget = (20_000usize << unconverged.min(20))
+        let budget = (20_000usize << rounds.unconverged.min(20))
             .min(opts.fire_steps)
-            .min(fire_cap.saturating_sub(fire_total));
-        loop {
-            let until = (fire.iterations + 10).min(budget);
-            fire.run(&mut sys, until)?;
-            let steps = fire_total + fire.iterations;
-            let told = tell(observe, Progress::Fire { steps, max_force: fire.max_force, target });
-            if let Err(e) = told {
-                positions.copy_from_slice(sys.coordinates());
-                return Err(e.into());
-            }
-            if moved_too_far(sys.coordinates()) {
-                rebuild = true;
-                break;
-            }
-            if fire.iterations % 200 != 0 && fire.energy > 1e-30 * n as f64 {
-                continue;
-            }
-            let scale = force_scale(&sys, fire.energy)?;
-            target = fire_fraction * scale;
-            if fire.energy <= 1e-30 * n as f64
-                || fire.max_force <= fire_fraction * scale
-                || fire.max_force < 1e-15
-                || fire.iterations >= budget
-            {
-                break;
-            }
-        }
-        fire_total += fire.iterations;
-        positions.copy_from_slice(sys.coordinates());
-        if rebuild {
+            .min(fire_cap.saturating_sub(rounds.fire_total));
+        if fire_to_handover(&mut sys, positions, &scales, budget, &start, &mut rounds, observe)? {
             continue;
         }
         let mut newton =
             Newton::new(&sys, NewtonOptions { force_tol: 1e-16, ..Default::default() })?;
         newton.run(&mut sys, 30)?;
-        newton_total += newton.iterations;
+        rounds.newton_total += newton.iterations;
         positions.copy_from_slice(sys.coordinates());
         let (max_force, energy, damping) = (newton.max_force, newton.energy, newton.damping);
-        tell(observe, Progress::Newton { steps: newton_total, max_force, energy, damping })?;
-        if moved_too_far(positions) {
+        let steps = rounds.newton_total;
+        tell(observe, Progress::Newton { steps, max_force, energy, damping })?;
+        if scales.moved_too_far(positions, &start) {
             continue;
         }
         // Converged: the force at 1e-9 of the contact-force scale, or Newton at the arithmetic's
         // floor (it stalls: no step lowers energy or force) with the force below 1e-3 of it. At
         // p ~ 1e-8 in the unit box the floor, ~4e-14 in force, is 1e-5 of the scale: the limit
         // of double precision, which the default target p <= 5e-7 stays well above.
-        let scale = force_scale(&sys, newton.energy)?;
+        let scale = scales.force(&sys, newton.energy)?;
         let converged = newton.max_force <= 1e-9 * scale
             || (newton.status != NewtonStatus::Running && newton.max_force <= 1e-3 * scale)
-            || newton.energy <= 1e-30 * n as f64;
-        if !converged && unconverged < 4 && fire_total < fire_cap {
-            unconverged += 1;
-            fire_fraction = (fire_fraction * 0.1).max(1e-8);
+            || scales.no_overlap(newton.energy);
+        if !converged && rounds.unconverged < 4 && rounds.fire_total < fire_cap {
+            rounds.unconverged += 1;
+            rounds.fire_fraction = (rounds.fire_fraction * 0.1).max(1e-8);
             continue;
         }
         // A minimum of the true energy only if every overlapping pair is in the list.
@@ -282,8 +285,8 @@ fn relax(
             return Ok(Relaxed {
                 energy: newton.energy,
                 max_force: newton.max_force,
-                fire_steps: fire_total,
-                newton_steps: newton_total,
+                fire_steps: rounds.fire_total,
+                newton_steps: rounds.newton_total,
                 pressure: pressure(&asm, d, bx.volume(), 2),
                 converged,
             });
@@ -292,6 +295,58 @@ fn relax(
     Err(ModelError::Invalid(
         "the neighbour list kept missing contacts: the minimisation does not settle".into(),
     ))
+}
+
+/// One FIRE run of [`relax`] from rest, within `budget` steps, until the force falls to the
+/// handover fraction of the contact-force scale (checked every 200 steps), the overlaps vanish,
+/// or a disk has moved by half the skin from `start`; `positions` updated to its end. Whether
+/// the neighbour list must be rebuilt.
+fn fire_to_handover(
+    sys: &mut System,
+    positions: &mut [f64],
+    scales: &Scales,
+    budget: usize,
+    start: &[f64],
+    rounds: &mut Rounds,
+    observe: Observer<'_>,
+) -> Result<bool, ModelError> {
+    let fire_opts = FireOptions {
+        dt: 1e-3 * scales.mean_d,
+        dt_max: 0.1 * scales.mean_d,
+        force_tol: 0.0,
+        ..Default::default()
+    };
+    let mut fire = Fire::new(sys, fire_opts)?;
+    let mut rebuild = false;
+    loop {
+        let until = (fire.iterations + 10).min(budget);
+        fire.run(sys, until)?;
+        let steps = rounds.fire_total + fire.iterations;
+        let (max_force, target) = (fire.max_force, rounds.target);
+        if let Err(e) = tell(observe, Progress::Fire { steps, max_force, target }) {
+            positions.copy_from_slice(sys.coordinates());
+            return Err(e.into());
+        }
+        if scales.moved_too_far(sys.coordinates(), start) {
+            rebuild = true;
+            break;
+        }
+        if fire.iterations % 200 != 0 && !scales.no_overlap(fire.energy) {
+            continue;
+        }
+        let scale = scales.force(sys, fire.energy)?;
+        rounds.target = rounds.fire_fraction * scale;
+        if scales.no_overlap(fire.energy)
+            || fire.max_force <= rounds.fire_fraction * scale
+            || fire.max_force < 1e-15
+            || fire.iterations >= budget
+        {
+            break;
+        }
+    }
+    rounds.fire_total += fire.iterations;
+    positions.copy_from_slice(sys.coordinates());
+    Ok(rebuild)
 }
 
 /// What [`minimize_disks`] reached.

@@ -278,23 +278,8 @@ pub(crate) fn lowest_eigenpairs_with(
     let k = k.min(n);
     let scale = max_abs_diagonal(a).max(f64::MIN_POSITIVE);
     if k == 0 || a.val().iter().all(|v| *v == 0.0) {
-        // Nothing asked for, or the zero matrix (the prestress of a framework at its own
-        // lengths): every eigenvalue is exactly 0 and any orthonormal vectors are eigenvectors. No
-        // shift separates anything (sigma would be -1e-8 of a zero scale, and A - sigma I as
-        // singular as A).
-        return Ok(PartialSpectrum {
-            values: vec![0.0; k],
-            vectors: Mat::from_fn(n, k, |i, j| if i == j { 1.0 } else { 0.0 }),
-            residuals: vec![0.0; k],
-            scale,
-            shift: 0.0,
-            iterations: 0,
-            solves: 0,
-            converged: true,
-            inertia: None,
-        });
+        return Ok(zero_spectrum(n, k, scale));
     }
-    // Factorise A - sigma I, moving sigma down until it is positive definite.
     let mut own;
     let chol = match chol {
         Some(c) => c,
@@ -303,6 +288,45 @@ pub(crate) fn lowest_eigenpairs_with(
             &mut own
         }
     };
+    let (sigma, llt, second) = shift_below(a, k, scale, opts, chol)?;
+    let from_below = ShiftInvert {
+        solver: Solver::Llt(&llt),
+        deflated: faer::MatRef::from_column_major_slice(&[], n, 0),
+    };
+    match second {
+        None => run(a, &from_below, sigma, k, scale, opts, Stage::default()),
+        Some(ldlt) => in_two_stages(a, &from_below, sigma, k, scale, opts, &ldlt),
+    }
+}
+
+/// The k lowest pairs when nothing is asked for (k = 0) or `a` is the zero matrix (the prestress
+/// of a framework at its own lengths): every eigenvalue is exactly 0 and any orthonormal vectors
+/// are eigenvectors. No shift separates anything (sigma would be -1e-8 of a zero scale, and
+/// A - sigma I as singular as A).
+fn zero_spectrum(n: usize, k: usize, scale: f64) -> PartialSpectrum {
+    PartialSpectrum {
+        values: vec![0.0; k],
+        vectors: Mat::from_fn(n, k, |i, j| if i == j { 1.0 } else { 0.0 }),
+        residuals: vec![0.0; k],
+        scale,
+        shift: 0.0,
+        iterations: 0,
+        solves: 0,
+        converged: true,
+        inertia: None,
+    }
+}
+
+/// A shift sigma with A - sigma I positive definite and its Cholesky factorisation; where `a` is
+/// indefinite at the first trial shift, also the LDL^T factorisation at the second shift, with
+/// the number of eigenvalues below it.
+fn shift_below(
+    a: &SparseColMat<usize, f64>,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    chol: &mut ShiftedCholesky,
+) -> Result<(f64, Cholesky, Option<Ldlt>)> {
     let mut sigma = opts.shift.unwrap_or(FIRST_SHIFT * scale);
     let mut llt = chol.factor(sigma);
     let mut second = None;
@@ -315,96 +339,119 @@ pub(crate) fn lowest_eigenpairs_with(
         // The count is worth its factorisation even for k = 1: it is the exact number of negative
         // eigenvalues, which no eigensolve gives.
         second = inertia_shift(a, SECOND_SHIFT * scale, scale, chol)?;
-        // A shift close below the lowest eigenvalue (the convergence ratios (lambda_j - sigma) /
-        // (lambda_{b+1} - sigma) depend on it): the lowest eigenvalue is an end of the spectrum,
-        // where a short Lanczos on A itself converges first, one product with A per step and no
-        // factorisation; a Cholesky factorisation confirms the shift below it.
-        // For k = 1, an estimate within a quarter of the inertia margin of an eigenvalue puts
-        // sigma half that margin below it: convergence in a block or two, and the factorisation at
-        // sigma is the proof that no eigenvalue lies further below lambda_1 than the margin. Not
-        // for k > 1: T's largest value 1 / (lambda_1 - sigma) would then be so large that the
-        // Rayleigh-Ritz rounding, eps |T|, keeps the other pairs from converging.
-        let tol = opts.tolerance * scale;
-        // For k > 1 the fewest steps only: nothing would stop it earlier, and a longer
-        // recurrence without reorthogonalisation grows ghost copies of theta.
-        let (steps, target) = if k == 1 {
-            (ESTIMATE_STEPS, 0.25 * INERTIA_MARGIN * tol)
-        } else {
-            ((ESTIMATE_STEPS.0, ESTIMATE_STEPS.0), 0.0)
-        };
-        let est = lowest_estimate(a, steps, target, opts.seed);
-        if let Some((theta, bound)) = est {
-            let mut margin = if k == 1 && bound <= target {
-                0.5 * INERTIA_MARGIN * tol
-            } else {
-                2.0 * bound + 1e-3 * theta.abs()
-            };
-            for _ in 0..4 {
-                let s = theta - margin;
-                if s < sigma {
-                    if let Some(f) = chol.factor(s) {
-                        (sigma, llt) = (s, Some(f));
-                        break;
-                    }
-                }
-                margin *= 4.0;
-            }
+        if let Some((s, f)) = shift_below_estimate(a, k, scale, opts, sigma, chol) {
+            (sigma, llt) = (s, Some(f));
         }
     }
     if llt.is_none() && opts.shift.is_none() {
-        // Otherwise move sigma down tenfold until A - sigma I factorises, then bisect between the
-        // last failure and it.
-        let mut fail = sigma;
-        for _ in 0..40 {
-            sigma *= 10.0;
-            llt = chol.factor(sigma);
-            if llt.is_some() {
-                break;
+        (sigma, llt) = descend_and_bisect(chol, sigma);
+    }
+    let llt = llt.ok_or_else(|| RigidityError::numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
+    Ok((sigma, llt, second))
+}
+
+/// A shift close below the lowest eigenvalue of an indefinite `a`, below the trial `sigma`, from
+/// a short Lanczos estimate of that eigenvalue, with its Cholesky factorisation; `None` where no
+/// shift near the estimate factorises.
+fn shift_below_estimate(
+    a: &SparseColMat<usize, f64>,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    sigma: f64,
+    chol: &mut ShiftedCholesky,
+) -> Option<(f64, Cholesky)> {
+    // The convergence ratios (lambda_j - sigma) / (lambda_{b+1} - sigma) depend on the shift's
+    // distance: the lowest eigenvalue is an end of the spectrum, where a short Lanczos on A
+    // itself converges first, one product with A per step and no factorisation; a Cholesky
+    // factorisation confirms the shift below it.
+    // For k = 1, an estimate within a quarter of the inertia margin of an eigenvalue puts sigma
+    // half that margin below it: convergence in a block or two, and the factorisation at sigma is
+    // the proof that no eigenvalue lies further below lambda_1 than the margin. Not for k > 1:
+    // T's largest value 1 / (lambda_1 - sigma) would then be so large that the Rayleigh-Ritz
+    // rounding, eps |T|, keeps the other pairs from converging.
+    let tol = opts.tolerance * scale;
+    // For k > 1 the fewest steps only: nothing would stop it earlier, and a longer recurrence
+    // without reorthogonalisation grows ghost copies of theta.
+    let (steps, target) = if k == 1 {
+        (ESTIMATE_STEPS, 0.25 * INERTIA_MARGIN * tol)
+    } else {
+        ((ESTIMATE_STEPS.0, ESTIMATE_STEPS.0), 0.0)
+    };
+    let (theta, bound) = lowest_estimate(a, steps, target, opts.seed)?;
+    let mut margin = if k == 1 && bound <= target {
+        0.5 * INERTIA_MARGIN * tol
+    } else {
+        2.0 * bound + 1e-3 * theta.abs()
+    };
+    for _ in 0..4 {
+        let s = theta - margin;
+        if s < sigma {
+            if let Some(f) = chol.factor(s) {
+                return Some((s, f));
             }
-            fail = sigma;
         }
+        margin *= 4.0;
+    }
+    None
+}
+
+/// From a trial `sigma` (negative) at which A - sigma I does not factorise, sigma moved down
+/// tenfold until it does, then bisected between the last failure and it: the shift and its
+/// factorisation, or the last shift tried and `None`.
+fn descend_and_bisect(chol: &mut ShiftedCholesky, mut sigma: f64) -> (f64, Option<Cholesky>) {
+    let mut llt = None;
+    let mut fail = sigma;
+    for _ in 0..40 {
+        sigma *= 10.0;
+        llt = chol.factor(sigma);
         if llt.is_some() {
-            for _ in 0..BISECTIONS {
-                let mid = 0.5 * (sigma + fail);
-                match chol.factor(mid) {
-                    Some(f) => {
-                        sigma = mid;
-                        if let Some(old) = llt.replace(f) {
-                            chol.recycle(old);
-                        }
+            break;
+        }
+        fail = sigma;
+    }
+    if llt.is_some() {
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (sigma + fail);
+            match chol.factor(mid) {
+                Some(f) => {
+                    sigma = mid;
+                    if let Some(old) = llt.replace(f) {
+                        chol.recycle(old);
                     }
-                    None => fail = mid,
                 }
+                None => fail = mid,
             }
         }
     }
-    let llt = llt.ok_or_else(|| RigidityError::numerical(format!("the Cholesky factorisation of A - sigma I (sigma = {sigma:.3e}): not positive definite")))?;
-    let from_below = ShiftInvert {
-        solver: Solver::Llt(&llt),
-        deflated: faer::MatRef::from_column_major_slice(&[], n, 0),
-    };
-    let Some(ldlt) = second else {
-        return run(a, &from_below, sigma, k, scale, opts, Stage::default());
-    };
+    (sigma, llt)
+}
+
+/// The k lowest pairs of an indefinite `a` whose LDL^T factorisation at the second shift counted
+/// `ldlt.below` eigenvalues below it: from below all of them where that count is 0 or at least
+/// k; otherwise those below the second shift from sigma (stage one), then the rest from the
+/// second shift with them deflated (stage two).
+fn in_two_stages(
+    a: &SparseColMat<usize, f64>,
+    from_below: &ShiftInvert<'_>,
+    sigma: f64,
+    k: usize,
+    scale: f64,
+    opts: &PartialOptions,
+    ldlt: &Ldlt,
+) -> Result<PartialSpectrum> {
     let inertia = Inertia { shift: ldlt.shift, below: ldlt.below };
     if ldlt.below == 0 || ldlt.below >= k {
         // The lowest k all lie below the first trial shift: seen from below them, they are the
         // largest values of T.
-        let mut s = run(a, &from_below, sigma, k, scale, opts, Stage::default())?;
+        let mut s = run(a, from_below, sigma, k, scale, opts, Stage::default())?;
         s.inertia = Some(inertia);
         return Ok(s);
     }
     // Stage one: the eigenvalues below the second shift, exactly `below` of them (no check for
     // more is needed), from sigma below them all.
-    let first = run(
-        a,
-        &from_below,
-        sigma,
-        ldlt.below,
-        scale,
-        opts,
-        Stage { found: None, all_below: Some(ldlt.shift) },
-    )?;
+    let all_below = Stage { found: None, all_below: Some(ldlt.shift) };
+    let first = run(a, from_below, sigma, ldlt.below, scale, opts, all_below)?;
     if !first.converged
         || first.values.len() != ldlt.below
         || first.values.iter().any(|&v| v >= ldlt.shift)
@@ -413,9 +460,9 @@ pub(crate) fn lowest_eigenpairs_with(
     }
     // Stage two: from the second shift, with the first stage's pairs deflated, T is positive
     // definite and its largest values are the lowest eigenvalues above the shift.
-    let op = ShiftInvert { solver: Solver::Ldlt(&ldlt), deflated: first.vectors.as_ref() };
-    let mut s =
-        run(a, &op, ldlt.shift, k, scale, opts, Stage { found: Some(&first), all_below: None })?;
+    let op = ShiftInvert { solver: Solver::Ldlt(ldlt), deflated: first.vectors.as_ref() };
+    let found = Stage { found: Some(&first), all_below: None };
+    let mut s = run(a, &op, ldlt.shift, k, scale, opts, found)?;
     s.solves += first.solves;
     s.iterations += first.iterations;
     s.inertia = Some(inertia);
