@@ -142,7 +142,8 @@ class ShearParts:
     """``shear_modulus_parts``: G = affine - relaxation."""
 
     affine: Optional[float]
-    """(1/V) d2E/dgamma2."""
+    """(1/V) d2E/dgamma2 at fixed positions: the shear enters through the periodic images only
+    (not the affine modulus, in which every point moves with the shear)."""
     relaxation: Optional[float]
     """(1/V) b^T H^+ b, b = d2E/dgamma dx."""
     modes: Optional[int]

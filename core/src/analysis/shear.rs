@@ -16,7 +16,8 @@ use crate::system::assembly::Assembly;
 pub struct ShearModulus {
     /// G.
     pub g: f64,
-    /// The affine part (1/V) d2E/dgamma2.
+    /// (1/V) d2E/dgamma2 at fixed positions: the shear moves the periodic images only, so this
+    /// is not the affine modulus, in which every point moves with the shear.
     pub affine: f64,
     /// The relaxation (1/V) b^T H^+ b (subtracted).
     pub relaxation: f64,

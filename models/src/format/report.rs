@@ -174,7 +174,8 @@ pub struct Tolerances {
 /// `shear_modulus_parts`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShearParts {
-    /// (1/V) d2E/dgamma2.
+    /// (1/V) d2E/dgamma2 at fixed positions (the shear enters through the periodic images only;
+    /// not the affine modulus, in which every point moves with the shear).
     #[serde(deserialize_with = "nullable")]
     pub affine: f64,
     /// (1/V) b^T H^+ b.
@@ -674,7 +675,7 @@ pub fn summary(kind: &str, a: &Analysis, rattlers: &[usize]) -> String {
     if let Some(g) = a.shear {
         let reg = if a.shear_regularised { ", floppy H regularised" } else { "" };
         s += &format!(
-            "shear modulus G = {:.6e} (affine {:.6e}, relaxation {:.6e}{reg})\n",
+            "shear modulus G = {:.6e} (at fixed positions {:.6e}, relaxation {:.6e}{reg})\n",
             g.g, g.affine, g.relaxation
         );
     }
