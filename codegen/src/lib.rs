@@ -26,17 +26,22 @@
 //! syntax `x.sqrt()` as well; `let` bindings; calls of the other functions of the same source
 //! whose arguments are `f64`, `Point` and `Point3` (inlined; a function returning a point is such
 //! a helper only);
-//! and cyclic sums over one polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
+//! and cyclic sums over a polygon input, `sum(k, term)`, whose term reads corners `p[k]`,
 //! `p[k + 1]`, `p[k - 1]` (any integer offset, wrapping around) and per-corner parameters the same
 //! way, and is a scalar or a point (a sum of vectors is one sum per component, as the vector area
-//! `sum(k, cross(p[k], p[k + 1]))` of a `Polygon3`); `n` is the polygon's number of corners. An outer expression of several sums (the shape
-//! index P / sqrt(A) - p0) is differentiated by the chain rule through the sums.
+//! `sum(k, cross(p[k], p[k + 1]))` of a `Polygon3`); `n` is the number of corners of the sum's
+//! polygon. A constraint may read several polygons (two faces of a hinge, two neighbouring
+//! cells): each sum runs over the one polygon its term indexes, `n` exists only inside a sum, and
+//! a per-corner parameter follows the polygon it is indexed with. An outer expression of several
+//! sums (the shape index P / sqrt(A) - p0) is differentiated by the chain rule through the sums.
 //!
 //! Inputs (differentiated): `Point` (2 stencil slots), `Point3` (3), `f64` (1), `Polygon` (2 per
-//! corner, the number of corners known at run time) or `Polygon3` (3 per corner; at most one
-//! polygon). Parameters, `#[param]`: `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`),
-//! `Polygon` (one 2-vector per corner), `Polygon3` (one 3-vector per corner, with a `Polygon3`
-//! input). `abs` has derivative sign(x), taken as 0 at 0. Compiled with [`Options::periodic`], a
+//! corner, the number of corners known at run time) or `Polygon3` (3 per corner). With several
+//! polygons, the compiled kernel's parameters carry their corner counts (`corners: [usize; P]`)
+//! and the tape is given them (`rigidity_core::constraint::tape::TapeSet::push_with_corners`).
+//! Parameters, `#[param]`: `f64`, `Point` (or `[f64; 2]`), `Point3` (or `[f64; 3]`),
+//! `Polygon` (one 2-vector per corner), `Polygon3` (one 3-vector per corner, following a
+//! `Polygon3` input). `abs` has derivative sign(x), taken as 0 at 0. Compiled with [`Options::periodic`], a
 //! constraint reads its points and corners as images in a sheared, dilated box, 2D or 3D by the
 //! points' dimension ([`spec::Spec::periodic`]).
 //!

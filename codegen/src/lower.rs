@@ -17,7 +17,7 @@ use crate::spec::{InputKind, ParamKind, Returns, Spec};
 pub enum Slot {
     /// Component `comp` of non-polygon input `input`.
     Fixed { input: usize, comp: usize },
-    /// Component `comp` of polygon corner k + `offset` (window graphs only).
+    /// Component `comp` of corner k + `offset` of the sum's polygon (window graphs only).
     Corner { offset: i64, comp: usize },
     /// The value of sum `sum` (outer graph only).
     Sum(usize),
@@ -33,7 +33,7 @@ pub enum ParamRef {
         offset: i64,
         comp: usize,
     },
-    /// The polygon's number of corners, `n`.
+    /// The number of corners `n` of the sum's polygon (in the outer graph: of the one polygon).
     CornerCount,
 }
 
@@ -92,6 +92,10 @@ pub struct Program {
     pub outer: Lowered,
     pub value: Id,
     pub sums: Vec<(Lowered, Id)>,
+    /// The input index of each sum's polygon, whose corners its window reads.
+    pub sum_polygon: Vec<usize>,
+    /// For each parameter: the input index of the polygon a per-corner parameter follows.
+    pub param_polygon: Vec<Option<usize>>,
 }
 
 /// A value of the language: a scalar, or a point (a vector of 2 or 3 components).
@@ -148,6 +152,8 @@ struct Lowerer<'a> {
     barrier: Option<usize>,
     outer: Lowered,
     sums: Vec<(Lowered, Id, Ident)>,
+    /// Each sum's polygon, once its term indexes one, and the span of its `sum`.
+    sum_polygon: Vec<(Option<usize>, Span)>,
     memo: HashMap<(Ctx, usize), Val>,
     /// Bindings of the blocks being lowered (`{ let a = ...; expr }`), innermost last.
     locals: Vec<(Ident, Ctx, Val)>,
@@ -324,7 +330,10 @@ impl<'a> Lowerer<'a> {
                 ParamKind::Corners | ParamKind::Corners3 => Err(err(ident.span(), format!("the per-corner parameter `{ident}` must be indexed inside a sum, as {ident}[k]"))),
             };
         }
-        if ident == "n" && self.spec.corner_dim().is_some() {
+        if ident == "n" && !self.spec.polygons().is_empty() {
+            if ctx == Ctx::Outer && self.spec.polygons().len() > 1 {
+                return Err(err(ident.span(), "`n` is the corner count of a sum's polygon: with several polygons it is defined only inside a sum"));
+            }
             return Ok(Val::S(self.low(ctx).param(ParamRef::CornerCount)));
         }
         if ident == "k" || ident == "i" || ident == "j" {
@@ -469,7 +478,7 @@ impl<'a> Lowerer<'a> {
                 "only a polygon input or a per-corner parameter can be indexed",
             ));
         };
-        let Some(k) = self.sum_index(ctx).cloned() else {
+        let (Some(k), Ctx::Window(j)) = (self.sum_index(ctx).cloned(), ctx) else {
             return Err(err(
                 index.span(),
                 "sum index outside a sum: a polygon is indexed only inside sum(k, ...)",
@@ -483,6 +492,18 @@ impl<'a> Lowerer<'a> {
                     format!("`{name}` is not a polygon and cannot be indexed"),
                 ));
             };
+            match self.sum_polygon[j].0 {
+                Some(other) if other != i => {
+                    return Err(err(
+                        base.span(),
+                        format!(
+                            "a sum runs over the corners of one polygon, and this term indexes `{}` and `{name}`",
+                            self.spec.inputs[other].name
+                        ),
+                    ))
+                }
+                _ => self.sum_polygon[j].0 = Some(i),
+            }
             let low = self.low(ctx);
             let c: Vec<Id> = (0..d).map(|comp| low.var(Slot::Corner { offset, comp })).collect();
             let p = Vector::new(&c);
@@ -690,7 +711,7 @@ impl<'a> Lowerer<'a> {
         if ctx != Ctx::Outer {
             return Err(err(fname.span(), "sums cannot be nested"));
         }
-        if self.spec.corner_dim().is_none() {
+        if self.spec.polygons().is_empty() {
             return Err(err(
                 fname.span(),
                 "sum(k, ...) runs over the corners of a polygon input, and this constraint has none",
@@ -714,6 +735,7 @@ impl<'a> Lowerer<'a> {
         while comps.len() < dim {
             let j = self.sums.len();
             self.sums.push((Lowered::default(), 0, k.clone()));
+            self.sum_polygon.push((None, fname.span()));
             self.sums[j].1 = match self.expr(Ctx::Window(j), args[1], scope)? {
                 Val::S(t) => t,
                 Val::V(p) => {
@@ -941,15 +963,81 @@ pub fn lower_with(spec: &Spec, helpers: &[Spec]) -> syn::Result<Program> {
         barrier: None,
         outer: Lowered::default(),
         sums: Vec::new(),
+        sum_polygon: Vec::new(),
         memo: HashMap::new(),
         locals: Vec::new(),
     };
     let body = spec.body.clone();
     let v = l.expr(Ctx::Outer, &body, spec.lets.len())?;
     let value = l.scalar(v, body.span(), "the constraint's value")?;
+    let sum_polygon = l.sum_polygons()?;
+    let param_polygon = l.param_polygons(&sum_polygon)?;
     Ok(Program {
         outer: l.outer,
         value,
         sums: l.sums.into_iter().map(|(lw, t, _)| (lw, t)).collect(),
+        sum_polygon,
+        param_polygon,
     })
+}
+
+impl Lowerer<'_> {
+    /// Each sum's polygon: the one its term indexes, or the constraint's only polygon.
+    fn sum_polygons(&self) -> syn::Result<Vec<usize>> {
+        let polygons = self.spec.polygons();
+        self.sum_polygon
+            .iter()
+            .map(|&(p, span)| match (p, &polygons[..]) {
+                (Some(p), _) => Ok(p),
+                (None, [only]) => Ok(*only),
+                (None, _) => Err(err(span, "with several polygons a sum runs over the one its term indexes, and this term indexes none")),
+            })
+            .collect()
+    }
+
+    /// The polygon each per-corner parameter follows: the one of the sums that index it (a
+    /// periodic shift: its own polygon's; with one polygon: that one).
+    fn param_polygons(&self, sum_polygon: &[usize]) -> syn::Result<Vec<Option<usize>>> {
+        let (spec, polygons) = (self.spec, self.spec.polygons());
+        let mut of: Vec<Option<usize>> = vec![None; spec.params.len()];
+        if let [only] = polygons[..] {
+            for (i, p) in spec.params.iter().enumerate() {
+                of[i] = p.kind.corner_dim().map(|_| only);
+            }
+        }
+        if let Some(pb) = &spec.periodic {
+            for (input, shift) in pb.shift.iter().enumerate() {
+                if let (Some(sp), true) = (shift, spec.inputs[input].kind.is_polygon()) {
+                    of[*sp] = Some(input);
+                }
+            }
+        }
+        for ((w, _, _), (&poly, &(_, span))) in
+            self.sums.iter().zip(sum_polygon.iter().zip(&self.sum_polygon))
+        {
+            for r in &w.params {
+                let ParamRef::Corner { param, .. } = *r else { continue };
+                let name = &spec.params[param].name;
+                match of[param] {
+                    Some(p) if p != poly => return Err(err(span, format!("the per-corner parameter `{name}` follows one polygon, and is read in sums over `{}` and `{}`", spec.inputs[p].name, spec.inputs[poly].name))),
+                    _ => of[param] = Some(poly),
+                }
+                let (d, pd) =
+                    (spec.params[param].kind.corner_dim(), spec.inputs[poly].kind.corner_dim());
+                if d != pd {
+                    let want = if pd == Some(3) { "Polygon3" } else { "Polygon" };
+                    return Err(err(name.span(), format!("the per-corner parameter `{name}` follows the corners of `{}`: declare it `{want}`", spec.inputs[poly].name)));
+                }
+            }
+        }
+        if let Some(p) = spec
+            .params
+            .iter()
+            .zip(&of)
+            .find_map(|(p, o)| (p.kind.corner_dim().is_some() && o.is_none()).then_some(p))
+        {
+            return Err(err(p.name.span(), format!("the per-corner parameter `{}` is read in no sum, so it follows no polygon: index it in a sum over its polygon", p.name)));
+        }
+        Ok(of)
+    }
 }

@@ -1,5 +1,5 @@
 //! The constraint as written: a function whose arguments are differentiated inputs (points,
-//! scalars, one polygon) and `#[param]` parameters, and whose body is let-bindings and an
+//! scalars, polygons) and `#[param]` parameters, and whose body is let-bindings and an
 //! expression. A function of a source may also be a *helper*, called by constraints: its
 //! arguments are scalars and points, and it returns `f64`, `Point` or `Point3`.
 //!
@@ -133,7 +133,7 @@ pub struct Periodic {
     pub ly: usize,
     /// Parameter index of the side lz of a 3D box.
     pub lz: Option<usize>,
-    /// For each input: the parameter index of its image shift (points and the polygon).
+    /// For each input: the parameter index of its image shift (points and polygons).
     pub shift: Vec<Option<usize>>,
 }
 
@@ -172,14 +172,14 @@ impl Spec {
         self.params.is_empty() && !self.inputs.iter().any(|i| i.kind.is_polygon())
     }
 
-    /// The components of the polygon's corners (2 or 3), if the constraint reads a polygon.
-    pub fn corner_dim(&self) -> Option<usize> {
-        self.inputs.iter().find_map(|i| i.kind.corner_dim())
+    /// The input indices of the polygons, in order.
+    pub fn polygons(&self) -> Vec<usize> {
+        (0..self.inputs.len()).filter(|&i| self.inputs[i].kind.is_polygon()).collect()
     }
 
     /// The constraint read in a periodic box (module docs): appends the inputs `gamma` and `eps`
     /// to the stencil, and to the parameters an image shift per point (a `Point` or `Point3`), one
-    /// per corner for the polygon (a `Polygon` or `Polygon3`), then `lx`, `ly` and, in a 3D box,
+    /// per corner for each polygon (a `Polygon` or `Polygon3`), then `lx`, `ly` and, in a 3D box,
     /// `lz`. The box has the dimension of the points the constraint reads (2 without points); a
     /// constraint reading points of both dimensions is an error.
     pub fn periodic(mut self) -> syn::Result<Spec> {
@@ -354,12 +354,6 @@ fn arguments(
                 Some("Point3") => InputKind::Point3,
                 Some(t @ ("Polygon" | "Polygon3")) => {
                     polygons += 1;
-                    if polygons > 1 {
-                        errors.push(syn::Error::new(
-                            pt.ty.span(),
-                            "a constraint reads at most one polygon",
-                        ));
-                    }
                     if t == "Polygon" {
                         InputKind::Polygon
                     } else {
@@ -377,12 +371,28 @@ fn arguments(
             inputs.push(Input { name, kind });
         }
     }
+    if polygons > 1 {
+        let names = inputs.iter().map(|i| &i.name).chain(params.iter().map(|p| &p.name));
+        if let Some(n) = names.into_iter().find(|n| *n == "corners") {
+            errors.push(syn::Error::new(
+                n.span(),
+                "`corners` is the parameter field holding the corner counts of a constraint with several polygons: rename this argument",
+            ));
+        }
+    }
     (inputs, params, polygons)
 }
 
-/// A per-corner parameter needs a polygon input of its own dimension.
+/// A per-corner parameter needs a polygon input of its own dimension (with polygons of both
+/// dimensions, the lowering checks the one the parameter follows).
 fn check_corner_params(sig: &syn::Signature, inputs: &[Input], errors: &mut Vec<syn::Error>) {
-    let corner_dim = inputs.iter().find_map(|i: &Input| i.kind.corner_dim());
+    let mut dims: Vec<usize> = inputs.iter().filter_map(|i| i.kind.corner_dim()).collect();
+    dims.dedup();
+    let corner_dim = match dims[..] {
+        [] => None,
+        [d] => Some(d),
+        _ => return,
+    };
     for arg in &sig.inputs {
         let FnArg::Typed(pt) = arg else { continue };
         let is_param = pt.attrs.iter().any(|a| a.path().is_ident("param"));

@@ -84,6 +84,10 @@ pub struct Tape {
     pub outer: Block,
     /// The term of each cyclic sum (its variables: fixed slots and corner slots).
     pub sums: Vec<Block>,
+    /// The input index of each sum's polygon, whose corners its corner slots are.
+    pub sum_polygon: Vec<usize>,
+    /// For each parameter: the input index of the polygon a per-corner parameter follows.
+    pub param_polygon: Vec<Option<usize>>,
     /// The value is `pos(..)` ([`Spec::one_sided`]).
     pub one_sided: bool,
     /// Where a periodic constraint's implicit inputs and parameters sit ([`Spec::periodic`]).
@@ -93,7 +97,7 @@ pub struct Tape {
 impl Tape {
     /// Order the lowered program into code.
     pub fn new(spec: &Spec, prog: Program) -> Self {
-        let Program { mut outer, value, sums } = prog;
+        let Program { mut outer, value, sums, sum_polygon, param_polygon } = prog;
         let outer = Block::new(&mut outer, value);
         let sums = sums.into_iter().map(|(mut w, t)| Block::new(&mut w, t)).collect();
         Self {
@@ -103,6 +107,8 @@ impl Tape {
             params: spec.params.iter().map(|p| (p.name.to_string(), p.kind)).collect(),
             outer,
             sums,
+            sum_polygon,
+            param_polygon,
             one_sided: spec.one_sided(),
             periodic: spec.periodic.clone(),
         }
@@ -111,15 +117,15 @@ impl Tape {
     /// Whether the constraint reads a polygon (its stencil length is then 2 or 3 per corner plus
     /// the fixed slots).
     pub fn has_polygon(&self) -> bool {
-        self.corner_dim().is_some()
+        self.inputs.iter().any(|(_, k)| k.is_polygon())
     }
 
-    /// The components of the polygon's corners (2 or 3), if the constraint reads a polygon.
-    pub fn corner_dim(&self) -> Option<usize> {
-        self.inputs.iter().find_map(|(_, k)| k.corner_dim())
+    /// The input indices of the polygons, in order.
+    pub fn polygons(&self) -> Vec<usize> {
+        (0..self.inputs.len()).filter(|&i| self.inputs[i].1.is_polygon()).collect()
     }
 
-    /// Stencil slots of the inputs other than the polygon.
+    /// Stencil slots of the inputs other than the polygons.
     pub fn fixed_slots(&self) -> usize {
         self.inputs.iter().map(|(_, k)| k.fixed_slots()).sum()
     }

@@ -33,7 +33,7 @@ fn outer_var(lay: &Layout, outer_vars: &[Slot], i: usize) -> TokenStream {
             quote!(#s)
         }
         slot => {
-            let e = slot_expr(lay, slot);
+            let e = slot_expr(lay, slot, 0);
             quote!(unsafe { *q.get_unchecked(#e) })
         }
     }
@@ -57,7 +57,7 @@ fn fixed_stores(
         if g.constant(gi) == Some(0.0) {
             continue;
         }
-        let s = slot_expr(lay, outer_vars[i]);
+        let s = slot_expr(lay, outer_vars[i], 0);
         let v = oe.get(gi);
         grad.extend(if assign {
             quote!(unsafe { *out.gradient.get_unchecked_mut(#s) = #v; })
@@ -72,7 +72,7 @@ fn fixed_stores(
             if g.constant(h) == Some(0.0) {
                 continue;
             }
-            let (si, sj) = (slot_expr(lay, outer_vars[i]), slot_expr(lay, outer_vars[j]));
+            let (si, sj) = (slot_expr(lay, outer_vars[i], 0), slot_expr(lay, outer_vars[j], 0));
             let hv = oe.get(h);
             hess.extend(hess_store(&si, &sj, &hv, i == j, assign));
         }
@@ -238,34 +238,67 @@ impl<'a> Emitter<'a> {
 
 /// Stencil layout: where each input's slots start.
 struct Layout {
-    /// Slot offset of each input (an expression: it may involve the corner count).
+    /// Slot offset of each input (an expression: it may involve the corner counts).
     offset: Vec<TokenStream>,
     fixed: usize,
-    polygon: Option<usize>,
-    /// Components of a corner (2 or 3).
-    corner_dim: usize,
+    /// Each polygon: its input index, its corners' components (2 or 3) and the name of its
+    /// corner count (`__nc` for the only polygon, `__nc0`, `__nc1`, ... for several).
+    polygons: Vec<(usize, usize, Ident)>,
+    /// The polygon (its place among the polygons) of each sum.
+    sum_polygon: Vec<usize>,
+    /// The polygon (its place) of each per-corner parameter.
+    param_polygon: Vec<Option<usize>>,
 }
 
-fn layout(spec: &Spec) -> Layout {
+fn layout(spec: &Spec, prog: &Program) -> Layout {
+    let inputs = spec.polygons();
+    let count = |p: usize| {
+        if inputs.len() == 1 {
+            format_ident!("__nc")
+        } else {
+            format_ident!("__nc{}", p)
+        }
+    };
     let mut fixed = 0usize;
-    let mut after_polygon = false;
+    let mut moved = TokenStream::new();
     let mut offset = Vec::new();
-    let mut polygon = None;
-    let corner_dim = spec.corner_dim().unwrap_or(2);
-    let d = proc_macro2::Literal::usize_unsuffixed(corner_dim);
+    let mut polygons = Vec::new();
     for (i, inp) in spec.inputs.iter().enumerate() {
         let base = fixed;
-        offset.push(if after_polygon { quote!((#base + #d * __nc)) } else { quote!(#base) });
-        if inp.kind.is_polygon() {
-            after_polygon = true;
-            polygon = Some(i);
+        offset.push(if moved.is_empty() { quote!(#base) } else { quote!((#base #moved)) });
+        if let Some(d) = inp.kind.corner_dim() {
+            let nc = count(polygons.len());
+            let dl = proc_macro2::Literal::usize_unsuffixed(d);
+            moved.extend(quote!(+ #dl * #nc));
+            polygons.push((i, d, nc));
         }
         fixed += inp.kind.fixed_slots();
     }
-    Layout { offset, fixed, polygon, corner_dim }
+    let place = |input: usize| inputs.iter().position(|&i| i == input).expect("a polygon input");
+    Layout {
+        offset,
+        fixed,
+        polygons,
+        sum_polygon: prog.sum_polygon.iter().map(|&i| place(i)).collect(),
+        param_polygon: prog.param_polygon.iter().map(|p| p.map(place)).collect(),
+    }
 }
 
-fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
+impl Layout {
+    /// The sums over polygon `p`.
+    fn sums_over(&self, p: usize) -> Vec<usize> {
+        (0..self.sum_polygon.len()).filter(|&j| self.sum_polygon[j] == p).collect()
+    }
+
+    /// The corner count of polygon `p`.
+    fn count(&self, p: usize) -> &Ident {
+        &self.polygons[p].2
+    }
+}
+
+/// A parameter reference as an expression, in a graph over polygon `poly` (a sum's; `n` is its
+/// corner count).
+fn param_expr(spec: &Spec, lay: &Layout, p: ParamRef, poly: usize) -> TokenStream {
     match p {
         ParamRef::Scalar(i) => {
             let n = &spec.params[i].name;
@@ -280,7 +313,10 @@ fn param_expr(spec: &Spec, p: ParamRef) -> TokenStream {
             let k = corner_ident(offset);
             quote!(unsafe { params.#n.get_unchecked(#k)[#comp] })
         }
-        ParamRef::CornerCount => quote!((__nc as f64)),
+        ParamRef::CornerCount => {
+            let nc = lay.count(poly);
+            quote!((#nc as f64))
+        }
     }
 }
 
@@ -292,17 +328,19 @@ fn corner_ident(offset: i64) -> Ident {
     }
 }
 
-/// Slot index of a graph variable, as an expression (`usize`).
-fn slot_expr(lay: &Layout, slot: Slot) -> TokenStream {
+/// Slot index of a graph variable, as an expression (`usize`); a corner slot is one of polygon
+/// `poly` (the sum's).
+fn slot_expr(lay: &Layout, slot: Slot, poly: usize) -> TokenStream {
     match slot {
         Slot::Fixed { input, comp } => {
             let o = &lay.offset[input];
             quote!((#o + #comp))
         }
         Slot::Corner { offset, comp } => {
-            let base = &lay.offset[lay.polygon.expect("corner slots need a polygon")];
+            let (input, d, _) = &lay.polygons[poly];
+            let base = &lay.offset[*input];
             let k = corner_ident(offset);
-            let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
+            let d = proc_macro2::Literal::usize_unsuffixed(*d);
             quote!((#base + #d * #k + #comp))
         }
         Slot::Sum(_) => unreachable!("sum values are not stencil slots"),
@@ -335,7 +373,7 @@ fn hess_store(
 
 /// The body of `LocalKernel::evaluate`.
 pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
-    let lay = layout(spec);
+    let lay = layout(spec, prog);
     let outer_vars = prog.outer.vars.clone();
     let od = derivatives(&mut prog.outer.graph, prog.value, outer_vars.len());
     let sum_derivs: Vec<Derivs> = prog
@@ -349,7 +387,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
 
     let outer_params = prog.outer.params.clone();
     let var_outer = |i: usize| outer_var(&lay, &outer_vars, i);
-    let param_outer = |i: usize| param_expr(spec, outer_params[i]);
+    let param_outer = |i: usize| param_expr(spec, &lay, outer_params[i], 0);
     let g = &prog.outer.graph;
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
 
@@ -359,8 +397,6 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
 
     let prelude = prelude(spec, &lay);
-
-    let corner_indices = corner_indices(prog);
 
     // Sums whose outer weight F_{S_j} does not depend on any sum (F linear in the sums, as for a
     // cell's area or perimeter): one pass over the corners gives value, gradient and Hessian.
@@ -373,20 +409,10 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             })
         });
     if linear {
-        return fused(
-            spec,
-            prog,
-            &lay,
-            &od,
-            &sum_derivs,
-            prelude,
-            corner_indices,
-            &outer_vars,
-            &fixed_vars,
-        );
+        return fused(spec, prog, &lay, &od, &sum_derivs, prelude, &outer_vars, &fixed_vars);
     }
 
-    let pass1 = sum_values(spec, prog, &lay, &corner_indices);
+    let pass1 = sum_values(spec, prog, &lay);
 
     let value_code = oe.emit(&[prog.value]);
     let value = oe.get(prog.value);
@@ -401,11 +427,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
     // Pass 2: window gradients into dS_j, and window Hessians weighted by F_{S_j}.
     let SumChain { buffers, pass2, sum_grad, sum_hess } =
         sum_chain(spec, prog, &lay, &od, &sum_derivs, &oe, &outer_vars, &fixed_vars);
-    let pass2 = if prog.sums.is_empty() {
-        TokenStream::new()
-    } else {
-        quote!(for __k in 0..__nc { #corner_indices #pass2 })
-    };
+    let pass2 = corner_loops(prog, &lay, &pass2);
 
     quote! {
         #prelude
@@ -436,6 +458,7 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
 /// entry that is not the constant 0, at its corner's slots.
 fn weighted_window_hessian(
     lay: &Layout,
+    poly: usize,
     w: &Lowered,
     wd: &Derivs,
     we: &Emitter<'_>,
@@ -447,7 +470,7 @@ fn weighted_window_hessian(
             if w.graph.constant(h) == Some(0.0) {
                 continue;
             }
-            let (sa, sb) = (slot_expr(lay, w.vars[a]), slot_expr(lay, w.vars[b]));
+            let (sa, sb) = (slot_expr(lay, w.vars[a], poly), slot_expr(lay, w.vars[b], poly));
             let hv = we.get(h);
             hstore.extend(hess_store(&sa, &sb, &quote!((__wt * #hv)), a == b, false));
         }
@@ -460,7 +483,8 @@ fn weighted_window_hessian(
 /// gradient, and the outer second derivatives involving S_j.
 struct SumChain {
     buffers: TokenStream,
-    pass2: TokenStream,
+    /// Each sum's part of the corner loop.
+    pass2: Vec<TokenStream>,
     sum_grad: TokenStream,
     sum_hess: TokenStream,
 }
@@ -480,7 +504,7 @@ fn sum_chain(
     let sum_var = |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j));
     let h_of = |i: usize, j: usize| od.h(i, j);
     let mut buffers = TokenStream::new();
-    let mut pass2 = TokenStream::new();
+    let mut pass2 = vec![TokenStream::new(); prog.sums.len()];
     let mut sum_grad = TokenStream::new();
     let mut sum_hess = TokenStream::new();
     for (j, ((w, _), wd)) in prog.sums.iter().zip(sum_derivs).enumerate() {
@@ -493,26 +517,27 @@ fn sum_chain(
             let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
             let #ds: &mut [f64] = if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
         ));
-        let wv = window_var(lay, w);
-        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let poly = lay.sum_polygon[j];
+        let wv = window_var(lay, w, poly);
+        let wp = |i: usize| param_expr(spec, lay, w.params[i], poly);
         let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
         let mut body = we.emit(&wd.grad);
         for (v, &gid) in wd.grad.iter().enumerate() {
             if w.graph.constant(gid) == Some(0.0) {
                 continue;
             }
-            let s = slot_expr(lay, w.vars[v]);
+            let s = slot_expr(lay, w.vars[v], poly);
             let gv = we.get(gid);
             body.extend(quote!(unsafe { *#ds.get_unchecked_mut(#s) += #gv; }));
         }
         let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
         let hbody = we.emit(&roots);
         let weight = oe.get(od.grad[sv]);
-        let hstore = weighted_window_hessian(lay, w, wd, &we);
+        let hstore = weighted_window_hessian(lay, poly, w, wd, &we);
         if g.constant(od.grad[sv]) != Some(0.0) {
             body.extend(quote!(if __hess { let __wt: f64 = #weight; #hbody #hstore }));
         }
-        pass2.extend(quote!({ #body }));
+        pass2[j] = quote!({ #body });
 
         // Gradient: F_{S_j} dS_j.
         if g.constant(od.grad[sv]) != Some(0.0) {
@@ -524,7 +549,7 @@ fn sum_chain(
             if g.constant(h) == Some(0.0) {
                 continue;
             }
-            let si = slot_expr(lay, outer_vars[i]);
+            let si = slot_expr(lay, outer_vars[i], 0);
             let hv = oe.get(h);
             sum_hess.extend(quote!(for __a in 0..__n {
                 let __v = #hv * #ds[__a];
@@ -551,48 +576,64 @@ fn sum_chain(
 }
 
 /// Checks on the stencil length and the per-corner parameters' lengths; `__n` is the stencil
-/// length and, with a polygon, `__nc` its number of corners.
+/// length and, with one polygon, `__nc` its number of corners; with several, `__nc0`, `__nc1`, ...
+/// are read from `params.corners`.
 fn prelude(spec: &Spec, lay: &Layout) -> TokenStream {
     let fixed = lay.fixed;
     let name = spec.name.to_string();
     let mut prelude = TokenStream::new();
     prelude.extend(quote!(let __n = q.len();));
-    if lay.polygon.is_some() {
-        let min = fixed + 3 * lay.corner_dim;
-        let d = proc_macro2::Literal::usize_unsuffixed(lay.corner_dim);
-        let message = format!("constraint `{{}}` reads {{}} fixed slots and a polygon of at least 3 corners ({} slots each); the stencil has {{}}", lay.corner_dim);
-        prelude.extend(quote!(
-            if __n < #min || (__n - #fixed) % #d != 0 {
-                return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, __n)));
-            }
-            let __nc = (__n - #fixed) / #d;
-        ));
-        for p in &spec.params {
-            if p.kind.corner_dim().is_some() {
-                let pn = &p.name;
-                let ps = pn.to_string();
-                prelude.extend(quote!(
-                    if params.#pn.len() != __nc {
-                        return Err(::rigidity_core::LocalError::singular(None, format!(
-                            "parameter `{}` has {} entries for a polygon of {} corners", #ps, params.#pn.len(), __nc)));
-                    }
-                ));
-            }
-        }
-    } else {
-        prelude.extend(quote!(
+    match &lay.polygons[..] {
+        [] => prelude.extend(quote!(
             if __n != #fixed {
                 return Err(::rigidity_core::LocalError::singular(None, format!("constraint `{}` reads {} slots; the stencil has {}", #name, #fixed, __n)));
             }
+        )),
+        [(_, d, _)] => {
+            let min = fixed + 3 * d;
+            let dl = proc_macro2::Literal::usize_unsuffixed(*d);
+            let message = format!("constraint `{{}}` reads {{}} fixed slots and a polygon of at least 3 corners ({d} slots each); the stencil has {{}}");
+            prelude.extend(quote!(
+                if __n < #min || (__n - #fixed) % #dl != 0 {
+                    return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, __n)));
+                }
+                let __nc = (__n - #fixed) / #dl;
+            ));
+        }
+        polygons => {
+            let counts: Vec<&Ident> = polygons.iter().map(|(_, _, nc)| nc).collect();
+            let dims: Vec<Literal> =
+                polygons.iter().map(|(_, d, _)| Literal::usize_unsuffixed(*d)).collect();
+            let ps: Vec<usize> = (0..polygons.len()).collect();
+            let message = "constraint `{}` reads {} fixed slots and polygons of {:?} corners (at least 3 each); the stencil has {}";
+            prelude.extend(quote!(
+                #(let #counts = params.corners[#ps];)*
+                if #(#counts < 3 ||)* __n != #fixed #(+ #dims * #counts)* {
+                    return Err(::rigidity_core::LocalError::singular(None, format!(#message, #name, #fixed, params.corners, __n)));
+                }
+            ));
+        }
+    }
+    for (p, poly) in spec.params.iter().zip(&lay.param_polygon) {
+        let Some(poly) = *poly else { continue };
+        let (pn, nc) = (&p.name, lay.count(poly));
+        let ps = pn.to_string();
+        prelude.extend(quote!(
+            if params.#pn.len() != #nc {
+                return Err(::rigidity_core::LocalError::singular(None, format!(
+                    "parameter `{}` has {} entries for a polygon of {} corners", #ps, params.#pn.len(), #nc)));
+            }
         ));
     }
-
     prelude
 }
 
-/// Corner indices k + o (mod n) for every offset any window reads.
-fn corner_indices(prog: &Program) -> TokenStream {
-    let mut offsets: Vec<i64> = prog.sums.iter().flat_map(|(w, _)| w.offsets()).collect();
+/// Corner indices k + o (mod n) for every offset a window over polygon `p` reads, n its corner
+/// count.
+fn corner_indices(prog: &Program, lay: &Layout, p: usize) -> TokenStream {
+    let nc = lay.count(p);
+    let mut offsets: Vec<i64> =
+        lay.sums_over(p).into_iter().flat_map(|j| prog.sums[j].0.offsets()).collect();
     offsets.sort();
     offsets.dedup();
     offsets
@@ -604,33 +645,45 @@ fn corner_indices(prog: &Program) -> TokenStream {
             if o == 0 {
                 quote!(let #k = __k;)
             } else if o > 0 && m < 3 {
-                quote!(let #k = if __k + #m >= __nc { __k + #m - __nc } else { __k + #m };)
+                quote!(let #k = if __k + #m >= #nc { __k + #m - #nc } else { __k + #m };)
             } else if o < 0 && m < 3 {
-                quote!(let #k = if __k >= #m { __k - #m } else { __k + __nc - #m };)
+                quote!(let #k = if __k >= #m { __k - #m } else { __k + #nc - #m };)
             } else {
-                quote!(let #k = ((__k as i64 + #o).rem_euclid(__nc as i64)) as usize;)
+                quote!(let #k = ((__k as i64 + #o).rem_euclid(#nc as i64)) as usize;)
             }
         })
         .collect()
 }
 
-/// Pass 1: the sums' values `__s{j}`, each one loop over the corners.
-fn sum_values(
-    spec: &Spec,
-    prog: &Program,
-    lay: &Layout,
-    corner_indices: &TokenStream,
-) -> TokenStream {
+/// One loop over the corners of each polygon that sums run over, holding those sums' `parts`.
+fn corner_loops(prog: &Program, lay: &Layout, parts: &[TokenStream]) -> TokenStream {
+    let mut loops = TokenStream::new();
+    for p in 0..lay.polygons.len() {
+        let sums = lay.sums_over(p);
+        if sums.is_empty() {
+            continue;
+        }
+        let (nc, ci) = (lay.count(p), corner_indices(prog, lay, p));
+        let body = sums.iter().map(|&j| &parts[j]);
+        loops.extend(quote!(for __k in 0..#nc { #ci #(#body)* }));
+    }
+    loops
+}
+
+/// Pass 1: the sums' values `__s{j}`, each one loop over its polygon's corners.
+fn sum_values(spec: &Spec, prog: &Program, lay: &Layout) -> TokenStream {
     let mut pass1 = TokenStream::new();
     for (j, (w, t)) in prog.sums.iter().enumerate() {
+        let poly = lay.sum_polygon[j];
         let s = format_ident!("__s{}", j);
-        let wv = window_var(lay, w);
-        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let wv = window_var(lay, w, poly);
+        let wp = |i: usize| param_expr(spec, lay, w.params[i], poly);
         let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
         let body = we.emit(&[*t]);
         let tv = we.get(*t);
+        let (nc, ci) = (lay.count(poly), corner_indices(prog, lay, poly));
         pass1.extend(quote!(let mut #s = 0.0f64;));
-        pass1.extend(quote!(for __k in 0..__nc { #corner_indices #body #s += #tv; }));
+        pass1.extend(quote!(for __k in 0..#nc { #ci #body #s += #tv; }));
     }
 
     pass1
@@ -647,14 +700,13 @@ fn fused(
     od: &Derivs,
     sum_derivs: &[Derivs],
     prelude: TokenStream,
-    corner_indices: TokenStream,
     outer_vars: &[Slot],
     fixed_vars: &[usize],
 ) -> TokenStream {
     let g = &prog.outer.graph;
     let outer_params = prog.outer.params.clone();
     let var_outer = |i: usize| outer_var(lay, outer_vars, i);
-    let param_outer = |i: usize| param_expr(spec, outer_params[i]);
+    let param_outer = |i: usize| param_expr(spec, lay, outer_params[i], 0);
     let mut oe = Emitter::new(g, "__o", &var_outer, &param_outer);
     let sum_var =
         |j: usize| outer_vars.iter().position(|s| *s == Slot::Sum(j)).expect("every sum is read");
@@ -665,7 +717,7 @@ fn fused(
     let weight_code = oe.emit(&weights);
     let mut buffers = TokenStream::new();
     let mut sums_init = TokenStream::new();
-    let mut body = TokenStream::new();
+    let mut body = vec![TokenStream::new(); prog.sums.len()];
     let mut cross: Vec<TokenStream> = Vec::new();
     for (j, ((w, t), wd)) in prog.sums.iter().zip(sum_derivs).enumerate() {
         let sv = sum_var(j);
@@ -684,8 +736,9 @@ fn fused(
                 let #ds: &mut [f64] = if !__hess { &mut #ds_stack[..0] } else if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
             ));
         }
-        let wv = window_var(lay, w);
-        let wp = |i: usize| param_expr(spec, w.params[i]);
+        let poly = lay.sum_polygon[j];
+        let wv = window_var(lay, w, poly);
+        let wp = |i: usize| param_expr(spec, lay, w.params[i], poly);
         let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
         let value = we.emit(&[*t]);
         let tv = we.get(*t);
@@ -697,7 +750,7 @@ fn fused(
             if w.graph.constant(gid) == Some(0.0) {
                 continue;
             }
-            let sl = slot_expr(lay, w.vars[v]);
+            let sl = slot_expr(lay, w.vars[v], poly);
             let gv = we.get(gid);
             gstore.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#sl) += __wt * #gv; }));
             if !crossing.is_empty() {
@@ -706,8 +759,8 @@ fn fused(
         }
         let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
         let hess = we.emit(&roots);
-        let hstore = weighted_window_hessian(lay, w, wd, &we);
-        body.extend(quote!({
+        let hstore = weighted_window_hessian(lay, poly, w, wd, &we);
+        body[j] = quote!({
             #value
             #s += #tv;
             if __grad {
@@ -720,13 +773,14 @@ fn fused(
                     #hstore
                 }
             }
-        }));
+        });
         for &i in &crossing {
-            let si = slot_expr(lay, outer_vars[i]);
+            let si = slot_expr(lay, outer_vars[i], 0);
             let hv = oe.get(h_of(i, sv));
             cross.push(quote!((#hv, #si, &*#ds)));
         }
     }
+    let corner_loops = corner_loops(prog, lay, &body);
     let value_code = oe.emit(&[prog.value]);
     let value = oe.get(prog.value);
     let grad_code = oe.emit(&od.grad);
@@ -754,10 +808,7 @@ fn fused(
         #weight_code
         #buffers
         #sums_init
-        for __k in 0..__nc {
-            #corner_indices
-            #body
-        }
+        #corner_loops
         #value_code
         out.value = #value;
         if __grad {
@@ -773,10 +824,14 @@ fn fused(
     }
 }
 
-/// Variable loads of a window graph.
-fn window_var<'a>(lay: &'a Layout, w: &'a Lowered) -> impl Fn(usize) -> TokenStream + 'a {
+/// Variable loads of a window graph over polygon `poly`.
+fn window_var<'a>(
+    lay: &'a Layout,
+    w: &'a Lowered,
+    poly: usize,
+) -> impl Fn(usize) -> TokenStream + 'a {
     move |i| {
-        let s = slot_expr(lay, w.vars[i]);
+        let s = slot_expr(lay, w.vars[i], poly);
         quote!(unsafe { *q.get_unchecked(#s) })
     }
 }

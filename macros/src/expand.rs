@@ -54,10 +54,23 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
     let name = spec.name.to_string();
     let ty = format_ident!("{}", camel(&name));
     let params_ty = format_ident!("{}Params", camel(&name));
-    let fields: Vec<TokenStream> = spec
-        .params
-        .iter()
-        .map(|p| {
+    let polygons = spec.polygons().len();
+    let corner_counts = (polygons > 1).then(|| {
+        quote!(
+            #[doc = "The corner count of each polygon input, in order (the stencil holds exactly their corners)."]
+            pub corners: [usize; #polygons]
+        )
+    });
+    let corners_fn = (polygons > 1).then(|| {
+        quote!(
+            fn corners(params: &Self::Params) -> &[usize] {
+                &params.corners
+            }
+        )
+    });
+    let fields: Vec<TokenStream> = corner_counts
+        .into_iter()
+        .chain(spec.params.iter().map(|p| {
             let n = &p.name;
             match p.kind {
                 ParamKind::Scalar => quote!(pub #n: f64),
@@ -66,9 +79,9 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
                 ParamKind::Corners => quote!(pub #n: ::std::vec::Vec<[f64; 2]>),
                 ParamKind::Corners3 => quote!(pub #n: ::std::vec::Vec<[f64; 3]>),
             }
-        })
+        }))
         .collect();
-    let polygon = spec.corner_dim().is_some();
+    let polygon = polygons > 0;
     let fixed: usize = spec.inputs.iter().map(|i| i.kind.fixed_slots()).sum();
     let fixed_slots = if polygon { quote!(None) } else { quote!(Some(#fixed)) };
     let one_sided = spec.one_sided();
@@ -124,6 +137,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             const FIXED_SLOTS: ::core::option::Option<usize> = #fixed_slots;
             const INPUTS: &'static [::rigidity_core::constraint::dsl::Input] = &[#(#input_kinds),*];
             const ONE_SIDED: bool = #one_sided;
+            #corners_fn
 
             #[inline]
             #[allow(unused_variables, unused_mut, unused_unsafe, clippy::all)]

@@ -214,6 +214,51 @@ fn voronoi_areas_tile_the_box_for_any_small_displacement_of_the_centres() {
     }
 }
 
+/// Differences of neighbouring Voronoi areas around a cycle of the 16 cells, each one
+/// constraint over two polygons (the two cells' neighbours). The areas sum to the box's, so
+/// the differences vanish exactly where the areas do: R_diff = D R_area with D the cycle's
+/// difference operator, whose row space (the vectors summing to 0) meets the areas' self
+/// stresses in the three M-point stresses, so rank R_diff = 15 - 3 = 12, the areas' rank:
+/// the same N0 = 20, and N_s = 16 - 12 = 4.
+#[test]
+fn area_differences_over_two_polygons_have_the_null_space_of_the_areas() {
+    let mut doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("voronoi_cells")).unwrap()).unwrap();
+    let mut source: Vec<Value> = doc["source"].as_array().unwrap()[..6].to_vec();
+    source.extend(
+        [
+            "fn area(c: Point, a: Point, b: Point, d: Point) -> f64 {",
+            "    0.5 * cross(circumcentre(c, a, b), circumcentre(c, b, d))",
+            "}",
+            "fn area_difference(ci: Point, nbi: Polygon, cj: Point, nbj: Polygon) -> f64 {",
+            "    sum(k, area(ci, nbi[k], nbi[k + 1], nbi[k + 2])) - sum(k, area(cj, nbj[k], nbj[k + 1], nbj[k + 2]))",
+            "}",
+        ]
+        .map(Value::from),
+    );
+    doc["source"] = Value::from(source);
+    let cells = doc["constraints"][0]["stencils"].as_array().unwrap().clone();
+    let pairs: Vec<Value> = (0..cells.len())
+        .map(|i| {
+            let (a, b) = (&cells[i], &cells[(i + 1) % cells.len()]);
+            Value::from(vec![a[0].clone(), a[1].clone(), b[0].clone(), b[1].clone()])
+        })
+        .collect();
+    doc["constraints"] = serde_json::json!([
+        {"function": "area_difference", "stencils": pairs, "params": {}}
+    ]);
+    let path = scratch("voronoi_area_differences.json");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    let (n0, ns, trivial, verdict) = counts(&report(&path));
+    assert_eq!((n0, ns, trivial), (20, 4, 2));
+    // The same variety (all areas equal is all areas 1), so the same second-order verdict.
+    assert_eq!(verdict, counts(&report(&example("voronoi_cells"))).3);
+    let out = rigidity(&["check", path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("every derivative agrees with finite differences"), "{text}");
+}
+
 #[test]
 fn a_perturbed_tensegrity_relaxes_back_to_a_prestress_stable_state() {
     let mut doc: Value =

@@ -8,6 +8,7 @@ mod frameworks;
 mod inactive;
 mod language;
 mod pockets;
+mod polygons;
 mod space;
 mod tape;
 mod trivial_motions;

@@ -158,8 +158,8 @@ fn polygon3_stencils_by_points_and_their_errors() {
             "declare it `Polygon`",
         ),
         (
-            "fn f(p: Polygon3, q: Polygon3) -> f64 { sum(k, norm(p[k])) }",
-            "a constraint reads at most one polygon",
+            "fn f(p: Polygon3, q: Polygon3) -> f64 { sum(k, dot(p[k], q[k])) }",
+            "a sum runs over the corners of one polygon, and this term indexes `p` and `q`",
         ),
         (
             "fn f(p: Polygon3) -> f64 { sum(k, cross(p[k], p[k + 1])) }",

@@ -36,6 +36,13 @@ pub trait LocalKernel: Send + Sync + 'static {
     const INPUTS: &'static [Input];
     /// The value is `pos(..)`: one-sided ([`ConstraintSet::one_sided`]).
     const ONE_SIDED: bool;
+    /// The corner counts of a constraint's polygons, one per polygon input in order, for a
+    /// kernel over several polygons (its `params.corners`); empty otherwise (one polygon has
+    /// as many corners as the stencil leaves).
+    fn corners(params: &Self::Params) -> &[usize] {
+        let _ = params;
+        &[]
+    }
     /// Value, and what `out` asks for, at stencil values `q`.
     fn evaluate(
         params: &Self::Params,
@@ -71,16 +78,31 @@ impl<K: LocalKernel> KernelSet<K> {
         Self { name: name.into(), stencils: Stencils::new(), params: Vec::new() }
     }
 
-    /// Add a constraint reading `stencil` with `params`; checks the stencil length.
+    /// Add a constraint reading `stencil` with `params`; checks the stencil length (with
+    /// several polygons, against the corner counts `params.corners`).
     pub fn push(&mut self, stencil: &[usize], params: K::Params) -> Result<usize> {
+        let bad = |reason: String| RigidityError::BadStencil {
+            set: self.name.clone(),
+            constraint: self.params.len(),
+            len: stencil.len(),
+            reason,
+        };
         if let Some(n) = K::FIXED_SLOTS {
             if stencil.len() != n {
-                return Err(RigidityError::BadStencil {
-                    set: self.name.clone(),
-                    constraint: self.params.len(),
-                    len: stencil.len(),
-                    reason: format!("the kernel `{}` reads exactly {n}", K::NAME),
-                });
+                return Err(bad(format!("the kernel `{}` reads exactly {n}", K::NAME)));
+            }
+        }
+        let counts = K::corners(&params);
+        if !counts.is_empty() {
+            let want = stencil_len::<K>(counts);
+            if let Some(p) = counts.iter().position(|&c| c < 3) {
+                return Err(bad(format!("polygon {p} has {} corners, fewer than 3", counts[p])));
+            }
+            if stencil.len() != want {
+                return Err(bad(format!(
+                    "the kernel `{}` reads polygons of {counts:?} corners: {want} slots",
+                    K::NAME
+                )));
             }
         }
         self.params.push(params);
@@ -93,19 +115,23 @@ impl<K: LocalKernel> KernelSet<K> {
     /// system's point dimension for the model to mean what it says). An `f64` input takes a
     /// variable index as it is (a parameter's, such as the box's shear), and a polygon takes
     /// as its corners every entry the other inputs leave (corner p of a `Polygon3` is 3 p ..
-    /// 3 p + 3). `bars.push_points(&[i, j], params)`
+    /// 3 p + 3); with several polygons, each takes as many entries as `params.corners` gives
+    /// it. `bars.push_points(&[i, j], params)`
     /// is `bars.push(&[2 i, 2 i + 1, 2 j, 2 j + 1], params)` for a 2D bar.
     pub fn push_points(&mut self, points: &[usize], params: K::Params) -> Result<usize> {
-        let polygon = K::INPUTS.iter().any(|i| matches!(i, Input::Polygon(_)));
-        let others = K::INPUTS.len() - usize::from(polygon);
-        let corners = points.len().saturating_sub(others);
-        if (polygon && (points.len() < others || corners < 3))
-            || (!polygon && points.len() != others)
-        {
-            let want = if polygon {
-                format!("{others} points and a polygon of at least 3 corners")
-            } else {
-                format!("{others} points")
+        let polygons = K::INPUTS.iter().filter(|i| matches!(i, Input::Polygon(_))).count();
+        let others = K::INPUTS.len() - polygons;
+        let given = K::corners(&params);
+        let corners = match polygons {
+            1 => vec![points.len().saturating_sub(others)],
+            _ => given.to_vec(),
+        };
+        let total: usize = corners.iter().sum();
+        if points.len() != others + total || corners.iter().any(|&c| c < 3) {
+            let want = match polygons {
+                0 => format!("{others} points"),
+                1 => format!("{others} points and a polygon of at least 3 corners"),
+                _ => format!("{others} points and polygons of {given:?} corners (at least 3 each)"),
             };
             return Err(RigidityError::Invalid(format!(
                 "constraint {}[{}]: {} points given, and the kernel `{}` reads {want}",
@@ -116,16 +142,22 @@ impl<K: LocalKernel> KernelSet<K> {
             )));
         }
         let mut stencil = Vec::new();
-        let mut entries = points.iter().copied();
+        let (mut entries, mut next) = (points.iter().copied(), corners.iter());
         for input in K::INPUTS {
             match *input {
                 Input::Scalar => stencil.extend(entries.next()),
                 Input::Point(dim) => stencil.extend(
                     entries.next().into_iter().flat_map(|p| (0..dim).map(move |c| dim * p + c)),
                 ),
-                Input::Polygon(dim) => stencil.extend(
-                    entries.by_ref().take(corners).flat_map(|p| (0..dim).map(move |c| dim * p + c)),
-                ),
+                Input::Polygon(dim) => {
+                    let take = next.next().copied().unwrap_or(0);
+                    stencil.extend(
+                        entries
+                            .by_ref()
+                            .take(take)
+                            .flat_map(|p| (0..dim).map(move |c| dim * p + c)),
+                    )
+                }
             }
         }
         self.push(&stencil, params)
@@ -135,6 +167,19 @@ impl<K: LocalKernel> KernelSet<K> {
     pub fn params(&self, a: usize) -> &K::Params {
         &self.params[a]
     }
+}
+
+/// The stencil length of a kernel over polygons of `corners` corners.
+fn stencil_len<K: LocalKernel>(corners: &[usize]) -> usize {
+    let mut polygon = corners.iter();
+    K::INPUTS
+        .iter()
+        .map(|i| match *i {
+            Input::Scalar => 1,
+            Input::Point(d) => d,
+            Input::Polygon(d) => d * polygon.next().copied().unwrap_or(0),
+        })
+        .sum()
 }
 
 impl<K: LocalKernel> Default for KernelSet<K> {

@@ -107,11 +107,12 @@ struct Reader<'a> {
 }
 
 /// One constraint's stencil as read: its variable slots, the image shift of every point and
-/// corner in input order (the periodic kernel's implicit parameters), its polygon's corners.
+/// corner in input order (the periodic kernel's implicit parameters), its polygons' corner
+/// counts in order.
 struct Stencil {
     slots: Vec<usize>,
     shifts: Vec<i32>,
-    corners: usize,
+    corners: Vec<usize>,
     points: Vec<(usize, [i32; 3])>,
 }
 
@@ -136,6 +137,13 @@ impl Reader<'_> {
             tape.inputs.iter().filter(|(n, _)| !n.starts_with("__")).cloned().collect();
         let params: Vec<(String, ParamKind)> =
             tape.params.iter().filter(|(n, _)| !n.starts_with("__")).cloned().collect();
+        // The place among the polygons of the one each parameter follows (per-corner ones).
+        let polygons = tape.polygons();
+        let follows: Vec<Option<usize>> = tape
+            .param_polygon
+            .iter()
+            .map(|p| p.and_then(|i| polygons.iter().position(|&q| q == i)))
+            .collect();
         for name in fam.params.keys() {
             if !params.iter().any(|(n, _)| n == name) {
                 return Err(bad(
@@ -167,9 +175,9 @@ impl Reader<'_> {
             }
             let Stencil { slots: mut stencil, shifts, corners, points } =
                 self.stencil(&inputs, entries, &sk)?;
-            sites.push(ConstraintSites { points, polygon: corners > 0 });
+            sites.push(ConstraintSites { points, polygon: !corners.is_empty() });
             let mut values = Vec::new();
-            for (name, kind) in &params {
+            for ((name, kind), follows) in params.iter().zip(&follows) {
                 let pk = format!("{key}.params.{name}");
                 let v = fam.params.get(name).ok_or_else(|| {
                     bad(
@@ -181,7 +189,8 @@ impl Reader<'_> {
                         ),
                     )
                 })?;
-                param_values(v, &pk, *kind, a, count, corners, &mut values)?;
+                let nc = follows.map_or(0, |p| corners[p]);
+                param_values(v, &pk, *kind, a, count, nc, &mut values)?;
             }
             if let (Some(l), Some(p)) = (self.lattice, tape.periodic.as_ref()) {
                 stencil.extend([l.gamma_var, l.dilation_var]);
@@ -191,7 +200,8 @@ impl Reader<'_> {
                     values.extend(l.lz);
                 }
             }
-            set.push(&stencil, &values).map_err(|e| bad(&sk, e.to_string()))?;
+            set.push_with_corners(&stencil, &corners, &values)
+                .map_err(|e| bad(&sk, e.to_string()))?;
         }
         Ok(set)
     }
@@ -203,8 +213,12 @@ impl Reader<'_> {
         entries: &[Value],
         key: &str,
     ) -> Result<Stencil, ModelError> {
-        let mut st =
-            Stencil { slots: Vec::new(), shifts: Vec::new(), corners: 0, points: Vec::new() };
+        let mut st = Stencil {
+            slots: Vec::new(),
+            shifts: Vec::new(),
+            corners: Vec::new(),
+            points: Vec::new(),
+        };
         for (((name, kind), e), i) in inputs.iter().zip(entries).zip(0..) {
             let ek = format!("{key}[{i}]");
             match kind {
@@ -224,7 +238,7 @@ impl Reader<'_> {
                             ),
                         ));
                     }
-                    st.corners = cs.len();
+                    st.corners.push(cs.len());
                     for (k, c) in cs.iter().enumerate() {
                         let dim = kind.corner_dim().unwrap_or(2);
                         let site = self.site(c, &format!("{ek}[{k}]"), name, dim)?;

@@ -20,14 +20,14 @@ pub(super) struct Scratch {
     starts: Vec<usize>,
     pstarts: Vec<usize>,
     corners: Vec<usize>,
-    lane_at: Vec<usize>,
+    lane_at: Vec<Vec<usize>>,
     q: Vec<f64>,
     q_at: Vec<usize>,
-    /// The chain rule's flat output indices, one plan per corner count met.
+    /// The chain rule's flat output indices, one plan per corner counts met.
     plans: Vec<Plan>,
-    lane_q: Vec<usize>,
-    lane_p: Vec<usize>,
-    wraps: Vec<(i64, Vec<usize>)>,
+    lane_q: Vec<Vec<usize>>,
+    lane_p: Vec<Vec<usize>>,
+    wraps: Vec<(usize, i64, Vec<usize>)>,
 }
 
 /// Cells of a polygon kernel per register block (their corners are the lanes of the sums): 32
@@ -62,17 +62,17 @@ pub(super) fn fixed(
 ) {
     let (b, lay) = (&k.tape.outer, &*k.layout);
     let n = lay.fixed;
-    lay.param_starts(0, &mut s.starts);
+    lay.param_starts(&[], &mut s.starts);
     let starts = &s.starts;
     s.outer.resize(b.code.len() * lanes, 0.0);
     run(code(b, order), &mut s.outer, lanes, |ld, dst| match ld {
         Load::Var(i) => {
-            let slot = lay.slot(b.vars[i], 0, 0);
+            let slot = lay.slot(b.vars[i], 0, 0, &[]);
             for (l, d) in dst.iter_mut().enumerate() {
                 *d = gather(l, slot);
             }
         }
-        Load::Param(i) => match lay.param(b.params[i], starts, 0, 0) {
+        Load::Param(i) => match lay.param(b.params[i], starts, 0, &[]) {
             Some(at) => {
                 for (l, d) in dst.iter_mut().enumerate() {
                     *d = param(l, at);
@@ -89,7 +89,7 @@ pub(super) fn fixed(
         let g = &mut grads[..lanes * n];
         g.fill(0.0);
         for &(v, r) in &b.gradient {
-            let slot = lay.slot(b.vars[v], 0, 0);
+            let slot = lay.slot(b.vars[v], 0, 0, &[]);
             for (gl, &x) in g.chunks_exact_mut(n).zip(lanes_of(regs, r, lanes)) {
                 gl[slot] = x;
             }
@@ -101,8 +101,8 @@ pub(super) fn fixed(
         h.fill(0.0);
         for &(i, j, r) in &b.hessian {
             let (ij, ji) = (
-                lay.slot(b.vars[i], 0, 0) * n + lay.slot(b.vars[j], 0, 0),
-                lay.slot(b.vars[j], 0, 0) * n + lay.slot(b.vars[i], 0, 0),
+                lay.slot(b.vars[i], 0, 0, &[]) * n + lay.slot(b.vars[j], 0, 0, &[]),
+                lay.slot(b.vars[j], 0, 0, &[]) * n + lay.slot(b.vars[i], 0, 0, &[]),
             );
             for (hl, &x) in h.chunks_exact_mut(nn).zip(lanes_of(regs, r, lanes)) {
                 hl[ij] = x;
@@ -113,12 +113,14 @@ pub(super) fn fixed(
 }
 
 /// Cells of a polygon kernel evaluated together: cell c reads stencil values
-/// `q[q_at[c]..q_at[c + 1]]` and parameters `p[p_at[c]..p_at[c + 1]]`.
+/// `q[q_at[c]..q_at[c + 1]]` and parameters `p[p_at[c]..p_at[c + 1]]`; with several polygons its
+/// corner counts are `corners[c P..(c + 1) P]` (with one they are read off the stencil).
 pub(super) struct Cells<'a> {
     pub q: &'a [f64],
     pub q_at: &'a [usize],
     pub p: &'a [f64],
     pub p_at: &'a [usize],
+    pub corners: &'a [usize],
 }
 
 /// Corner indices (k + offset) mod nc for k = 0..nc, without a division per corner.
@@ -127,71 +129,84 @@ fn wrapped(offset: i64, nc: usize) -> impl Iterator<Item = usize> {
     (start..nc).chain(0..start)
 }
 
-/// The lane tables of a chunk of cells: each cell's corners, first corner lane and parameter
-/// starts; per corner lane where its cell's polygon and parameters start; and for every corner
-/// offset o a term reads, d ((k + o) mod nc) per lane.
+/// The corner offsets the term of a sum reads, in its variables and its parameters.
+fn offsets(w: &Block) -> impl Iterator<Item = i64> + '_ {
+    w.vars
+        .iter()
+        .filter_map(|v| if let Slot::Corner { offset, .. } = v { Some(*offset) } else { None })
+        .chain(w.params.iter().filter_map(|p| {
+            if let ParamRef::Corner { offset, .. } = p {
+                Some(*offset)
+            } else {
+                None
+            }
+        }))
+}
+
+/// The lane tables of a chunk of cells: each cell's corner counts and parameter starts; per
+/// polygon each cell's first corner lane and, per corner lane, where its cell's polygon starts;
+/// per per-corner parameter where its cell's values start on each lane of its polygon; and for
+/// every (polygon, corner offset) a term reads, d ((k + o) mod nc) per lane.
 fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
     let (t, lay) = (&*k.tape, &*k.layout);
-    let nparams = t.params.len();
+    let (nparams, np) = (t.params.len(), lay.polygon_count());
     let ncells = cells.q_at.len() - 1;
-    // Corners, corner lanes and parameter starts of each cell.
     s.corners.clear();
-    s.lane_at.clear();
-    s.lane_at.push(0);
+    if np == 1 {
+        let d = lay.corner_dim(0);
+        s.corners.extend((0..ncells).map(|c| (cells.q_at[c + 1] - cells.q_at[c] - lay.fixed) / d));
+    } else {
+        s.corners.extend_from_slice(&cells.corners[..ncells * np]);
+    }
+    let nc = |c: usize| &s.corners[c * np..(c + 1) * np];
     s.pstarts.clear();
     for c in 0..ncells {
-        let nc = (cells.q_at[c + 1] - cells.q_at[c] - lay.fixed) / lay.corner_dim;
-        s.corners.push(nc);
-        s.lane_at.push(s.lane_at[c] + nc);
-        lay.param_starts(nc, &mut s.starts);
+        lay.param_starts(nc(c), &mut s.starts);
         s.pstarts.extend_from_slice(&s.starts);
     }
-    let lanes = s.lane_at[ncells];
-    let (corners, lane_at, pstarts) = (&s.corners, &s.lane_at, &s.pstarts);
-    let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
-
-    // Per corner lane: where its cell's polygon and parameters start, and d ((k + o) mod nc) for
-    // every corner offset o a term reads, so that a corner load is one indexed copy.
-    s.lane_q.clear();
-    s.lane_p.clear();
-    s.lane_p.resize(nparams * lanes, 0);
-    let poly = lay.slot(Slot::Corner { offset: 0, comp: 0 }, 0, 1);
-    for c in 0..ncells {
-        s.lane_q.extend(std::iter::repeat_n(cells.q_at[c] + poly, corners[c]));
-        for i in 0..nparams {
-            s.lane_p[i * lanes + lane_at[c]..i * lanes + lane_at[c + 1]]
-                .fill(cells.p_at[c] + ps(c)[i]);
+    s.lane_at.resize(np, Vec::new());
+    s.lane_q.resize(np, Vec::new());
+    for p in 0..np {
+        let (at, lq) = (&mut s.lane_at[p], &mut s.lane_q[p]);
+        at.clear();
+        lq.clear();
+        at.push(0);
+        for c in 0..ncells {
+            at.push(at[c] + nc(c)[p]);
+            let first = cells.q_at[c] + lay.slot(Slot::Corner { offset: 0, comp: 0 }, p, 0, nc(c));
+            lq.extend(std::iter::repeat_n(first, nc(c)[p]));
+        }
+    }
+    let ps = |c: usize| &s.pstarts[c * nparams..(c + 1) * nparams];
+    s.lane_p.resize(nparams, Vec::new());
+    for (i, lp) in s.lane_p.iter_mut().enumerate() {
+        lp.clear();
+        let Some(p) = lay.param_polygon(i) else { continue };
+        for c in 0..ncells {
+            lp.extend(std::iter::repeat_n(cells.p_at[c] + ps(c)[i], nc(c)[p]));
         }
     }
     s.wraps.clear();
-    for o in t.sums.iter().flat_map(|w| {
-        w.vars
-            .iter()
-            .filter_map(|v| if let Slot::Corner { offset, .. } = v { Some(*offset) } else { None })
-            .chain(w.params.iter().filter_map(|p| {
-                if let ParamRef::Corner { offset, .. } = p {
-                    Some(*offset)
-                } else {
-                    None
+    for (j, w) in t.sums.iter().enumerate() {
+        let (p, d) = (lay.sum_polygon(j), lay.corner_dim(lay.sum_polygon(j)));
+        for o in offsets(w) {
+            if s.wraps.iter().all(|&(q, x, _)| (q, x) != (p, o)) {
+                let mut tab = Vec::with_capacity(s.lane_at[p][ncells]);
+                for c in 0..ncells {
+                    tab.extend(wrapped(o, nc(c)[p]).map(|kk| d * kk));
                 }
-            }))
-    }) {
-        if s.wraps.iter().all(|(x, _)| *x != o) {
-            let mut tab = Vec::with_capacity(lanes);
-            for &nc in corners.iter() {
-                tab.extend(wrapped(o, nc).map(|kk| lay.corner_dim * kk));
+                s.wraps.push((p, o, tab));
             }
-            s.wraps.push((o, tab));
         }
     }
 }
 
-/// A kernel over a polygon, for several cells at once. Each sum's term S_j = sum_k g_j(corner k)
-/// runs over lanes that are the corners of all the cells side by side; the outer F(S, x) over
-/// lanes that are the cells. Then, per cell and as `order` asks, dF = sum_j F_{S_j} dS_j + F_x
-/// and d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T + F_xx + the cross terms
-/// F_{S_j x}. Writes `values[c]`, and the gradients (n_c each) and Hessians (n_c^2 each) back to
-/// back, zeroed first.
+/// A kernel over polygons, for several cells at once. Each sum's term S_j = sum_k g_j(corner k)
+/// runs over lanes that are the corners of its polygon in all the cells side by side; the outer
+/// F(S, x) over lanes that are the cells. Then, per cell and as `order` asks,
+/// dF = sum_j F_{S_j} dS_j + F_x and d2F = sum_j F_{S_j} d2S_j + sum_{j,l} F_{S_j S_l} dS_j dS_l^T
+/// plus F_xx and the cross terms F_{S_j x}. Writes `values[c]`, and the gradients (n_c each) and
+/// Hessians (n_c^2 each) back to back, zeroed first.
 pub(super) fn polygons(
     k: &Kernel,
     order: Order,
@@ -202,39 +217,43 @@ pub(super) fn polygons(
     hessians: &mut [f64],
 ) {
     let (t, lay) = (&*k.tape, &*k.layout);
-    let nparams = t.params.len();
+    let (nparams, np) = (t.params.len(), lay.polygon_count());
     let ncells = cells.q_at.len() - 1;
     lane_tables(k, cells, s);
-    let lanes = s.lane_at[ncells];
-    let (corners, lane_at, pstarts) = (&s.corners, &s.lane_at, &s.pstarts);
+    let (corners, pstarts) = (&s.corners, &s.pstarts);
+    let nc = |c: usize| &corners[c * np..(c + 1) * np];
     let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
     let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
     let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
     let (lane_q, lane_p, wraps) = (&s.lane_q, &s.lane_p, &s.wraps);
-    let wrap_of =
-        |o: i64| &wraps.iter().find(|(x, _)| *x == o).expect("every offset has a table").1;
+    let wrap_of = |p: usize, o: i64| {
+        &wraps.iter().find(|&&(q, x, _)| (q, x) == (p, o)).expect("every offset has a table").2
+    };
 
     s.sums.resize(t.sums.len(), Vec::new());
     s.values.clear();
-    for (w, regs) in t.sums.iter().zip(&mut s.sums) {
+    for (j, (w, regs)) in t.sums.iter().zip(&mut s.sums).enumerate() {
+        let p = lay.sum_polygon(j);
+        let (lane_at, lq) = (&s.lane_at[p], &lane_q[p]);
+        let lanes = lane_at[ncells];
         regs.resize(w.code.len() * lanes, 0.0);
         run(code(w, order), regs, lanes, |ld, dst| match ld {
             Load::Var(i) => match w.vars[i] {
                 Slot::Corner { offset, comp } => {
-                    let tab = wrap_of(offset);
+                    let tab = wrap_of(p, offset);
                     for l in 0..lanes {
-                        dst[l] = cells.q[lane_q[l] + tab[l] + comp];
+                        dst[l] = cells.q[lq[l] + tab[l] + comp];
                     }
                 }
                 slot => {
                     for c in 0..ncells {
-                        dst[lane_at[c]..lane_at[c + 1]].fill(qc(c)[lay.slot(slot, 0, corners[c])]);
+                        dst[lane_at[c]..lane_at[c + 1]].fill(qc(c)[lay.slot(slot, p, 0, nc(c))]);
                     }
                 }
             },
             Load::Param(i) => match w.params[i] {
                 ParamRef::Corner { param, offset, comp } => {
-                    let (tab, base) = (wrap_of(offset), &lane_p[param * lanes..][..lanes]);
+                    let (tab, base) = (wrap_of(p, offset), &lane_p[param]);
                     for l in 0..lanes {
                         dst[l] = cells.p[base[l] + tab[l] + comp];
                     }
@@ -245,7 +264,8 @@ pub(super) fn polygons(
                             r,
                             pc(c),
                             ps(c),
-                            corners[c],
+                            p,
+                            nc(c),
                         ));
                     }
                 }
@@ -264,9 +284,9 @@ pub(super) fn polygons(
             *d = match ld {
                 Load::Var(i) => match o.vars[i] {
                     Slot::Sum(j) => sum_values[j * ncells + c],
-                    slot => qc(c)[lay.slot(slot, 0, corners[c])],
+                    slot => qc(c)[lay.slot(slot, 0, 0, nc(c))],
                 },
-                Load::Param(i) => lay.param_value(o.params[i], pc(c), ps(c), corners[c]),
+                Load::Param(i) => lay.param_value(o.params[i], pc(c), ps(c), 0, nc(c)),
             }
         }
     });
@@ -288,8 +308,7 @@ pub(super) fn polygons(
         } else {
             None
         };
-        let cell = Cell { c, n, nc: s.corners[c], lane0: s.lane_at[c], lanes, ncells };
-        cell_derivatives(k, &cell, s, g, h);
+        cell_derivatives(k, &Cell { c, n, ncells }, s, g, h);
     }
 }
 
@@ -299,19 +318,20 @@ struct Cell {
     c: usize,
     /// Stencil length.
     n: usize,
-    /// Corners.
-    nc: usize,
-    /// Its first corner lane.
-    lane0: usize,
-    /// Corner lanes of all the cells.
-    lanes: usize,
     /// Cells evaluated together (outer lanes).
     ncells: usize,
 }
 
-/// The corner lanes of register `r` that belong to `cell`.
-fn corner<'r>(regs: &'r [f64], r: u32, cell: &Cell) -> &'r [f64] {
-    &regs[r as usize * cell.lanes + cell.lane0..][..cell.nc]
+/// The registers of sum `j`'s term and where `cell`'s corners sit in each: register r's corner
+/// lanes are `regs[r * lanes + first..][..corners]`, as `(regs, lanes, first, corners)`.
+fn corner_lanes<'r>(
+    s: &'r Scratch,
+    lay: &super::layout::Layout,
+    j: usize,
+    cell: &Cell,
+) -> (&'r [f64], usize, usize, usize) {
+    let at = &s.lane_at[lay.sum_polygon(j)];
+    (&s.sums[j], at[cell.ncells], at[cell.c], at[cell.c + 1] - at[cell.c])
 }
 
 /// The chain rule for one cell, from the registers of its sums' terms and of the outer
@@ -324,8 +344,11 @@ fn cell_derivatives(
     hessian: Option<&mut [f64]>,
 ) {
     let (t, lay) = (&*k.tape, &*k.layout);
-    let (o, n, nc) = (&t.outer, cell.n, cell.nc);
-    let p = match s.plans.iter().position(|p| p.corners == nc) {
+    let np = lay.polygon_count();
+    let (o, n) = (&t.outer, cell.n);
+    let nc = &s.corners[cell.c * np..(cell.c + 1) * np];
+    // Compared element by element: inlined, where slice equality calls memcmp.
+    let p = match s.plans.iter().position(|p| p.corners.iter().eq(nc)) {
         Some(p) => p,
         None => {
             s.plans.push(Plan::new(k, nc, n));
@@ -335,38 +358,71 @@ fn cell_derivatives(
     let plan = &s.plans[p];
     let outer = |r: u32| s.outer[r as usize * cell.ncells + cell.c];
     // F_x into the gradient; F_{S_j} are the sums' weights.
-    s.weights.clear();
-    s.weights.resize(t.sums.len(), 0.0);
+    let mut weights = core::mem::take(&mut s.weights);
+    weights.clear();
+    weights.resize(t.sums.len(), 0.0);
     for &(v, r) in &o.gradient {
         match o.vars[v] {
-            Slot::Sum(j) => s.weights[j] = outer(r),
-            slot => gradient[lay.slot(slot, 0, nc)] += outer(r),
+            Slot::Sum(j) => weights[j] = outer(r),
+            slot => gradient[lay.slot(slot, 0, 0, nc)] += outer(r),
         }
     }
     // dS_j as well, for the outer second derivatives that involve a sum, in the same pass.
     let with_ds = hessian.is_some();
-    s.ds.resize(t.sums.len(), Vec::new());
-    for ((((w, regs), &wt), idx), ds) in
-        t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.gradient).zip(&mut s.ds)
+    let mut dss = core::mem::take(&mut s.ds);
+    dss.resize(t.sums.len(), Vec::new());
+    for (j, ((w, &wt), (idx, ds))) in
+        t.sums.iter().zip(&weights).zip(plan.gradient.iter().zip(&mut dss)).enumerate()
     {
         ds.clear();
         if with_ds {
             ds.resize(n, 0.0);
         }
-        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(nc)) {
-            let x = corner(regs, r, cell);
+        let (regs, lanes, first, ncj) = corner_lanes(s, lay, j, cell);
+        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(ncj)) {
+            let x = &regs[r as usize * lanes + first..][..ncj];
             scatter(gradient, at, x, wt);
             if with_ds {
                 scatter(ds, at, x, 1.0);
             }
         }
     }
-    let Some(hessian) = hessian else { return };
+    if let Some(hessian) = hessian {
+        outer_second(k, cell, &s.outer, &dss, nc, hessian);
+        for (j, ((w, &wt), (upper, lower))) in
+            t.sums.iter().zip(&weights).zip(&plan.hessian).enumerate()
+        {
+            let (regs, lanes, first, ncj) = corner_lanes(s, lay, j, cell);
+            for (&(a, b, r), (up, lo)) in
+                w.hessian.iter().zip(upper.chunks_exact(ncj).zip(lower.chunks_exact(ncj)))
+            {
+                let x = &regs[r as usize * lanes + first..][..ncj];
+                scatter(hessian, up, x, wt);
+                if a != b {
+                    scatter(hessian, lo, x, wt);
+                }
+            }
+        }
+    }
+    (s.weights, s.ds) = (weights, dss);
+}
+
+/// The outer expression's second derivatives into a cell's Hessian: F_{S_j S_l} dS_j dS_l^T,
+/// the cross terms F_{S_j x} and F_xx.
+fn outer_second(
+    k: &Kernel,
+    cell: &Cell,
+    outer_regs: &[f64],
+    ds: &[Vec<f64>],
+    nc: &[usize],
+    hessian: &mut [f64],
+) {
+    let (o, lay, n) = (&k.tape.outer, &*k.layout, cell.n);
     for &(a, b, r) in &o.hessian {
-        let h = outer(r);
+        let h = outer_regs[r as usize * cell.ncells + cell.c];
         match (o.vars[a], o.vars[b]) {
             (Slot::Sum(j), Slot::Sum(l)) => {
-                let (dj, dl) = (&s.ds[j], &s.ds[l]);
+                let (dj, dl) = (&ds[j], &ds[l]);
                 for (x, row) in hessian.chunks_exact_mut(n).enumerate() {
                     let (hj, hl) = (h * dj[x], h * dl[x]);
                     if j == l {
@@ -381,31 +437,18 @@ fn cell_derivatives(
                 }
             }
             (Slot::Sum(j), fixed) | (fixed, Slot::Sum(j)) => {
-                let si = lay.slot(fixed, 0, nc);
-                for (x, &d) in s.ds[j].iter().enumerate() {
+                let si = lay.slot(fixed, 0, 0, nc);
+                for (x, &d) in ds[j].iter().enumerate() {
                     hessian[x * n + si] += h * d;
                     hessian[si * n + x] += h * d;
                 }
             }
             (si, sj) => {
-                let (si, sj) = (lay.slot(si, 0, nc), lay.slot(sj, 0, nc));
+                let (si, sj) = (lay.slot(si, 0, 0, nc), lay.slot(sj, 0, 0, nc));
                 hessian[si * n + sj] += h;
                 if a != b {
                     hessian[sj * n + si] += h;
                 }
-            }
-        }
-    }
-    for (((w, regs), &wt), (upper, lower)) in
-        t.sums.iter().zip(&s.sums).zip(&s.weights).zip(&plan.hessian)
-    {
-        for (&(a, b, r), (up, lo)) in
-            w.hessian.iter().zip(upper.chunks_exact(nc).zip(lower.chunks_exact(nc)))
-        {
-            let x = corner(regs, r, cell);
-            scatter(hessian, up, x, wt);
-            if a != b {
-                scatter(hessian, lo, x, wt);
             }
         }
     }
@@ -419,33 +462,34 @@ fn scatter(out: &mut [f64], at: &[usize], xs: &[f64], w: f64) {
     }
 }
 
-/// Where the chain rule of a cell with a given number of corners writes: for every sum, its
-/// gradient entries' stencil slots at each corner (`gradient[j][e * nc + k]`), and its Hessian
-/// entries' flat indices a * n + b and b * n + a at each corner (`hessian[j]`, same layout).
-/// Cells of one corner count share it, so it is built once per count a block meets.
+/// Where the chain rule of a cell with given corner counts writes: for every sum, its gradient
+/// entries' stencil slots at each corner of its polygon (`gradient[j][e * nc + k]`), and its
+/// Hessian entries' flat indices a * n + b and b * n + a at each corner (`hessian[j]`, same
+/// layout). Cells of the same counts share it, so it is built once per counts a block meets.
 #[derive(Debug)]
 struct Plan {
-    corners: usize,
+    corners: Vec<usize>,
     gradient: Vec<Vec<usize>>,
     hessian: Vec<(Vec<usize>, Vec<usize>)>,
 }
 
 impl Plan {
-    fn new(k: &Kernel, nc: usize, n: usize) -> Self {
+    fn new(k: &Kernel, nc: &[usize], n: usize) -> Self {
         let (t, lay) = (&*k.tape, &*k.layout);
-        // The stencil slot of variable v of a sum at each corner.
-        let slots = |var: Slot| -> Vec<usize> {
+        // The stencil slot of variable v of a sum over polygon p at each corner.
+        let slots = |var: Slot, p: usize| -> Vec<usize> {
             match var {
                 Slot::Corner { offset, comp } => {
-                    let base = lay.slot(Slot::Corner { offset: 0, comp }, 0, nc);
-                    wrapped(offset, nc).map(|kk| base + lay.corner_dim * kk).collect()
+                    let base = lay.slot(Slot::Corner { offset: 0, comp }, p, 0, nc);
+                    wrapped(offset, nc[p]).map(|kk| base + lay.corner_dim(p) * kk).collect()
                 }
-                slot => vec![lay.slot(slot, 0, nc); nc],
+                slot => vec![lay.slot(slot, p, 0, nc); nc[p]],
             }
         };
-        let mut plan = Plan { corners: nc, gradient: Vec::new(), hessian: Vec::new() };
-        for w in &t.sums {
-            let table: Vec<Vec<usize>> = w.vars.iter().map(|&v| slots(v)).collect();
+        let mut plan = Plan { corners: nc.to_vec(), gradient: Vec::new(), hessian: Vec::new() };
+        for (j, w) in t.sums.iter().enumerate() {
+            let p = lay.sum_polygon(j);
+            let table: Vec<Vec<usize>> = w.vars.iter().map(|&v| slots(v, p)).collect();
             plan.gradient.push(w.gradient.iter().flat_map(|&(v, _)| table[v].clone()).collect());
             let (mut up, mut lo) = (Vec::new(), Vec::new());
             for &(a, b, _) in &w.hessian {
@@ -481,7 +525,7 @@ pub(super) fn block(
             Order::Hessian => (n, n * n),
         };
         // Stencils and parameters of one length each: constraint a's at a * n and a * np.
-        let (stencils, np) = (set.stencils.flat(), k.layout.param_len(0));
+        let (stencils, np) = (set.stencils.flat(), k.layout.param_len(&[]));
         for c0 in (0..m).step_by(LANES) {
             let lanes = LANES.min(m - c0);
             let (g, h) = (
@@ -537,6 +581,7 @@ pub(super) fn block(
             q_at: &q_at,
             p: &set.params,
             p_at: &set.param_at[a0 + c0..=a0 + c0 + count],
+            corners: set.corners_in(a0 + c0, count),
         };
         let (v, g, h) = (
             &mut values[c0..c0 + count],

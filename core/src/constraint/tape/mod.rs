@@ -27,12 +27,14 @@
 //! plus F_xx and the cross terms) as the compiled kernel does.
 //!
 //! Layouts are those of the compiled kernels: the stencil lists the inputs in declaration order
-//! (a `Point` 2 slots, a `Point3` 3, a scalar 1, the polygon 2 per corner, 3 for a `Polygon3`);
+//! (a `Point` 2 slots, a `Point3` 3, a scalar 1, a polygon 2 per corner, 3 for a `Polygon3`);
 //! the parameters of one constraint are a flat vector in declaration order (`f64` 1 value,
-//! `Point` 2, `Point3` 3, `Polygon` 2 per corner, `Polygon3` 3 per corner). A kernel compiled
-//! periodic ([`Options`]) reads two more stencil slots, gamma and eps, and after its own
-//! parameters an image shift per point (2 values, 3 in a 3D box), per polygon corner (the same),
-//! then lx and ly, and lz in a 3D box.
+//! `Point` 2, `Point3` 3, `Polygon` 2 per corner of the polygon it follows, `Polygon3` 3 per
+//! corner). A kernel compiled periodic ([`Options`]) reads two more stencil slots, gamma and
+//! eps, and after its own parameters an image shift per point (2 values, 3 in a 3D box), per
+//! polygon corner (the same), then lx and ly, and lz in a 3D box. A constraint reading one
+//! polygon has as many corners as its stencil leaves; one reading several is pushed with its
+//! polygons' corner counts ([`TapeSet::push_with_corners`]).
 
 mod eval;
 mod exec;
@@ -105,14 +107,20 @@ impl Kernel {
         &self.tape
     }
 
-    /// The stencil length for `corners` polygon corners (ignored without a polygon).
-    pub fn stencil_len(&self, corners: usize) -> usize {
-        self.layout.fixed + self.tape.corner_dim().map_or(0, |d| d * corners)
+    /// The stencil length for polygons of `corners` corners, one count per polygon input in
+    /// order (empty without a polygon).
+    pub fn stencil_len(&self, corners: &[usize]) -> usize {
+        self.layout.stencil_len(corners)
     }
 
-    /// The number of parameter values of one constraint with `corners` polygon corners.
-    pub fn param_len(&self, corners: usize) -> usize {
+    /// The number of parameter values of one constraint with polygons of `corners` corners.
+    pub fn param_len(&self, corners: &[usize]) -> usize {
         self.layout.param_len(corners)
+    }
+
+    /// The number of polygon inputs.
+    pub fn polygons(&self) -> usize {
+        self.layout.polygon_count()
     }
 }
 
@@ -125,6 +133,9 @@ pub struct TapeSet {
     params: Vec<f64>,
     /// Constraint a's parameters are params[param_at[a]..param_at[a + 1]].
     param_at: Vec<usize>,
+    /// With several polygons, constraint a's corner counts: corners[a P..(a + 1) P] for P
+    /// polygons (empty otherwise: one polygon's count is read off the stencil).
+    corners: Vec<usize>,
 }
 
 impl TapeSet {
@@ -142,6 +153,7 @@ impl TapeSet {
             stencils: Stencils::new(),
             params: Vec::new(),
             param_at: vec![0],
+            corners: Vec::new(),
         }
     }
 
@@ -151,18 +163,44 @@ impl TapeSet {
     }
 
     /// Add a constraint reading `stencil` with parameters `params` (flat, in declaration order);
-    /// checks both lengths and that every parameter is finite.
+    /// checks both lengths and that every parameter is finite. A kernel over several polygons
+    /// takes [`push_with_corners`](Self::push_with_corners).
     pub fn push(&mut self, stencil: &[usize], params: &[f64]) -> Result<usize> {
+        let nc = self
+            .kernel
+            .layout
+            .corners(stencil.len())
+            .map_err(|reason| self.bad(stencil, reason))?;
+        self.push_checked(stencil, nc.as_slice(), params)
+    }
+
+    /// Add a constraint over polygons of `corners` corners (one count per polygon input, in
+    /// order; the stencil holds exactly their corners and the fixed slots).
+    pub fn push_with_corners(
+        &mut self,
+        stencil: &[usize],
+        corners: &[usize],
+        params: &[f64],
+    ) -> Result<usize> {
+        self.kernel
+            .layout
+            .check_corners(stencil.len(), corners)
+            .map_err(|r| self.bad(stencil, r))?;
+        self.push_checked(stencil, corners, params)
+    }
+
+    fn bad(&self, stencil: &[usize], reason: String) -> RigidityError {
+        RigidityError::BadStencil {
+            set: self.name.clone(),
+            constraint: self.len(),
+            len: stencil.len(),
+            reason,
+        }
+    }
+
+    fn push_checked(&mut self, stencil: &[usize], nc: &[usize], params: &[f64]) -> Result<usize> {
         let a = self.len();
-        let nc = self.kernel.layout.corners(stencil.len()).map_err(|reason| {
-            RigidityError::BadStencil {
-                set: self.name.clone(),
-                constraint: a,
-                len: stencil.len(),
-                reason,
-            }
-        })?;
-        let want = self.kernel.layout.param_len(nc.unwrap_or(0));
+        let want = self.kernel.layout.param_len(nc);
         if params.len() != want {
             return Err(RigidityError::Invalid(format!(
                 "constraint {}[{a}]: {} parameter values, the kernel `{}` reads {want} ({})",
@@ -180,7 +218,27 @@ impl TapeSet {
         }
         self.params.extend_from_slice(params);
         self.param_at.push(self.params.len());
+        if self.kernel.layout.polygon_count() > 1 {
+            self.corners.extend_from_slice(nc);
+        }
         Ok(self.stencils.push(stencil))
+    }
+
+    /// The corner counts of constraints a0..a0 + count with several polygons, back to back
+    /// (empty with one polygon or none).
+    fn corners_in(&self, a0: usize, count: usize) -> &[usize] {
+        match self.kernel.layout.polygon_count() {
+            0 | 1 => &[],
+            p => &self.corners[a0 * p..(a0 + count) * p],
+        }
+    }
+
+    /// The corner counts of constraint `a`'s polygons (one polygon: `one`, read off its stencil).
+    fn corners_of<'s>(&'s self, a: usize, one: &'s [usize]) -> &'s [usize] {
+        match self.kernel.layout.polygon_count() {
+            0 | 1 => one,
+            p => &self.corners[a * p..(a + 1) * p],
+        }
     }
 
     /// Parameters of constraint `a`.
@@ -219,53 +277,65 @@ impl ConstraintSet for TapeSet {
         q: &[f64],
         out: &mut Local<'_>,
     ) -> core::result::Result<(), LocalError> {
-        let nc = self.kernel.layout.corners(q.len()).map_err(|r| {
-            LocalError::singular(
+        let lay = &self.kernel.layout;
+        let one = match lay.polygon_count() {
+            1 => lay.corners(q.len()).map_err(|r| {
+                LocalError::singular(
+                    None,
+                    format!("constraint `{}`: {r}; the stencil has {}", self.name, q.len()),
+                )
+            })?,
+            _ => None,
+        };
+        let one = one.as_slice();
+        let nc = self.corners_of(a, one);
+        if lay.polygon_count() > 0 && lay.stencil_len(nc) != q.len() {
+            return Err(LocalError::singular(
                 None,
-                format!("constraint `{}`: {r}; the stencil has {}", self.name, q.len()),
-            )
-        })?;
+                format!(
+                    "constraint `{}`: the stencil has {} values, not {}",
+                    self.name,
+                    q.len(),
+                    lay.stencil_len(nc)
+                ),
+            ));
+        }
         let order = out.order();
         let mut scratch = eval::Scratch::default();
-        match nc {
-            None => {
-                let p = self.params(a);
-                let mut value = [0.0];
-                eval::fixed(
-                    &self.kernel,
-                    order,
-                    1,
-                    &mut scratch,
-                    |_, s| q[s],
-                    |_, i| p[i],
-                    &mut value,
-                    out.gradient,
-                    out.hessian,
-                );
-                out.value = value[0];
-                Ok(())
-            }
-            Some(_) => {
-                let mut value = [0.0];
-                let cells = eval::Cells {
-                    q,
-                    q_at: &[0, q.len()],
-                    p: &self.params,
-                    p_at: &self.param_at[a..a + 2],
-                };
-                eval::polygons(
-                    &self.kernel,
-                    order,
-                    &cells,
-                    &mut scratch,
-                    &mut value,
-                    out.gradient,
-                    out.hessian,
-                );
-                out.value = value[0];
-                Ok(())
-            }
+        let mut value = [0.0];
+        if lay.polygon_count() == 0 {
+            let p = self.params(a);
+            eval::fixed(
+                &self.kernel,
+                order,
+                1,
+                &mut scratch,
+                |_, s| q[s],
+                |_, i| p[i],
+                &mut value,
+                out.gradient,
+                out.hessian,
+            );
+        } else {
+            let cells = eval::Cells {
+                q,
+                q_at: &[0, q.len()],
+                p: &self.params,
+                p_at: &self.param_at[a..a + 2],
+                corners: nc,
+            };
+            eval::polygons(
+                &self.kernel,
+                order,
+                &cells,
+                &mut scratch,
+                &mut value,
+                out.gradient,
+                out.hessian,
+            );
         }
+        out.value = value[0];
+        Ok(())
     }
 
     fn evaluate_block(
