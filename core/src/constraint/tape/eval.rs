@@ -193,7 +193,10 @@ fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
             if s.wraps.iter().all(|&(q, x, _)| (q, x) != (p, o)) {
                 let mut tab = Vec::with_capacity(s.lane_at[p][ncells]);
                 for c in 0..ncells {
-                    tab.extend(wrapped(o, nc(c)[p]).map(|kk| d * kk));
+                    // Two ranges rather than their chain, whose fold is not inlined here.
+                    let (n, start) = (nc(c)[p], super::layout::wrap(0, o, nc(c)[p]));
+                    tab.extend((start..n).map(|kk| d * kk));
+                    tab.extend((0..start).map(|kk| d * kk));
                 }
                 s.wraps.push((p, o, tab));
             }
@@ -381,9 +384,14 @@ fn cell_derivatives(
         let (regs, lanes, first, ncj) = corner_lanes(s, lay, j, cell);
         for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(ncj)) {
             let x = &regs[r as usize * lanes + first..][..ncj];
-            scatter(gradient, at, x, wt);
             if with_ds {
-                scatter(ds, at, x, 1.0);
+                // The gradient and dS_j in one pass.
+                for (&i, &x) in at.iter().zip(x) {
+                    gradient[i] += wt * x;
+                    ds[i] += x;
+                }
+            } else {
+                scatter(gradient, at, x, wt);
             }
         }
     }
@@ -397,9 +405,14 @@ fn cell_derivatives(
                 w.hessian.iter().zip(upper.chunks_exact(ncj).zip(lower.chunks_exact(ncj)))
             {
                 let x = &regs[r as usize * lanes + first..][..ncj];
-                scatter(hessian, up, x, wt);
-                if a != b {
-                    scatter(hessian, lo, x, wt);
+                if a == b {
+                    scatter(hessian, up, x, wt);
+                } else {
+                    // Both triangles in one pass.
+                    for ((&u, &l), &x) in up.iter().zip(lo).zip(x) {
+                        hessian[u] += wt * x;
+                        hessian[l] += wt * x;
+                    }
                 }
             }
         }
