@@ -23,11 +23,16 @@ pub(super) struct Scratch {
     lane_at: Vec<Vec<usize>>,
     q: Vec<f64>,
     q_at: Vec<usize>,
-    /// The chain rule's flat output indices, one plan per corner counts met.
+    /// Everything that depends on a cell's corner counts, one plan per counts met.
     plans: Vec<Plan>,
-    lane_q: Vec<Vec<usize>>,
-    lane_p: Vec<Vec<usize>>,
-    wraps: Vec<(usize, i64, Vec<usize>)>,
+    /// The plan of each cell of the chunk.
+    plan_of: Vec<usize>,
+    /// Per (polygon, corner offset) a term reads (the plans' `var_keys`): the index in the cells'
+    /// stencil values of component 0 of corner (k + offset) mod nc, per corner lane.
+    var_at: Vec<Vec<usize>>,
+    /// Per (per-corner parameter, corner offset) a term reads (the plans' `param_keys`): the
+    /// index in the parameters of its component 0 at corner (k + offset) mod nc, per corner lane.
+    param_at: Vec<Vec<usize>>,
 }
 
 /// Cells of a polygon kernel per register block (their corners are the lanes of the sums): 32
@@ -129,27 +134,68 @@ fn wrapped(offset: i64, nc: usize) -> impl Iterator<Item = usize> {
     (start..nc).chain(0..start)
 }
 
-/// The corner offsets the term of a sum reads, in its variables and its parameters.
-fn offsets(w: &Block) -> impl Iterator<Item = i64> + '_ {
+/// The corner offsets the term of a sum reads in its variables.
+fn var_offsets(w: &Block) -> impl Iterator<Item = i64> + '_ {
     w.vars
         .iter()
         .filter_map(|v| if let Slot::Corner { offset, .. } = v { Some(*offset) } else { None })
-        .chain(w.params.iter().filter_map(|p| {
-            if let ParamRef::Corner { offset, .. } = p {
-                Some(*offset)
-            } else {
-                None
-            }
-        }))
 }
 
-/// The lane tables of a chunk of cells: each cell's corner counts and parameter starts; per
-/// polygon each cell's first corner lane and, per corner lane, where its cell's polygon starts;
-/// per per-corner parameter where its cell's values start on each lane of its polygon; and for
-/// every (polygon, corner offset) a term reads, d ((k + o) mod nc) per lane.
+/// The (per-corner parameter, corner offset) pairs the term of a sum reads.
+fn param_offsets(w: &Block) -> impl Iterator<Item = (usize, i64)> + '_ {
+    w.params.iter().filter_map(|p| {
+        if let ParamRef::Corner { param, offset, .. } = p {
+            Some((*param, *offset))
+        } else {
+            None
+        }
+    })
+}
+
+/// The lane table of (polygon or parameter `i`, corner offset `o`): `tables[t]` for `keys[t]`.
+fn find<'t>(keys: &[(usize, i64)], tables: &'t [Vec<usize>], i: usize, o: i64) -> &'t [usize] {
+    &tables[keys.iter().position(|&key| key == (i, o)).expect("every offset has a table")]
+}
+
+/// The corner tables a kernel's terms read: every (polygon, offset) of a corner variable and
+/// every (per-corner parameter, offset), each once, in the order of the sums.
+fn table_keys(k: &Kernel) -> (Vec<(usize, i64)>, Vec<(usize, i64)>) {
+    let (mut vars, mut params) = (Vec::new(), Vec::new());
+    for (j, w) in k.tape.sums.iter().enumerate() {
+        let p = k.layout.sum_polygon(j);
+        for key in var_offsets(w).map(|o| (p, o)) {
+            if !vars.contains(&key) {
+                vars.push(key);
+            }
+        }
+        for key in param_offsets(w) {
+            if !params.contains(&key) {
+                params.push(key);
+            }
+        }
+    }
+    (vars, params)
+}
+
+/// The index of the plan for corner counts `nc`, built the first time the counts are met.
+fn plan_index(k: &Kernel, plans: &mut Vec<Plan>, nc: &[usize], n: usize) -> usize {
+    // Compared element by element: inlined, where slice equality calls memcmp.
+    match plans.iter().position(|p| p.corners.iter().eq(nc)) {
+        Some(p) => p,
+        None => {
+            plans.push(Plan::new(k, nc, n));
+            plans.len() - 1
+        }
+    }
+}
+
+/// The lane tables of a chunk of cells: each cell's plan, corner counts and parameter starts;
+/// per polygon each cell's first corner lane; and for every (polygon, corner offset) and every
+/// (per-corner parameter, corner offset) a term reads, where it sits per corner lane: the cell's
+/// plan's table moved to where the cell's stencil values and parameters start.
 fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
-    let (t, lay) = (&*k.tape, &*k.layout);
-    let (nparams, np) = (t.params.len(), lay.polygon_count());
+    let lay = &*k.layout;
+    let np = lay.polygon_count();
     let ncells = cells.q_at.len() - 1;
     s.corners.clear();
     if np == 1 {
@@ -158,48 +204,36 @@ fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
     } else {
         s.corners.extend_from_slice(&cells.corners[..ncells * np]);
     }
-    let nc = |c: usize| &s.corners[c * np..(c + 1) * np];
+    s.plan_of.clear();
     s.pstarts.clear();
     for c in 0..ncells {
-        lay.param_starts(nc(c), &mut s.starts);
-        s.pstarts.extend_from_slice(&s.starts);
+        let n = cells.q_at[c + 1] - cells.q_at[c];
+        let p = plan_index(k, &mut s.plans, &s.corners[c * np..(c + 1) * np], n);
+        s.plan_of.push(p);
+        s.pstarts.extend_from_slice(&s.plans[p].pstarts);
     }
+    let plans = |c: usize| &s.plans[s.plan_of[c]];
     s.lane_at.resize(np, Vec::new());
-    s.lane_q.resize(np, Vec::new());
-    for p in 0..np {
-        let (at, lq) = (&mut s.lane_at[p], &mut s.lane_q[p]);
+    for (p, at) in s.lane_at.iter_mut().enumerate() {
         at.clear();
-        lq.clear();
         at.push(0);
         for c in 0..ncells {
-            at.push(at[c] + nc(c)[p]);
-            let first = cells.q_at[c] + lay.slot(Slot::Corner { offset: 0, comp: 0 }, p, 0, nc(c));
-            lq.extend(std::iter::repeat_n(first, nc(c)[p]));
+            at.push(at[c] + plans(c).corners[p]);
         }
     }
-    let ps = |c: usize| &s.pstarts[c * nparams..(c + 1) * nparams];
-    s.lane_p.resize(nparams, Vec::new());
-    for (i, lp) in s.lane_p.iter_mut().enumerate() {
-        lp.clear();
-        let Some(p) = lay.param_polygon(i) else { continue };
+    let (nv, npar) = (plans(0).var_tables.len(), plans(0).param_tables.len());
+    s.var_at.resize(nv, Vec::new());
+    for (t, at) in s.var_at.iter_mut().enumerate() {
+        at.clear();
         for c in 0..ncells {
-            lp.extend(std::iter::repeat_n(cells.p_at[c] + ps(c)[i], nc(c)[p]));
+            at.extend(plans(c).var_tables[t].iter().map(|&r| cells.q_at[c] + r));
         }
     }
-    s.wraps.clear();
-    for (j, w) in t.sums.iter().enumerate() {
-        let (p, d) = (lay.sum_polygon(j), lay.corner_dim(lay.sum_polygon(j)));
-        for o in offsets(w) {
-            if s.wraps.iter().all(|&(q, x, _)| (q, x) != (p, o)) {
-                let mut tab = Vec::with_capacity(s.lane_at[p][ncells]);
-                for c in 0..ncells {
-                    // Two ranges rather than their chain, whose fold is not inlined here.
-                    let (n, start) = (nc(c)[p], super::layout::wrap(0, o, nc(c)[p]));
-                    tab.extend((start..n).map(|kk| d * kk));
-                    tab.extend((0..start).map(|kk| d * kk));
-                }
-                s.wraps.push((p, o, tab));
-            }
+    s.param_at.resize(npar, Vec::new());
+    for (t, at) in s.param_at.iter_mut().enumerate() {
+        at.clear();
+        for c in 0..ncells {
+            at.extend(plans(c).param_tables[t].iter().map(|&r| cells.p_at[c] + r));
         }
     }
 }
@@ -228,37 +262,35 @@ pub(super) fn polygons(
     let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
     let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
     let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
-    let (lane_q, lane_p, wraps) = (&s.lane_q, &s.lane_p, &s.wraps);
-    let wrap_of = |p: usize, o: i64| {
-        &wraps.iter().find(|&&(q, x, _)| (q, x) == (p, o)).expect("every offset has a table").2
-    };
+    let (var_at, param_at) = (&s.var_at, &s.param_at);
+    let (plans, plan_of) = (&s.plans, &s.plan_of);
+    let (var_keys, param_keys) = (&s.plans[0].var_keys, &s.plans[0].param_keys);
 
     s.sums.resize(t.sums.len(), Vec::new());
     s.values.clear();
     for (j, (w, regs)) in t.sums.iter().zip(&mut s.sums).enumerate() {
         let p = lay.sum_polygon(j);
-        let (lane_at, lq) = (&s.lane_at[p], &lane_q[p]);
+        let lane_at = &s.lane_at[p];
         let lanes = lane_at[ncells];
         regs.resize(w.code.len() * lanes, 0.0);
         run(code(w, order), regs, lanes, |ld, dst| match ld {
             Load::Var(i) => match w.vars[i] {
                 Slot::Corner { offset, comp } => {
-                    let tab = wrap_of(p, offset);
-                    for l in 0..lanes {
-                        dst[l] = cells.q[lq[l] + tab[l] + comp];
+                    for (d, &at) in dst.iter_mut().zip(find(var_keys, var_at, p, offset)) {
+                        *d = cells.q[at + comp];
                     }
                 }
                 slot => {
                     for c in 0..ncells {
-                        dst[lane_at[c]..lane_at[c + 1]].fill(qc(c)[lay.slot(slot, p, 0, nc(c))]);
+                        let at = plans[plan_of[c]].slot(slot);
+                        dst[lane_at[c]..lane_at[c + 1]].fill(qc(c)[at]);
                     }
                 }
             },
             Load::Param(i) => match w.params[i] {
                 ParamRef::Corner { param, offset, comp } => {
-                    let (tab, base) = (wrap_of(p, offset), &lane_p[param]);
-                    for l in 0..lanes {
-                        dst[l] = cells.p[base[l] + tab[l] + comp];
+                    for (d, &at) in dst.iter_mut().zip(find(param_keys, param_at, param, offset)) {
+                        *d = cells.p[at + comp];
                     }
                 }
                 r => {
@@ -287,7 +319,7 @@ pub(super) fn polygons(
             *d = match ld {
                 Load::Var(i) => match o.vars[i] {
                     Slot::Sum(j) => sum_values[j * ncells + c],
-                    slot => qc(c)[lay.slot(slot, 0, 0, nc(c))],
+                    slot => qc(c)[plans[plan_of[c]].slot(slot)],
                 },
                 Load::Param(i) => lay.param_value(o.params[i], pc(c), ps(c), 0, nc(c)),
             }
@@ -347,18 +379,8 @@ fn cell_derivatives(
     hessian: Option<&mut [f64]>,
 ) {
     let (t, lay) = (&*k.tape, &*k.layout);
-    let np = lay.polygon_count();
     let (o, n) = (&t.outer, cell.n);
-    let nc = &s.corners[cell.c * np..(cell.c + 1) * np];
-    // Compared element by element: inlined, where slice equality calls memcmp.
-    let p = match s.plans.iter().position(|p| p.corners.iter().eq(nc)) {
-        Some(p) => p,
-        None => {
-            s.plans.push(Plan::new(k, nc, n));
-            s.plans.len() - 1
-        }
-    };
-    let plan = &s.plans[p];
+    let plan = &s.plans[s.plan_of[cell.c]];
     let outer = |r: u32| s.outer[r as usize * cell.ncells + cell.c];
     // F_x into the gradient; F_{S_j} are the sums' weights.
     let mut weights = core::mem::take(&mut s.weights);
@@ -367,7 +389,7 @@ fn cell_derivatives(
     for &(v, r) in &o.gradient {
         match o.vars[v] {
             Slot::Sum(j) => weights[j] = outer(r),
-            slot => gradient[lay.slot(slot, 0, 0, nc)] += outer(r),
+            slot => gradient[plan.slot(slot)] += outer(r),
         }
     }
     // dS_j as well, for the outer second derivatives that involve a sum, in the same pass.
@@ -382,9 +404,19 @@ fn cell_derivatives(
             ds.resize(n, 0.0);
         }
         let (regs, lanes, first, ncj) = corner_lanes(s, lay, j, cell);
-        for (&(_, r), at) in w.gradient.iter().zip(idx.chunks_exact(ncj)) {
+        let ds = &mut ds[..];
+        for ((&(_, r), at), &fixed) in
+            w.gradient.iter().zip(idx.chunks_exact(ncj)).zip(&plan.gradient_fixed[j])
+        {
             let x = &regs[r as usize * lanes + first..][..ncj];
-            if with_ds {
+            if fixed {
+                // One slot at every corner: summed over the corners, written once.
+                let total = sum(x);
+                gradient[at[0]] += wt * total;
+                if with_ds {
+                    ds[at[0]] += total;
+                }
+            } else if with_ds {
                 // The gradient and dS_j in one pass.
                 for (&i, &x) in at.iter().zip(x) {
                     gradient[i] += wt * x;
@@ -396,16 +428,25 @@ fn cell_derivatives(
         }
     }
     if let Some(hessian) = hessian {
-        outer_second(k, cell, &s.outer, &dss, nc, hessian);
+        outer_second(k, cell, &s.outer, &dss, plan, hessian);
         for (j, ((w, &wt), (upper, lower))) in
             t.sums.iter().zip(&weights).zip(&plan.hessian).enumerate()
         {
             let (regs, lanes, first, ncj) = corner_lanes(s, lay, j, cell);
-            for (&(a, b, r), (up, lo)) in
-                w.hessian.iter().zip(upper.chunks_exact(ncj).zip(lower.chunks_exact(ncj)))
+            for ((&(a, b, r), (up, lo)), &fixed) in w
+                .hessian
+                .iter()
+                .zip(upper.chunks_exact(ncj).zip(lower.chunks_exact(ncj)))
+                .zip(&plan.hessian_fixed[j])
             {
                 let x = &regs[r as usize * lanes + first..][..ncj];
-                if a == b {
+                if fixed {
+                    let total = wt * sum(x);
+                    hessian[up[0]] += total;
+                    if a != b {
+                        hessian[lo[0]] += total;
+                    }
+                } else if a == b {
                     scatter(hessian, up, x, wt);
                 } else {
                     // Both triangles in one pass.
@@ -427,10 +468,10 @@ fn outer_second(
     cell: &Cell,
     outer_regs: &[f64],
     ds: &[Vec<f64>],
-    nc: &[usize],
+    plan: &Plan,
     hessian: &mut [f64],
 ) {
-    let (o, lay, n) = (&k.tape.outer, &*k.layout, cell.n);
+    let (o, n) = (&k.tape.outer, cell.n);
     for &(a, b, r) in &o.hessian {
         let h = outer_regs[r as usize * cell.ncells + cell.c];
         match (o.vars[a], o.vars[b]) {
@@ -450,14 +491,14 @@ fn outer_second(
                 }
             }
             (Slot::Sum(j), fixed) | (fixed, Slot::Sum(j)) => {
-                let si = lay.slot(fixed, 0, 0, nc);
+                let si = plan.slot(fixed);
                 for (x, &d) in ds[j].iter().enumerate() {
                     hessian[x * n + si] += h * d;
                     hessian[si * n + x] += h * d;
                 }
             }
             (si, sj) => {
-                let (si, sj) = (lay.slot(si, 0, 0, nc), lay.slot(sj, 0, 0, nc));
+                let (si, sj) = (plan.slot(si), plan.slot(sj));
                 hessian[si * n + sj] += h;
                 if a != b {
                     hessian[sj * n + si] += h;
@@ -465,6 +506,20 @@ fn outer_second(
             }
         }
     }
+}
+
+/// The sum of `xs`, over four partial sums so that the additions do not wait on each other.
+#[inline(always)]
+fn sum(xs: &[f64]) -> f64 {
+    let mut part = [0.0; 4];
+    let chunks = xs.chunks_exact(4);
+    let tail = chunks.remainder().iter().fold(0.0, |a, &x| a + x);
+    for c in chunks {
+        for (p, &x) in part.iter_mut().zip(c) {
+            *p += x;
+        }
+    }
+    (part[0] + part[1]) + (part[2] + part[3]) + tail
 }
 
 /// `out[i] += w x` for each planned index i of `at` and value x of `xs`.
@@ -475,18 +530,43 @@ fn scatter(out: &mut [f64], at: &[usize], xs: &[f64], w: f64) {
     }
 }
 
-/// Where the chain rule of a cell with given corner counts writes: for every sum, its gradient
+/// What depends on a cell's corner counts: its parameters' starts; where its terms read, per
+/// corner and relative to the cell's stencil values and parameters (`var_tables[t]` for the
+/// (polygon, offset) `var_keys[t]`, `param_tables[t]` for the (parameter, offset)
+/// `param_keys[t]`, component 0: d ((k + offset) mod nc) past the polygon's or parameter's start);
+/// and where the chain rule writes: for every sum, its gradient
 /// entries' stencil slots at each corner of its polygon (`gradient[j][e * nc + k]`), and its
 /// Hessian entries' flat indices a * n + b and b * n + a at each corner (`hessian[j]`, same
-/// layout). Cells of the same counts share it, so it is built once per counts a block meets.
+/// layout). An entry whose variables are all fixed slots writes to one place at every corner; it
+/// is flagged (`gradient_fixed[j][e]`, `hessian_fixed[j][e]`) so that its corners are summed
+/// first and written once. Cells of the same counts share a plan, so it is built once per counts
+/// a block meets.
 #[derive(Debug)]
 struct Plan {
     corners: Vec<usize>,
+    /// The first stencil slot of each input.
+    starts: Vec<usize>,
+    pstarts: Vec<usize>,
+    var_keys: Vec<(usize, i64)>,
+    param_keys: Vec<(usize, i64)>,
+    var_tables: Vec<Vec<usize>>,
+    param_tables: Vec<Vec<usize>>,
     gradient: Vec<Vec<usize>>,
     hessian: Vec<(Vec<usize>, Vec<usize>)>,
+    gradient_fixed: Vec<Vec<bool>>,
+    hessian_fixed: Vec<Vec<bool>>,
 }
 
 impl Plan {
+    /// The stencil slot of a fixed slot (not a corner's, not a sum's value).
+    #[inline(always)]
+    fn slot(&self, s: Slot) -> usize {
+        match s {
+            Slot::Fixed { input, comp } => self.starts[input] + comp,
+            _ => unreachable!("a fixed slot"),
+        }
+    }
+
     fn new(k: &Kernel, nc: &[usize], n: usize) -> Self {
         let (t, lay) = (&*k.tape, &*k.layout);
         // The stencil slot of variable v of a sum over polygon p at each corner.
@@ -499,11 +579,40 @@ impl Plan {
                 slot => vec![lay.slot(slot, p, 0, nc); nc[p]],
             }
         };
-        let mut plan = Plan { corners: nc.to_vec(), gradient: Vec::new(), hessian: Vec::new() };
+        let mut pstarts = Vec::new();
+        lay.param_starts(nc, &mut pstarts);
+        let (var_keys, param_keys) = table_keys(k);
+        let var_tables =
+            var_keys.iter().map(|&(p, o)| slots(Slot::Corner { offset: o, comp: 0 }, p)).collect();
+        let param_tables = param_keys
+            .iter()
+            .map(|&(i, o)| {
+                let p = lay.param_polygon(i).expect("a per-corner parameter's polygon");
+                let d = lay.corner_dim(p);
+                wrapped(o, nc[p]).map(|kk| pstarts[i] + d * kk).collect()
+            })
+            .collect();
+        let mut plan = Plan {
+            corners: nc.to_vec(),
+            starts: lay.input_starts(nc),
+            pstarts,
+            var_keys,
+            param_keys,
+            var_tables,
+            param_tables,
+            gradient: Vec::new(),
+            hessian: Vec::new(),
+            gradient_fixed: Vec::new(),
+            hessian_fixed: Vec::new(),
+        };
         for (j, w) in t.sums.iter().enumerate() {
             let p = lay.sum_polygon(j);
             let table: Vec<Vec<usize>> = w.vars.iter().map(|&v| slots(v, p)).collect();
+            let fixed = |v: usize| !matches!(w.vars[v], Slot::Corner { .. });
             plan.gradient.push(w.gradient.iter().flat_map(|&(v, _)| table[v].clone()).collect());
+            plan.gradient_fixed.push(w.gradient.iter().map(|&(v, _)| fixed(v)).collect());
+            plan.hessian_fixed
+                .push(w.hessian.iter().map(|&(a, b, _)| fixed(a) && fixed(b)).collect());
             let (mut up, mut lo) = (Vec::new(), Vec::new());
             for &(a, b, _) in &w.hessian {
                 for (&sa, &sb) in table[a].iter().zip(&table[b]) {

@@ -145,6 +145,11 @@ impl Layout {
         }
     }
 
+    /// The first slot of every input for polygons of `nc` corners.
+    pub fn input_starts(&self, nc: &[usize]) -> Vec<usize> {
+        (0..self.input_start.len()).map(|i| self.start(i, nc)).collect()
+    }
+
     /// The first slot of input `input` for polygons of `nc` corners.
     #[inline(always)]
     fn start(&self, input: usize, nc: &[usize]) -> usize {
