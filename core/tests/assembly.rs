@@ -287,3 +287,79 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
         }
     }
 }
+
+/// f_a = w_a x_a^2 over one variable each, with a NaN weight or a reported error where asked: the
+/// default `evaluate_block`, which checks finiteness once per block, names the first failure.
+struct Faulty {
+    weights: Vec<f64>,
+    error_at: Option<usize>,
+    stencils: Vec<[usize; 1]>,
+}
+
+impl rigidity_core::ConstraintSet for Faulty {
+    fn name(&self) -> &str {
+        "faulty"
+    }
+    fn len(&self) -> usize {
+        self.weights.len()
+    }
+    fn stencil(&self, a: usize) -> &[usize] {
+        &self.stencils[a]
+    }
+    fn evaluate(
+        &self,
+        a: usize,
+        q: &[f64],
+        out: &mut rigidity_core::constraint::Local<'_>,
+    ) -> Result<(), rigidity_core::LocalError> {
+        if self.error_at == Some(a) {
+            return Err(rigidity_core::LocalError::singular(Some(0), "asked to fail"));
+        }
+        let w = self.weights[a];
+        out.value = w * q[0] * q[0];
+        if out.wants_gradient() {
+            out.gradient[0] = 2.0 * w * q[0];
+        }
+        if out.wants_hessian() {
+            out.hessian[0] = 2.0 * w;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_block_names_its_first_failing_constraint() {
+    use rigidity_core::constraint::BlockError;
+    use rigidity_core::{ConstraintSet, Order};
+    let m = 6;
+    let vars: Vec<f64> = (0..m).map(|i| 1.0 + i as f64).collect();
+    let run = |weights: Vec<f64>, error_at: Option<usize>, order: Order| {
+        let set = Faulty { weights, error_at, stencils: (0..m).map(|a| [a]).collect() };
+        let (mut v, mut g, mut h) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+        set.evaluate_block(0, &vars, order, &mut v, &mut g, &mut h).map(|()| (v, g, h))
+    };
+    let ones = vec![1.0; m];
+    let (v, g, h) = run(ones.clone(), None, Order::Hessian).unwrap();
+    for i in 0..m {
+        let x = vars[i];
+        assert_eq!((v[i], g[i], h[i]), (x * x, 2.0 * x, 2.0), "constraint {i}");
+    }
+    let nan_at = |a: usize| {
+        let mut w = ones.clone();
+        w[a] = f64::NAN;
+        w
+    };
+    // A NaN before a reported error is the first failure; a NaN after it is never reached.
+    let (a, e) = run(nan_at(2), Some(4), Order::Value).unwrap_err();
+    assert_eq!(a, 2);
+    assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
+    let (a, e) = run(nan_at(5), Some(4), Order::Hessian).unwrap_err();
+    assert_eq!(a, 4);
+    assert!(matches!(e, BlockError::Local(_)), "{e:?}");
+    // Of two NaNs the first; found in the value, as its gradient and Hessian are NaN too.
+    let mut w = nan_at(3);
+    w[1] = f64::INFINITY;
+    let (a, e) = run(w, None, Order::Gradient).unwrap_err();
+    assert_eq!(a, 1);
+    assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
+}

@@ -384,6 +384,15 @@ impl<'a> Clock<'a> {
         Self { start: std::time::Instant::now(), observer, stages: Vec::new() }
     }
 
+    /// Record the stage `name` that took `seconds` (run beside others, so not timed by laps);
+    /// the next lap starts now.
+    pub(crate) fn stage(&mut self, name: &'static str, detail: impl Into<String>, seconds: f64) {
+        let stage = Stage { name, detail: detail.into(), seconds };
+        (self.observer)(&stage);
+        self.stages.push(stage);
+        self.start = std::time::Instant::now();
+    }
+
     /// Close the stage `name` that began at the previous lap.
     pub(crate) fn lap(&mut self, name: &'static str, detail: impl Into<String>) {
         let stage =

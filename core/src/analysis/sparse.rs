@@ -10,7 +10,10 @@
 //!   Where even that side has more than 64 zeros (many floppy parts beside many overconstrained
 //!   ones), they are counted by the inertia of LDL^T factorisations at shifts a decade apart
 //!   ([`crate::analysis::modes::count_zeros_by_inertia`]), without eigenvectors.
-//! * The lowest k eigenpairs of H and of P (and of R^T R) by the same method.
+//! * The lowest k eigenpairs of H and of P (and of R^T R) by the same method. The zero-mode
+//!   count and these two spectra are independent: where their three factorisations together
+//!   take less than 1/64 of the machine's memory they run concurrently (rayon), each with its own
+//!   numeric factor; above that, one after the other, P's factorisation taking H's storage.
 //! * G by Eq. 1 as b^T H^+ b from a sparse Cholesky factorisation of H with the trivial motions
 //!   held ([`crate::analysis::shear::shear_modulus_sparse`]); a floppy H (more zero modes than trivial
 //!   motions) is regularised by mu = 1e-12 of its scale, which changes b^T H^+ b by O(mu) since b
@@ -86,40 +89,23 @@ pub(super) fn analyze_sparse(
     opts: &AnalysisOptions,
     clock: &mut Clock<'_>,
 ) -> Result<Analysis> {
-    let (tol, clear) = (opts.zero_tol, opts.clear_gap);
     let trivial = system.trivial_motions();
     let undeclared = check_trivial_motions(&asm.rigidity, system)?;
     let restricted = active.restrict(&asm.rigidity);
     let r = restricted.as_ref().unwrap_or(&asm.rigidity);
-    let (mut counts, stresses, counted) = count_modes(r, &asm.gram, opts)?;
-    counts.undeclared_rigid = undeclared;
     let ground = ground_dofs(trivial);
+    let first = first_stages(r, &asm, ground.len(), opts)?;
+    let FirstStages { mut counts, stresses, hessian, h_vectors, prestress, .. } = first;
+    counts.undeclared_rigid = undeclared;
     counts.trivial = ground.len();
     counts.nontrivial = counts.rigidity.count.saturating_sub(ground.len());
-    let detail =
-        format!("N_s = {}, N0 = {} ({counted})", counts.self_stress.count, counts.rigidity.count);
-    clock.lap("zero modes", detail);
-
-    let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
-    let k = opts.lowest.max(ground.len() + 1);
-    let h = lowest_eigenpairs_with(&asm.hessian, k, &opts.partial, Some(&mut hessian_chol))?;
-    let (mut hessian, h_vectors) = Spectrum::lowest(h, tol, clear);
-    if !hessian.counts_known() {
-        // Every eigenvalue computed is a zero (unstressed pockets of a large network): H's zeros
-        // are counted whole by inertia.
-        if let Some(z) = count_zeros_by_inertia(&asm.hessian, tol, clear)? {
-            hessian.zeros = z;
-        }
-    }
-    clock.lap("Hessian", lowest_detail(&hessian));
-    // P = sum f d2f is assembled on the pattern of H (each constraint's stencil block), so H's
-    // ordering and symbolic analysis serve it: no second ordering. (ShiftedCholesky::new compares
-    // the patterns and orders afresh where they differ.)
-    let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
-    let k = opts.lowest_prestress.unwrap_or(opts.lowest).max(1);
-    let p = lowest_eigenpairs_with(&asm.prestress, k, &opts.partial, Some(&mut prestress_chol))?;
-    let (prestress, _) = Spectrum::lowest(p, tol, clear);
-    clock.lap("prestress", lowest_detail(&prestress));
+    let (n_s, n0) = (counts.self_stress.count, counts.rigidity.count);
+    let beside = if first.concurrent { "; H's and P's spectra alongside" } else { "" };
+    let detail = format!("N_s = {n_s}, N0 = {n0} ({}){beside}", first.counted);
+    clock.stage("zero modes", detail, first.seconds[0]);
+    clock.stage("Hessian", lowest_detail(&hessian), first.seconds[1]);
+    clock.stage("prestress", lowest_detail(&prestress), first.seconds[2]);
+    let prestress_chol = first.prestress_chol;
 
     // The held H is on H's pattern too (P's factorisation lends the symbolic analysis), and H's
     // zero eigenvalues beyond the trivial motions say that it is floppy; the factorisation is
@@ -191,6 +177,108 @@ pub(super) fn analyze_sparse(
         stages: std::mem::take(&mut clock.stages),
         inactive: active.inactive.clone(),
         zero_tol: opts.zero_tol,
+    })
+}
+
+/// `f`'s result and the seconds it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = std::time::Instant::now();
+    let out = f();
+    (out, start.elapsed().as_secs_f64())
+}
+
+/// The three factorisations of the first stages (the smaller Gram matrix's, H's and P's) are
+/// held at once, and the stages run concurrently, when together they take less than this
+/// fraction of the machine's memory; otherwise they run one after the other and P's
+/// factorisation takes H's storage.
+const CONCURRENT_MEMORY_FRACTION: f64 = 1.0 / 64.0;
+
+/// H's lowest eigenpairs, with its zeros counted whole by inertia where every one computed is a
+/// zero (unstressed pockets of a large network).
+fn hessian_lowest(
+    asm: &Assembly,
+    k: usize,
+    opts: &AnalysisOptions,
+    chol: &mut ShiftedCholesky,
+) -> Result<(Spectrum, Mat<f64>)> {
+    let h = lowest_eigenpairs_with(&asm.hessian, k, &opts.partial, Some(chol))?;
+    let (mut hessian, h_vectors) = Spectrum::lowest(h, opts.zero_tol, opts.clear_gap);
+    if !hessian.counts_known() {
+        if let Some(z) = count_zeros_by_inertia(&asm.hessian, opts.zero_tol, opts.clear_gap)? {
+            hessian.zeros = z;
+        }
+    }
+    Ok((hessian, h_vectors))
+}
+
+/// What the three independent first stages give, with the seconds each took.
+struct FirstStages {
+    counts: ModeCounts,
+    /// R R^T's lowest eigenpairs where the counts came from them (a self stress among them).
+    stresses: Option<PartialSpectrum>,
+    /// How the zeros were counted, for the progress line.
+    counted: String,
+    hessian: Spectrum,
+    h_vectors: Mat<f64>,
+    prestress: Spectrum,
+    /// Seconds of the zero modes, H's and P's spectra.
+    seconds: [f64; 3],
+    concurrent: bool,
+    /// P's factorisation, for G (its symbolic analysis is H's).
+    prestress_chol: ShiftedCholesky,
+}
+
+/// The zero-mode counts, H's lowest eigenpairs and P's: concurrently (rayon) where the factors
+/// are small beside the machine's memory, one after the other otherwise. P is assembled on the
+/// pattern of H (each constraint's stencil block), so H's ordering and symbolic analysis serve
+/// it either way.
+fn first_stages(
+    r: &SparseColMat<usize, f64>,
+    asm: &Assembly,
+    trivial: usize,
+    opts: &AnalysisOptions,
+) -> Result<FirstStages> {
+    let mut hessian_chol = ShiftedCholesky::new(&asm.hessian, None)?;
+    let kh = opts.lowest.max(trivial + 1);
+    let kp = opts.lowest_prestress.unwrap_or(opts.lowest).max(1);
+    let bytes = 3.0 * 8.0 * hessian_chol.factor_len() as f64;
+    let concurrent = rayon::current_num_threads() > 1
+        && opts.memory.is_some_and(|m| bytes < CONCURRENT_MEMORY_FRACTION * m);
+    let prestress = |chol: &mut ShiftedCholesky| {
+        let p = lowest_eigenpairs_with(&asm.prestress, kp, &opts.partial, Some(chol))?;
+        Ok(Spectrum::lowest(p, opts.zero_tol, opts.clear_gap))
+    };
+    let (modes, h, p, prestress_chol) = if concurrent {
+        let mut prestress_chol = hessian_chol.sharing(&asm.prestress)?;
+        let (modes, (h, p)) = rayon::join(
+            || timed(|| count_modes(r, &asm.gram, opts)),
+            || {
+                rayon::join(
+                    || timed(|| hessian_lowest(asm, kh, opts, &mut hessian_chol)),
+                    || timed(|| prestress(&mut prestress_chol)),
+                )
+            },
+        );
+        (modes, h, p, prestress_chol)
+    } else {
+        let modes = timed(|| count_modes(r, &asm.gram, opts));
+        let h = timed(|| hessian_lowest(asm, kh, opts, &mut hessian_chol));
+        let mut prestress_chol = ShiftedCholesky::new(&asm.prestress, Some(hessian_chol))?;
+        let p = timed(|| prestress(&mut prestress_chol));
+        (modes, h, p, prestress_chol)
+    };
+    let ((counts, stresses, counted), (hessian, h_vectors), (prestress, _)) =
+        (modes.0?, h.0?, p.0?);
+    Ok(FirstStages {
+        counts,
+        stresses,
+        counted,
+        hessian,
+        h_vectors,
+        prestress,
+        seconds: [modes.1, h.1, p.1],
+        concurrent,
+        prestress_chol,
     })
 }
 

@@ -164,11 +164,12 @@ pub trait ConstraintSet: Send + Sync {
         vars: &[f64],
         order: Order,
         values: &mut [f64],
-        mut gradients: &mut [f64],
-        mut hessians: &mut [f64],
+        gradients: &mut [f64],
+        hessians: &mut [f64],
     ) -> Result<(), (usize, BlockError)> {
         let mut q = Vec::with_capacity(16);
-        for (i, value) in values.iter_mut().enumerate() {
+        let (mut ng_all, mut nh_all) = (0, 0);
+        for i in 0..values.len() {
             let a = a0 + i;
             let st = self.stencil(a);
             let n = st.len();
@@ -176,21 +177,51 @@ pub trait ConstraintSet: Send + Sync {
             q.extend(st.iter().map(|&v| vars[v]));
             let ng = if order >= Order::Gradient { n } else { 0 };
             let nh = if order >= Order::Hessian { n * n } else { 0 };
-            let (g, g_rest) = core::mem::take(&mut gradients).split_at_mut(ng);
-            let (h, h_rest) = core::mem::take(&mut hessians).split_at_mut(nh);
-            gradients = g_rest;
-            hessians = h_rest;
+            let (g, h) = (&mut gradients[ng_all..ng_all + ng], &mut hessians[nh_all..nh_all + nh]);
             // Local::new promises zeroed buffers; the caller's may hold an earlier evaluation.
             g.fill(0.0);
             h.fill(0.0);
             let mut local = Local::new(order, g, h);
-            self.evaluate(a, &q, &mut local).map_err(|e| (a, BlockError::Local(e)))?;
-            let f = local.value;
-            check_finite(f, local.gradient, local.hessian, n).map_err(|e| (a, e))?;
-            *value = f;
+            if let Err(e) = self.evaluate(a, &q, &mut local) {
+                // A constraint before this one that gave NaN or infinity is the first failure.
+                first_non_finite(self, a0, order, &values[..i], gradients, hessians)?;
+                return Err((a, BlockError::Local(e)));
+            }
+            values[i] = local.value;
+            (ng_all, nh_all) = (ng_all + ng, nh_all + nh);
+        }
+        // Finiteness of the whole block in one vectorised pass; the culprit only if it fails.
+        if check_finite(0.0, values, &[], 1)
+            .and(check_finite(0.0, &gradients[..ng_all], &hessians[..nh_all], 1))
+            .is_err()
+        {
+            first_non_finite(self, a0, order, values, gradients, hessians)?;
         }
         Ok(())
     }
+}
+
+/// The first constraint of a block, evaluated from constraint `a0` on into `values` and the
+/// back-to-back `gradients` and `hessians` (as [`ConstraintSet::evaluate_block`] lays them out),
+/// whose outputs are not all finite, as the block's error.
+fn first_non_finite<S: ConstraintSet + ?Sized>(
+    set: &S,
+    a0: usize,
+    order: Order,
+    values: &[f64],
+    gradients: &[f64],
+    hessians: &[f64],
+) -> Result<(), (usize, BlockError)> {
+    let (mut gi, mut hi) = (0, 0);
+    for (i, &value) in values.iter().enumerate() {
+        let n = set.stencil(a0 + i).len();
+        let ng = if order >= Order::Gradient { n } else { 0 };
+        let nh = if order >= Order::Hessian { n * n } else { 0 };
+        check_finite(value, &gradients[gi..gi + ng], &hessians[hi..hi + nh], n)
+            .map_err(|e| (a0 + i, e))?;
+        (gi, hi) = (gi + ng, hi + nh);
+    }
+    Ok(())
 }
 
 /// Stencils stored flat: constraint `a` reads `vars[offsets[a]..offsets[a + 1]]`.

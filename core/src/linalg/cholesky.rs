@@ -174,6 +174,27 @@ impl ShiftedCholesky {
         Ok(Self { lower, diagonal, symbolic, spare })
     }
 
+    /// A factorisation of `a` that shares this one's symbolic analysis where `a` has the same
+    /// pattern (and makes its own otherwise); this one keeps its factor storage.
+    pub fn sharing(&self, a: &SparseColMat<usize, f64>) -> Result<Self> {
+        let (lower, diagonal) = lower_with_diagonal(a)?;
+        let (mine, sym) = (self.lower.symbolic(), lower.symbolic());
+        if mine.col_ptr() == sym.col_ptr() && mine.row_idx() == sym.row_idx() {
+            return Ok(Self {
+                lower,
+                diagonal,
+                symbolic: self.symbolic.clone(),
+                spare: Vec::new(),
+            });
+        }
+        Self::new(a, None)
+    }
+
+    /// The number of values a factor holds.
+    pub fn factor_len(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
     /// As [`Self::new`], with the symbolic analysis made for `a` by another factorisation of it
     /// (an LDL^T or Cholesky of the same matrix at another shift): no second ordering.
     pub(crate) fn with_symbolic(
