@@ -748,7 +748,8 @@ impl<'a> Lowerer<'a> {
         Ok(if dim == 1 { Val::S(comps[0]) } else { Val::V(Vector::new(&comps)) })
     }
 
-    /// A function of the language applied to its lowered arguments `vals`.
+    /// A function of the language applied to its lowered arguments `vals`: the scalar ones here,
+    /// those on points in [`Self::point_function`].
     fn function(
         &mut self,
         ctx: Ctx,
@@ -760,7 +761,6 @@ impl<'a> Lowerer<'a> {
         let name = fname.to_string();
         let arity = |n: usize| check_arity(&name, args.len(), n, span);
         let s = |me: &Self, i: usize| me.scalar(vals[i], args[i].span(), &format!("`{name}`"));
-        let p = |me: &Self, i: usize| me.point_arg(vals[i], args[i], &format!("`{name}`"));
         let unary = ["sqrt", "exp", "ln", "sin", "cos", "tan", "acos", "asin", "abs", "pos"];
         if unary.contains(&name.as_str()) {
             arity(1)?;
@@ -796,6 +796,25 @@ impl<'a> Lowerer<'a> {
                 let p = g.pos(d);
                 Ok(Val::S(if name == "max" { g.add(b, p) } else { g.sub(a, p) }))
             }
+            _ => self.point_function(ctx, fname, args, vals, span),
+        }
+    }
+
+    /// A function of the language on points (`angle`, `dot`, `cross`, `norm`, `norm2`) or making
+    /// one (`vec2`, `vec3`), applied to its lowered arguments `vals`.
+    fn point_function(
+        &mut self,
+        ctx: Ctx,
+        fname: &Ident,
+        args: &[&Expr],
+        vals: &[Val],
+        span: Span,
+    ) -> syn::Result<Val> {
+        let name = fname.to_string();
+        let arity = |n: usize| check_arity(&name, args.len(), n, span);
+        let s = |me: &Self, i: usize| me.scalar(vals[i], args[i].span(), &format!("`{name}`"));
+        let p = |me: &Self, i: usize| me.point_arg(vals[i], args[i], &format!("`{name}`"));
+        match name.as_str() {
             "angle" => {
                 // The signed angle from a to b in (-pi, pi]: atan2(a x b, a . b), whose branch
                 // cut is at antiparallel vectors, not at parallel ones.

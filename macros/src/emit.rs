@@ -715,65 +715,20 @@ fn fused(
     // The weights, before the loop (they read fixed variables and parameters only).
     let weights: Vec<Id> = (0..prog.sums.len()).map(|j| od.grad[sum_var(j)]).collect();
     let weight_code = oe.emit(&weights);
-    let mut buffers = TokenStream::new();
-    let mut sums_init = TokenStream::new();
+    let (mut buffers, mut sums_init) = (TokenStream::new(), TokenStream::new());
     let mut body = vec![TokenStream::new(); prog.sums.len()];
     let mut cross: Vec<TokenStream> = Vec::new();
     for (j, ((w, t), wd)) in prog.sums.iter().zip(sum_derivs).enumerate() {
         let sv = sum_var(j);
-        let s = format_ident!("__s{}", j);
-        sums_init.extend(quote!(let mut #s = 0.0f64;));
         // Fixed variables with a cross term F_{S_j x}: those need dS_j.
         let crossing: Vec<usize> =
             fixed_vars.iter().copied().filter(|&i| g.constant(h_of(i, sv)) != Some(0.0)).collect();
+        let part = FusedSum { spec, lay, j, w, t: *t, wd, weight: oe.get(weights[j]) };
+        let (buffer, init, b) = part.emit(!crossing.is_empty());
+        buffers.extend(buffer);
+        sums_init.extend(init);
+        body[j] = b;
         let ds = format_ident!("__ds{}", j);
-        if !crossing.is_empty() {
-            let ds_stack = format_ident!("__ds{}_stack", j);
-            let ds_heap = format_ident!("__ds{}_heap", j);
-            buffers.extend(quote!(
-                let mut #ds_stack = [0.0f64; #STACK];
-                let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
-                let #ds: &mut [f64] = if !__hess { &mut #ds_stack[..0] } else if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
-            ));
-        }
-        let poly = lay.sum_polygon[j];
-        let wv = window_var(lay, w, poly);
-        let wp = |i: usize| param_expr(spec, lay, w.params[i], poly);
-        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
-        let value = we.emit(&[*t]);
-        let tv = we.get(*t);
-        let grad = we.emit(&wd.grad);
-        let weight = oe.get(weights[j]);
-        let mut gstore = TokenStream::new();
-        let mut dsstore = TokenStream::new();
-        for (v, &gid) in wd.grad.iter().enumerate() {
-            if w.graph.constant(gid) == Some(0.0) {
-                continue;
-            }
-            let sl = slot_expr(lay, w.vars[v], poly);
-            let gv = we.get(gid);
-            gstore.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#sl) += __wt * #gv; }));
-            if !crossing.is_empty() {
-                dsstore.extend(quote!(unsafe { *#ds.get_unchecked_mut(#sl) += #gv; }));
-            }
-        }
-        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
-        let hess = we.emit(&roots);
-        let hstore = weighted_window_hessian(lay, poly, w, wd, &we);
-        body[j] = quote!({
-            #value
-            #s += #tv;
-            if __grad {
-                let __wt: f64 = #weight;
-                #grad
-                #gstore
-                if __hess {
-                    #dsstore
-                    #hess
-                    #hstore
-                }
-            }
-        });
         for &i in &crossing {
             let si = slot_expr(lay, outer_vars[i], 0);
             let hv = oe.get(h_of(i, sv));
@@ -821,6 +776,78 @@ fn fused(
             }
         }
         Ok(())
+    }
+}
+
+/// Sum j's part of the fused pass: its term `t` over the corners with derivatives `wd`, written
+/// straight into the output with the weight F_{S_j} (`weight`, computed before the loop).
+struct FusedSum<'a> {
+    spec: &'a Spec,
+    lay: &'a Layout,
+    j: usize,
+    w: &'a Lowered,
+    t: Id,
+    wd: &'a Derivs,
+    weight: TokenStream,
+}
+
+impl FusedSum<'_> {
+    /// The dS_j buffer (where a cross term needs it: `keep_ds`), the running sum's declaration,
+    /// and the per-corner body.
+    fn emit(&self, keep_ds: bool) -> (TokenStream, TokenStream, TokenStream) {
+        let (spec, lay, j, w, wd) = (self.spec, self.lay, self.j, self.w, self.wd);
+        let s = format_ident!("__s{}", j);
+        let init = quote!(let mut #s = 0.0f64;);
+        let ds = format_ident!("__ds{}", j);
+        let mut buffer = TokenStream::new();
+        if keep_ds {
+            let ds_stack = format_ident!("__ds{}_stack", j);
+            let ds_heap = format_ident!("__ds{}_heap", j);
+            buffer.extend(quote!(
+                let mut #ds_stack = [0.0f64; #STACK];
+                let mut #ds_heap: ::std::vec::Vec<f64> = ::std::vec::Vec::new();
+                let #ds: &mut [f64] = if !__hess { &mut #ds_stack[..0] } else if __n <= #STACK { &mut #ds_stack[..__n] } else { #ds_heap.resize(__n, 0.0); &mut #ds_heap[..] };
+            ));
+        }
+        let poly = lay.sum_polygon[j];
+        let wv = window_var(lay, w, poly);
+        let wp = |i: usize| param_expr(spec, lay, w.params[i], poly);
+        let mut we = Emitter::new(&w.graph, &format!("__w{j}_"), &wv, &wp);
+        let value = we.emit(&[self.t]);
+        let tv = we.get(self.t);
+        let grad = we.emit(&wd.grad);
+        let weight = &self.weight;
+        let mut gstore = TokenStream::new();
+        let mut dsstore = TokenStream::new();
+        for (v, &gid) in wd.grad.iter().enumerate() {
+            if w.graph.constant(gid) == Some(0.0) {
+                continue;
+            }
+            let sl = slot_expr(lay, w.vars[v], poly);
+            let gv = we.get(gid);
+            gstore.extend(quote!(unsafe { *out.gradient.get_unchecked_mut(#sl) += __wt * #gv; }));
+            if keep_ds {
+                dsstore.extend(quote!(unsafe { *#ds.get_unchecked_mut(#sl) += #gv; }));
+            }
+        }
+        let roots: Vec<Id> = wd.hess.iter().flatten().copied().collect();
+        let hess = we.emit(&roots);
+        let hstore = weighted_window_hessian(lay, poly, w, wd, &we);
+        let body = quote!({
+            #value
+            #s += #tv;
+            if __grad {
+                let __wt: f64 = #weight;
+                #grad
+                #gstore
+                if __hess {
+                    #dsstore
+                    #hess
+                    #hstore
+                }
+            }
+        });
+        (buffer, init, body)
     }
 }
 

@@ -242,8 +242,10 @@ fn first_stages(
     let kh = opts.lowest.max(trivial + 1);
     let kp = opts.lowest_prestress.unwrap_or(opts.lowest).max(1);
     let bytes = 3.0 * 8.0 * hessian_chol.factor_len() as f64;
+    // The machine's memory, where the options do not give it.
+    let memory = opts.memory.or_else(crate::analysis::method::machine_memory);
     let concurrent = rayon::current_num_threads() > 1
-        && opts.memory.is_some_and(|m| bytes < CONCURRENT_MEMORY_FRACTION * m);
+        && memory.is_some_and(|m| bytes < CONCURRENT_MEMORY_FRACTION * m);
     let prestress = |chol: &mut ShiftedCholesky| {
         let p = lowest_eigenpairs_with(&asm.prestress, kp, &opts.partial, Some(chol))?;
         Ok(Spectrum::lowest(p, opts.zero_tol, opts.clear_gap))

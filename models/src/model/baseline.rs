@@ -59,149 +59,173 @@ impl ConstraintSet for HandCells {
     fn evaluate(&self, a: usize, q: &[f64], out: &mut Local<'_>) -> Result<(), LocalError> {
         let sh = &self.shifts[a];
         let n = sh.len();
-        let len = q.len();
-        if len != 2 * n + 2 {
+        if q.len() != 2 * n + 2 {
             return Err(LocalError::singular(None, "stencil does not match the shifts"));
         }
-        let (gamma, s) = (q[2 * n], 1.0 + q[2 * n + 1]);
-        let (lx, ly) = (self.lx, self.ly);
-        let mut cx = [0.0f64; 32];
-        let mut cy = [0.0f64; 32];
         if n > 32 {
             return Err(LocalError::singular(None, "more than 32 corners"));
         }
+        let (gamma, s) = (q[2 * n], 1.0 + q[2 * n + 1]);
+        let mut cell = Cell { n, sh, s, cx: [0.0; 32], cy: [0.0; 32] };
         for k in 0..n {
-            cx[k] = q[2 * k] + sh[k][0] * lx + sh[k][1] * gamma * ly;
-            cy[k] = q[2 * k + 1] + sh[k][1] * ly;
+            cell.cx[k] = q[2 * k] + sh[k][0] * self.lx + sh[k][1] * gamma * self.ly;
+            cell.cy[k] = q[2 * k + 1] + sh[k][1] * self.ly;
         }
-        let gi = 2 * n; // gamma slot
-        let ei = 2 * n + 1; // eps slot
-        let c = self.c;
         match self.kind {
-            CellKind::Area => {
-                let mut twice = 0.0;
-                for k in 0..n {
-                    let l = (k + 1) % n;
-                    twice += cx[k] * cy[l] - cy[k] * cx[l];
-                }
-                let a_c = 0.5 * twice;
-                out.value = c * (s * s * a_c - self.target);
-                if !out.wants_gradient() {
-                    return Ok(());
-                }
-                let w = c * s * s;
-                let mut dgam = 0.0;
-                for k in 0..n {
-                    let (p, l) = ((k + n - 1) % n, (k + 1) % n);
-                    let ax = 0.5 * (cy[l] - cy[p]);
-                    let ay = 0.5 * (cx[p] - cx[l]);
-                    out.gradient[2 * k] = w * ax;
-                    out.gradient[2 * k + 1] = w * ay;
-                    dgam += ax * sh[k][1] * ly;
-                }
-                out.gradient[gi] = w * dgam;
-                out.gradient[ei] = 2.0 * c * s * a_c;
-                if !out.wants_hessian() {
-                    return Ok(());
-                }
-                let h = &mut *out.hessian;
-                let half = 0.5 * w;
-                for k in 0..n {
-                    let l = (k + 1) % n;
-                    // d2(c_k x c_l)/dx_k dy_l = 1, d2/dy_k dx_l = -1.
-                    let (xk, yk, xl, yl) = (2 * k, 2 * k + 1, 2 * l, 2 * l + 1);
-                    h[xk * len + yl] += half;
-                    h[yl * len + xk] += half;
-                    h[yk * len + xl] -= half;
-                    h[xl * len + yk] -= half;
-                    // gamma through c.x: d2/dgamma dy_l = sy_k ly, d2/dgamma dy_k = -sy_l ly, and
-                    // d2/dgamma2 = 0 (c_k.x c_l.y is linear in each corner).
-                    let (gk, gl) = (sh[k][1] * ly, sh[l][1] * ly);
-                    h[gi * len + yl] += half * gk;
-                    h[yl * len + gi] += half * gk;
-                    h[gi * len + yk] -= half * gl;
-                    h[yk * len + gi] -= half * gl;
-                }
-                // gamma-gamma: c_k.x c_l.y - c_k.y c_l.x is linear in gamma (only the x components
-                // move with it), so d2/dgamma2 = 0.
-                // eps: d/deps of s^2 g = 2 s g; d2/deps2 = 2 g; d2/deps dq = 2 s dg/dq.
-                for j in 0..ei {
-                    let v = 2.0 * out.gradient[j] / s;
-                    h[ei * len + j] = v;
-                    h[j * len + ei] = v;
-                }
-                h[ei * len + ei] = 2.0 * c * a_c;
+            CellKind::Area => self.area(&cell, out),
+            CellKind::Perimeter => self.perimeter(&cell, out),
+        }
+    }
+}
+
+/// One cell's corners c_k in the sheared box, with s = 1 + eps. Its stencil has len = 2 n + 2
+/// slots: the corners, then gamma (slot 2 n) and eps (slot 2 n + 1).
+struct Cell<'a> {
+    n: usize,
+    sh: &'a [[f64; 2]],
+    s: f64,
+    cx: [f64; 32],
+    cy: [f64; 32],
+}
+
+impl Cell<'_> {
+    /// Stencil length, and the gamma and eps slots.
+    fn slots(&self) -> (usize, usize, usize) {
+        (2 * self.n + 2, 2 * self.n, 2 * self.n + 1)
+    }
+}
+
+impl HandCells {
+    /// f = c (s^2 A - target) and its derivatives.
+    fn area(&self, cell: &Cell<'_>, out: &mut Local<'_>) -> Result<(), LocalError> {
+        let Cell { n, sh, s, cx, cy } = cell;
+        let (n, s, ly, c) = (*n, *s, self.ly, self.c);
+        let (len, gi, ei) = cell.slots();
+        let mut twice = 0.0;
+        for k in 0..n {
+            let l = (k + 1) % n;
+            twice += cx[k] * cy[l] - cy[k] * cx[l];
+        }
+        let a_c = 0.5 * twice;
+        out.value = c * (s * s * a_c - self.target);
+        if !out.wants_gradient() {
+            return Ok(());
+        }
+        let w = c * s * s;
+        let mut dgam = 0.0;
+        for k in 0..n {
+            let (p, l) = ((k + n - 1) % n, (k + 1) % n);
+            let ax = 0.5 * (cy[l] - cy[p]);
+            let ay = 0.5 * (cx[p] - cx[l]);
+            out.gradient[2 * k] = w * ax;
+            out.gradient[2 * k + 1] = w * ay;
+            dgam += ax * sh[k][1] * ly;
+        }
+        out.gradient[gi] = w * dgam;
+        out.gradient[ei] = 2.0 * c * s * a_c;
+        if !out.wants_hessian() {
+            return Ok(());
+        }
+        let h = &mut *out.hessian;
+        let half = 0.5 * w;
+        for k in 0..n {
+            let l = (k + 1) % n;
+            // d2(c_k x c_l)/dx_k dy_l = 1, d2/dy_k dx_l = -1.
+            let (xk, yk, xl, yl) = (2 * k, 2 * k + 1, 2 * l, 2 * l + 1);
+            h[xk * len + yl] += half;
+            h[yl * len + xk] += half;
+            h[yk * len + xl] -= half;
+            h[xl * len + yk] -= half;
+            // gamma through c.x: d2/dgamma dy_l = sy_k ly, d2/dgamma dy_k = -sy_l ly, and
+            // d2/dgamma2 = 0 (c_k.x c_l.y is linear in each corner).
+            let (gk, gl) = (sh[k][1] * ly, sh[l][1] * ly);
+            h[gi * len + yl] += half * gk;
+            h[yl * len + gi] += half * gk;
+            h[gi * len + yk] -= half * gl;
+            h[yk * len + gi] -= half * gl;
+        }
+        // gamma-gamma: c_k.x c_l.y - c_k.y c_l.x is linear in gamma (only the x components move
+        // with it), so d2/dgamma2 = 0.
+        // eps: d/deps of s^2 g = 2 s g; d2/deps2 = 2 g; d2/deps dq = 2 s dg/dq.
+        for j in 0..ei {
+            let v = 2.0 * out.gradient[j] / s;
+            h[ei * len + j] = v;
+            h[j * len + ei] = v;
+        }
+        h[ei * len + ei] = 2.0 * c * a_c;
+        Ok(())
+    }
+
+    /// f = c (s P - target) and its derivatives.
+    fn perimeter(&self, cell: &Cell<'_>, out: &mut Local<'_>) -> Result<(), LocalError> {
+        let Cell { n, sh, s, cx, cy } = cell;
+        let (n, s, ly, c) = (*n, *s, self.ly, self.c);
+        let (len, gi, ei) = cell.slots();
+        let mut per = 0.0;
+        let (mut ex, mut ey, mut el) = ([0.0f64; 32], [0.0f64; 32], [0.0f64; 32]);
+        for k in 0..n {
+            let l = (k + 1) % n;
+            ex[k] = cx[l] - cx[k];
+            ey[k] = cy[l] - cy[k];
+            el[k] = (ex[k] * ex[k] + ey[k] * ey[k]).sqrt();
+            per += el[k];
+        }
+        out.value = c * (s * per - self.target);
+        if !out.wants_gradient() {
+            return Ok(());
+        }
+        let w = c * s;
+        let mut dgam = 0.0;
+        for k in 0..n {
+            if el[k] == 0.0 {
+                return Err(LocalError::singular(Some(2 * k), "zero-length cell edge"));
             }
-            CellKind::Perimeter => {
-                let mut per = 0.0;
-                let mut ex = [0.0f64; 32];
-                let mut ey = [0.0f64; 32];
-                let mut el = [0.0f64; 32];
-                for k in 0..n {
-                    let l = (k + 1) % n;
-                    ex[k] = cx[l] - cx[k];
-                    ey[k] = cy[l] - cy[k];
-                    el[k] = (ex[k] * ex[k] + ey[k] * ey[k]).sqrt();
-                    per += el[k];
+            let l = (k + 1) % n;
+            let (ux, uy) = (ex[k] / el[k], ey[k] / el[k]);
+            out.gradient[2 * l] += w * ux;
+            out.gradient[2 * l + 1] += w * uy;
+            out.gradient[2 * k] -= w * ux;
+            out.gradient[2 * k + 1] -= w * uy;
+            dgam += ux * (sh[l][1] - sh[k][1]) * ly;
+        }
+        out.gradient[gi] = w * dgam;
+        out.gradient[ei] = c * per;
+        if !out.wants_hessian() {
+            return Ok(());
+        }
+        let h = &mut *out.hessian;
+        for k in 0..n {
+            let l = (k + 1) % n;
+            let (ux, uy) = (ex[k] / el[k], ey[k] / el[k]);
+            // K = (I - u u^T) / |e| on the edge vector e = c_l - c_k.
+            let kxx = w * (1.0 - ux * ux) / el[k];
+            let kxy = w * (-ux * uy) / el[k];
+            let kyy = w * (1.0 - uy * uy) / el[k];
+            // Slots: e.x = x_l - x_k + dg gamma (dg = de.x/dgamma), e.y = y_l - y_k.
+            let dg = (sh[l][1] - sh[k][1]) * ly;
+            let sx = [(2 * l, 1.0), (2 * k, -1.0), (gi, dg)];
+            let sy = [(2 * l + 1, 1.0), (2 * k + 1, -1.0)];
+            for &(a, fa) in &sx {
+                for &(b, fb) in &sx {
+                    h[a * len + b] += kxx * fa * fb;
                 }
-                out.value = c * (s * per - self.target);
-                if !out.wants_gradient() {
-                    return Ok(());
+                for &(b, fb) in &sy {
+                    h[a * len + b] += kxy * fa * fb;
+                    h[b * len + a] += kxy * fa * fb;
                 }
-                let w = c * s;
-                let mut dgam = 0.0;
-                for k in 0..n {
-                    if el[k] == 0.0 {
-                        return Err(LocalError::singular(Some(2 * k), "zero-length cell edge"));
-                    }
-                    let l = (k + 1) % n;
-                    let (ux, uy) = (ex[k] / el[k], ey[k] / el[k]);
-                    out.gradient[2 * l] += w * ux;
-                    out.gradient[2 * l + 1] += w * uy;
-                    out.gradient[2 * k] -= w * ux;
-                    out.gradient[2 * k + 1] -= w * uy;
-                    dgam += ux * (sh[l][1] - sh[k][1]) * ly;
+            }
+            for &(a, fa) in &sy {
+                for &(b, fb) in &sy {
+                    h[a * len + b] += kyy * fa * fb;
                 }
-                out.gradient[gi] = w * dgam;
-                out.gradient[ei] = c * per;
-                if !out.wants_hessian() {
-                    return Ok(());
-                }
-                let h = &mut *out.hessian;
-                for k in 0..n {
-                    let l = (k + 1) % n;
-                    let (ux, uy) = (ex[k] / el[k], ey[k] / el[k]);
-                    // K = (I - u u^T) / |e| on the edge vector e = c_l - c_k.
-                    let kxx = w * (1.0 - ux * ux) / el[k];
-                    let kxy = w * (-ux * uy) / el[k];
-                    let kyy = w * (1.0 - uy * uy) / el[k];
-                    let dg = (sh[l][1] - sh[k][1]) * ly; // de.x/dgamma
-                                                         // Slots: e.x = x_l - x_k + dg gamma, e.y = y_l - y_k.
-                    let sx = [(2 * l, 1.0), (2 * k, -1.0), (gi, dg)];
-                    let sy = [(2 * l + 1, 1.0), (2 * k + 1, -1.0)];
-                    for &(a, fa) in &sx {
-                        for &(b, fb) in &sx {
-                            h[a * len + b] += kxx * fa * fb;
-                        }
-                        for &(b, fb) in &sy {
-                            h[a * len + b] += kxy * fa * fb;
-                            h[b * len + a] += kxy * fa * fb;
-                        }
-                    }
-                    for &(a, fa) in &sy {
-                        for &(b, fb) in &sy {
-                            h[a * len + b] += kyy * fa * fb;
-                        }
-                    }
-                }
-                for j in 0..ei {
-                    let v = out.gradient[j] / s;
-                    h[ei * len + j] = v;
-                    h[j * len + ei] = v;
-                }
-                h[ei * len + ei] = 0.0;
             }
         }
+        for j in 0..ei {
+            let v = out.gradient[j] / s;
+            h[ei * len + j] = v;
+            h[j * len + ei] = v;
+        }
+        h[ei * len + ei] = 0.0;
         Ok(())
     }
 }

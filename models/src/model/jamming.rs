@@ -496,8 +496,22 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
         stages.push(st);
     }
     let best = one.expect("the loop ends with a packing at one self stress");
+    let config = packing(opts, &stages, best, &best_pos, best_radii, bx);
+    Ok(Jammed { config, stages, chosen: best })
+}
+
+/// The configuration of the chosen packing (positions wrapped into the box), with the protocol
+/// and the packing's numbers as metadata.
+fn packing(
+    opts: &JammingOptions,
+    stages: &[Stage],
+    best: usize,
+    positions: &[f64],
+    radii: Vec<f64>,
+    bx: PeriodicBox,
+) -> Configuration {
     let last = &stages[best];
-    let wrapped: Vec<f64> = best_pos.iter().map(|x| x - x.floor()).collect();
+    let wrapped: Vec<f64> = positions.iter().map(|x| x - x.floor()).collect();
     let mut params = Map::new();
     params.insert("k".into(), json!(opts.k));
     let mut metadata = Map::new();
@@ -518,7 +532,7 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
             "rattlers": last.rattlers, "minimisations": stages.len(),
         }),
     );
-    let config = Configuration {
+    Configuration {
         kind: Kind::Disks,
         periodic_box: Some(bx),
         dim: 2,
@@ -526,10 +540,9 @@ pub fn jam(opts: &JammingOptions, mut progress: impl FnMut(&Stage)) -> Result<Ja
         params,
         edges: Vec::new(),
         cells: Vec::new(),
-        radii: best_radii,
+        radii,
         pinned: Vec::new(),
         model: None,
         metadata,
-    };
-    Ok(Jammed { config, stages, chosen: best })
+    }
 }
