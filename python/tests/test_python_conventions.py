@@ -101,3 +101,68 @@ def test_ctrl_c_stops_a_disk_minimisation_and_keeps_the_state_reached():
         }
     )
     _interrupted_minimisation_keeps_its_state(m)
+
+
+def _stub():
+    import ast
+    import pathlib
+
+    path = pathlib.Path(rigidity.__file__).with_name("__init__.pyi")
+    return ast.parse(path.read_text())
+
+
+def _stub_signature(fn):
+    """(name, has default) of every parameter of a stub's `def`, and the defaults' source."""
+    import ast
+
+    a = fn.args
+    params = a.posonlyargs + a.args
+    first_default = len(params) - len(a.defaults)
+    names = [(p.arg, i >= first_default) for i, p in enumerate(params)]
+    names += [(p.arg, d is not None) for p, d in zip(a.kwonlyargs, a.kw_defaults)]
+    defaults = [ast.literal_eval(d) for d in a.defaults] + [
+        ast.literal_eval(d) for d in a.kw_defaults if d is not None
+    ]
+    return names, defaults
+
+
+def _runtime_signature(f):
+    import inspect
+
+    ps = list(inspect.signature(f).parameters.values())
+    names = [(p.name, p.default is not inspect.Parameter.empty) for p in ps]
+    defaults = [p.default for p in ps if p.default is not inspect.Parameter.empty]
+    return names, defaults
+
+
+def test_the_type_stub_matches_the_package():
+    """rigidity/__init__.pyi declares every public name, every dataclass field and every
+    function and method with the package's own parameters and defaults."""
+    import ast
+
+    tree = _stub()
+    top = {n.name: n for n in tree.body if isinstance(n, (ast.ClassDef, ast.FunctionDef))}
+    imported = {a.asname or a.name for n in tree.body if isinstance(n, ast.ImportFrom) for a in n.names}
+    for name in rigidity.__all__:
+        assert name in top or name in imported, f"{name} is not in the stub"
+    for name, node in top.items():
+        obj = getattr(rigidity, name)
+        if isinstance(node, ast.FunctionDef):
+            assert _stub_signature(node) == _runtime_signature(obj), name
+            continue
+        fields = [s.target.id for s in node.body if isinstance(s, ast.AnnAssign)]
+        if dataclasses.is_dataclass(obj):
+            assert fields == [f.name for f in dataclasses.fields(obj)], name
+        for fn in (s for s in node.body if isinstance(s, ast.FunctionDef)):
+            member = obj.__dict__[fn.name]
+            if isinstance(member, property):
+                if any(isinstance(d, ast.Attribute) for d in fn.decorator_list):
+                    continue  # the setter of a property already compared
+                member = member.fget
+            assert _stub_signature(fn) == _runtime_signature(member), f"{name}.{fn.name}"
+    # Every public dataclass and function of the package is in the stub.
+    public = [n for n in dir(rigidity) if not n.startswith("_")]
+    for n in public:
+        obj = getattr(rigidity, n)
+        if getattr(obj, "__module__", None) == "rigidity" and callable(obj):
+            assert n in top or n in imported, f"{n} is public and not in the stub"
