@@ -199,6 +199,16 @@ impl PreparedAnalysis {
         opts: &AnalysisOptions,
         lowest: Option<usize>,
     ) -> Result<Self, ModelError> {
+        Self::with_model(|| build_system(cfg), opts, lowest)
+    }
+
+    /// As [`Self::new`], with the model from `model` (called once the options are checked): a
+    /// model built before, for a host that keeps it between calls.
+    pub fn with_model(
+        model: impl FnOnce() -> Result<Model, ModelError>,
+        opts: &AnalysisOptions,
+        lowest: Option<usize>,
+    ) -> Result<Self, ModelError> {
         if !(opts.zero_tol > 0.0 && opts.zero_tol.is_finite()) {
             let z = opts.zero_tol;
             return Err(ModelError::Invalid(format!(
@@ -210,7 +220,7 @@ impl PreparedAnalysis {
                 "zero_tol_relative must be a finite positive number, got {r}"
             )));
         }
-        let model = build_system(cfg)?;
+        let model = model()?;
         let (n, m) = (model.system.n_dof(), model.system.n_constraints());
         let method = opts.method.resolve(n, m, opts.memory)?;
         let mut options = AnalysisOptions { method, ..opts.clone() };

@@ -11,6 +11,7 @@
 
 use std::ops::ControlFlow;
 use std::path::PathBuf;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
@@ -24,6 +25,7 @@ use rigidity_core::Method;
 use rigidity_models::format::config::{Edge, Kind};
 use rigidity_models::generate::Preparation;
 use rigidity_models::model::minimize::Progress;
+use rigidity_models::model::Model as BuiltModel;
 use rigidity_models::work::{
     check_configuration, minimize_configuration, MinimizeSettings, PreparedAnalysis,
 };
@@ -50,6 +52,9 @@ fn to_py(e: ModelError) -> PyErr {
 #[pyclass(module = "rigidity._native", name = "Model")]
 pub struct Model {
     cfg: Configuration,
+    /// The system built from `cfg`, kept for the calls that read it (`size`, `dof_coordinates`,
+    /// `assemble`, taken by `analyze`) until `cfg` changes (new positions, a minimisation).
+    built: Mutex<Option<BuiltModel>>,
 }
 
 /// Run the engine's `f` with the GIL released and subnormals flushed to zero as the CLI runs
@@ -118,10 +123,46 @@ impl Model {
     /// A model of `cfg`, whose own constraints (kind `model`) are compiled now, so that an
     /// error in their source or stencils is raised where the model is made.
     fn compiled(cfg: Configuration) -> PyResult<Self> {
-        if cfg.kind == Kind::Model {
-            build_system(&cfg).map_err(to_py)?;
-        }
-        Ok(Self { cfg })
+        let built =
+            if cfg.kind == Kind::Model { Some(build_system(&cfg).map_err(to_py)?) } else { None };
+        Ok(Self { cfg, built: Mutex::new(built) })
+    }
+
+    /// A model of `cfg`, its system built when first needed.
+    fn new(cfg: Configuration) -> Self {
+        Self { cfg, built: Mutex::new(None) }
+    }
+
+    /// Run `f` on the built system (built now if it is not yet), with the GIL released.
+    fn with_built<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut BuiltModel) -> Result<T, ModelError> + Send,
+    ) -> PyResult<T> {
+        engine(py, || {
+            // A call that panicked while holding it leaves a system of unknown state: dropped.
+            let mut built = self.built.lock().unwrap_or_else(|poisoned| {
+                let mut g = poisoned.into_inner();
+                *g = None;
+                g
+            });
+            if built.is_none() {
+                *built = Some(build_system(&self.cfg)?);
+            }
+            f(built.as_mut().expect("built above"))
+        })
+        .map_err(to_py)
+    }
+
+    /// The built system taken out of the cache, or built now (for work that keeps it).
+    fn take_built(&self) -> Result<BuiltModel, ModelError> {
+        let cached = self.built.lock().map(|mut b| b.take()).unwrap_or(None);
+        cached.map_or_else(|| build_system(&self.cfg), Ok)
+    }
+
+    /// `cfg` changed: the built system no longer describes it.
+    fn forget_built(&mut self) {
+        *self.built.get_mut().unwrap_or_else(|p| p.into_inner()) = None;
     }
 }
 
@@ -228,7 +269,7 @@ impl Model {
         let prep = Preparation { cells, seed, lloyd: relax, spv: None };
         let cfg = engine(py, || rigidity_models::generate::spring_network(&prep, k_l, l0))
             .map_err(to_py)?;
-        Ok(Self { cfg })
+        Ok(Self::new(cfg))
     }
 
     /// A vertex model on the cells of a periodic Voronoi tessellation, unminimised:
@@ -248,7 +289,7 @@ impl Model {
         let prep = Preparation { cells, seed, lloyd: relax, spv: None };
         let cfg = engine(py, || rigidity_models::generate::vertex_model(&prep, k_a, k_p, a0, p0))
             .map_err(to_py)?;
-        Ok(Self { cfg })
+        Ok(Self::new(cfg))
     }
 
     /// A Voronoi (SPV) model: `cells` random centres relaxed by `relax` Lloyd steps and then
@@ -274,7 +315,7 @@ impl Model {
         let prep = Preparation { cells, seed, lloyd: relax, spv };
         let cfg = engine(py, || rigidity_models::generate::voronoi_model(&prep, k_a, k_p, a0, p0))
             .map_err(to_py)?;
-        Ok(Self { cfg })
+        Ok(Self::new(cfg))
     }
 
     /// A jammed packing of `n` soft disks (the paper's protocol: compress until the pressure
@@ -285,7 +326,7 @@ impl Model {
         use rigidity_models::model::jamming::{jam, JammingOptions};
         let opts = JammingOptions { n, seed, polydispersity, ..Default::default() };
         let j = engine(py, || jam(&opts, |_| {})).map_err(to_py)?;
-        Ok(Self { cfg: j.config })
+        Ok(Self::new(j.config))
     }
 
     /// The kind: "framework", "spring", "vertex", "voronoi", "disks" or "model".
@@ -327,7 +368,7 @@ impl Model {
         }
         let mut cfg = self.cfg.clone();
         cfg.positions = x.iter().copied().collect();
-        self.cfg = Self::checked(&cfg)?.cfg;
+        *self = Self::checked(&cfg)?;
         Ok(())
     }
 
@@ -343,8 +384,7 @@ impl Model {
 
     /// The number of degrees of freedom and of constraints of the built system.
     fn size(&self, py: Python<'_>) -> PyResult<(usize, usize)> {
-        let m = engine(py, || build_system(&self.cfg)).map_err(to_py)?;
-        Ok((m.system.n_dof(), m.system.n_constraints()))
+        self.with_built(py, |m| Ok((m.system.n_dof(), m.system.n_constraints())))
     }
 
     /// Minimise the energy in place: FIRE, then Newton with the exact Hessian (a vertex model
@@ -359,6 +399,8 @@ impl Model {
         progress: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let settings = MinimizeSettings { fire_only, handover, fire_steps };
+        // The positions move (also when interrupted): a system built before no longer fits.
+        self.forget_built();
         let cfg = &mut self.cfg;
         let start = Instant::now();
         let mut interrupt: Option<PyErr> = None;
@@ -413,11 +455,7 @@ impl Model {
     /// The energy, residuals f, gradient dE/dx, R, R^T R, P and H at the current positions:
     /// vectors as numpy arrays, matrices as CSC parts (data, indices, indptr, shape).
     fn assemble<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let asm = engine(py, || -> Result<_, ModelError> {
-            let m = build_system(&self.cfg)?;
-            Ok(m.system.assemble()?)
-        })
-        .map_err(to_py)?;
+        let asm = self.with_built(py, |m| Ok(m.system.assemble()?))?;
         let d = PyDict::new(py);
         d.set_item("energy", asm.energy)?;
         d.set_item("residuals", asm.residuals.clone().into_pyarray(py))?;
@@ -432,9 +470,10 @@ impl Model {
     /// The dof -> coordinate map: entry d is the index into the flattened positions of dof d
     /// (pinned coordinates are not dofs).
     fn dof_coordinates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<i64>>> {
-        let m = engine(py, || build_system(&self.cfg)).map_err(to_py)?;
-        let s = &m.system;
-        let v: Vec<i64> = (0..s.n_dof()).map(|d| s.var_of_dof(d) as i64).collect();
+        let v: Vec<i64> = self.with_built(py, |m| {
+            let s = &m.system;
+            Ok((0..s.n_dof()).map(|d| s.var_of_dof(d) as i64).collect())
+        })?;
         Ok(v.into_pyarray(py))
     }
 
@@ -506,7 +545,8 @@ impl Model {
             ..Default::default()
         };
         let prepared =
-            engine(py, || PreparedAnalysis::new(&self.cfg, &opts, lowest)).map_err(to_py)?;
+            engine(py, || PreparedAnalysis::with_model(|| self.take_built(), &opts, lowest))
+                .map_err(to_py)?;
         let sparse = prepared.method() == Method::Sparse;
         let done = engine(py, || {
             prepared.run(&mut |st: &Stage| {

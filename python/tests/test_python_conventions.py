@@ -166,3 +166,27 @@ def test_the_type_stub_matches_the_package():
         obj = getattr(rigidity, n)
         if getattr(obj, "__module__", None) == "rigidity" and callable(obj):
             assert n in top or n in imported, f"{n} is public and not in the stub"
+
+
+def test_the_built_system_follows_the_positions():
+    """The system a model keeps between calls is rebuilt when the positions change (set or
+    minimised): every assembly sees the current positions."""
+    m = rigidity.framework(
+        np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+        np.array([[0, 1], [1, 2], [0, 2]]),
+        lengths=[1.0, np.sqrt(2.0), 1.0],
+    )
+    assert m.assemble().energy == 0.0
+    assert m.n_dof == 6 and m.n_constraints == 3
+    x = m.positions
+    x[1, 0] = 1.5
+    m.positions = x
+    a = m.assemble()
+    # Bar 0-1 is 0.5 longer than its rest length 1: f = 0.5, E = f^2 / 2.
+    assert a.residuals[0] == pytest.approx(0.5, abs=1e-15)
+    assert a.energy == pytest.approx(0.125 + 0.5 * (np.hypot(1.5, 1.0) - np.sqrt(2.0)) ** 2, rel=1e-14)
+    report = m.analyze(progress=False)
+    assert report.energy == pytest.approx(a.energy, rel=1e-14)
+    m.minimize(progress=False)
+    assert m.assemble().energy < 1e-20
+    assert m.analyze(progress=False).energy < 1e-20
