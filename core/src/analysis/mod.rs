@@ -395,11 +395,8 @@ impl<'a> Clock<'a> {
 
     /// Close the stage `name` that began at the previous lap.
     pub(crate) fn lap(&mut self, name: &'static str, detail: impl Into<String>) {
-        let stage =
-            Stage { name, detail: detail.into(), seconds: self.start.elapsed().as_secs_f64() };
-        (self.observer)(&stage);
-        self.stages.push(stage);
-        self.start = std::time::Instant::now();
+        let seconds = self.start.elapsed().as_secs_f64();
+        self.stage(name, detail, seconds);
     }
 }
 

@@ -204,7 +204,7 @@ pub trait ConstraintSet: Send + Sync {
 /// The first constraint of a block, evaluated from constraint `a0` on into `values` and the
 /// back-to-back `gradients` and `hessians` (as [`ConstraintSet::evaluate_block`] lays them out),
 /// whose outputs are not all finite, as the block's error.
-fn first_non_finite<S: ConstraintSet + ?Sized>(
+pub(crate) fn first_non_finite<S: ConstraintSet + ?Sized>(
     set: &S,
     a0: usize,
     order: Order,

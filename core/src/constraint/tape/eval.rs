@@ -7,7 +7,7 @@ use rigidity_codegen::tape::Block;
 
 use super::exec::{lanes_of, run, Load};
 use super::{Kernel, TapeSet, LANES};
-use crate::constraint::{check_finite, BlockError, ConstraintSet, Order};
+use crate::constraint::{check_finite, first_non_finite, BlockError, ConstraintSet, Order};
 
 /// Buffers reused across the constraints of a block.
 #[derive(Debug, Default)]
@@ -18,7 +18,6 @@ pub(super) struct Scratch {
     weights: Vec<f64>,
     ds: Vec<Vec<f64>>,
     starts: Vec<usize>,
-    pstarts: Vec<usize>,
     corners: Vec<usize>,
     lane_at: Vec<Vec<usize>>,
     q: Vec<f64>,
@@ -27,10 +26,10 @@ pub(super) struct Scratch {
     plans: Vec<Plan>,
     /// The plan of each cell of the chunk.
     plan_of: Vec<usize>,
-    /// Per (polygon, corner offset) a term reads (the plans' `var_keys`): the index in the cells'
-    /// stencil values of component 0 of corner (k + offset) mod nc, per corner lane.
+    /// Per (polygon, corner offset) a term reads (the layout's `var_keys`): the index in the
+    /// cells' stencil values of component 0 of corner (k + offset) mod nc, per corner lane.
     var_at: Vec<Vec<usize>>,
-    /// Per (per-corner parameter, corner offset) a term reads (the plans' `param_keys`): the
+    /// Per (per-corner parameter, corner offset) a term reads (the layout's `param_keys`): the
     /// index in the parameters of its component 0 at corner (k + offset) mod nc, per corner lane.
     param_at: Vec<Vec<usize>>,
 }
@@ -134,47 +133,9 @@ fn wrapped(offset: i64, nc: usize) -> impl Iterator<Item = usize> {
     (start..nc).chain(0..start)
 }
 
-/// The corner offsets the term of a sum reads in its variables.
-fn var_offsets(w: &Block) -> impl Iterator<Item = i64> + '_ {
-    w.vars
-        .iter()
-        .filter_map(|v| if let Slot::Corner { offset, .. } = v { Some(*offset) } else { None })
-}
-
-/// The (per-corner parameter, corner offset) pairs the term of a sum reads.
-fn param_offsets(w: &Block) -> impl Iterator<Item = (usize, i64)> + '_ {
-    w.params.iter().filter_map(|p| {
-        if let ParamRef::Corner { param, offset, .. } = p {
-            Some((*param, *offset))
-        } else {
-            None
-        }
-    })
-}
-
 /// The lane table of (polygon or parameter `i`, corner offset `o`): `tables[t]` for `keys[t]`.
 fn find<'t>(keys: &[(usize, i64)], tables: &'t [Vec<usize>], i: usize, o: i64) -> &'t [usize] {
     &tables[keys.iter().position(|&key| key == (i, o)).expect("every offset has a table")]
-}
-
-/// The corner tables a kernel's terms read: every (polygon, offset) of a corner variable and
-/// every (per-corner parameter, offset), each once, in the order of the sums.
-fn table_keys(k: &Kernel) -> (Vec<(usize, i64)>, Vec<(usize, i64)>) {
-    let (mut vars, mut params) = (Vec::new(), Vec::new());
-    for (j, w) in k.tape.sums.iter().enumerate() {
-        let p = k.layout.sum_polygon(j);
-        for key in var_offsets(w).map(|o| (p, o)) {
-            if !vars.contains(&key) {
-                vars.push(key);
-            }
-        }
-        for key in param_offsets(w) {
-            if !params.contains(&key) {
-                params.push(key);
-            }
-        }
-    }
-    (vars, params)
 }
 
 /// The index of the plan for corner counts `nc`, built the first time the counts are met.
@@ -189,7 +150,7 @@ fn plan_index(k: &Kernel, plans: &mut Vec<Plan>, nc: &[usize], n: usize) -> usiz
     }
 }
 
-/// The lane tables of a chunk of cells: each cell's plan, corner counts and parameter starts;
+/// The lane tables of a chunk of cells: each cell's plan and corner counts;
 /// per polygon each cell's first corner lane; and for every (polygon, corner offset) and every
 /// (per-corner parameter, corner offset) a term reads, where it sits per corner lane: the cell's
 /// plan's table moved to where the cell's stencil values and parameters start.
@@ -205,12 +166,10 @@ fn lane_tables(k: &Kernel, cells: &Cells<'_>, s: &mut Scratch) {
         s.corners.extend_from_slice(&cells.corners[..ncells * np]);
     }
     s.plan_of.clear();
-    s.pstarts.clear();
     for c in 0..ncells {
         let n = cells.q_at[c + 1] - cells.q_at[c];
         let p = plan_index(k, &mut s.plans, &s.corners[c * np..(c + 1) * np], n);
         s.plan_of.push(p);
-        s.pstarts.extend_from_slice(&s.plans[p].pstarts);
     }
     let plans = |c: usize| &s.plans[s.plan_of[c]];
     s.lane_at.resize(np, Vec::new());
@@ -254,17 +213,15 @@ pub(super) fn polygons(
     hessians: &mut [f64],
 ) {
     let (t, lay) = (&*k.tape, &*k.layout);
-    let (nparams, np) = (t.params.len(), lay.polygon_count());
     let ncells = cells.q_at.len() - 1;
     lane_tables(k, cells, s);
-    let (corners, pstarts) = (&s.corners, &s.pstarts);
-    let nc = |c: usize| &corners[c * np..(c + 1) * np];
+    let (plans, plan_of) = (&s.plans, &s.plan_of);
+    let nc = |c: usize| &plans[plan_of[c]].corners[..];
+    let ps = |c: usize| &plans[plan_of[c]].pstarts[..];
     let qc = |c: usize| &cells.q[cells.q_at[c]..cells.q_at[c + 1]];
     let pc = |c: usize| &cells.p[cells.p_at[c]..cells.p_at[c + 1]];
-    let ps = |c: usize| &pstarts[c * nparams..(c + 1) * nparams];
     let (var_at, param_at) = (&s.var_at, &s.param_at);
-    let (plans, plan_of) = (&s.plans, &s.plan_of);
-    let (var_keys, param_keys) = (&s.plans[0].var_keys, &s.plans[0].param_keys);
+    let (var_keys, param_keys) = (&lay.var_keys, &lay.param_keys);
 
     s.sums.resize(t.sums.len(), Vec::new());
     s.values.clear();
@@ -532,8 +489,8 @@ fn scatter(out: &mut [f64], at: &[usize], xs: &[f64], w: f64) {
 
 /// What depends on a cell's corner counts: its parameters' starts; where its terms read, per
 /// corner and relative to the cell's stencil values and parameters (`var_tables[t]` for the
-/// (polygon, offset) `var_keys[t]`, `param_tables[t]` for the (parameter, offset)
-/// `param_keys[t]`, component 0: d ((k + offset) mod nc) past the polygon's or parameter's start);
+/// (polygon, offset) `Layout::var_keys[t]`, `param_tables[t]` for the (parameter, offset)
+/// `Layout::param_keys[t]`, component 0: d ((k + offset) mod nc) past the polygon's or parameter's start);
 /// and where the chain rule writes: for every sum, its gradient
 /// entries' stencil slots at each corner of its polygon (`gradient[j][e * nc + k]`), and its
 /// Hessian entries' flat indices a * n + b and b * n + a at each corner (`hessian[j]`, same
@@ -547,8 +504,6 @@ struct Plan {
     /// The first stencil slot of each input.
     starts: Vec<usize>,
     pstarts: Vec<usize>,
-    var_keys: Vec<(usize, i64)>,
-    param_keys: Vec<(usize, i64)>,
     var_tables: Vec<Vec<usize>>,
     param_tables: Vec<Vec<usize>>,
     gradient: Vec<Vec<usize>>,
@@ -581,10 +536,13 @@ impl Plan {
         };
         let mut pstarts = Vec::new();
         lay.param_starts(nc, &mut pstarts);
-        let (var_keys, param_keys) = table_keys(k);
-        let var_tables =
-            var_keys.iter().map(|&(p, o)| slots(Slot::Corner { offset: o, comp: 0 }, p)).collect();
-        let param_tables = param_keys
+        let var_tables = lay
+            .var_keys
+            .iter()
+            .map(|&(p, o)| slots(Slot::Corner { offset: o, comp: 0 }, p))
+            .collect();
+        let param_tables = lay
+            .param_keys
             .iter()
             .map(|&(i, o)| {
                 let p = lay.param_polygon(i).expect("a per-corner parameter's polygon");
@@ -596,8 +554,6 @@ impl Plan {
             corners: nc.to_vec(),
             starts: lay.input_starts(nc),
             pstarts,
-            var_keys,
-            param_keys,
             var_tables,
             param_tables,
             gradient: Vec::new(),
@@ -668,10 +624,7 @@ pub(super) fn block(
             );
             let v = &values[c0..c0 + lanes];
             if check_finite(0.0, v, &[], 1).and(check_finite(0.0, g, h, 1)).is_err() {
-                for l in 0..lanes {
-                    check_finite(v[l], &g[l * ng..(l + 1) * ng], &h[l * nh..(l + 1) * nh], n)
-                        .map_err(|e| (a0 + c0 + l, e))?;
-                }
+                first_non_finite(set, a0 + c0, order, v, g, h)?;
             }
         }
         return Ok(());
@@ -712,20 +665,7 @@ pub(super) fn block(
         );
         polygons(k, order, &cells, &mut s, v, g, h);
         if check_finite(0.0, v, &[], 1).and(check_finite(0.0, g, h, 1)).is_err() {
-            let (mut gi, mut hi) = (0, 0);
-            for c in 0..count {
-                let n = q_at[c + 1] - q_at[c];
-                let (dn, dnn) = if order >= Order::Hessian {
-                    (n, n * n)
-                } else if order >= Order::Gradient {
-                    (n, 0)
-                } else {
-                    (0, 0)
-                };
-                check_finite(v[c], &g[gi..gi + dn], &h[hi..hi + dnn], n)
-                    .map_err(|e| (a0 + c0 + c, e))?;
-                (gi, hi) = (gi + dn, hi + dnn);
-            }
+            first_non_finite(set, a0 + c0, order, v, g, h)?;
         }
         (goff, hoff) = (goff + ng, hoff + nh);
         (s.q, s.q_at) = (q, q_at);

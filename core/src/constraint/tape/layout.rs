@@ -30,6 +30,11 @@ pub(super) struct Layout {
     param_polygon: Vec<Option<usize>>,
     /// The polygon of each sum.
     sum_polygon: Vec<usize>,
+    /// Every (polygon, corner offset) a sum's term reads a corner variable at, each once, in the
+    /// order of the sums.
+    pub var_keys: Vec<(usize, i64)>,
+    /// Every (per-corner parameter, corner offset) a sum's term reads, each once.
+    pub param_keys: Vec<(usize, i64)>,
 }
 
 impl Layout {
@@ -48,8 +53,35 @@ impl Layout {
             |input: usize| polygons.iter().position(|&(i, _)| i == input).expect("a polygon");
         let params = tape.params.iter().map(|(_, k)| *k).collect();
         let param_polygon = tape.param_polygon.iter().map(|p| p.map(place)).collect();
-        let sum_polygon = tape.sum_polygon.iter().map(|&i| place(i)).collect();
-        Self { input_start: start, before, polygons, fixed, params, param_polygon, sum_polygon }
+        let sum_polygon: Vec<usize> = tape.sum_polygon.iter().map(|&i| place(i)).collect();
+        let (mut var_keys, mut param_keys) = (Vec::new(), Vec::new());
+        for (w, &p) in tape.sums.iter().zip(&sum_polygon) {
+            for v in &w.vars {
+                if let Slot::Corner { offset, .. } = *v {
+                    if !var_keys.contains(&(p, offset)) {
+                        var_keys.push((p, offset));
+                    }
+                }
+            }
+            for r in &w.params {
+                if let ParamRef::Corner { param, offset, .. } = *r {
+                    if !param_keys.contains(&(param, offset)) {
+                        param_keys.push((param, offset));
+                    }
+                }
+            }
+        }
+        Self {
+            input_start: start,
+            before,
+            polygons,
+            fixed,
+            params,
+            param_polygon,
+            sum_polygon,
+            var_keys,
+            param_keys,
+        }
     }
 
     /// The number of polygon inputs.
