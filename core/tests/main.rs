@@ -6,6 +6,7 @@ mod backends;
 mod common;
 mod factorisations;
 mod localisation;
+mod modes;
 mod newton;
 mod partial;
 mod second_order;

@@ -7,7 +7,7 @@ use rigidity_core::linalg::eigen::{
     sparse_times_dense, sparse_times_vec, symmetric_times_dense, symmetric_times_vec,
 };
 use rigidity_core::linalg::partial::{
-    count_lowest_zeros, lowest_eigenpairs, PartialMethod, PartialOptions,
+    count_lowest_zeros, lowest_eigenpairs, null_space, NullSpectrum, PartialMethod, PartialOptions,
 };
 use rigidity_core::linalg::sparse::sparse_outer_gram;
 
@@ -526,4 +526,79 @@ fn the_lowest_eigenvalue_alone_of_an_indefinite_matrix() {
             assert!(r < 1e-8, "{method:?} ({copies} copies): |A x - lambda x| = {r}");
         }
     }
+}
+
+/// The null space of `rings_of(sizes)`: the normalised indicator of each ring.
+fn ring_indicators(sizes: &[usize]) -> faer::Mat<f64> {
+    let n: usize = sizes.iter().sum();
+    let mut out = faer::Mat::zeros(n, sizes.len());
+    let mut base = 0;
+    for (k, &s) in sizes.iter().enumerate() {
+        for i in 0..s {
+            out[(base + i, k)] = 1.0 / (s as f64).sqrt();
+        }
+        base += s;
+    }
+    out
+}
+
+fn null_spectrum_of_rings(sizes: &[usize], dim: usize) -> NullSpectrum {
+    let smallest = sizes.iter().map(|&n| ring_spectrum(n)[2]).fold(f64::INFINITY, f64::min);
+    NullSpectrum {
+        dim,
+        tolerance: 1e-10,
+        largest_zero: 1e-15,
+        smallest_nonzero: smallest,
+        largest: 4.0,
+    }
+}
+
+#[test]
+fn the_null_space_of_disjoint_rings_is_their_indicators() {
+    // Seven rings: a seven-dimensional null space spanned by the rings' indicators, below each
+    // ring's phonons 2 - 2 cos(2 pi / n). The first indicator is given as known: the basis
+    // returned is the other six, orthogonal to it, and with it spans the indicators exactly.
+    let sizes = [40, 57, 63, 80, 95, 101, 120];
+    let a = rings_of(&sizes);
+    let exact = ring_indicators(&sizes);
+    let known = exact.subcols(0, 1);
+    let spec = null_spectrum_of_rings(&sizes, sizes.len());
+    let q = null_space(&a, &spec, known, 7).expect("a clear gap converges");
+    assert_eq!(q.ncols(), sizes.len() - 1);
+    let gram = q.transpose() * &q;
+    let along_known = known.transpose() * &q;
+    for i in 0..q.ncols() {
+        assert!(along_known[(0, i)].abs() < 1e-13);
+        for j in 0..q.ncols() {
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((gram[(i, j)] - want).abs() < 1e-13, "Q^T Q ({i}, {j}) = {}", gram[(i, j)]);
+        }
+    }
+    // The projector onto [known | Q] is the projector onto the indicators.
+    let both = faer::Mat::from_fn(a.nrows(), sizes.len(), |i, j| {
+        if j == 0 {
+            known[(i, 0)]
+        } else {
+            q[(i, j - 1)]
+        }
+    });
+    let diff = &both * both.transpose() - &exact * exact.transpose();
+    let err = diff.norm_max();
+    assert!(err < 1e-12, "projectors differ by {err:e}");
+}
+
+#[test]
+fn a_null_space_is_refused_where_the_spectrum_does_not_bear_it_out() {
+    let sizes = [30, 50];
+    let a = rings_of(&sizes);
+    let none = faer::Mat::<f64>::zeros(a.nrows(), 0);
+    // A third zero that is not there: the basis has a direction with |A q| of order the phonons.
+    let claimed = null_spectrum_of_rings(&sizes, 3);
+    assert!(null_space(&a, &claimed, none.as_ref(), 1).is_none());
+    // A gap too narrow to converge in the steps allowed.
+    let blurred = NullSpectrum { largest_zero: 1e-3, smallest_nonzero: 2e-3, ..claimed };
+    assert!(null_space(&a, &blurred, none.as_ref(), 1).is_none());
+    // The two zeros that are there.
+    let right = null_spectrum_of_rings(&sizes, 2);
+    assert_eq!(null_space(&a, &right, none.as_ref(), 1).unwrap().ncols(), 2);
 }

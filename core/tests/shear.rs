@@ -96,7 +96,8 @@ fn pressure_is_minus_de_dv() {
 
 #[test]
 fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
-    use rigidity_core::analysis::shear::{shear_modulus, shear_modulus_by_solve};
+    use rigidity_core::analysis::shear::{shear_modulus, shear_modulus_sparse};
+    use rigidity_core::analysis::sparse::ground_dofs;
     use rigidity_core::linalg::eigen::eigh;
     let (mut sys, volume) = network(0.0);
     relaxed_energy(&mut sys);
@@ -106,10 +107,11 @@ fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
     let gamma = sys.shear_parameter().unwrap();
     let h = asm.hessian.to_dense();
     let by_sum = shear_modulus(asm, &eigh(h.as_ref(), true, "H").unwrap(), gamma, volume, 1e-10);
-    let t = &a.bases.as_ref().unwrap().trivial_basis;
-    let by_solve = shear_modulus_by_solve(asm, h.as_ref(), t.as_ref(), gamma, volume).unwrap();
-    // Both are b^T H^+ b in exact arithmetic; the solve's rounding is that of H's condition
-    // number on the nonzero modes (here ~1e3) times the machine epsilon.
+    let ground = ground_dofs(sys.trivial_motions());
+    let by_solve = shear_modulus_sparse(asm, gamma, volume, &ground).unwrap();
+    // Both are b^T H^+ b in exact arithmetic (b is orthogonal to the trivial motions, so holding
+    // them changes nothing); the solve's rounding is that of H's condition number on the nonzero
+    // modes (here ~1e3) times the machine epsilon.
     let rel = (by_sum.g - by_solve.g).abs() / by_sum.g.abs();
     assert!(rel < 1e-10, "sum {}, solve {}, relative {rel:e}", by_sum.g, by_solve.g);
     assert_eq!(by_sum.modes, by_solve.modes);

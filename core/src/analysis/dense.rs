@@ -1,14 +1,15 @@
 //! The dense analysis: every eigenvalue of H, R^T R (or R R^T) and P by dense
 //! eigendecompositions, as the paper computes them.
 //!
-//! The spectra of H and P need eigenvalues only. The zero modes and self stresses come from the
-//! smaller Gram matrix's eigenvectors ([`modes`]); G from one dense solve with the trivial
-//! motions held when they are H's only zero modes, and from H's eigenpairs otherwise; the
-//! eigenvectors of H are formed only when something needs them (that G, the quartic probe, or
-//! the caller). The second-order test forms one m x m matrix per self stress; above 2^27
-//! entries together it is left undetermined with their size, as no estimate made before the
-//! counts can foresee them.
+//! The three spectra need eigenvalues only. The zero modes and self stresses are the null spaces
+//! those eigenvalues count, found by inverse iteration on the sparse Gram matrices ([`modes`]); G
+//! by one sparse Cholesky solve with the trivial motions held when they are H's only zero modes
+//! and H is positive definite on the rest, and from H's eigenpairs otherwise; the eigenvectors of
+//! H are formed only when something needs them (that G, the quartic probe, or the caller). The
+//! second-order test forms one m x m matrix per self stress; above 2^27 entries together it is
+//! left undetermined with their size, as no estimate made before the counts can foresee them.
 
+use faer::sparse::SparseColMat;
 use faer::Mat;
 
 use crate::analysis::active::ActiveRows;
@@ -16,12 +17,13 @@ use crate::analysis::classify::{energetic_case, log_log_slope, EnergeticCase, En
 use crate::analysis::modes::{check_trivial_motions, modes, ModeBases};
 use crate::analysis::second_order::proper::proper_combination;
 use crate::analysis::second_order::{decide, SecondOrderOptions, Verdict};
-use crate::analysis::shear::{pressure, shear_modulus, shear_modulus_by_solve, ShearModulus};
+use crate::analysis::shear::{pressure, shear_modulus, shear_modulus_sparse, ShearModulus};
+use crate::analysis::sparse::ground_dofs;
 use crate::analysis::{
     case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
 };
 use crate::error::Result;
-use crate::linalg::eigen::{column, eigh, norm_inf, sparse_times_dense, Eigen};
+use crate::linalg::eigen::{column, eigh, norm_inf, symmetric_times_dense, Eigen};
 use crate::system::assembly::{Assembly, Evaluation};
 use crate::system::System;
 
@@ -54,17 +56,19 @@ pub(super) fn analyze_dense(
     );
 
     let h_dense = asm.hessian.to_dense();
-    let p_dense = asm.prestress.to_dense();
     let h_values = eigh(h_dense.as_ref(), false, "the Hessian")?.values;
     let hessian = Spectrum::complete(h_values, tol, clear);
     clock.lap("Hessian", format!("{} zero eigenvalues", hessian.zeros.count));
-    let p_values = eigh(p_dense.as_ref(), false, "the prestress matrix")?.values;
+    let p_values = eigh(asm.prestress.to_dense().as_ref(), false, "the prestress matrix")?.values;
     let prestress = Spectrum::complete(p_values, tol, clear);
     clock.lap("prestress", format!("{} negative eigenvalues", prestress.negative));
     let mut h_vectors = HessianVectors::new(h_dense);
 
     let shear = match (system.shear_parameter(), system.volume()) {
-        (Some(g), Some(v)) => Some(shear(&asm, &hessian, &bases, &mut h_vectors, g, v, tol)?),
+        (Some(g), Some(v)) => {
+            let trivial = system.trivial_motions();
+            Some(shear(&asm, &hessian, &bases, trivial, &mut h_vectors, g, v, tol)?)
+        }
         _ => None,
     };
     let pressure = match (system.dilation_parameter(), system.volume()) {
@@ -80,7 +84,7 @@ pub(super) fn analyze_dense(
     let p_min = prestress.values.first().copied().unwrap_or(0.0);
     let case_inputs = case_inputs(max_residual, gram_max, prestress.scale(), p_min, opts);
     let case = energetic_case(&case_inputs);
-    let prestress_inertia = inertia_on(&p_dense, &bases.nontrivial, tol)?;
+    let prestress_inertia = inertia_on(&asm.prestress, &bases.nontrivial, tol)?;
     let self_stress_positive = (bases.self_stresses.ncols() == 1)
         .then(|| one_signed(&column(bases.self_stresses.as_ref(), 0)));
     let verdict = second_order.verdict;
@@ -140,26 +144,27 @@ impl HessianVectors {
     }
 }
 
-/// G by Eq. 1. When the Hessian's only zero modes are the trivial motions T (orthonormal, and
-/// H T = 0 to the zero tolerance), H^+ = (H + T T^T)^-1 - T T^T and b^T H^+ b is one dense
-/// solve; otherwise the sum over H's nonzero eigenpairs.
+/// G by Eq. 1. When the Hessian's only zero modes are the trivial motions T (H T = 0 to the zero
+/// tolerance) and H is positive definite on the rest, b^T H^+ b is one sparse Cholesky solve with
+/// the trivial motions held ([`shear_modulus_sparse`]: b is orthogonal to T, as E does not change
+/// under a trivial motion at any shear); otherwise the sum over H's nonzero eigenpairs.
 fn shear(
     asm: &Assembly,
     hessian: &Spectrum,
     bases: &ModeBases,
+    trivial: &[Vec<f64>],
     h: &mut HessianVectors,
     gamma: usize,
     volume: f64,
     tol: f64,
 ) -> Result<ShearModulus> {
     let t = &bases.trivial_basis;
-    let null_is_trivial = hessian.zeros.count == t.ncols() && {
-        let ht = &h.dense * t;
+    let stable = hessian.negative == 0 && hessian.zeros.count == t.ncols() && {
+        let ht = symmetric_times_dense(&asm.hessian, t.as_ref());
         (0..t.ncols()).all(|j| norm_inf(&column(ht.as_ref(), j)) < tol)
     };
-    if null_is_trivial {
-        let g = shear_modulus_by_solve(asm, h.dense.as_ref(), t.as_ref(), gamma, volume);
-        if let Some(g) = g {
+    if stable {
+        if let Ok(g) = shear_modulus_sparse(asm, gamma, volume, &ground_dofs(trivial)) {
             return Ok(g);
         }
     }
@@ -214,7 +219,7 @@ fn second_order(
         for i in 0..s.ncols() {
             let w = column(s.as_ref(), i);
             let omega = ev.weighted_hessian(system, &w)?;
-            forms.push(z.transpose() * sparse_times_dense(&omega, z.as_ref()));
+            forms.push(z.transpose() * symmetric_times_dense(&omega, z.as_ref()));
             scales
                 .push(w.iter().zip(&local_norms).fold(0.0f64, |acc, (a, b)| acc.max(a.abs() * b)));
         }
@@ -307,11 +312,15 @@ fn improper_rows(system: &System, stress: &[f64]) -> Option<Vec<usize>> {
 }
 
 /// Inertia (positive, zero, negative) of Z^T P Z.
-fn inertia_on(p: &Mat<f64>, z: &Mat<f64>, tol: f64) -> Result<(usize, usize, usize)> {
+fn inertia_on(
+    p: &SparseColMat<usize, f64>,
+    z: &Mat<f64>,
+    tol: f64,
+) -> Result<(usize, usize, usize)> {
     if z.ncols() == 0 {
         return Ok((0, 0, 0));
     }
-    let zpz = z.transpose() * (p * z);
+    let zpz = z.transpose() * symmetric_times_dense(p, z.as_ref());
     let v = eigh(zpz.as_ref(), false, "P on the zero modes")?.values;
     Ok((
         v.iter().filter(|x| **x >= tol).count(),

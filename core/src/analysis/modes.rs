@@ -5,14 +5,20 @@
 //! (|lambda| < 1e-10 by default, the paper's Appendix C).
 //!
 //! R^T R (N_dof x N_dof) and R R^T (M x M) have the same nonzero eigenvalues, and the larger has
-//! |M - N_dof| more zeros, exactly. Only the smaller of the two is decomposed; the larger's
-//! spectrum is the smaller's with those zeros added, so Maxwell-Calladine, N_dof - M = N0 - N_s,
-//! holds by construction. The null space on the larger side is the orthogonal complement of the
-//! image of the smaller side's nonzero eigenvectors: with R^T R v = lambda v, the unit vectors
+//! |M - N_dof| more zeros, exactly. Only the smaller of the two is decomposed, for its eigenvalues
+//! alone; the larger's spectrum is the smaller's with those zeros added, so Maxwell-Calladine,
+//! N_dof - M = N0 - N_s, holds by construction.
+//!
+//! The bases follow from the counts and the gap: the zero modes are the null space of the sparse
+//! R^T R and the self stresses that of the sparse R R^T, each found by inverse iteration at a
+//! shift inside the gap ([`crate::linalg::partial::null_space`]: one sparse factorisation, a few
+//! solves, one QR), the trivial motions held out of the zero modes' block. Where an iteration
+//! cannot certify its basis (a gap too narrow, a residual above rounding), the bases come from
+//! the smaller Gram matrix's eigenvectors instead: with R^T R v = lambda v, the unit vectors
 //! R v / sqrt(lambda) span the range of R, and the self stresses are what is orthogonal to it
-//! (likewise R^T w / sqrt(lambda) and the zero modes when M < N_dof). The complement comes from a
-//! Householder QR of that image. No M x M matrix is formed when M > N_dof unless the self stresses
-//! are asked for.
+//! (likewise R^T w / sqrt(lambda) and the zero modes when M < N_dof), the complement from a
+//! Householder QR of that image. No M x M dense matrix is formed when M > N_dof unless the self
+//! stresses are asked for.
 
 use faer::sparse::SparseColMat;
 use faer::{Mat, MatRef};
@@ -23,6 +29,8 @@ use crate::linalg::eigen::{
     sparse_times_dense,
 };
 use crate::linalg::ldlt::ShiftedLdlt;
+use crate::linalg::partial::{null_space, NullSpectrum};
+use crate::linalg::sparse::sparse_outer_gram;
 use crate::system::System;
 
 /// A count of zero eigenvalues, with the values on both sides of the threshold.
@@ -230,20 +238,21 @@ pub struct ModeBases {
     pub trivial_basis: Mat<f64>,
 }
 
-/// The self stresses, before they are asked for: the null columns of R R^T's eigenvectors, or
-/// the complement of the range of R.
-enum Stresses {
-    Basis(Mat<f64>),
-    ComplementOf(Mat<f64>),
-}
-
 /// Largest M x M matrix the complement of the range of R may form (8 GiB of f64).
 const MAX_COMPLEMENT_ENTRIES: usize = 1 << 30;
+
+/// Seeds of the inverse iterations' random starts (zero modes, self stresses).
+const SEEDS: [u64; 2] = [0x5a11_0de5, 0x057e_55e5];
 
 /// Find the zero modes and the self stresses. The basis of the self stresses is formed when
 /// `want_self_stresses(m, N_s)` says so, m the number of nontrivial zero modes; otherwise
 /// `self_stresses` has no columns and only their count is known. Returns the spectrum of R^T R
 /// too (one of the three the paper plots).
+///
+/// The counts come from the eigenvalues of the smaller Gram matrix alone; each null space from
+/// inverse iteration on its sparse Gram matrix at the gap those eigenvalues show
+/// ([`null_space`]), or, where that cannot certify its basis, from the smaller Gram matrix's
+/// eigenvectors (see the module docs).
 pub fn modes(
     rigidity: &SparseColMat<usize, f64>,
     gram: &SparseColMat<usize, f64>,
@@ -252,46 +261,141 @@ pub fn modes(
     clear_ratio: f64,
     want_self_stresses: impl Fn(usize, usize) -> bool,
 ) -> Result<(ModeCounts, ModeBases, Vec<f64>)> {
-    let r = rigidity.to_dense();
-    let (m, n) = (r.nrows(), r.ncols());
-    let zero = |l: f64| l.abs() < tolerance;
-    let (smaller, zero_modes, stresses) = if n <= m {
-        let e = eigh(gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
-        let v = e.vectors.as_ref().unwrap();
-        let zero_modes = columns_where(v.as_ref(), &e.values, zero);
-        let image = normalised_image(r.as_ref(), v.as_ref(), &e.values, tolerance);
-        (e.values, zero_modes, Stresses::ComplementOf(image))
+    let (m, n) = (rigidity.nrows(), rigidity.ncols());
+    let smaller = if n <= m {
+        eigh(gram.to_dense().as_ref(), false, "the Gram term R^T R")?.values
     } else {
-        let e = eigh(outer_gram(rigidity).as_ref(), true, "R R^T")?;
-        let w = e.vectors.as_ref().unwrap();
-        let stresses = Stresses::Basis(columns_where(w.as_ref(), &e.values, zero));
-        let image = normalised_image(r.transpose(), w.as_ref(), &e.values, tolerance);
-        (e.values, complement(image.as_ref())?, stresses)
+        eigh(outer_gram(rigidity).as_ref(), false, "R R^T")?.values
     };
     let mut counts = ModeCounts::from_smaller_gram(&smaller, n, m, tolerance, clear_ratio);
-    let gram_values = if n <= m { smaller } else { with_zeros(&smaller, n - m) };
-
-    let trivial_basis = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
-    let nontrivial = project_out(zero_modes.as_ref(), trivial_basis.as_ref())?;
-    counts.trivial = trivial_basis.ncols();
-    counts.nontrivial = nontrivial.ncols();
-    let self_stresses = match stresses {
-        _ if !want_self_stresses(nontrivial.ncols(), counts.self_stress.count) => Mat::zeros(m, 0),
-        Stresses::Basis(s) => s,
-        Stresses::ComplementOf(image) => {
-            if m.saturating_mul(m) > MAX_COMPLEMENT_ENTRIES {
-                return Err(RigidityError::Invalid(format!(
-                    "a basis of the {} self stresses needs an {m} x {m} dense matrix ({:.1} GiB); \
-                     the sparse analysis (--method sparse) finds them without it",
-                    counts.self_stress.count,
-                    (m * m * 8) as f64 / (1u64 << 30) as f64
-                )));
-            }
-            complement(image.as_ref())?
-        }
+    let (gram_values, left_values) = if n <= m {
+        (smaller.clone(), with_zeros(&smaller, m - n))
+    } else {
+        (with_zeros(&smaller, n - m), smaller)
     };
+    let trivial_basis = orthonormal_basis(from_columns(n, trivial).as_ref(), 1e-8)?;
+    counts.trivial = trivial_basis.ncols();
+    // The eigenvector bases, where an iteration falls back to them.
+    let mut dense: Option<(Mat<f64>, Stresses)> = None;
+    let zero_spectrum = null_spectrum(&gram_values, &counts.rigidity);
+    let nontrivial =
+        match basis_of_null_space(gram, &zero_spectrum, trivial_basis.as_ref(), SEEDS[0])? {
+            Some(z) => z,
+            None => {
+                let bases = eigenvector_bases(rigidity, gram, tolerance)?;
+                let z = project_out(bases.0.as_ref(), trivial_basis.as_ref())?;
+                dense = Some(bases);
+                z
+            }
+        };
+    counts.nontrivial = nontrivial.ncols();
+    let self_stresses = if want_self_stresses(nontrivial.ncols(), counts.self_stress.count) {
+        let none = Mat::zeros(m, 0);
+        let stress_spectrum = null_spectrum(&left_values, &counts.self_stress);
+        let outer = || sparse_outer_gram(rigidity);
+        match basis_of_null_space_with(outer, &stress_spectrum, none.as_ref(), SEEDS[1])? {
+            Some(s) => s,
+            None => match dense.map_or_else(|| eigenvector_bases(rigidity, gram, tolerance), Ok)?.1
+            {
+                Stresses::Basis(s) => s,
+                Stresses::ComplementOf(image) => complement_of_range(image.as_ref(), &counts)?,
+            },
+        }
+    } else {
+        Mat::zeros(m, 0)
+    };
+    let zero_modes = concat_columns(trivial_basis.as_ref(), nontrivial.as_ref());
     let bases = ModeBases { zero_modes, nontrivial, self_stresses, trivial_basis };
     Ok((counts, bases, gram_values))
+}
+
+/// The self stresses, from the smaller Gram matrix's eigenvectors: its null columns (R R^T), or
+/// the complement of the range of R (R^T R).
+enum Stresses {
+    Basis(Mat<f64>),
+    ComplementOf(Mat<f64>),
+}
+
+/// The zero modes (trivial motions included) and the self stresses from the eigenvectors of the
+/// smaller Gram matrix (see the module docs).
+fn eigenvector_bases(
+    rigidity: &SparseColMat<usize, f64>,
+    gram: &SparseColMat<usize, f64>,
+    tolerance: f64,
+) -> Result<(Mat<f64>, Stresses)> {
+    let r = rigidity.to_dense();
+    let zero = |l: f64| l.abs() < tolerance;
+    if r.ncols() <= r.nrows() {
+        let e = eigh(gram.to_dense().as_ref(), true, "the Gram term R^T R")?;
+        let v = e.vectors.as_ref().expect("asked for vectors");
+        let image = normalised_image(r.as_ref(), v.as_ref(), &e.values, tolerance);
+        Ok((columns_where(v.as_ref(), &e.values, zero), Stresses::ComplementOf(image)))
+    } else {
+        let e = eigh(outer_gram(rigidity).as_ref(), true, "R R^T")?;
+        let w = e.vectors.as_ref().expect("asked for vectors");
+        let image = normalised_image(r.transpose(), w.as_ref(), &e.values, tolerance);
+        let stresses = Stresses::Basis(columns_where(w.as_ref(), &e.values, zero));
+        Ok((complement(image.as_ref())?, stresses))
+    }
+}
+
+/// The complement of the range of R (M x N_s), refused above [`MAX_COMPLEMENT_ENTRIES`].
+fn complement_of_range(image: MatRef<'_, f64>, counts: &ModeCounts) -> Result<Mat<f64>> {
+    let m = image.nrows();
+    if m.saturating_mul(m) > MAX_COMPLEMENT_ENTRIES {
+        return Err(RigidityError::Invalid(format!(
+            "a basis of the {} self stresses needs an {m} x {m} dense matrix ({:.1} GiB); \
+             the sparse analysis (--method sparse) finds them without it",
+            counts.self_stress.count,
+            (m * m * 8) as f64 / (1u64 << 30) as f64
+        )));
+    }
+    complement(image)
+}
+
+/// What a Gram matrix's eigenvalues (ascending) and their zero count say about its null space.
+fn null_spectrum(values: &[f64], count: &ZeroCount) -> NullSpectrum {
+    NullSpectrum {
+        dim: count.count,
+        tolerance: count.tolerance,
+        largest_zero: count.largest_zero.unwrap_or(0.0),
+        smallest_nonzero: count.smallest_nonzero.unwrap_or(0.0),
+        largest: values.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+    }
+}
+
+/// The null space of `gram` orthogonal to `known` by [`null_space`], handling the two ends (no
+/// zero eigenvalue, nothing but zeros) directly; `None` where the iteration cannot certify it.
+fn basis_of_null_space(
+    gram: &SparseColMat<usize, f64>,
+    spec: &NullSpectrum,
+    known: MatRef<'_, f64>,
+    seed: u64,
+) -> Result<Option<Mat<f64>>> {
+    basis_of_null_space_with(|| Ok(gram.clone()), spec, known, seed)
+}
+
+/// As [`basis_of_null_space`], with the Gram matrix built only where it is needed.
+fn basis_of_null_space_with(
+    gram: impl FnOnce() -> Result<SparseColMat<usize, f64>>,
+    spec: &NullSpectrum,
+    known: MatRef<'_, f64>,
+    seed: u64,
+) -> Result<Option<Mat<f64>>> {
+    let n = known.nrows();
+    if spec.dim == 0 || spec.dim < known.ncols() {
+        return Ok((spec.dim == known.ncols()).then(|| Mat::zeros(n, 0)));
+    }
+    if spec.dim == n {
+        return Ok(Some(complement(known)?));
+    }
+    Ok(null_space(&gram()?, spec, known, seed))
+}
+
+/// [a | b], the columns of `a` then those of `b`.
+fn concat_columns(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let k = a.ncols();
+    Mat::from_fn(a.nrows(), k + b.ncols(), |i, j| if j < k { a[(i, j)] } else { b[(i, j - k)] })
 }
 
 /// The columns of `v` whose eigenvalue satisfies `keep`.

@@ -24,6 +24,8 @@
 //!   The component along lambda_j shrinks relative to the (b+1)-th by (lambda_j - sigma) /
 //!   (lambda_{b+1} - sigma) per iteration: a few iterations for a cluster of exact zeros of any
 //!   multiplicity up to b, many when the spectrum is dense.
+//! * [`null_space`]: the whole null space of a positive semidefinite A whose eigenvalues are
+//!   already known (how many are zero, and the gap), by inverse subspace iteration at one shift.
 //!
 //! Each returned pair carries its residual |A x - lambda x|, so the eigenvalues are certified to
 //! that accuracy (for a symmetric A some eigenvalue lies within the residual of each Ritz value).
@@ -49,12 +51,14 @@ use crate::random::SplitMix64;
 mod block;
 mod curvature;
 mod lanczos;
+mod null_space;
 mod shift;
 mod subspace;
 
 use block::*;
 pub(crate) use curvature::negative_curvature;
 use lanczos::*;
+pub use null_space::{null_space, NullSpectrum};
 use shift::*;
 pub use shift::{FIRST_SHIFT, SECOND_SHIFT};
 use subspace::*;
