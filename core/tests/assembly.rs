@@ -363,3 +363,57 @@ fn a_block_names_its_first_failing_constraint() {
     assert_eq!(a, 1);
     assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
 }
+
+#[test]
+fn gradients_in_lanes_are_the_one_by_one_bits_and_name_the_first_failure() {
+    use rigidity_core::constraint::spring::{dsl_spring_set, LeesEdwards};
+    use rigidity_core::constraint::BlockError;
+    use rigidity_core::{ConstraintSet, Local, Order};
+    // The language's spring evaluates four constraints at a time at order Gradient. A lattice's
+    // 48 springs and one more between two points of its own: 49, twelve groups of four and a
+    // tail of one.
+    let l = common::lattice(4, 0.2, 0.9, 3);
+    let points = l.coords.len() / 2;
+    let mut springs = l.springs.clone();
+    springs.push(Spring { i: points, j: points + 1, shift: [0, 0], rest_length: 0.9 });
+    let mut vars = l.coords.clone();
+    vars.extend([0.1, 0.2, 0.9, 0.7, 0.03, -0.01]);
+    let le = LeesEdwards {
+        lx: l.lx,
+        ly: l.ly,
+        lz: None,
+        gamma_var: 2 * points + 4,
+        dilation_var: 2 * points + 5,
+    };
+    let set = dsl_spring_set(&springs, le, 2.0);
+    let (m, n) = (springs.len(), 6);
+    let block = |vars: &[f64], a0: usize, len: usize| {
+        let (mut v, mut g) = (vec![0.0; len], vec![7.0; len * n]);
+        set.evaluate_block(a0, vars, Order::Gradient, &mut v, &mut g, &mut []).map(|()| (v, g))
+    };
+    // Blocks of every length from 1 to 11 (whole groups and tails) at two starts, and the whole
+    // set, against `evaluate` one constraint at a time.
+    let bits = |x: &[f64]| x.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (a0, len) in (1..=11).flat_map(|len| [(0, len), (3, len)]).chain([(0, m)]) {
+        let (v, g) = block(&vars, a0, len).unwrap();
+        for i in 0..len {
+            let q: Vec<f64> = set.stencil(a0 + i).iter().map(|&k| vars[k]).collect();
+            let mut grad = vec![0.0; n];
+            let mut local = Local::new(Order::Gradient, &mut grad, &mut []);
+            set.evaluate(a0 + i, &q, &mut local).unwrap();
+            assert_eq!(v[i].to_bits(), local.value.to_bits(), "value of {}", a0 + i);
+            assert_eq!(bits(&g[i * n..(i + 1) * n]), bits(&grad), "gradient of {}", a0 + i);
+        }
+    }
+    // A NaN coordinate: the first spring reading its point is the failure, inside a group of
+    // four (a lattice point) or in the tail (the last spring's own point).
+    let reads = |a: usize, p: usize| springs[a].i == p || springs[a].j == p;
+    for point in [springs[5].j, springs[21].i, points + 1] {
+        let mut bad = vars.clone();
+        bad[2 * point] = f64::NAN;
+        let first = (0..m).find(|&a| reads(a, point)).unwrap();
+        let (a, e) = block(&bad, 0, m).unwrap_err();
+        assert_eq!(a, first, "NaN at point {point}");
+        assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
+    }
+}

@@ -371,8 +371,17 @@ fn hess_store(
     }
 }
 
-/// The body of `LocalKernel::evaluate`.
-pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
+/// The bodies a kernel's impl is made of.
+pub struct Bodies {
+    /// `LocalKernel::evaluate`'s.
+    pub evaluate: TokenStream,
+    /// `LocalKernel::value_gradient_lanes`'s, for a kernel without polygons ([`crate::lanes`]).
+    pub lanes: Option<TokenStream>,
+}
+
+/// The bodies of `LocalKernel::evaluate` and, where the kernel has no polygons,
+/// `LocalKernel::value_gradient_lanes`.
+pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> Bodies {
     let lay = layout(spec, prog);
     let outer_vars = prog.outer.vars.clone();
     let od = derivatives(&mut prog.outer.graph, prog.value, outer_vars.len());
@@ -409,7 +418,8 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             })
         });
     if linear {
-        return fused(spec, prog, &lay, &od, &sum_derivs, prelude, &outer_vars, &fixed_vars);
+        let evaluate = fused(spec, prog, &lay, &od, &sum_derivs, prelude, &outer_vars, &fixed_vars);
+        return Bodies { evaluate, lanes: None };
     }
 
     let pass1 = sum_values(spec, prog, &lay);
@@ -429,7 +439,12 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
         sum_chain(spec, prog, &lay, &od, &sum_derivs, &oe, &outer_vars, &fixed_vars);
     let pass2 = corner_loops(prog, &lay, &pass2);
 
-    quote! {
+    let lanes = (prog.sums.is_empty() && lay.polygons.is_empty()).then(|| {
+        let lets = quote!(#value_code #grad_code);
+        crate::lanes::lanes(lets, &value, &grad_store, lay.fixed)
+    });
+    let lanes = lanes.flatten();
+    let evaluate = quote! {
         #prelude
         #pass1
         #value_code
@@ -451,7 +466,8 @@ pub fn evaluate_body(spec: &Spec, prog: &mut Program) -> TokenStream {
             }
         }
         Ok(())
-    }
+    };
+    Bodies { evaluate, lanes }
 }
 
 /// The stores of a window's Hessian, weighted by `__wt` (F_{S_j}), into the output: every

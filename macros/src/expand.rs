@@ -44,11 +44,27 @@ pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
         Ok(p) => p,
         Err(e) => return e.to_compile_error(),
     };
-    let body = crate::emit::evaluate_body(&spec, &mut prog);
-    kernel(&spec, body, &source)
+    let bodies = crate::emit::evaluate_body(&spec, &mut prog);
+    kernel(&spec, bodies, &source)
 }
 
-fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
+fn kernel(spec: &Spec, bodies: crate::emit::Bodies, source: &str) -> TokenStream {
+    let body = bodies.evaluate;
+    let lanes = bodies.lanes.map(|b| {
+        quote! {
+            const HAS_LANES: bool = true;
+
+            #[inline]
+            #[allow(unused_variables, unused_mut, unused_unsafe, clippy::all)]
+            fn value_gradient_lanes(
+                params: [&Self::Params; ::rigidity_core::constraint::dsl::LANES],
+                q: [&[f64]; ::rigidity_core::constraint::dsl::LANES],
+                out: &mut [::rigidity_core::constraint::dsl::LaneOut<'_>; ::rigidity_core::constraint::dsl::LANES],
+            ) -> ::core::result::Result<(), (usize, ::rigidity_core::LocalError)> {
+                #b
+            }
+        }
+    });
     let vis = &spec.vis;
     let attrs = &spec.attrs;
     let name = spec.name.to_string();
@@ -148,6 +164,7 @@ fn kernel(spec: &Spec, body: TokenStream, source: &str) -> TokenStream {
             ) -> ::core::result::Result<(), ::rigidity_core::LocalError> {
                 #body
             }
+            #lanes
         }
     }
 }

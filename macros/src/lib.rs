@@ -29,6 +29,7 @@
 
 mod emit;
 mod expand;
+mod lanes;
 
 use proc_macro::TokenStream;
 

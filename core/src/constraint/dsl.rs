@@ -5,9 +5,32 @@
 //! [`LocalKernel`] and a parameter struct `SpringParams`. A [`KernelSet`] holds one stencil and one
 //! parameter value per constraint and is a [`ConstraintSet`]; its evaluation loop is monomorphised
 //! over the kernel, so the generated straight-line code is inlined into it.
+//!
+//! For a kernel without polygons the macro also writes [`LocalKernel::value_gradient_lanes`]:
+//! the value and gradient of [`LANES`] constraints side by side, statement by statement, so that
+//! their square roots and divisions overlap instead of each constraint waiting on its own. A
+//! [`KernelSet`] takes it for evaluations of order [`Order::Gradient`] (every step of FIRE). Each
+//! lane computes what [`LocalKernel::evaluate`] computes, operation for operation, so the results
+//! are the same to the bit.
 
-use crate::constraint::{ConstraintSet, Local, Stencils};
+use crate::constraint::{
+    check_finite, evaluate_one_by_one, first_non_finite, BlockError, ConstraintSet, Local, Order,
+    Stencils,
+};
 use crate::error::{LocalError, Result, RigidityError};
+
+/// Constraints [`LocalKernel::value_gradient_lanes`] evaluates together.
+pub const LANES: usize = 4;
+
+/// One lane's outputs in [`LocalKernel::value_gradient_lanes`]: the value, and the gradient over
+/// the stencil (zeroed on entry).
+#[derive(Debug)]
+pub struct LaneOut<'a> {
+    /// f_a.
+    pub value: f64,
+    /// df_a/dq_k, k over the stencil.
+    pub gradient: &'a mut [f64],
+}
 
 /// What one input of a kernel reads, in the order of the function's arguments.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,6 +72,26 @@ pub trait LocalKernel: Send + Sync + 'static {
         q: &[f64],
         out: &mut Local<'_>,
     ) -> core::result::Result<(), LocalError>;
+
+    /// Whether the kernel writes its own [`Self::value_gradient_lanes`] (the macro does for a
+    /// kernel without polygons).
+    const HAS_LANES: bool = false;
+
+    /// Values and gradients of [`LANES`] constraints at once: lane l has parameters `params[l]`,
+    /// stencil values `q[l]` (of [`Self::FIXED_SLOTS`] entries) and writes `out[l]`. On failure,
+    /// the lane that failed. This default evaluates the lanes one by one.
+    fn value_gradient_lanes(
+        params: [&Self::Params; LANES],
+        q: [&[f64]; LANES],
+        out: &mut [LaneOut<'_>; LANES],
+    ) -> core::result::Result<(), (usize, LocalError)> {
+        for (l, o) in out.iter_mut().enumerate() {
+            let mut local = Local::new(Order::Gradient, o.gradient, &mut []);
+            Self::evaluate(params[l], q[l], &mut local).map_err(|e| (l, e))?;
+            o.value = local.value;
+        }
+        Ok(())
+    }
 }
 
 /// A set of constraints of one generated kind.
@@ -213,5 +256,75 @@ impl<K: LocalKernel> ConstraintSet for KernelSet<K> {
         out: &mut Local<'_>,
     ) -> core::result::Result<(), LocalError> {
         K::evaluate(&self.params[a], q, out)
+    }
+
+    fn evaluate_block(
+        &self,
+        a0: usize,
+        vars: &[f64],
+        order: Order,
+        values: &mut [f64],
+        gradients: &mut [f64],
+        hessians: &mut [f64],
+    ) -> core::result::Result<(), (usize, BlockError)> {
+        match K::FIXED_SLOTS {
+            Some(n) if K::HAS_LANES && order == Order::Gradient => {
+                let full = values.len() / LANES * LANES;
+                self.gradient_in_lanes(
+                    a0,
+                    vars,
+                    n,
+                    &mut values[..full],
+                    &mut gradients[..full * n],
+                )?;
+                let (values, gradients) = (&mut values[full..], &mut gradients[full * n..]);
+                evaluate_one_by_one(self, a0 + full, vars, order, values, gradients, hessians)
+            }
+            _ => evaluate_one_by_one(self, a0, vars, order, values, gradients, hessians),
+        }
+    }
+}
+
+impl<K: LocalKernel> KernelSet<K> {
+    /// Values and gradients of constraints `a0..a0 + values.len()` (a multiple of [`LANES`]),
+    /// every stencil of `n` slots, [`LANES`] at a time; then the finiteness of them all, as
+    /// [`ConstraintSet::evaluate_block`] asks.
+    fn gradient_in_lanes(
+        &self,
+        a0: usize,
+        vars: &[f64],
+        n: usize,
+        values: &mut [f64],
+        gradients: &mut [f64],
+    ) -> core::result::Result<(), (usize, BlockError)> {
+        let mut q = vec![0.0; LANES * n];
+        for (c, (v, g)) in
+            values.chunks_exact_mut(LANES).zip(gradients.chunks_exact_mut(LANES * n)).enumerate()
+        {
+            let a = a0 + c * LANES;
+            for (l, ql) in q.chunks_exact_mut(n).enumerate() {
+                let st = self.stencils.get(a + l);
+                ql.iter_mut().zip(st).for_each(|(x, &var)| *x = vars[var]);
+            }
+            g.fill(0.0);
+            let mut gs = g.chunks_exact_mut(n);
+            let mut out: [LaneOut<'_>; LANES] = std::array::from_fn(|_| LaneOut {
+                value: 0.0,
+                gradient: gs.next().expect("LANES gradients of n entries"),
+            });
+            let mut qs = q.chunks_exact(n);
+            let q: [&[f64]; LANES] = std::array::from_fn(|_| qs.next().expect("LANES stencils"));
+            let params: [&K::Params; LANES] = std::array::from_fn(|l| &self.params[a + l]);
+            if let Err((l, e)) = K::value_gradient_lanes(params, q, &mut out) {
+                let done = c * LANES;
+                first_non_finite(self, a0, Order::Gradient, &values[..done], gradients, &[])?;
+                return Err((a + l, BlockError::Local(e)));
+            }
+            v.iter_mut().zip(&out).for_each(|(v, o)| *v = o.value);
+        }
+        if check_finite(0.0, values, &[], 1).and(check_finite(0.0, gradients, &[], 1)).is_err() {
+            first_non_finite(self, a0, Order::Gradient, values, gradients, &[])?;
+        }
+        Ok(())
     }
 }

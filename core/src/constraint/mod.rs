@@ -167,38 +167,52 @@ pub trait ConstraintSet: Send + Sync {
         gradients: &mut [f64],
         hessians: &mut [f64],
     ) -> Result<(), (usize, BlockError)> {
-        let mut q = Vec::with_capacity(16);
-        let (mut ng_all, mut nh_all) = (0, 0);
-        for i in 0..values.len() {
-            let a = a0 + i;
-            let st = self.stencil(a);
-            let n = st.len();
-            q.clear();
-            q.extend(st.iter().map(|&v| vars[v]));
-            let ng = if order >= Order::Gradient { n } else { 0 };
-            let nh = if order >= Order::Hessian { n * n } else { 0 };
-            let (g, h) = (&mut gradients[ng_all..ng_all + ng], &mut hessians[nh_all..nh_all + nh]);
-            // Local::new promises zeroed buffers; the caller's may hold an earlier evaluation.
-            g.fill(0.0);
-            h.fill(0.0);
-            let mut local = Local::new(order, g, h);
-            if let Err(e) = self.evaluate(a, &q, &mut local) {
-                // A constraint before this one that gave NaN or infinity is the first failure.
-                first_non_finite(self, a0, order, &values[..i], gradients, hessians)?;
-                return Err((a, BlockError::Local(e)));
-            }
-            values[i] = local.value;
-            (ng_all, nh_all) = (ng_all + ng, nh_all + nh);
-        }
-        // Finiteness of the whole block in one vectorised pass; the culprit only if it fails.
-        if check_finite(0.0, values, &[], 1)
-            .and(check_finite(0.0, &gradients[..ng_all], &hessians[..nh_all], 1))
-            .is_err()
-        {
-            first_non_finite(self, a0, order, values, gradients, hessians)?;
-        }
-        Ok(())
+        evaluate_one_by_one(self, a0, vars, order, values, gradients, hessians)
     }
+}
+
+/// [`ConstraintSet::evaluate_block`]'s default: each constraint through
+/// [`ConstraintSet::evaluate`] in turn, then the block's finiteness in one pass.
+pub(crate) fn evaluate_one_by_one<S: ConstraintSet + ?Sized>(
+    set: &S,
+    a0: usize,
+    vars: &[f64],
+    order: Order,
+    values: &mut [f64],
+    gradients: &mut [f64],
+    hessians: &mut [f64],
+) -> Result<(), (usize, BlockError)> {
+    let mut q = Vec::with_capacity(16);
+    let (mut ng_all, mut nh_all) = (0, 0);
+    for i in 0..values.len() {
+        let a = a0 + i;
+        let st = set.stencil(a);
+        let n = st.len();
+        q.clear();
+        q.extend(st.iter().map(|&v| vars[v]));
+        let ng = if order >= Order::Gradient { n } else { 0 };
+        let nh = if order >= Order::Hessian { n * n } else { 0 };
+        let (g, h) = (&mut gradients[ng_all..ng_all + ng], &mut hessians[nh_all..nh_all + nh]);
+        // Local::new promises zeroed buffers; the caller's may hold an earlier evaluation.
+        g.fill(0.0);
+        h.fill(0.0);
+        let mut local = Local::new(order, g, h);
+        if let Err(e) = set.evaluate(a, &q, &mut local) {
+            // A constraint before this one that gave NaN or infinity is the first failure.
+            first_non_finite(set, a0, order, &values[..i], gradients, hessians)?;
+            return Err((a, BlockError::Local(e)));
+        }
+        values[i] = local.value;
+        (ng_all, nh_all) = (ng_all + ng, nh_all + nh);
+    }
+    // Finiteness of the whole block in one vectorised pass; the culprit only if it fails.
+    if check_finite(0.0, values, &[], 1)
+        .and(check_finite(0.0, &gradients[..ng_all], &hessians[..nh_all], 1))
+        .is_err()
+    {
+        first_non_finite(set, a0, order, values, gradients, hessians)?;
+    }
+    Ok(())
 }
 
 /// The first constraint of a block, evaluated from constraint `a0` on into `values` and the

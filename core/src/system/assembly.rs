@@ -417,3 +417,28 @@ impl System {
         Ok(self.evaluate(Order::Hessian)?.assemble(self))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::constraint::spring::{dsl_spring_set, triangulated_lattice};
+    use crate::system::{PeriodicBox, System};
+    use crate::Order;
+
+    #[test]
+    fn the_gradient_scatter_has_the_column_sums_bits() {
+        // R^T f by one pass over the constraints' gradients, against one sum per column of R,
+        // on a prestressed periodic network under shear (every dof in six springs).
+        let (coords, springs, side) = triangulated_lattice(6, 0.2, 0.9, 5);
+        let mut b = System::builder(coords, 2);
+        let le = b.periodic_box(PeriodicBox { lx: side, ly: side, gamma: 0.05, lz: None });
+        let system = b.constraints(dsl_spring_set(&springs, le, 2.0)).build().unwrap();
+        let ev = system.evaluate(Order::Gradient).unwrap();
+        let n = system.n_dof();
+        let (mut scatter, mut columns) = (vec![1.0; n], vec![1.0; n]);
+        system.pattern().r_transpose_times_local(&ev.gradients, &ev.values, &mut scatter);
+        system.pattern().r_transpose_by_columns(&ev.gradients, &ev.values, &mut columns);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&scatter), bits(&columns));
+        assert!(scatter.iter().any(|&g| g.abs() > 1e-3), "a stressed network has forces");
+    }
+}

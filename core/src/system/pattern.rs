@@ -46,6 +46,9 @@ pub(crate) struct Pattern {
     /// indices fit in 32 bits: entry e's contribution slot and row, side by side. R^T y, once
     /// per FIRE step, then reads 8 bytes of index per entry instead of 32.
     r_single: Option<Vec<[u32; 2]>>,
+    /// With `r_single`: every entry's (contribution slot, column, row), in slot order, for R^T y
+    /// as one pass over the constraints' gradients (see [`Self::r_transpose_times_local`]).
+    r_scatter: Option<Vec<[u32; 3]>>,
     pub h_col_ptr: Vec<usize>,
     pub h_row_idx: Vec<usize>,
     h_contrib_ptr: Vec<usize>,
@@ -126,8 +129,16 @@ impl Pattern {
         let single = r_contrib.len() == r_row_idx.len()
             && r_contrib.iter().all(|&c| fits(c))
             && r_row_idx.iter().all(|&r| fits(r));
-        let r_single = single.then(|| {
+        let r_single: Option<Vec<[u32; 2]>> = single.then(|| {
             r_contrib.iter().zip(&r_row_idx).map(|(&c, &r)| [c as u32, r as u32]).collect()
+        });
+        let r_scatter = r_single.as_ref().filter(|_| fits(n)).map(|single| {
+            let mut out: Vec<[u32; 3]> = (0..n)
+                .flat_map(|j| (r_col_ptr[j]..r_col_ptr[j + 1]).map(move |e| (j, e)))
+                .map(|(j, e)| [single[e][0], j as u32, single[e][1]])
+                .collect();
+            out.sort_unstable_by_key(|e| e[0]);
+            out
         });
         Self {
             r_col_ptr,
@@ -135,6 +146,7 @@ impl Pattern {
             r_contrib_ptr,
             r_contrib,
             r_single,
+            r_scatter,
             h_col_ptr,
             h_row_idx,
             h_contrib_ptr,
@@ -207,6 +219,23 @@ impl Pattern {
     /// The same sums in the same order as forming R and then [`Self::r_transpose_times`] (the
     /// same bits), in parallel over the columns, without R's values.
     pub(crate) fn r_transpose_times_local(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
+        match &self.r_scatter {
+            Some(scatter) if !parallel(self.r_row_idx.len()) => {
+                // One pass in slot order: each out[j] receives its terms in row order, starting
+                // from -0.0, as the column sums add them, so the bits are theirs; 2x faster than
+                // the column sums on a 1500-spring network (6.4 against 12-16 us), whose dofs are
+                // in about three springs each.
+                out.fill(-0.0);
+                for &[c, j, r] in scatter {
+                    out[j as usize] += gradients[c as usize] * y[r as usize];
+                }
+            }
+            _ => self.r_transpose_by_columns(gradients, y, out),
+        }
+    }
+
+    /// [`Self::r_transpose_times_local`] as one sum per column of R (on the pool for a large R).
+    pub(crate) fn r_transpose_by_columns(&self, gradients: &[f64], y: &[f64], out: &mut [f64]) {
         let column = |(j, o): (usize, &mut f64)| {
             let entries = self.r_col_ptr[j]..self.r_col_ptr[j + 1];
             *o = match &self.r_single {
