@@ -96,7 +96,9 @@ fn pressure_is_minus_de_dv() {
 
 #[test]
 fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
-    use rigidity_core::analysis::shear::{shear_modulus, shear_modulus_sparse};
+    use rigidity_core::analysis::shear::{
+        shear_modulus, shear_modulus_by_solve, shear_modulus_sparse,
+    };
     use rigidity_core::analysis::sparse::ground_dofs;
     use rigidity_core::linalg::eigen::eigh;
     let (mut sys, volume) = network(0.0);
@@ -115,6 +117,12 @@ fn the_solve_and_the_eigenpair_sum_give_the_same_shear_modulus() {
     let rel = (by_sum.g - by_solve.g).abs() / by_sum.g.abs();
     assert!(rel < 1e-10, "sum {}, solve {}, relative {rel:e}", by_sum.g, by_solve.g);
     assert_eq!(by_sum.modes, by_solve.modes);
+    // The dense LU solve of H + T T^T, which an H that is not positive definite takes.
+    let t = &a.bases.as_ref().unwrap().trivial_basis;
+    let by_lu = shear_modulus_by_solve(asm, h.as_ref(), t.as_ref(), gamma, volume).unwrap();
+    let rel = (by_sum.g - by_lu.g).abs() / by_sum.g.abs();
+    assert!(rel < 1e-10, "sum {}, LU solve {}, relative {rel:e}", by_sum.g, by_lu.g);
+    assert_eq!(by_sum.modes, by_lu.modes);
     // The analysis took the solve: its G is the solve's to the last bit.
     assert_eq!(a.shear.unwrap().g, by_solve.g);
 }

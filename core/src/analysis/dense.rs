@@ -3,11 +3,12 @@
 //!
 //! The three spectra need eigenvalues only. The zero modes and self stresses are the null spaces
 //! those eigenvalues count, found by inverse iteration on the sparse Gram matrices ([`modes`]); G
-//! by one sparse Cholesky solve with the trivial motions held when they are H's only zero modes
-//! and H is positive definite on the rest, and from H's eigenpairs otherwise; the eigenvectors of
-//! H are formed only when something needs them (that G, the quartic probe, or the caller). The
-//! second-order test forms one m x m matrix per self stress; above 2^27 entries together it is
-//! left undetermined with their size, as no estimate made before the counts can foresee them.
+//! by one solve when the trivial motions are H's only zero modes (a sparse Cholesky one with them
+//! held where H is positive definite on the rest, a dense LU one otherwise), and from H's
+//! eigenpairs where H has more zero modes; the eigenvectors of H are formed only when something
+//! needs them (that G, the quartic probe, or the caller). The second-order test forms one m x m
+//! matrix per self stress; above 2^27 entries together it is left undetermined with their size,
+//! as no estimate made before the counts can foresee them.
 
 use faer::sparse::SparseColMat;
 use faer::Mat;
@@ -17,7 +18,9 @@ use crate::analysis::classify::{energetic_case, log_log_slope, EnergeticCase, En
 use crate::analysis::modes::{check_trivial_motions, modes, ModeBases};
 use crate::analysis::second_order::proper::proper_combination;
 use crate::analysis::second_order::{decide, SecondOrderOptions, Verdict};
-use crate::analysis::shear::{pressure, shear_modulus, shear_modulus_sparse, ShearModulus};
+use crate::analysis::shear::{
+    pressure, shear_modulus, shear_modulus_by_solve, shear_modulus_sparse, ShearModulus,
+};
 use crate::analysis::sparse::ground_dofs;
 use crate::analysis::{
     case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
@@ -145,9 +148,11 @@ impl HessianVectors {
 }
 
 /// G by Eq. 1. When the Hessian's only zero modes are the trivial motions T (H T = 0 to the zero
-/// tolerance) and H is positive definite on the rest, b^T H^+ b is one sparse Cholesky solve with
-/// the trivial motions held ([`shear_modulus_sparse`]: b is orthogonal to T, as E does not change
-/// under a trivial motion at any shear); otherwise the sum over H's nonzero eigenpairs.
+/// tolerance), b^T H^+ b is one solve: by a sparse Cholesky factorisation with the trivial motions
+/// held ([`shear_modulus_sparse`]: b is orthogonal to T, as E does not change under a trivial
+/// motion at any shear) where H is positive definite on the rest, and by a dense LU solve of
+/// H + T T^T otherwise ([`shear_modulus_by_solve`]); with more zero modes, the sum over H's
+/// nonzero eigenpairs.
 fn shear(
     asm: &Assembly,
     hessian: &Spectrum,
@@ -159,12 +164,17 @@ fn shear(
     tol: f64,
 ) -> Result<ShearModulus> {
     let t = &bases.trivial_basis;
-    let stable = hessian.negative == 0 && hessian.zeros.count == t.ncols() && {
+    let null_is_trivial = hessian.zeros.count == t.ncols() && {
         let ht = symmetric_times_dense(&asm.hessian, t.as_ref());
         (0..t.ncols()).all(|j| norm_inf(&column(ht.as_ref(), j)) < tol)
     };
-    if stable {
-        if let Ok(g) = shear_modulus_sparse(asm, gamma, volume, &ground_dofs(trivial)) {
+    if null_is_trivial {
+        if hessian.negative == 0 {
+            if let Ok(g) = shear_modulus_sparse(asm, gamma, volume, &ground_dofs(trivial)) {
+                return Ok(g);
+            }
+        }
+        if let Some(g) = shear_modulus_by_solve(asm, h.dense.as_ref(), t.as_ref(), gamma, volume) {
             return Ok(g);
         }
     }

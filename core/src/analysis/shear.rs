@@ -5,6 +5,9 @@
 //! strain, b^T H^+ b. Pressure p = -dE/dV under an affine dilation of box and positions: with every
 //! bond vector scaled by (1 + eps), V = V0 (1 + eps)^D and p = -(dE/deps) / (D V0).
 
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef};
+
 use crate::linalg::eigen::Eigen;
 use crate::system::assembly::Assembly;
 
@@ -44,6 +47,36 @@ pub fn shear_modulus(
     }
     let affine = asm.parameters.second(gamma, gamma) / volume;
     ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes }
+}
+
+/// G by Eq. 1 through one dense solve, for a Hessian `h` whose null space is spanned by the
+/// orthonormal columns of `t` (the trivial motions): then H + T T^T is nonsingular,
+/// H^+ = (H + T T^T)^-1 - T T^T, and b^T H^+ b = b^T (H + T T^T)^-1 b - |T^T b|^2. An LU
+/// factorisation with partial pivoting (for an H that is not positive definite) costs a fraction of the
+/// eigendecomposition with vectors that [`shear_modulus`] needs. `None` if the solve is not
+/// finite.
+pub fn shear_modulus_by_solve(
+    asm: &Assembly,
+    h: MatRef<'_, f64>,
+    t: MatRef<'_, f64>,
+    gamma: usize,
+    volume: f64,
+) -> Option<ShearModulus> {
+    let n = h.nrows();
+    let b = &asm.parameters.d2e_dp_dx[gamma];
+    let a = h + t * t.transpose();
+    let rhs = Mat::from_fn(n, 1, |i, _| b[i]);
+    let x = a.partial_piv_lu().solve(&rhs);
+    let bx: f64 = (0..n).map(|i| b[i] * x[(i, 0)]).sum();
+    let bt: f64 =
+        (0..t.ncols()).map(|j| (0..n).map(|i| b[i] * t[(i, j)]).sum::<f64>().powi(2)).sum();
+    let relax = bx - bt;
+    if !relax.is_finite() {
+        return None;
+    }
+    let affine = asm.parameters.second(gamma, gamma) / volume;
+    let modes = n - t.ncols();
+    Some(ShearModulus { g: affine - relax / volume, affine, relaxation: relax / volume, modes })
 }
 
 /// p = -(dE/deps) / (D V0) for the dilation parameter `dilation` in `dim` dimensions.
