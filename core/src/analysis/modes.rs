@@ -20,6 +20,8 @@
 //! Householder QR of that image. No M x M dense matrix is formed when M > N_dof unless the self
 //! stresses are asked for.
 
+use std::borrow::Cow;
+
 use faer::sparse::SparseColMat;
 use faer::{Mat, MatRef};
 
@@ -278,22 +280,26 @@ pub fn modes(
     // The eigenvector bases, where an iteration falls back to them.
     let mut dense: Option<(Mat<f64>, Stresses)> = None;
     let zero_spectrum = null_spectrum(&gram_values, &counts.rigidity);
-    let nontrivial =
-        match basis_of_null_space(gram, &zero_spectrum, trivial_basis.as_ref(), SEEDS[0])? {
-            Some(z) => z,
-            None => {
-                let bases = eigenvector_bases(rigidity, gram, tolerance)?;
-                let z = project_out(bases.0.as_ref(), trivial_basis.as_ref())?;
-                dense = Some(bases);
-                z
-            }
-        };
+    let nontrivial = match basis_of_null_space(
+        || Ok(Cow::Borrowed(gram)),
+        &zero_spectrum,
+        trivial_basis.as_ref(),
+        SEEDS[0],
+    )? {
+        Some(z) => z,
+        None => {
+            let bases = eigenvector_bases(rigidity, gram, tolerance)?;
+            let z = project_out(bases.0.as_ref(), trivial_basis.as_ref())?;
+            dense = Some(bases);
+            z
+        }
+    };
     counts.nontrivial = nontrivial.ncols();
     let self_stresses = if want_self_stresses(nontrivial.ncols(), counts.self_stress.count) {
         let none = Mat::zeros(m, 0);
         let stress_spectrum = null_spectrum(&left_values, &counts.self_stress);
-        let outer = || sparse_outer_gram(rigidity);
-        match basis_of_null_space_with(outer, &stress_spectrum, none.as_ref(), SEEDS[1])? {
+        let outer = || sparse_outer_gram(rigidity).map(Cow::Owned);
+        match basis_of_null_space(outer, &stress_spectrum, none.as_ref(), SEEDS[1])? {
             Some(s) => s,
             None => match dense.map_or_else(|| eigenvector_bases(rigidity, gram, tolerance), Ok)?.1
             {
@@ -364,20 +370,11 @@ fn null_spectrum(values: &[f64], count: &ZeroCount) -> NullSpectrum {
     }
 }
 
-/// The null space of `gram` orthogonal to `known` by [`null_space`], handling the two ends (no
-/// zero eigenvalue, nothing but zeros) directly; `None` where the iteration cannot certify it.
-fn basis_of_null_space(
-    gram: &SparseColMat<usize, f64>,
-    spec: &NullSpectrum,
-    known: MatRef<'_, f64>,
-    seed: u64,
-) -> Result<Option<Mat<f64>>> {
-    basis_of_null_space_with(|| Ok(gram.clone()), spec, known, seed)
-}
-
-/// As [`basis_of_null_space`], with the Gram matrix built only where it is needed.
-fn basis_of_null_space_with(
-    gram: impl FnOnce() -> Result<SparseColMat<usize, f64>>,
+/// The null space of the Gram matrix `gram()` orthogonal to `known` by [`null_space`], the two
+/// ends (no zero eigenvalue, nothing but zeros) directly and without the matrix; `None` where
+/// the iteration cannot certify it.
+fn basis_of_null_space<'a>(
+    gram: impl FnOnce() -> Result<Cow<'a, SparseColMat<usize, f64>>>,
     spec: &NullSpectrum,
     known: MatRef<'_, f64>,
     seed: u64,
@@ -389,7 +386,8 @@ fn basis_of_null_space_with(
     if spec.dim == n {
         return Ok(Some(complement(known)?));
     }
-    Ok(null_space(&gram()?, spec, known, seed))
+    let gram = gram()?;
+    Ok(null_space(&gram, spec, known, seed))
 }
 
 /// [a | b], the columns of `a` then those of `b`.
