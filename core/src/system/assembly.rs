@@ -170,9 +170,10 @@ impl Evaluation {
         &self.hessians[system.layout().hess_offset[r]..system.layout().hess_offset[r + 1]]
     }
 
-    /// E = sum_a f_a^2 / 2, summed in row order.
+    /// E = sum_a f_a^2 / 2, summed in row order (from +0.0, so that no constraints give 0, not
+    /// Rust's empty sum -0.0).
     pub fn energy(&self) -> f64 {
-        0.5 * self.values.iter().map(|f| f * f).sum::<f64>()
+        0.5 * self.values.iter().fold(0.0, |e, f| e + f * f)
     }
 
     /// dE/dx = R^T f over the dofs. Needs [`Order::Gradient`].
