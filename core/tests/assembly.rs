@@ -6,7 +6,7 @@ use nalgebra::SVector;
 use num_dual::{hessian, Dual2SVec64, DualNum};
 use rigidity_core::constraint::dual::DualSet;
 use rigidity_core::constraint::fd::{check_energy, FdOptions};
-use rigidity_core::constraint::spring::{DualSpring, HandSpringSet, Spring};
+use rigidity_core::constraint::spring::{DslSpring, DualSpring, HandSpringSet, Spring};
 use rigidity_core::{RigidityError, System};
 
 /// 3 x 3 lattice: 9 points, 18 dofs, 27 springs; plus gamma and dilation: 20 variables.
@@ -386,6 +386,7 @@ fn gradients_in_lanes_are_the_one_by_one_bits_and_name_the_first_failure() {
         dilation_var: 2 * points + 5,
     };
     let set = dsl_spring_set(&springs, le, 2.0);
+    const { assert!(<DslSpring as rigidity_core::constraint::dsl::LocalKernel>::HAS_LANES) };
     let (m, n) = (springs.len(), 6);
     let block = |vars: &[f64], a0: usize, len: usize| {
         let (mut v, mut g) = (vec![0.0; len], vec![7.0; len * n]);
@@ -415,5 +416,47 @@ fn gradients_in_lanes_are_the_one_by_one_bits_and_name_the_first_failure() {
         let (a, e) = block(&bad, 0, m).unwrap_err();
         assert_eq!(a, first, "NaN at point {point}");
         assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
+    }
+}
+
+/// A kernel reading most of the language's functions (for the lanes test).
+#[rigidity_core::constraint]
+fn everything(a: Point, b: Point, c: Point, #[param] t0: f64, #[param] w: f64) -> f64 {
+    let u = a - b;
+    let v = c - b;
+    let t = angle(u, v) - t0;
+    let r = hypot(u.x, v.y) + exp(-norm2(u)) * cos(w * t) + abs(sin(t)) + powi(tan(0.3 * t), 3);
+    pos(r - 1.0)
+        + min(ln(1.0 + norm(v)), max(dot(u, v), acos(0.5 * w / (1.0 + w))))
+        + sqrt(1.0 + powf(norm2(v), 0.75)) * asin(0.1 * w)
+        + atan2(cross(u, v), 1.0 + dot(u, u))
+}
+
+#[test]
+fn every_function_of_the_language_in_lanes_gives_the_one_by_one_bits() {
+    use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
+    use rigidity_core::{ConstraintSet, Local, Order};
+    const { assert!(Everything::HAS_LANES, "a kernel without polygons evaluates in lanes") };
+    let points = 23;
+    let coords: Vec<f64> =
+        (0..2 * points).map(|i| ((i * 37 % 101) as f64 * 0.618).sin() * 2.0).collect();
+    let mut set = KernelSet::<Everything>::new();
+    for a in 0..19 {
+        let (i, j, k) = (a, a + 1, (a + 2) % points);
+        let p = EverythingParams { t0: 0.1 * a as f64, w: 0.5 + 0.05 * a as f64 };
+        set.push_points(&[i, j, k], p).unwrap();
+    }
+    let (m, n) = (set.len(), 6);
+    let (mut v, mut g) = (vec![0.0; m], vec![0.0; m * n]);
+    set.evaluate_block(0, &coords, Order::Gradient, &mut v, &mut g, &mut []).unwrap();
+    for a in 0..m {
+        let q: Vec<f64> = set.stencil(a).iter().map(|&k| coords[k]).collect();
+        let mut grad = vec![0.0; n];
+        let mut local = Local::new(Order::Gradient, &mut grad, &mut []);
+        set.evaluate(a, &q, &mut local).unwrap();
+        assert_eq!(v[a].to_bits(), local.value.to_bits(), "value of {a}");
+        for k in 0..n {
+            assert_eq!(g[a * n + k].to_bits(), grad[k].to_bits(), "gradient {k} of {a}");
+        }
     }
 }
