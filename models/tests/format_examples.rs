@@ -79,3 +79,34 @@ fn every_example_of_the_format_page_is_analysed() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_configuration_is_a_serde_type_with_the_format_s_checks_and_messages() {
+    use rigidity_models::format::config::Configuration;
+    // Every example of the page: serde gives what the reader gives, and what serde writes reads
+    // back to the same configuration.
+    let page = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/FORMAT.md");
+    let text = std::fs::read_to_string(page).unwrap();
+    let mut read = 0;
+    for block in json_blocks(&text) {
+        let Ok(cfg) = Configuration::parse(&block) else { continue };
+        let by_serde: Configuration = serde_json::from_str(&block).unwrap();
+        assert_eq!(by_serde, cfg);
+        let written = serde_json::to_string(&cfg).unwrap();
+        assert_eq!(serde_json::from_str::<Configuration>(&written).unwrap(), cfg);
+        read += 1;
+    }
+    assert!(read >= 3, "only {read} configurations on the page");
+    // Bad input: serde's error carries the reader's message, naming the key.
+    let bad = [
+        r#"{"format": "rigidity/1", "kind": "spring", "positions": [[0, 0]], "params": {"k_l": 1, "l0": 1}, "edges": []}"#,
+        r#"{"format": "rigidity/1", "kind": "spring", "box": {"lx": -1, "ly": 1}, "positions": [[0, 0]], "params": {"k_l": 1, "l0": 1}, "edges": []}"#,
+        r#"{"format": "rigidity/1", "kind": "crystal"}"#,
+    ];
+    for doc in bad {
+        let message = Configuration::parse(doc).unwrap_err().to_string();
+        let by_serde = serde_json::from_str::<Configuration>(doc).unwrap_err().to_string();
+        assert!(by_serde.contains(&message), "serde: {by_serde}; reader: {message}");
+        assert!(message.contains("box") || message.contains("kind"), "{message}");
+    }
+}

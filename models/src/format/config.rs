@@ -1,11 +1,17 @@
 //! Configurations in the `rigidity/1` interchange format (docs/FORMAT.md): reading with errors that
 //! name the offending key, and atomic writing.
 //!
+//! [`Configuration`] is a serde type: it deserialises through the JSON document and the checks
+//! of [`Configuration::from_value`] (`#[serde(try_from = "Value")]`), so that every format serde
+//! reads it from reports the offending key as the command line does, and serialises through
+//! [`Configuration::to_value`].
+//!
 //! Periodic images: lattice vectors a1 = (lx, 0), a2 = (gamma ly, ly); an edge `[i, j, sx, sy]` is
 //! the bond x_j + sx a1 + sy a2 - x_i; a cell corner `[v, sx, sy]` is x_v + sx a1 + sy a2.
 
 use std::path::Path;
 
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use crate::error::ModelError;
@@ -66,7 +72,8 @@ pub struct Corner {
 }
 
 /// A configuration of any kind.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Value", into = "Value")]
 pub struct Configuration {
     /// The model.
     pub kind: Kind,
@@ -444,6 +451,19 @@ impl Configuration {
         let text =
             serde_json::to_string_pretty(&self.to_value()).expect("a JSON value always serialises");
         crate::format::io::write_atomic(path, text.as_bytes())
+    }
+}
+
+impl TryFrom<Value> for Configuration {
+    type Error = ModelError;
+    fn try_from(doc: Value) -> Result<Self, ModelError> {
+        Self::from_value(&doc)
+    }
+}
+
+impl From<Configuration> for Value {
+    fn from(cfg: Configuration) -> Value {
+        cfg.to_value()
     }
 }
 
