@@ -4,7 +4,8 @@
 
 use num_dual::{Dual2SVec64, DualNum};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
-use rigidity_core::constraint::{dual::FnSet, fd};
+use rigidity_core::constraint::dual::FnSet;
+use rigidity_core::system::fd;
 use rigidity_core::System;
 
 fn main() -> Result<(), rigidity_core::RigidityError> {

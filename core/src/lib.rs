@@ -18,7 +18,7 @@
 //! Three back-ends produce the local derivatives behind one trait, [`ConstraintSet`]:
 //! closures and generic functions over [`num_dual`]'s dual numbers ([`constraint::dual`]),
 //! hand-written implementations ([`constraint::spring`]), and the constraint DSL of the
-//! `rigidity-macros` crate. [`constraint::fd`] checks any of them against finite differences.
+//! `rigidity-macros` crate. [`system::fd`] checks any of them against finite differences.
 //!
 //! ```
 //! use rigidity_core::{constraint::dual::FnSet, System};

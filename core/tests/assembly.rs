@@ -5,8 +5,8 @@ use crate::common;
 use nalgebra::SVector;
 use num_dual::{hessian, Dual2SVec64, DualNum};
 use rigidity_core::constraint::dual::DualSet;
-use rigidity_core::constraint::fd::{check_energy, FdOptions};
 use rigidity_core::constraint::spring::{DslSpring, DualSpring, HandSpringSet, Spring};
+use rigidity_core::system::fd::{check_energy, FdOptions};
 use rigidity_core::{RigidityError, System};
 
 /// 3 x 3 lattice: 9 points, 18 dofs, 27 springs; plus gamma and dilation: 20 variables.

@@ -5,8 +5,8 @@ use crate::common;
 use num_dual::DualNum;
 use proptest::prelude::*;
 use rigidity_core::constraint::dual::{DualConstraint, DualSet, FnSet, Scalar};
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::constraint::spring::{DualSpring, HandSpringSet, LeesEdwards, Spring};
+use rigidity_core::system::fd::{check_constraints, FdOptions};
 use rigidity_core::{ConstraintSet, LocalBuffers, Order, System};
 
 const FD_TOL: f64 = 1e-7;

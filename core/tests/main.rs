@@ -4,6 +4,7 @@
 mod assembly;
 mod backends;
 mod common;
+mod dual;
 mod factorisations;
 mod localisation;
 mod modes;

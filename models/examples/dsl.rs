@@ -28,7 +28,7 @@ fn main() -> Result<(), rigidity_core::RigidityError> {
     println!("N0 = {n0}, N_s = {ns}, {verdict}, case {}", a.case.as_str());
     assert_eq!((n0, ns, verdict), (3, 1, "first-order-rigid"));
 
-    let fd = rigidity_core::constraint::fd::check_constraints(&system, &Default::default())?;
+    let fd = rigidity_core::system::fd::check_constraints(&system, &Default::default())?;
     assert!(fd.worst_error() < 1e-7, "{fd}");
     Ok(())
 }

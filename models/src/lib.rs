@@ -4,10 +4,12 @@
 //! disk packings; the `rigidity/1` configuration format; the analysis report `rigidity-report/1`;
 //! and the `rigidity` command.
 
+pub mod delaunay;
 pub mod error;
 pub mod format;
 pub mod generate;
 pub mod huge_pages;
+pub mod memory;
 pub mod model;
 pub mod study;
 pub mod view;

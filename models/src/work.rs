@@ -4,12 +4,11 @@
 //! differences. Nothing here prints: progress goes to an observer.
 
 use rigidity_core::analysis::{analyze_observed, Analysis, AnalysisOptions, Stage};
-use rigidity_core::constraint::fd::{check_energy, check_sets, FdOptions, FdReport};
+use rigidity_core::system::fd::{check_energy, check_sets, FdOptions, FdReport};
 use rigidity_core::Method;
 
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind};
-use crate::format::report::Report as ReportFile;
 use crate::format::report::{summary, Report};
 use crate::model::minimize::{
     handover_for, minimize_observed, minimize_vertex_observed, MinimizeOptions, MinimizeReport,
@@ -17,7 +16,6 @@ use crate::model::minimize::{
 };
 use crate::model::voronoi::relax::minimize_voronoi_observed;
 use crate::model::{build_system, Model};
-use crate::view::{page, scene, Limits, Source};
 
 /// The T1 transitions of a vertex model's minimisation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -280,30 +278,4 @@ pub fn check_configuration(
         rows.push(("energy (assembled)".into(), check_energy(&mut model.system, &opts)?));
     }
     Ok(rows)
-}
-
-/// The page of `cfg` (see [`crate::view`]): the analysis run with `opts`, keeping the Hessian's
-/// eigenvectors and the self stresses, then drawn.
-pub fn view_page(
-    cfg: &Configuration,
-    opts: &AnalysisOptions,
-    title: &str,
-    limits: Limits,
-    observe: &mut dyn FnMut(&Stage),
-) -> Result<String, ModelError> {
-    let opts =
-        AnalysisOptions { keep_hessian_vectors: true, keep_self_stresses: true, ..opts.clone() };
-    let lowest = (opts.method == Method::Sparse).then_some(20.max(limits.modes + 4));
-    let done = analyze_configuration(cfg, &opts, lowest, observe)?;
-    Ok(page(&scene(cfg, Source::Analysis(&done), limits)?, title))
-}
-
-/// The page of `cfg` with a report written before: its numbers, witness and certificate.
-pub fn report_page(
-    cfg: &Configuration,
-    report: &ReportFile,
-    title: &str,
-    limits: Limits,
-) -> Result<String, ModelError> {
-    Ok(page(&scene(cfg, Source::Report(report), limits)?, title))
 }

@@ -498,7 +498,7 @@ impl Model {
                     RigidityError::new_err(format!("report: not a rigidity-report/1 report: {e}"))
                 })?;
             return engine(py, || {
-                rigidity_models::work::report_page(&self.cfg, &report, title, limits)
+                rigidity_models::view::report_page(&self.cfg, &report, title, limits)
             })
             .map_err(to_py);
         }
@@ -515,7 +515,7 @@ impl Model {
             }
         };
         engine(py, || {
-            rigidity_models::work::view_page(&self.cfg, &opts, title, limits, &mut observe)
+            rigidity_models::view::view_page(&self.cfg, &opts, title, limits, &mut observe)
         })
         .map_err(to_py)
     }

@@ -1,6 +1,6 @@
 //! Checks shared by the modules: two systems' derivatives side by side, and finite differences.
 
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
+use rigidity_core::system::fd::{check_constraints, FdOptions};
 use rigidity_core::{Order, System};
 
 /// Every value, local gradient and local Hessian of two systems of one layout, to `tol` relative

@@ -7,8 +7,8 @@ use num_dual::DualNum;
 use proptest::prelude::*;
 use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
 use rigidity_core::constraint::dual::{DualConstraint, DualSet, FnSet, Scalar};
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::constraint::tape::{Kernel, TapeSet};
+use rigidity_core::system::fd::{check_constraints, FdOptions};
 use rigidity_core::{constraint, ConstraintSet, LocalBuffers, Order, System};
 use rigidity_models::model::constraints::*;
 

@@ -8,9 +8,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rigidity_core::constraint::dsl::{KernelSet, LocalKernel};
 use rigidity_core::constraint::dual::{DualConstraint, DualSet, Scalar};
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::constraint::spring::{DslSpring, DslSpringParams};
 use rigidity_core::constraint::tape::{Kernel, TapeSet, LANES};
+use rigidity_core::system::fd::{check_constraints, FdOptions};
 use rigidity_core::{ConstraintSet, Order, System};
 use rigidity_models::model::constraints::{
     CellPerimeter, CellPerimeterParams, CellShapeIndex, CellShapeIndexParams,

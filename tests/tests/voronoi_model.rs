@@ -8,10 +8,10 @@
 use num_dual::{Dual2DVec64, DualNum};
 use rigidity_core::analysis::{analyze, AnalysisOptions};
 use rigidity_core::constraint::dual::DynFnSet;
-use rigidity_core::constraint::fd::{check_constraints, FdOptions};
 use rigidity_core::relax::newton::{Newton, NewtonOptions, NewtonStatus};
 use rigidity_core::relax::schedule::minimize_observed;
 use rigidity_core::relax::topology::{minimize_topology, Offer, Start, Topology};
+use rigidity_core::system::fd::{check_constraints, FdOptions};
 use rigidity_core::{Order, RigidityError, System};
 use rigidity_models::format::config::{Corner, PeriodicBox};
 use rigidity_models::generate::{voronoi_model, Preparation};

@@ -9,7 +9,9 @@
 //!   the eigenvalues below sigma (Sylvester);
 //! * [`partial`]: the lowest eigenpairs of a large sparse symmetric matrix by shift-and-invert
 //!   block Lanczos or subspace iteration, with inertia checks (one file each, with the choice of
-//!   shift, the block kernels, and Newton's direction of negative curvature beside them);
+//!   shift, the block kernels, and Newton's direction of negative curvature beside them), and the
+//!   null space of a matrix whose spectrum is known by inverse iteration;
+//! * [`zeros`]: counting zero eigenvalues with the gap on both sides of the tolerance;
 //! * [`subnormal`]: flushing subnormal numbers to zero inside the factorisations;
 //! * [`parallelism`]: a parallelism for faer's kernels whose results do not depend on the
 //!   number of threads.
@@ -21,3 +23,4 @@ pub mod parallelism;
 pub mod partial;
 pub mod sparse;
 pub mod subnormal;
+pub mod zeros;

@@ -7,10 +7,12 @@
 //! constraint of every set.
 //!
 //! [`assembly`] evaluates every constraint and assembles R, R^T R, P, H and the parameter blocks;
-//! [`motions`] builds the trivial (Euclidean) motions a model declares. The numbering of
+//! [`motions`] builds the trivial (Euclidean) motions a model declares; [`fd`] checks every
+//! constraint's derivatives and the assembled ones against finite differences. The numbering of
 //! variables and rows and the shared sparsity pattern are private to this module.
 
 pub mod assembly;
+pub mod fd;
 mod layout;
 pub mod motions;
 mod pattern;

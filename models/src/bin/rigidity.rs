@@ -735,7 +735,7 @@ fn view_command(
     let page = match report {
         Some(path) => {
             let report = Report::read(path)?;
-            rigidity_models::work::report_page(&cfg, &report, &title, limits)?
+            rigidity_models::view::report_page(&cfg, &report, &title, limits)?
         }
         None => {
             let opts = AnalysisOptions {
@@ -748,7 +748,7 @@ fn view_command(
                     eprintln!("analysis: {} in {:.2} s", st.name, st.seconds);
                 }
             };
-            rigidity_models::work::view_page(&cfg, &opts, &title, limits, &mut progress)?
+            rigidity_models::view::view_page(&cfg, &opts, &title, limits, &mut progress)?
         }
     };
     rigidity_models::format::io::write_atomic(output, page.as_bytes())?;
@@ -760,14 +760,14 @@ fn view_command(
 
 /// `check`: the finite-difference report of every constraint family, one line each.
 fn check_command(config: &std::path::Path, tol: f64, stride: usize) -> Result<Outcome, ModelError> {
-    use rigidity_core::constraint::fd::FdReport;
+    use rigidity_core::system::fd::FdReport;
     positive("tol", tol)?;
     if stride == 0 {
         return Err(ModelError::Invalid("--stride must be at least 1".into()));
     }
     let cfg = Configuration::read(config)?;
     let rows = rigidity_models::work::check_configuration(&cfg, stride)?;
-    let err = |w: &Option<rigidity_core::constraint::fd::FdWorst>| {
+    let err = |w: &Option<rigidity_core::system::fd::FdWorst>| {
         w.as_ref().map_or("-".to_string(), |w| {
             format!("{:.1e}{}", w.error, if w.absolute { " abs" } else { "" })
         })

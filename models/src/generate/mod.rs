@@ -1,6 +1,5 @@
 //! Unminimised starting configurations from periodic Voronoi tessellations.
 
-pub mod delaunay;
 pub mod voronoi;
 
 use std::ops::ControlFlow;
@@ -10,6 +9,7 @@ use serde_json::{json, Map, Value};
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind, PeriodicBox};
 use crate::generate::voronoi::{random_tessellation, tessellate, Tessellation};
+use crate::memory::{check_memory, GENERATE_BYTES_PER_CELL};
 use crate::model::voronoi::spv::{run_spv, SpvOptions};
 
 /// How a tessellation was prepared; recorded in every configuration made from it.
@@ -71,30 +71,6 @@ fn tessellation(prep: &Preparation) -> Result<Tessellation, ModelError> {
     };
     run_spv(&mut cfg, &SpvOptions { seed: prep.seed, ..spv }, &mut |_| ControlFlow::Continue(()))?;
     tessellate(&cfg.positions, t.side)
-}
-
-/// Bytes per cell that generating a network takes at most (0.74 GB for the 5 x 10^5 cells of a
-/// 10^6-vertex network, docs/benchmarks.md).
-pub const GENERATE_BYTES_PER_CELL: f64 = 2e3;
-
-/// Bytes per cell that generating, minimising and analysing a network take at most (7.6 GB for
-/// 5 x 10^5 cells).
-pub const PIPELINE_BYTES_PER_CELL: f64 = 16e3;
-
-/// Refuse a size whose work (`bytes_per_cell` each, for `what`) would not fit in this machine's
-/// memory (Linux: `MemTotal` of `/proc/meminfo`; elsewhere nothing is checked), before any
-/// allocation.
-pub fn check_memory(cells: usize, bytes_per_cell: f64, what: &str) -> Result<(), ModelError> {
-    let Some(total) = rigidity_core::analysis::method::machine_memory() else { return Ok(()) };
-    let need = bytes_per_cell * cells as f64;
-    if need > total {
-        return Err(ModelError::Invalid(format!(
-            "{cells} cells would need about {:.0} GB to {what}; this machine has {:.0} GB",
-            need / 1e9,
-            total / 1e9
-        )));
-    }
-    Ok(())
 }
 
 /// A model parameter `name` must be a finite number that is not negative (`what` it is).

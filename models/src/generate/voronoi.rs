@@ -1,6 +1,6 @@
 //! Periodic Voronoi tessellations (Appendix C): N_cell random points in a periodic square of side
 //! sqrt(N_cell), a few Lloyd steps to make the cells more uniform, then the tessellation, from the
-//! periodic Delaunay triangulation of the points ([`super::delaunay`]).
+//! periodic Delaunay triangulation of the points ([`crate::delaunay`]).
 //!
 //! The result has 2 N_cell vertices of degree 3, 3 N_cell edges and N_cell cells, every image
 //! shift explicit: a Voronoi vertex is the circumcentre of one Delaunay triangle (up to lattice
@@ -10,9 +10,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::delaunay::{circumcentre, periodic_triangles, Triangle};
 use crate::error::ModelError;
 use crate::format::config::{Corner, Edge, PeriodicBox};
-use crate::generate::delaunay::{circumcentre, periodic_triangles, Triangle};
 
 /// A periodic Voronoi tessellation of a square box of side `side`.
 #[derive(Debug, Clone)]

@@ -128,7 +128,7 @@ fn initial(opts: &JammingOptions) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
     if opts.n < 4 {
         return Err(ModelError::Invalid(format!("--n must be at least 4, got {}", opts.n)));
     }
-    use crate::generate::{check_memory, PIPELINE_BYTES_PER_CELL};
+    use crate::memory::{check_memory, PIPELINE_BYTES_PER_CELL};
     check_memory(opts.n, PIPELINE_BYTES_PER_CELL, "jam (one minimisation after another)")?;
     let half_width = 3f64.sqrt() * opts.polydispersity;
     if !(0.0..1.0).contains(&half_width) {

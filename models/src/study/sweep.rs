@@ -230,7 +230,7 @@ impl Sweep {
                 "--cells must be at least 4 (the number of cells, or of disks), got {size}"
             )));
         }
-        use crate::generate::{check_memory, PIPELINE_BYTES_PER_CELL};
+        use crate::memory::{check_memory, PIPELINE_BYTES_PER_CELL};
         check_memory(size, PIPELINE_BYTES_PER_CELL, "generate, minimise and analyse")?;
         let values = match (kind.parameter(), param) {
             (Some(p), Some(r)) if r.name == p => r.values,

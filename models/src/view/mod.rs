@@ -12,7 +12,8 @@
 mod encode;
 pub mod scene;
 
-use rigidity_core::Order;
+use rigidity_core::analysis::{AnalysisOptions, Stage};
+use rigidity_core::{Method, Order};
 
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Kind};
@@ -22,7 +23,7 @@ use crate::view::encode::f32_base64;
 use crate::view::scene::{
     analysis_fields, analysis_modes, elements, field, BoxView, DofMap, Mode, Scene, VoronoiCorners,
 };
-use crate::work::Analyzed;
+use crate::work::{analyze_configuration, Analyzed};
 
 pub use scene::Limits;
 
@@ -37,6 +38,32 @@ pub enum Source<'a> {
     /// A report written before (`rigidity analyze --json`): its numbers, its witness and
     /// certificate; the residuals are evaluated afresh.
     Report(&'a Report),
+}
+
+/// The page of `cfg`: the analysis run with `opts`, keeping the Hessian's eigenvectors and the
+/// eigenvectors and the self stresses, then drawn.
+pub fn view_page(
+    cfg: &Configuration,
+    opts: &AnalysisOptions,
+    title: &str,
+    limits: Limits,
+    observe: &mut dyn FnMut(&Stage),
+) -> Result<String, ModelError> {
+    let opts =
+        AnalysisOptions { keep_hessian_vectors: true, keep_self_stresses: true, ..opts.clone() };
+    let lowest = (opts.method == Method::Sparse).then_some(20.max(limits.modes + 4));
+    let done = analyze_configuration(cfg, &opts, lowest, observe)?;
+    Ok(page(&scene(cfg, Source::Analysis(&done), limits)?, title))
+}
+
+/// The page of `cfg` with a report written before: its numbers, witness and certificate.
+pub fn report_page(
+    cfg: &Configuration,
+    report: &Report,
+    title: &str,
+    limits: Limits,
+) -> Result<String, ModelError> {
+    Ok(page(&scene(cfg, Source::Report(report), limits)?, title))
 }
 
 /// The scene of `cfg` with what `source` found.

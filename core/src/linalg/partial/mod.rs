@@ -39,13 +39,13 @@
 use faer::sparse::SparseColMat;
 use faer::Mat;
 
-use crate::analysis::modes::{count_zeros, ZeroCount};
 use crate::error::{Result, RigidityError};
 use crate::linalg::cholesky::{Cholesky, ShiftedCholesky};
 use crate::linalg::eigen::{
     eigh, max_abs_diagonal, symmetric_times_dense, symmetric_times_vec, symmetrize,
 };
 use crate::linalg::ldlt::{Ldlt, ShiftedLdlt};
+use crate::linalg::zeros::{count_zeros, ZeroCount};
 use crate::random::SplitMix64;
 
 mod block;
@@ -597,7 +597,7 @@ pub fn count_lowest_zeros(
 
 /// As [`count_lowest_zeros`], asking for at most `limit` eigenpairs: `None` when all of them
 /// are zeros (the count is then at least `limit`, and better had by inertia,
-/// [`crate::analysis::modes::count_zeros_by_inertia`]).
+/// `analysis::modes::count_zeros_by_inertia`).
 pub fn count_lowest_zeros_upto(
     a: &SparseColMat<usize, f64>,
     start: usize,

@@ -19,9 +19,9 @@ use rigidity_core::constraint::dsl::KernelSet;
 use rigidity_core::system::motions::translations;
 use rigidity_core::System;
 
+use crate::delaunay::{triangulate, wrap_into, Triangle};
 use crate::error::ModelError;
 use crate::format::config::{Configuration, Corner, PeriodicBox};
-use crate::generate::delaunay::{triangulate, wrap_into, Triangle};
 use crate::model::constraints::{
     VoronoiArea, VoronoiAreaParams, VoronoiPerimeter, VoronoiPerimeterParams,
 };
@@ -198,12 +198,8 @@ pub fn cell_polygons(
             (0..m)
                 .map(|k| {
                     let (p, q) = (at(&ring[k]), at(&ring[(k + 1) % m]));
-                    let h = crate::generate::delaunay::circumcentre(
-                        (r[0], r[1]),
-                        (p[0], p[1]),
-                        (q[0], q[1]),
-                    )
-                    .unwrap_or((r[0], r[1]));
+                    let h = crate::delaunay::circumcentre((r[0], r[1]), (p[0], p[1]), (q[0], q[1]))
+                        .unwrap_or((r[0], r[1]));
                     [h.0, h.1]
                 })
                 .collect()

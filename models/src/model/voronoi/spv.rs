@@ -19,9 +19,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rigidity_core::Order;
 
+use crate::delaunay::wrap_into;
 use crate::error::ModelError;
 use crate::format::config::Configuration;
-use crate::generate::delaunay::wrap_into;
 use crate::model::voronoi::{neighbour_rings, still_delaunay, system_of};
 
 /// SPV settings.

@@ -30,7 +30,7 @@ pub(super) fn pages(figs: &Path, study: &super::Study<'_>) -> Result<Vec<String>
                 memory: rigidity_core::analysis::method::machine_memory(),
                 ..Default::default()
             };
-            let page = crate::work::view_page(&cfg, &opts, &title, Limits::default(), &mut |_| {})?;
+            let page = crate::view::view_page(&cfg, &opts, &title, Limits::default(), &mut |_| {})?;
             crate::format::io::write_atomic(&figs.join(&name), page.as_bytes())?;
             written.push(name);
         }

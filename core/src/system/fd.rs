@@ -15,9 +15,9 @@
 //! [`check_energy`] compares the assembled dE/dx, dE/dp, H and the parameter blocks against
 //! differences of the whole energy (cost O(N_dof M): small systems).
 
+use super::System;
 use crate::constraint::{LocalBuffers, Order};
 use crate::error::{Result, RigidityError};
-use crate::system::System;
 
 /// Settings of the finite-difference checker.
 #[derive(Debug, Clone, Copy, PartialEq)]
