@@ -21,9 +21,10 @@ pub struct ZeroCount {
     pub gap: Option<f64>,
     /// Whether the gap is at least the required ratio (a side that is empty counts as clear).
     pub clear: bool,
-    /// Counted by inertia ([`count_zeros_by_inertia`]): `largest_zero` and `smallest_nonzero`
-    /// are then bounds (every zero lies below the first, every other eigenvalue at or above the
-    /// second) and `gap` is the ratio of the bounds, a lower bound on the gap.
+    /// Counted by inertia (`analysis::modes::count_zeros_by_inertia`): `largest_zero` and
+    /// `smallest_nonzero` are then bounds (every zero lies below the first, every other
+    /// eigenvalue at or above the second) and `gap` is the ratio of the bounds, a lower bound on
+    /// the gap.
     pub bracketed: bool,
 }
 
