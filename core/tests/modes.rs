@@ -114,9 +114,10 @@ fn two_bars(weights: [f64; 2]) -> (SparseColMat<usize, f64>, SparseColMat<usize,
 #[test]
 fn a_gap_too_narrow_for_inverse_iteration_takes_the_eigenvectors() {
     // One bar's weight 5e-11 is a zero at the tolerance 1e-10, the other's 2e-10 is not: N_s =
-    // 1, N0 = 8 - 2 + 1 = 7, and at a gap of 4 the iteration would need far too many steps, so
-    // both bases come from the eigenvectors; at a clear gap (1e-16 against 2e-10) from the
-    // iteration. Either way they are the dense null spaces.
+    // 1, N0 = 8 - 2 + 1 = 7. At a gap of 4 the iteration would need far too many steps; and 7 of
+    // 8 directions are more than the iteration takes on (it would hold more than the dense
+    // route), so the zero modes come from the eigenvectors at either gap (1e-16 against 2e-10
+    // too). Either way the bases are the dense null spaces.
     for weights in [[5e-11, 2e-10], [1e-16, 2e-10]] {
         let (r, gram) = two_bars(weights);
         let (counts, bases, _) = modes(&r, &gram, &[], 1e-10, 1.0, |_, _| true).unwrap();

@@ -323,7 +323,10 @@ fn null_spectrum(values: &[f64], count: &ZeroCount) -> NullSpectrum {
 
 /// The null space of the Gram matrix `gram()` orthogonal to `known` by [`null_space`], the two
 /// ends (no zero eigenvalue, nothing but zeros) directly and without the matrix; `None` where
-/// the iteration cannot certify it.
+/// the iteration cannot certify it, or where it would hold more than the eigenvector route: its
+/// two blocks of dim x (dim - known) numbers stay below that route's dim x dim only when at most
+/// half the directions are sought (a framework with every bar many times over has almost only
+/// self stresses, and its R R^T is dense).
 fn basis_of_null_space<'a>(
     gram: impl FnOnce() -> Result<Cow<'a, SparseColMat<usize, f64>>>,
     spec: &NullSpectrum,
@@ -336,6 +339,9 @@ fn basis_of_null_space<'a>(
     }
     if spec.dim == n {
         return Ok(Some(complement(known)?));
+    }
+    if 2 * (spec.dim - known.ncols()) > n {
+        return Ok(None);
     }
     let gram = gram()?;
     Ok(null_space(&gram, spec, known, seed))

@@ -23,8 +23,9 @@
 //! eigendecomposition and 40 to 80 for this iteration (1000-vertex networks and vertex models,
 //! rings); the basis is accepted up to c = [`ROUNDING`], so that its angle to the null space is
 //! within a small factor of a dense eigendecomposition's. Where a check fails (the gap is not
-//! clear enough to converge in [`MAX_STEPS`] steps, the factorisation fails, or the residual is
-//! above rounding), `None`: the caller takes the null space from a dense eigendecomposition.
+//! clear enough to converge in [`MAX_STEPS`] steps, the factorisation fails or fills more than
+//! a quarter of the dense matrix, or the residual is above rounding), `None`: the caller takes
+//! the null space from a dense eigendecomposition.
 
 use faer::sparse::SparseColMat;
 use faer::{Mat, MatRef};
@@ -85,7 +86,12 @@ pub fn null_space(
     if steps > MAX_STEPS {
         return None;
     }
-    let factor = ShiftedCholesky::new(a, None).ok()?.factor(-sigma)?;
+    // A factor denser than a quarter of the dense matrix is no sparse factor to iterate with.
+    let mut chol = ShiftedCholesky::new(a, None).ok()?;
+    if chol.factor_len() > n * n / 4 {
+        return None;
+    }
+    let factor = chol.factor(-sigma)?;
     let mut rng = SplitMix64::new(seed);
     let mut x = Mat::from_fn(n, d, |_, _| rng.normal());
     for _ in 0..steps {
