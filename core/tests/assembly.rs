@@ -460,3 +460,58 @@ fn every_function_of_the_language_in_lanes_gives_the_one_by_one_bits() {
         }
     }
 }
+
+/// A hand-written kernel of one slot taking the default lanes: f = 1 / (q - 1), an error at q = 2.
+struct Picky;
+
+impl rigidity_core::constraint::dsl::LocalKernel for Picky {
+    type Params = ();
+    const NAME: &'static str = "picky";
+    const SOURCE: &'static str = "";
+    const FIXED_SLOTS: Option<usize> = Some(1);
+    const INPUTS: &'static [rigidity_core::constraint::dsl::Input] =
+        &[rigidity_core::constraint::dsl::Input::Scalar];
+    const ONE_SIDED: bool = false;
+    const HAS_LANES: bool = true;
+    fn evaluate(
+        _: &(),
+        q: &[f64],
+        out: &mut rigidity_core::Local<'_>,
+    ) -> Result<(), rigidity_core::LocalError> {
+        if q[0] == 2.0 {
+            return Err(rigidity_core::LocalError::singular(None, "q = 2"));
+        }
+        out.value = 1.0 / (q[0] - 1.0);
+        if out.wants_gradient() {
+            out.gradient[0] = -out.value * out.value;
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn in_lanes_a_nan_before_an_error_in_the_same_group_is_the_first_failure() {
+    use rigidity_core::constraint::dsl::KernelSet;
+    use rigidity_core::constraint::BlockError;
+    use rigidity_core::{ConstraintSet, Order};
+    let mut set = KernelSet::<Picky>::new();
+    for a in 0..8 {
+        set.push(&[a], ()).unwrap();
+    }
+    let run = |vars: &[f64]| {
+        let (mut v, mut g) = (vec![0.0; 8], vec![0.0; 8]);
+        set.evaluate_block(0, vars, Order::Gradient, &mut v, &mut g, &mut []).map(|()| v)
+    };
+    // Constraint 5 divides by zero (infinity), constraint 6 reports an error: 5 fails first.
+    let vars = [3.0, 4.0, 5.0, 6.0, 7.0, 1.0, 2.0, 8.0];
+    let (a, e) = run(&vars).unwrap_err();
+    assert_eq!(a, 5);
+    assert!(matches!(e, BlockError::NonFinite { what: "value", .. }), "{e:?}");
+    // Without the infinity the error is constraint 6's own.
+    let vars = [3.0, 4.0, 5.0, 6.0, 7.0, 9.0, 2.0, 8.0];
+    let (a, e) = run(&vars).unwrap_err();
+    assert_eq!(a, 6);
+    assert!(matches!(e, BlockError::Local(_)), "{e:?}");
+    let v = run(&[3.0, 4.0, 5.0, 6.0, 7.0, 9.0, 10.0, 8.0]).unwrap();
+    assert_eq!(v[7], 1.0 / 7.0);
+}

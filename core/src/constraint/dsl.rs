@@ -316,7 +316,9 @@ impl<K: LocalKernel> KernelSet<K> {
             let q: [&[f64]; LANES] = std::array::from_fn(|_| qs.next().expect("LANES stencils"));
             let params: [&K::Params; LANES] = std::array::from_fn(|l| &self.params[a + l]);
             if let Err((l, e)) = K::value_gradient_lanes(params, q, &mut out) {
-                let done = c * LANES;
+                // The lanes before the failing one are done too: a NaN among them came first.
+                v.iter_mut().zip(&out[..l]).for_each(|(v, o)| *v = o.value);
+                let done = c * LANES + l;
                 first_non_finite(self, a0, Order::Gradient, &values[..done], gradients, &[])?;
                 return Err((a + l, BlockError::Local(e)));
             }
