@@ -28,7 +28,7 @@ fn assembly(c: &mut Criterion) {
             b.iter(|| system.assemble().unwrap())
         });
         g.bench_function(BenchmarkId::new("energy gradient", m), |b| {
-            b.iter(|| system.evaluate(Order::Gradient).unwrap().energy_gradient(&system))
+            b.iter(|| system.evaluate(Order::Gradient).unwrap().energy_gradient())
         });
         // As a FIRE step does it: the evaluation's buffers and the gradient's kept.
         let mut kept = system.evaluate(Order::Gradient).unwrap();
@@ -36,7 +36,7 @@ fn assembly(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("energy gradient, buffers reused", m), |b| {
             b.iter(|| {
                 kept.recompute(&system, Order::Gradient).unwrap();
-                kept.energy_gradient_into(&system, &mut grad);
+                kept.energy_gradient_into(&mut grad);
                 kept.energy()
             })
         });

@@ -265,7 +265,7 @@ fn streamed_gradient_is_r_transpose_f_bit_for_bit_and_reused_buffers_change_noth
             let fresh = system.evaluate(Order::Gradient).unwrap();
             assert_eq!(bits(kept.values()), bits(fresh.values()));
             let mut streamed = vec![f64::NAN; system.n_dof()];
-            kept.energy_gradient_into(&system, &mut streamed);
+            kept.energy_gradient_into(&mut streamed);
             // Assembly forms R first, then R^T f column by column.
             let asm = system.assemble().unwrap();
             assert_eq!(
@@ -325,6 +325,42 @@ impl rigidity_core::ConstraintSet for Faulty {
         }
         Ok(())
     }
+}
+
+#[test]
+fn an_evaluation_carries_its_systems_numbering() {
+    use rigidity_core::Order;
+    // An evaluation assembles from the constraint sets, numbering and pattern it was made
+    // with: after its system is gone, and after recomputing it in place on a system of another
+    // size, it gives what that system's own assembly gives, bit for bit.
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let same = |a: &rigidity_core::system::assembly::Assembly,
+                b: &rigidity_core::system::assembly::Assembly| {
+        assert_eq!(bits(&a.gradient), bits(&b.gradient));
+        assert_eq!(bits(a.hessian.val()), bits(b.hessian.val()));
+        assert_eq!(bits(a.rigidity.val()), bits(b.rigidity.val()));
+        assert_eq!(bits(&a.parameters.de_dp), bits(&b.parameters.de_dp));
+        assert_eq!(bits(&a.parameters.d2e_dp_dx[0]), bits(&b.parameters.d2e_dp_dx[0]));
+        assert_eq!(a.parameters.names, b.parameters.names);
+    };
+    let (small, _) = network(1, true);
+    let expected = small.assemble().unwrap();
+    let mut ev = small.evaluate(Order::Hessian).unwrap();
+    drop(small);
+    same(&ev.assemble(), &expected);
+
+    let l = common::lattice(5, 0.2, 0.9, 2);
+    let le = common::lees_edwards(&l);
+    let large = System::builder(l.coords.clone(), 2)
+        .parameter("gamma", 0.01)
+        .parameter("dilation", -0.02)
+        .constraints(HandSpringSet::new(l.springs.clone(), le, 2.0))
+        .build()
+        .unwrap();
+    ev.recompute(&large, Order::Hessian).unwrap();
+    assert_eq!(ev.values().len(), large.n_constraints());
+    assert_eq!(ev.energy_gradient().len(), large.n_dof());
+    same(&ev.assemble(), &large.assemble().unwrap());
 }
 
 #[test]

@@ -55,9 +55,9 @@ fn polygons_of_any_size_in_one_family() {
     let ev = system.evaluate(rigidity_core::Order::Hessian).unwrap();
     // Row 2 (the square in the dynamic family) and row 4 (the same square, fixed size).
     assert!((ev.values()[2] - ev.values()[4]).abs() < 1e-15);
-    let (g2, g4) = (ev.local_gradient(&system, 2), ev.local_gradient(&system, 4));
+    let (g2, g4) = (ev.local_gradient(2), ev.local_gradient(4));
     assert!(g2.iter().zip(g4).all(|(a, b)| (a - b).abs() < 1e-15));
-    let (h2, h4) = (ev.local_hessian(&system, 2), ev.local_hessian(&system, 4));
+    let (h2, h4) = (ev.local_hessian(2), ev.local_hessian(4));
     assert_eq!(h2.len(), 64);
     assert!(h2.iter().zip(h4).all(|(a, b)| (a - b).abs() < 1e-15));
     // The exact area of the regular-ish hexagon: twice the area is the shoelace sum.

@@ -128,7 +128,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let system = b.boxed_constraints(set).build()?;
         Ok(time(21, || {
             let ev = system.evaluate(Order::Hessian).expect("evaluate");
-            std::hint::black_box(ev.assemble(&system));
+            std::hint::black_box(ev.assemble());
         }))
     };
     let hand = assemble(Box::new(HandSpringSet::new(springs.clone(), le, k_l)))?;

@@ -12,12 +12,12 @@ pub fn agree(a: &System, b: &System, tol: f64, what: &str) {
             let mut sa = vec![ea.values()[r]];
             let mut sb = vec![eb.values()[r]];
             if order >= Order::Gradient {
-                sa.extend_from_slice(ea.local_gradient(a, r));
-                sb.extend_from_slice(eb.local_gradient(b, r));
+                sa.extend_from_slice(ea.local_gradient(r));
+                sb.extend_from_slice(eb.local_gradient(r));
             }
             if order >= Order::Hessian {
-                sa.extend_from_slice(ea.local_hessian(a, r));
-                sb.extend_from_slice(eb.local_hessian(b, r));
+                sa.extend_from_slice(ea.local_hessian(r));
+                sb.extend_from_slice(eb.local_hessian(r));
             }
             let scale = sb.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
             for (k, (x, y)) in sa.iter().zip(&sb).enumerate() {

@@ -226,7 +226,7 @@ fn minimisation_follows_the_flips_to_a_delaunay_minimum() {
     // The minimum is one of the system built on its own triangulation.
     let mut model = build_system(&cfg).unwrap();
     let ev = model.system.evaluate(Order::Gradient).unwrap();
-    let g = ev.energy_gradient(&model.system);
+    let g = ev.energy_gradient();
     assert!(
         g.iter().all(|x| x.abs() < 1e-12),
         "{:e}",
@@ -340,7 +340,7 @@ fn a_users_voronoi_model_minimised_through_the_topology_hook_reaches_a_voronoi_m
     assert_eq!(neighbour_rings(&user.cfg.positions, &b).unwrap(), user.rings);
     // The built-in model, triangulating the centres afresh, agrees that it is a minimum.
     let built = build_system(&user.cfg).unwrap().system;
-    let g = built.evaluate(Order::Gradient).unwrap().energy_gradient(&built);
+    let g = built.evaluate(Order::Gradient).unwrap().energy_gradient();
     let max = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(max < 1e-12, "max |F| of the built-in model at the minimum: {max:e}");
 }

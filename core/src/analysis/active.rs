@@ -38,7 +38,7 @@ impl ActiveRows {
             let (s, a) = system.locate_row(r);
             let stencil = system.sets()[s].stencil(a);
             let dof = |k: usize| system.dof_of_var(stencil[k]).is_some();
-            let (g, h) = (ev.local_gradient(system, r), ev.local_hessian(system, r));
+            let (g, h) = (ev.local_gradient(r), ev.local_hessian(r));
             let n = stencil.len();
             let first = (0..n).any(|k| g[k] != 0.0 && dof(k));
             let second = (0..n * n).any(|kl| h[kl] != 0.0 && dof(kl / n) && dof(kl % n));

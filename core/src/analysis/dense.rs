@@ -225,10 +225,10 @@ fn second_order(
     let mut scales = Vec::new();
     if m > 0 {
         let local_norms: Vec<f64> =
-            (0..system.n_constraints()).map(|r| norm_inf(ev.local_hessian(system, r))).collect();
+            (0..system.n_constraints()).map(|r| norm_inf(ev.local_hessian(r))).collect();
         for i in 0..s.ncols() {
             let w = column(s.as_ref(), i);
-            let omega = ev.weighted_hessian(system, &w)?;
+            let omega = ev.weighted_hessian(&w)?;
             forms.push(z.transpose() * symmetric_times_dense(&omega, z.as_ref()));
             scales
                 .push(w.iter().zip(&local_norms).fold(0.0f64, |acc, (a, b)| acc.max(a.abs() * b)));

@@ -343,7 +343,7 @@ pub fn analyze_observed(
     let method = opts.method.resolve(system.n_dof(), system.n_constraints(), opts.memory)?;
     let mut clock = Clock::new(observer);
     let ev = system.evaluate(Order::Hessian)?;
-    let asm = ev.assemble(system);
+    let asm = ev.assemble();
     let active = active::ActiveRows::new(system, &ev);
     clock.lap("assembly", format!("{} constraints", asm.residuals.len()));
     let settled;

@@ -74,7 +74,7 @@ impl Fire {
     pub fn new(system: &System, options: FireOptions) -> Result<Self> {
         let evaluation = system.evaluate(Order::Gradient)?;
         let mut f = vec![0.0; system.n_dof()];
-        evaluation.energy_gradient_into(system, &mut f);
+        evaluation.energy_gradient_into(&mut f);
         f.iter_mut().for_each(|x| *x = -*x);
         Ok(Self {
             options,
@@ -102,7 +102,7 @@ impl Fire {
             )));
         }
         self.evaluation = system.evaluate(Order::Gradient)?;
-        self.evaluation.energy_gradient_into(system, &mut self.f);
+        self.evaluation.energy_gradient_into(&mut self.f);
         self.f.iter_mut().for_each(|x| *x = -*x);
         self.energy = self.evaluation.energy();
         self.max_force = norm_inf(&self.f);
@@ -151,7 +151,7 @@ impl Fire {
         system.displace(&self.v, self.dt);
         self.evaluation.recompute(system, Order::Gradient)?;
         self.energy = self.evaluation.energy();
-        self.evaluation.energy_gradient_into(system, &mut self.f);
+        self.evaluation.energy_gradient_into(&mut self.f);
         let mut max_force = 0.0f64;
         for f in self.f.iter_mut() {
             *f = -*f;

@@ -216,7 +216,7 @@ impl Newton {
                 chol.recycle(kept.factor);
             }
         }
-        let asm = system.evaluate(Order::Hessian)?.assemble(system);
+        let asm = system.evaluate(Order::Hessian)?.assemble();
         let n = asm.gradient.len();
         let (mut factor, floor) = if n <= self.options.dense_limit {
             (

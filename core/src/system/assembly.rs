@@ -16,20 +16,25 @@
 //! Evaluation runs in parallel over blocks of constraints writing disjoint buffers; assembly runs in
 //! parallel over matrix entries, each gathering its own contributions.
 
+use std::sync::Arc;
+
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::Mat;
 use rayon::prelude::*;
 
+use super::layout::Layout;
 use super::pattern::{parallel, Pattern};
-use super::System;
+use super::{Structure, System};
 use crate::constraint::{BlockError, Order};
 use crate::error::{Result, RigidityError};
 
 /// Constraints per parallel task.
 const BLOCK: usize = 1024;
 
-/// Values, local gradients and local Hessians of every constraint at one configuration.
-#[derive(Debug, Clone)]
+/// Values, local gradients and local Hessians of every constraint at one configuration, with
+/// the system's constraint sets, numbering and sparsity pattern they are laid out by (shared,
+/// not copied), so that everything assembled from them needs nothing else.
+#[derive(Clone)]
 pub struct Evaluation {
     order: Order,
     values: Vec<f64>,
@@ -37,6 +42,17 @@ pub struct Evaluation {
     hessians: Vec<f64>,
     /// The global variables read by the last evaluation (kept for reuse).
     vars: Vec<f64>,
+    structure: Arc<Structure>,
+}
+
+impl std::fmt::Debug for Evaluation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Evaluation")
+            .field("order", &self.order)
+            .field("n_constraints", &self.values.len())
+            .field("n_dof", &self.layout().n_dof())
+            .finish()
+    }
 }
 
 impl Evaluation {
@@ -47,15 +63,27 @@ impl Evaluation {
             gradients: Vec::new(),
             hessians: Vec::new(),
             vars: Vec::new(),
+            structure: Arc::clone(system.structure()),
         };
         ev.recompute(system, order)?;
         Ok(ev)
+    }
+
+    fn layout(&self) -> &Layout {
+        &self.structure.layout
+    }
+
+    fn pattern(&self) -> &Pattern {
+        self.structure.pattern()
     }
 
     /// Evaluate again, at the system's current variables, to `order`, in this evaluation's own
     /// buffers: an iteration that evaluates once per step (FIRE) allocates nothing after its
     /// first step. The result is the same as [`System::evaluate`]'s.
     pub fn recompute(&mut self, system: &System, order: Order) -> Result<()> {
+        if !Arc::ptr_eq(&self.structure, system.structure()) {
+            self.structure = Arc::clone(system.structure());
+        }
         system.variable_values_into(&mut self.vars)?;
         let m = system.n_constraints();
         // Every buffer is overwritten in full (each stencil's slices are zeroed before its
@@ -155,19 +183,19 @@ impl Evaluation {
     }
 
     /// Local gradient of row `r` (empty below [`Order::Gradient`]).
-    pub fn local_gradient<'a>(&'a self, system: &System, r: usize) -> &'a [f64] {
+    pub fn local_gradient(&self, r: usize) -> &[f64] {
         if self.order < Order::Gradient {
             return &[];
         }
-        &self.gradients[system.layout().grad_offset[r]..system.layout().grad_offset[r + 1]]
+        &self.gradients[self.layout().grad_offset[r]..self.layout().grad_offset[r + 1]]
     }
 
     /// Local Hessian of row `r`, row-major (empty below [`Order::Hessian`]).
-    pub fn local_hessian<'a>(&'a self, system: &System, r: usize) -> &'a [f64] {
+    pub fn local_hessian(&self, r: usize) -> &[f64] {
         if self.order < Order::Hessian {
             return &[];
         }
-        &self.hessians[system.layout().hess_offset[r]..system.layout().hess_offset[r + 1]]
+        &self.hessians[self.layout().hess_offset[r]..self.layout().hess_offset[r + 1]]
     }
 
     /// E = sum_a f_a^2 / 2, summed in row order (from +0.0, so that no constraints give 0, not
@@ -177,9 +205,9 @@ impl Evaluation {
     }
 
     /// dE/dx = R^T f over the dofs. Needs [`Order::Gradient`].
-    pub fn energy_gradient(&self, system: &System) -> Vec<f64> {
-        let mut out = vec![0.0; system.n_dof()];
-        self.energy_gradient_into(system, &mut out);
+    pub fn energy_gradient(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.layout().n_dof()];
+        self.energy_gradient_into(&mut out);
         out
     }
 
@@ -187,54 +215,46 @@ impl Evaluation {
     /// each dof gathers f_a times its entries of R, formed straight from the local gradients, in
     /// the order R^T f with R assembled sums them (the same bits as [`Assembly::gradient`]).
     /// Needs [`Order::Gradient`].
-    pub fn energy_gradient_into(&self, system: &System, out: &mut [f64]) {
+    pub fn energy_gradient_into(&self, out: &mut [f64]) {
         assert!(
             self.order >= Order::Gradient,
             "energy_gradient needs an evaluation of order Gradient"
         );
-        assert_eq!(out.len(), system.n_dof(), "energy_gradient_into needs one entry per dof");
-        system.pattern().r_transpose_times_local(&self.gradients, &self.values, out);
+        assert_eq!(
+            out.len(),
+            self.layout().n_dof(),
+            "energy_gradient_into needs one entry per dof"
+        );
+        self.pattern().r_transpose_times_local(&self.gradients, &self.values, out);
     }
 
     /// dE/dp for every parameter p. Needs [`Order::Gradient`].
-    pub fn parameter_gradient(&self, system: &System) -> Vec<f64> {
+    pub fn parameter_gradient(&self) -> Vec<f64> {
         assert!(
             self.order >= Order::Gradient,
             "parameter_gradient needs an evaluation of order Gradient"
         );
-        let mut out = vec![0.0; system.parameters().len()];
-        for &(r, k, p) in &system.pattern().param_slots {
-            out[p] += self.values[r] * self.gradients[system.layout().grad_offset[r] + k];
+        let mut out = vec![0.0; self.structure.param_names.len()];
+        for &(r, k, p) in &self.pattern().param_slots {
+            out[p] += self.values[r] * self.gradients[self.layout().grad_offset[r] + k];
         }
         out
     }
 
     /// Assemble every global matrix. Needs [`Order::Hessian`].
-    pub fn assemble(&self, system: &System) -> Assembly {
+    pub fn assemble(&self) -> Assembly {
         assert!(self.order >= Order::Hessian, "assemble needs an evaluation of order Hessian");
-        let pat = system.pattern();
-        let m = system.n_constraints();
-        let n = system.n_dof();
+        let pat = self.pattern();
         let r_vals = pat.rigidity_values(&self.gradients);
         let gradient = pat.r_transpose_times(&r_vals, &self.values);
-
         let (gram, pre) =
-            pat.gram_and_weighted(system.layout(), &self.gradients, &self.hessians, &self.values);
+            pat.gram_and_weighted(self.layout(), &self.gradients, &self.hessians, &self.values);
         let hess: Vec<f64> = if parallel(gram.len()) {
             gram.par_iter().zip(pre.par_iter()).map(|(g, p)| g + p).collect()
         } else {
             gram.iter().zip(&pre).map(|(g, p)| g + p).collect()
         };
-
-        let symbolic_h = || {
-            SymbolicSparseColMat::new_checked(
-                n,
-                n,
-                pat.h_col_ptr.clone(),
-                None,
-                pat.h_row_idx.clone(),
-            )
-        };
+        let (m, n) = (self.layout().n_constraints(), self.layout().n_dof());
         let symbolic_r = SymbolicSparseColMat::new_checked(
             m,
             n,
@@ -242,23 +262,42 @@ impl Evaluation {
             None,
             pat.r_row_idx.clone(),
         );
+        Assembly {
+            energy: self.energy(),
+            residuals: self.values.clone(),
+            gradient,
+            rigidity: SparseColMat::new(symbolic_r, r_vals),
+            gram: SparseColMat::new(self.symbolic_h(), gram),
+            prestress: SparseColMat::new(self.symbolic_h(), pre),
+            hessian: SparseColMat::new(self.symbolic_h(), hess),
+            parameters: self.parameter_blocks(),
+        }
+    }
 
-        // Parameter blocks, sequential in row order.
-        let np = system.parameters().len();
+    /// The pattern of R^T R, P and H (N_dof x N_dof).
+    fn symbolic_h(&self) -> SymbolicSparseColMat<usize> {
+        let (pat, n) = (self.pattern(), self.layout().n_dof());
+        SymbolicSparseColMat::new_checked(n, n, pat.h_col_ptr.clone(), None, pat.h_row_idx.clone())
+    }
+
+    /// df_a/dp, dE/dp = sum_a f_a df_a/dp and the mixed second derivatives
+    /// d2E/dp dx_n = sum_a (df_a/dx_n df_a/dp + f_a d2f_a/dp dx_n) (and likewise d2E/dp dq), from
+    /// every row whose stencil holds a parameter, sequentially in row order.
+    fn parameter_blocks(&self) -> ParameterBlocks {
+        let (layout, sets) = (self.layout(), &self.structure.sets);
+        let (m, n, np) = (layout.n_constraints(), layout.n_dof(), self.structure.param_names.len());
         let mut df_dp = vec![vec![0.0; m]; np];
         let mut de_dp = vec![0.0; np];
         let mut d2e_dp_dx = vec![vec![0.0; n]; np];
         let mut d2e_dp_dq = vec![0.0; np * np];
+        let slots = &self.pattern().param_slots;
         let mut slot = 0;
-        let slots = &pat.param_slots;
         while slot < slots.len() {
             let r = slots[slot].0;
             let end = slot + slots[slot..].iter().take_while(|s| s.0 == r).count();
-            let (s, a) = system.locate_row(r);
-            let stencil = system.sets()[s].stencil(a);
-            let g0 = system.layout().grad_offset[r];
-            let nr = stencil.len();
-            let h0 = system.layout().hess_offset[r];
+            let (s, a) = layout.locate_row(r);
+            let stencil = sets[s].stencil(a);
+            let (g0, h0, nr) = (layout.grad_offset[r], layout.hess_offset[r], stencil.len());
             let f = self.values[r];
             for &(_, k, p) in &slots[slot..end] {
                 let gk = self.gradients[g0 + k];
@@ -266,40 +305,28 @@ impl Evaluation {
                 de_dp[p] += f * gk;
                 for (l, &var) in stencil.iter().enumerate() {
                     let h = self.gradients[g0 + l] * gk + f * self.hessians[h0 + k * nr + l];
-                    if let Some(d) = system.dof_of_var(var) {
+                    if let Some(d) = layout.dof_of_var(var) {
                         d2e_dp_dx[p][d] += h;
-                    } else if let Some(q) = system.param_of_var(var) {
+                    } else if let Some(q) = layout.param_of_var(var) {
                         d2e_dp_dq[p * np + q] += h;
                     }
                 }
             }
             slot = end;
         }
-
-        Assembly {
-            energy: self.energy(),
-            residuals: self.values.clone(),
-            gradient,
-            rigidity: SparseColMat::new(symbolic_r, r_vals),
-            gram: SparseColMat::new(symbolic_h(), gram),
-            prestress: SparseColMat::new(symbolic_h(), pre),
-            hessian: SparseColMat::new(symbolic_h(), hess),
-            parameters: ParameterBlocks {
-                names: system.parameters().iter().map(|p| p.name.clone()).collect(),
-                df_dp,
-                de_dp,
-                d2e_dp_dx,
-                d2e_dp_dq,
-            },
+        ParameterBlocks {
+            names: self.structure.param_names.clone(),
+            df_dp,
+            de_dp,
+            d2e_dp_dx,
+            d2e_dp_dq,
         }
     }
-}
 
-impl Evaluation {
     /// The stress-weighted second derivative sum_a w_a d2f_a/dx dx (N_dof x N_dof), for any
     /// weights w over the rows: w = f gives P, w = a self stress gives the form of the
     /// second-order test. Needs [`Order::Hessian`].
-    pub fn weighted_hessian(&self, system: &System, w: &[f64]) -> Result<SparseColMat<usize, f64>> {
+    pub fn weighted_hessian(&self, w: &[f64]) -> Result<SparseColMat<usize, f64>> {
         assert!(
             self.order >= Order::Hessian,
             "weighted_hessian needs an evaluation of order Hessian"
@@ -311,17 +338,8 @@ impl Evaluation {
                 self.values.len()
             )));
         }
-        let pat = system.pattern();
-        let n = system.n_dof();
-        let (_, vals) = pat.gram_and_weighted(system.layout(), &[], &self.hessians, w);
-        let sym = SymbolicSparseColMat::new_checked(
-            n,
-            n,
-            pat.h_col_ptr.clone(),
-            None,
-            pat.h_row_idx.clone(),
-        );
-        Ok(SparseColMat::new(sym, vals))
+        let (_, vals) = self.pattern().gram_and_weighted(self.layout(), &[], &self.hessians, w);
+        Ok(SparseColMat::new(self.symbolic_h(), vals))
     }
 }
 
@@ -386,12 +404,6 @@ pub fn dense(m: &SparseColMat<usize, f64>) -> Mat<f64> {
 }
 
 impl System {
-    /// The sparsity pattern of R and H, built on first use and kept (it depends on the
-    /// stencils only).
-    pub(crate) fn pattern(&self) -> &Pattern {
-        self.pattern.get_or_init(|| Pattern::build(&self.layout, &self.sets))
-    }
-
     /// Evaluate every constraint to `order`, in parallel; deterministic for any thread count.
     pub fn evaluate(&self, order: Order) -> Result<Evaluation> {
         Evaluation::compute(self, order)
@@ -410,12 +422,12 @@ impl System {
     /// E and dE/dx over the dofs.
     pub fn energy_gradient(&self) -> Result<(f64, Vec<f64>)> {
         let ev = self.evaluate(Order::Gradient)?;
-        Ok((ev.energy(), ev.energy_gradient(self)))
+        Ok((ev.energy(), ev.energy_gradient()))
     }
 
     /// Assemble R, Gram, P, H and the parameter blocks.
     pub fn assemble(&self) -> Result<Assembly> {
-        Ok(self.evaluate(Order::Hessian)?.assemble(self))
+        Ok(self.evaluate(Order::Hessian)?.assemble())
     }
 }
 
@@ -436,8 +448,8 @@ mod tests {
         let ev = system.evaluate(Order::Gradient).unwrap();
         let n = system.n_dof();
         let (mut scatter, mut columns) = (vec![1.0; n], vec![1.0; n]);
-        system.pattern().r_transpose_times_local(&ev.gradients, &ev.values, &mut scatter);
-        system.pattern().r_transpose_by_columns(&ev.gradients, &ev.values, &mut columns);
+        ev.pattern().r_transpose_times_local(&ev.gradients, &ev.values, &mut scatter);
+        ev.pattern().r_transpose_by_columns(&ev.gradients, &ev.values, &mut columns);
         let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&scatter), bits(&columns));
         assert!(scatter.iter().any(|&g| g.abs() > 1e-3), "a stressed network has forces");

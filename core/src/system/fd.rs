@@ -297,8 +297,8 @@ pub fn check_energy(system: &mut System, opts: &FdOptions) -> Result<FdReport> {
                 }
                 let ev = system.evaluate(Order::Gradient)?;
                 let mut out = vec![ev.energy()];
-                out.extend(ev.energy_gradient(system));
-                out.extend(ev.parameter_gradient(system));
+                out.extend(ev.energy_gradient());
+                out.extend(ev.parameter_gradient());
                 Ok(out)
             },
             start,

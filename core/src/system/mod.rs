@@ -30,12 +30,31 @@ struct BoxParameters {
     dilation: usize,
 }
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use crate::constraint::{ConstraintSet, Order};
 use crate::error::{Result, RigidityError};
 use layout::Layout;
 use pattern::{Pattern, MAX_STENCIL as MAX};
+
+/// What stays fixed while the variables move: the constraint sets, the numbering of variables,
+/// dofs and rows, the parameters' names and the sparsity pattern (built on first use). A
+/// [`System`] and every [`Evaluation`](assembly::Evaluation) of it share one, so an evaluation
+/// reads its own numbering and pattern and cannot be read with another system's.
+pub(crate) struct Structure {
+    sets: Vec<Box<dyn ConstraintSet>>,
+    layout: Layout,
+    param_names: Vec<String>,
+    pattern: OnceLock<Pattern>,
+}
+
+impl Structure {
+    /// The sparsity pattern of R and H, built on first use and kept (it depends on the
+    /// stencils only).
+    pub(crate) fn pattern(&self) -> &Pattern {
+        self.pattern.get_or_init(|| Pattern::build(&self.layout, &self.sets))
+    }
+}
 
 /// A named global parameter (the box shear `gamma`, the box dilation `dilation`).
 #[derive(Debug, Clone, PartialEq)]
@@ -185,17 +204,18 @@ impl SystemBuilder {
                 )));
             }
         }
+        let param_names = self.params.iter().map(|p| p.name.clone()).collect();
+        let structure =
+            Arc::new(Structure { sets: self.sets, layout, param_names, pattern: OnceLock::new() });
         Ok(System {
             coords: self.coords,
             point_dim: self.point_dim,
             params: self.params,
             periodic: self.periodic,
-            sets: self.sets,
+            structure,
             trivial,
             declared,
             rigid,
-            layout,
-            pattern: OnceLock::new(),
         })
     }
 }
@@ -234,12 +254,10 @@ pub struct System {
     point_dim: usize,
     params: Vec<Parameter>,
     periodic: Option<BoxParameters>,
-    sets: Vec<Box<dyn ConstraintSet>>,
+    structure: Arc<Structure>,
     trivial: Vec<Vec<f64>>,
     declared: bool,
     rigid: Vec<Vec<f64>>,
-    layout: Layout,
-    pattern: OnceLock<Pattern>,
 }
 
 impl std::fmt::Debug for System {
@@ -250,7 +268,7 @@ impl std::fmt::Debug for System {
             .field("params", &self.params)
             .field(
                 "sets",
-                &self.sets.iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>(),
+                &self.sets().iter().map(|s| (s.name().to_string(), s.len())).collect::<Vec<_>>(),
             )
             .finish()
     }
@@ -285,12 +303,12 @@ impl System {
 
     /// Number of degrees of freedom N_dof (unpinned coordinates).
     pub fn n_dof(&self) -> usize {
-        self.layout.n_dof()
+        self.layout().n_dof()
     }
 
     /// Number of constraints M over all sets.
     pub fn n_constraints(&self) -> usize {
-        self.layout.n_constraints()
+        self.layout().n_constraints()
     }
 
     /// Components per point.
@@ -325,17 +343,17 @@ impl System {
 
     /// The constraint sets, in the order added; rows of R follow this order.
     pub fn sets(&self) -> &[Box<dyn ConstraintSet>] {
-        &self.sets
+        &self.structure.sets
     }
 
     /// Global row of constraint `a` of set `s`.
     pub fn row(&self, s: usize, a: usize) -> usize {
-        self.layout.row(s, a)
+        self.layout().row(s, a)
     }
 
     /// Set index and index within the set of global row `r`.
     pub fn locate_row(&self, r: usize) -> (usize, usize) {
-        self.layout.locate_row(r)
+        self.layout().locate_row(r)
     }
 
     /// All coordinates (pinned included).
@@ -358,7 +376,7 @@ impl System {
 
     /// The dof values, in dof order.
     pub fn dofs(&self) -> Vec<f64> {
-        self.layout.var_of_dof().iter().map(|&v| self.coords[v]).collect()
+        self.layout().var_of_dof().iter().map(|&v| self.coords[v]).collect()
     }
 
     /// Replace the dof values.
@@ -370,7 +388,7 @@ impl System {
                 self.n_dof()
             )));
         }
-        for (d, &v) in self.layout.var_of_dof().iter().enumerate() {
+        for (d, &v) in self.structure.layout.var_of_dof().iter().enumerate() {
             self.coords[v] = x[d];
         }
         Ok(())
@@ -378,7 +396,7 @@ impl System {
 
     /// Add `step * dx` to the dofs.
     pub fn displace(&mut self, dx: &[f64], step: f64) {
-        for (d, &v) in self.layout.var_of_dof().iter().enumerate() {
+        for (d, &v) in self.structure.layout.var_of_dof().iter().enumerate() {
             self.coords[v] += step * dx[d];
         }
     }
@@ -427,17 +445,17 @@ impl System {
 
     /// Dof of global variable `var`, if it is one.
     pub fn dof_of_var(&self, var: usize) -> Option<usize> {
-        self.layout.dof_of_var(var)
+        self.layout().dof_of_var(var)
     }
 
     /// Global variable of dof `d`.
     pub fn var_of_dof(&self, d: usize) -> usize {
-        self.layout.var_of_dof()[d]
+        self.layout().var_of_dof()[d]
     }
 
     /// Parameter index of global variable `var`, if it is a parameter.
     pub fn param_of_var(&self, var: usize) -> Option<usize> {
-        self.layout.param_of_var(var)
+        self.layout().param_of_var(var)
     }
 
     /// The trivial motions the model supplied, over dofs.
@@ -500,7 +518,7 @@ impl System {
         order: Order,
     ) -> Result<crate::constraint::LocalBuffers> {
         let vars = self.variable_values()?;
-        let set = &self.sets[s];
+        let set = &self.sets()[s];
         let q: Vec<f64> = set.stencil(a).iter().map(|&v| vars[v]).collect();
         let mut out = crate::constraint::LocalBuffers::default();
         out.evaluate(&**set, a, &q, order).map_err(|e| RigidityError::Singular {
@@ -519,6 +537,11 @@ impl System {
 
     /// The numbering of variables, dofs and rows.
     pub(crate) fn layout(&self) -> &Layout {
-        &self.layout
+        &self.structure.layout
+    }
+
+    /// The sets, numbering and pattern, shared with this system's evaluations.
+    pub(crate) fn structure(&self) -> &Arc<Structure> {
+        &self.structure
     }
 }

@@ -228,7 +228,7 @@ fn stopped_on_a_flip(
     let (energy, max_force) = system_of(cfg, b, rings)
         .and_then(|s| {
             let ev = s.evaluate(rigidity_core::Order::Value).map_err(ModelError::from)?;
-            let g = s.evaluate(rigidity_core::Order::Gradient).ok().map(|e| e.energy_gradient(&s));
+            let g = s.evaluate(rigidity_core::Order::Gradient).ok().map(|e| e.energy_gradient());
             let f = g.map_or(f64::NAN, |g| g.iter().fold(0.0f64, |m, x| m.max(x.abs())));
             Ok((ev.energy(), f))
         })

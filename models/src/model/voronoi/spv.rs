@@ -111,7 +111,7 @@ pub fn run_spv(
         }
         let system = system_of(cfg, &b, &rings)?;
         let ev = system.evaluate(Order::Gradient)?;
-        let grad = ev.energy_gradient(&system);
+        let grad = ev.energy_gradient();
         report.energy = ev.energy();
         report.max_force = grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
         for i in 0..n {
