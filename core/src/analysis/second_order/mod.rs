@@ -239,7 +239,7 @@ pub fn decide(
     let tol = opts.form_tol * fscale.max(opts.form_tol * scale);
 
     // Prestress stability: maximise lambda_min over the unit ball.
-    let (c_best, lmin) = max_min_eigenvalue(&forms, opts)?;
+    let (c_best, lmin, planes_found) = max_min_eigenvalue(&forms, fscale, opts)?;
     out.best_min_eigenvalue = Some(lmin / fscale);
     if lmin > tol {
         // Map the coefficients back to the input forms (sum_J c_J Q'_J = sum_I (V c)_I Q_I).
@@ -256,7 +256,7 @@ pub fn decide(
     let ctx = Indefinite { forms: &forms, fscale, tol, m };
     let residual = |z: &[f64]| ctx.residual(z);
     if forms.len() >= 2 {
-        let mut d = dual_certificate(&forms, tol)?;
+        let mut d = dual_certificate(&forms, tol, planes_found)?;
         d.bound /= fscale;
         out.dual = Some(d);
     }
@@ -439,16 +439,22 @@ fn by_common_zero(
     Ok(out)
 }
 
-/// z^T A z.
+/// z^T A z, as z . (A z).
 fn quad(a: &Mat<f64>, z: &[f64]) -> f64 {
-    let m = z.len();
-    let mut s = 0.0;
-    for i in 0..m {
-        for j in 0..m {
-            s += z[i] * a[(i, j)] * z[j];
-        }
-    }
-    s
+    dot(z, &apply(a, z))
+}
+
+/// A z by faer's matrix-vector product, which reads A's columns in storage order: the forms'
+/// products are most of a common-zero search on a large zero-mode space (1007 zero modes and 8
+/// forms of a floppy 500-cell vertex model: 205 s with A read across its columns, element by
+/// element).
+fn apply(a: &Mat<f64>, z: &[f64]) -> Vec<f64> {
+    let y = a * faer::ColRef::from_slice(z);
+    y.iter().copied().collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 fn spectral_radius(a: &Mat<f64>) -> f64 {
@@ -495,16 +501,27 @@ fn lambda_min(forms: &[Mat<f64>], c: &[f64]) -> Result<(f64, Vec<f64>)> {
 }
 
 /// max over |c| = 1 of lambda_min(sum c_J Q_J) (the maximum over the ball, when positive, lies on
-/// the sphere by homogeneity). One form: c = +-1. Two: a scan of the circle refined by golden
-/// sections. More: projected supergradient ascent from the best of many directions.
-fn max_min_eigenvalue(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(Vec<f64>, f64)> {
+/// the sphere by homogeneity), for forms of largest spectral radius `fscale`. One form: c = +-1.
+/// Two: a scan of the circle refined by golden sections. More: projected supergradient ascent
+/// from the best of many directions, or on a large zero-mode space the cutting planes, which are
+/// returned for the dual certificate to reuse.
+fn max_min_eigenvalue(
+    forms: &[Mat<f64>],
+    fscale: f64,
+    opts: &SecondOrderOptions,
+) -> Result<(Vec<f64>, f64, Option<Planes>)> {
     let k = forms.len();
     if k > 1 && forms[0].nrows() > LARGE_ZERO_MODE_SPACE {
-        return cutting_planes(
-            forms,
-            opts.form_tol * forms.iter().map(spectral_radius).fold(0.0f64, f64::max),
-        );
+        let p = planes(forms, opts.form_tol * fscale)?;
+        return Ok((p.best.0.clone(), p.best.1, Some(p)));
     }
+    let (c, v) = ascent(forms, opts)?;
+    Ok((c, v, None))
+}
+
+/// [`max_min_eigenvalue`] on a small zero-mode space or for fewer than two forms.
+fn ascent(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(Vec<f64>, f64)> {
+    let k = forms.len();
     if k == 1 {
         let (a, _) = lambda_min(forms, &[1.0])?;
         let (b, _) = lambda_min(forms, &[-1.0])?;
@@ -588,6 +605,16 @@ fn max_min_eigenvalue(forms: &[Mat<f64>], opts: &SecondOrderOptions) -> Result<(
 /// circle scan and the ascent (hundreds of them) give way to the cutting-plane method.
 const LARGE_ZERO_MODE_SPACE: usize = 48;
 
+/// The cutting planes of [`planes`]: each probe's lowest eigenvector u_i (whose point
+/// s_i = (u_i^T Q_J u_i)_J of the joint numerical range gives the plane), the best probe, the
+/// weights alpha of the point of conv{s_i} nearest the origin, and the tolerance they ran to.
+struct Planes {
+    tol: f64,
+    vectors: Vec<Vec<f64>>,
+    best: (Vec<f64>, f64),
+    alpha: Vec<f64>,
+}
+
 /// max over |c| <= 1 of phi(c) = lambda_min(sum c_J Q_J) by cutting planes (Kelley's method, the
 /// dual of Wolfe's minimum-norm point): phi is concave, and each evaluation at c, with lowest
 /// eigenvector u, gives the plane phi(c') <= c' . s with s_J = u^T Q_J u. Over the planes found,
@@ -596,19 +623,6 @@ const LARGE_ZERO_MODE_SPACE: usize = 48;
 /// each phi(c) from below, so the loop stops when they meet, or when |w| <= `tol` (no combination
 /// exceeds tol: the origin is in the convex hull of the joint numerical range, up to tol). Each
 /// step is one eigendecomposition; a few dozen suffice where the scan needs hundreds.
-fn cutting_planes(forms: &[Mat<f64>], tol: f64) -> Result<(Vec<f64>, f64)> {
-    Ok(planes(forms, tol)?.best)
-}
-
-/// The planes of [`cutting_planes`]: each probe's lowest eigenvector u_i (whose point
-/// s_i = (u_i^T Q_J u_i)_J of the joint numerical range gives the plane), the best probe, and the
-/// weights alpha of the point of conv{s_i} nearest the origin.
-struct Planes {
-    vectors: Vec<Vec<f64>>,
-    best: (Vec<f64>, f64),
-    alpha: Vec<f64>,
-}
-
 fn planes(forms: &[Mat<f64>], tol: f64) -> Result<Planes> {
     let k = forms.len();
     let mut atoms: Vec<Vec<f64>> = Vec::new();
@@ -637,7 +651,7 @@ fn planes(forms: &[Mat<f64>], tol: f64) -> Result<Planes> {
         probe(w.iter().map(|x| x / wn).collect(), &mut atoms, &mut best)?;
         (w, alpha) = min_norm_point(&atoms);
     }
-    Ok(Planes { vectors, best, alpha })
+    Ok(Planes { tol, vectors, best, alpha })
 }
 
 /// Evidence that no combination of the forms is positive definite: a density matrix
@@ -657,9 +671,17 @@ pub struct DualCertificate {
 }
 
 /// The dual certificate from the cutting planes' minimum-norm point, run until |q| <= `tol` or
-/// their budget ends (the bound is then what was reached).
-fn dual_certificate(forms: &[Mat<f64>], tol: f64) -> Result<DualCertificate> {
-    let p = planes(forms, tol)?;
+/// their budget ends (the bound is then what was reached): `found`, the planes of the maximum's
+/// search, where they ran to the same tolerance (they are the same planes), else planes run now.
+fn dual_certificate(
+    forms: &[Mat<f64>],
+    tol: f64,
+    found: Option<Planes>,
+) -> Result<DualCertificate> {
+    let p = match found {
+        Some(p) if p.tol == tol => p,
+        _ => planes(forms, tol)?,
+    };
     let m = forms[0].nrows();
     let x = Mat::from_fn(m, m, |i, j| {
         p.vectors.iter().zip(&p.alpha).map(|(u, a)| a * u[i] * u[j]).sum::<f64>()
@@ -799,8 +821,6 @@ fn zero_lines_2x2(a: &Mat<f64>, tol: f64) -> Result<Vec<Vec<f64>>> {
 /// seeded random starts. Returns the point of smallest residual.
 fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Option<Vec<f64>> {
     let m = forms[0].nrows();
-    let k = forms.len();
-    let res = |z: &[f64]| -> Vec<f64> { forms.iter().map(|f| quad(f, z)).collect() };
     let norm2 = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let mut rng = SplitMix64::new(opts.seed ^ 0xC0FFEE);
     let mut starts: Vec<Vec<f64>> = Vec::new();
@@ -814,47 +834,7 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
     starts.extend((0..random).map(|_| normalize((0..m).map(|_| rng.normal()).collect())));
     let mut best: Option<(f64, Vec<f64>)> = None;
     for z0 in starts {
-        let mut z = z0;
-        let mut r = res(&z);
-        let mut mu = 1e-3;
-        // Near a degenerate common zero (where the Jacobian vanishes, as for semi-definite forms)
-        // the iteration converges linearly, so run well past the acceptance tolerance.
-        for _ in 0..500 {
-            if norm2(&r).sqrt() <= 1e-8 * tol {
-                break;
-            }
-            // Tangent Jacobian: rows 2 (Q_J z) projected orthogonal to z.
-            let jrows: Vec<Vec<f64>> = forms
-                .iter()
-                .map(|f| {
-                    let g: Vec<f64> = (0..m)
-                        .map(|i| 2.0 * (0..m).map(|j| f[(i, j)] * z[j]).sum::<f64>())
-                        .collect();
-                    let gz: f64 = g.iter().zip(&z).map(|(a, b)| a * b).sum();
-                    g.iter().zip(&z).map(|(a, b)| a - gz * b).collect()
-                })
-                .collect();
-            // Minimum-norm step: dz = -J^T (J J^T + mu I)^{-1} r.
-            let jjt = Mat::from_fn(k, k, |a, b| {
-                jrows[a].iter().zip(&jrows[b]).map(|(x, y)| x * y).sum::<f64>()
-                    + if a == b { mu } else { 0.0 }
-            });
-            let Some(y) = solve_spd(&jjt, &r) else { break };
-            let dz: Vec<f64> =
-                (0..m).map(|i| -(0..k).map(|a| jrows[a][i] * y[a]).sum::<f64>()).collect();
-            let trial = normalize(z.iter().zip(&dz).map(|(a, b)| a + b).collect());
-            let rt = res(&trial);
-            if norm2(&rt) < norm2(&r) {
-                z = trial;
-                r = rt;
-                mu = (mu * 0.3).max(1e-15);
-            } else {
-                mu *= 10.0;
-                if mu > 1e12 {
-                    break;
-                }
-            }
-        }
+        let (z, r) = levenberg_marquardt(forms, z0, tol);
         let n = norm2(&r).sqrt();
         if best.as_ref().is_none_or(|b| n < b.0) {
             best = Some((n, z));
@@ -864,6 +844,54 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
         }
     }
     best.map(|b| b.1)
+}
+
+/// One start of [`common_zero`]'s search: the point reached from `z` and its residuals. Each
+/// step needs the products Q_J z, which give both the residuals z^T Q_J z and the tangent
+/// Jacobian (rows 2 Q_J z projected orthogonal to z); an accepted trial's products are the next
+/// step's.
+fn levenberg_marquardt(forms: &[Mat<f64>], mut z: Vec<f64>, tol: f64) -> (Vec<f64>, Vec<f64>) {
+    let (m, k) = (z.len(), forms.len());
+    let products = |z: &[f64]| -> Vec<Vec<f64>> { forms.iter().map(|f| apply(f, z)).collect() };
+    let residuals =
+        |z: &[f64], q: &[Vec<f64>]| -> Vec<f64> { q.iter().map(|g| dot(z, g)).collect() };
+    let norm2 = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
+    let mut q = products(&z);
+    let mut r = residuals(&z, &q);
+    let mut mu = 1e-3;
+    // Near a degenerate common zero (where the Jacobian vanishes, as for semi-definite forms)
+    // the iteration converges linearly, so run well past the acceptance tolerance.
+    for _ in 0..500 {
+        if norm2(&r).sqrt() <= 1e-8 * tol {
+            break;
+        }
+        let jrows: Vec<Vec<f64>> = q
+            .iter()
+            .map(|qz| {
+                let gz = 2.0 * dot(qz, &z);
+                qz.iter().zip(&z).map(|(a, b)| 2.0 * a - gz * b).collect()
+            })
+            .collect();
+        // Minimum-norm step: dz = -J^T (J J^T + mu I)^{-1} r.
+        let jjt =
+            Mat::from_fn(k, k, |a, b| dot(&jrows[a], &jrows[b]) + if a == b { mu } else { 0.0 });
+        let Some(y) = solve_spd(&jjt, &r) else { break };
+        let dz: Vec<f64> =
+            (0..m).map(|i| -(0..k).map(|a| jrows[a][i] * y[a]).sum::<f64>()).collect();
+        let trial = normalize(z.iter().zip(&dz).map(|(a, b)| a + b).collect());
+        let qt = products(&trial);
+        let rt = residuals(&trial, &qt);
+        if norm2(&rt) < norm2(&r) {
+            (z, q, r) = (trial, qt, rt);
+            mu = (mu * 0.3).max(1e-15);
+        } else {
+            mu *= 10.0;
+            if mu > 1e12 {
+                break;
+            }
+        }
+    }
+    (z, r)
 }
 
 /// Solve A y = b for a small symmetric positive definite A by faer's dense Cholesky; `None`
