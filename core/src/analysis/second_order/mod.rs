@@ -379,7 +379,10 @@ fn by_common_zero(
         (_, true) => Method::DualCertificate,
         _ => Method::CommonZeroSearch,
     };
-    let found = dual_zero.or_else(|| common_zero(ctx.forms, ctx.tol, opts));
+    let (found, starts) = match dual_zero {
+        Some(z) => (Some(z), 0),
+        None => common_zero(ctx.forms, ctx.tol, opts),
+    };
     match found {
         Some(z) if ctx.residual(&z) * ctx.fscale <= ctx.tol => {
             out.verdict = Verdict::NotSecondOrderRigid;
@@ -429,7 +432,7 @@ fn by_common_zero(
                     "no definite combination of {} forms (best lambda_min {:.3e} relative{dual}), and no common zero found from {} starts (smallest residual {:.3e} relative){homotopy}",
                     ctx.forms.len(),
                     lmin / ctx.fscale,
-                    opts.starts,
+                    starts,
                     r.unwrap_or(f64::NAN)
                 );
                 out.witness = None;
@@ -444,10 +447,10 @@ fn quad(a: &Mat<f64>, z: &[f64]) -> f64 {
     dot(z, &apply(a, z))
 }
 
-/// A z by faer's matrix-vector product, which reads A's columns in storage order: the forms'
-/// products are most of a common-zero search on a large zero-mode space (1007 zero modes and 8
-/// forms of a floppy 500-cell vertex model: 205 s with A read across its columns, element by
-/// element).
+/// A z by faer's matrix-vector product, which reads A's columns in storage order. The forms'
+/// products are most of a common-zero search on a large zero-mode space, where reading A across
+/// its columns element by element makes the whole second-order test of a floppy 500-cell vertex
+/// model (1007 zero modes, 8 forms) 4x slower.
 fn apply(a: &Mat<f64>, z: &[f64]) -> Vec<f64> {
     let y = a * faer::ColRef::from_slice(z);
     y.iter().copied().collect()
@@ -489,15 +492,73 @@ fn reduce(kmat: MatRef<'_, f64>, m: usize, abs_tol: f64) -> Result<(Vec<Mat<f64>
     Ok((forms, coeffs))
 }
 
+/// sum_J c_J Q_J, column by column, the forms added in order.
 fn combine(forms: &[Mat<f64>], c: &[f64]) -> Mat<f64> {
     let m = forms[0].nrows();
-    Mat::from_fn(m, m, |i, j| forms.iter().zip(c).map(|(f, w)| w * f[(i, j)]).sum())
+    let mut out = Mat::<f64>::zeros(m, m);
+    for (f, &w) in forms.iter().zip(c) {
+        for j in 0..m {
+            for (o, x) in out.col_as_slice_mut(j).iter_mut().zip(f.col_as_slice(j)) {
+                *o += w * x;
+            }
+        }
+    }
+    out
 }
 
+/// The lowest eigenvalue of sum_J c_J Q_J and a unit eigenvector for it. On a large zero-mode
+/// space, by the eigenvalues alone and inverse iteration ([`lowest_eigenvector`]), 1.6x faster
+/// than the full decomposition at m = 1007.
 fn lambda_min(forms: &[Mat<f64>], c: &[f64]) -> Result<(f64, Vec<f64>)> {
-    let e = eigh(combine(forms, c).as_ref(), true, "a combination of self-stress forms")?;
+    let a = combine(forms, c);
+    let what = "a combination of self-stress forms";
+    if a.nrows() > LARGE_ZERO_MODE_SPACE {
+        let values = eigh(a.as_ref(), false, what)?.values;
+        if let Some(u) = lowest_eigenvector(&a, &values) {
+            return Ok((values[0], u));
+        }
+    }
+    let e = eigh(a.as_ref(), true, what)?;
     let u = e.vectors.unwrap();
     Ok((e.values[0], (0..u.nrows()).map(|i| u[(i, 0)]).collect()))
+}
+
+/// A unit eigenvector of the symmetric `a` for the lowest of its eigenvalues `values`
+/// (ascending), by inverse iteration: Cholesky of A - sigma I at sigma = lambda_0 - delta,
+/// delta = 1e-10 max |lambda| (far above the eigenvalues' rounding, so the shifted matrix is
+/// positive definite), at most four solves from a fixed start, stopped when
+/// |A u - lambda_0 u| <= 1e-11 max |lambda| (rounding is near 1e-16 sqrt(m) of it). Each solve shrinks the components beyond the lowest
+/// eigenvalue by delta / (lambda_k - sigma); where lambda_0 is in a cluster the result lies in
+/// the cluster's span, which is what the cutting planes need (any unit u gives a valid plane,
+/// phi(c') <= u^T (sum c'_J Q_J) u). `None` where the shifted matrix is not positive definite
+/// or the residual is not reached.
+fn lowest_eigenvector(a: &Mat<f64>, values: &[f64]) -> Option<Vec<f64>> {
+    use faer::linalg::solvers::Solve;
+    let m = a.nrows();
+    let scale = values[0].abs().max(values[m - 1].abs());
+    if scale == 0.0 {
+        return None;
+    }
+    let mut shifted = a.clone();
+    for i in 0..m {
+        shifted[(i, i)] -= values[0] - 1e-10 * scale;
+    }
+    let llt = shifted.llt(faer::Side::Lower).ok()?;
+    let mut rng = SplitMix64::new(0x5EED);
+    let mut u = Mat::from_fn(m, 1, |_, _| rng.normal());
+    for _ in 0..4 {
+        u = llt.solve(&u);
+        let n = u.norm_l2();
+        if !(n.is_finite() && n > 0.0) {
+            return None;
+        }
+        u /= faer::Scale(n);
+        let r = a * &u - faer::Scale(values[0]) * &u;
+        if r.norm_l2() <= 1e-11 * scale {
+            return Some(u.col(0).iter().copied().collect());
+        }
+    }
+    None
 }
 
 /// max over |c| = 1 of lambda_min(sum c_J Q_J) (the maximum over the ball, when positive, lies on
@@ -818,8 +879,12 @@ fn zero_lines_2x2(a: &Mat<f64>, tol: f64) -> Result<Vec<Vec<f64>>> {
 
 /// Search for a unit z with z^T Q_J z = 0 for all J: Levenberg-Marquardt on the residuals
 /// r_J = z^T Q_J z in the tangent space of the sphere, from the eigenvectors of the forms and
-/// seeded random starts. Returns the point of smallest residual.
-fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Option<Vec<f64>> {
+/// seeded random starts. Returns the point of smallest residual and the number of starts run.
+fn common_zero(
+    forms: &[Mat<f64>],
+    tol: f64,
+    opts: &SecondOrderOptions,
+) -> (Option<Vec<f64>>, usize) {
     let m = forms[0].nrows();
     let norm2 = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let mut rng = SplitMix64::new(opts.seed ^ 0xC0FFEE);
@@ -833,7 +898,9 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
     let random = if m > LARGE_ZERO_MODE_SPACE { opts.starts.min(8) } else { opts.starts };
     starts.extend((0..random).map(|_| normalize((0..m).map(|_| rng.normal()).collect())));
     let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut run = 0;
     for z0 in starts {
+        run += 1;
         let (z, r) = levenberg_marquardt(forms, z0, tol);
         let n = norm2(&r).sqrt();
         if best.as_ref().is_none_or(|b| n < b.0) {
@@ -843,7 +910,7 @@ fn common_zero(forms: &[Mat<f64>], tol: f64, opts: &SecondOrderOptions) -> Optio
             break;
         }
     }
-    best.map(|b| b.1)
+    (best.map(|b| b.1), run)
 }
 
 /// One start of [`common_zero`]'s search: the point reached from `z` and its residuals. Each
@@ -915,4 +982,42 @@ fn normalize(v: Vec<f64>) -> Vec<f64> {
         return v;
     }
     v.into_iter().map(|x| x / n).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_iteration_finds_the_lowest_eigenspace() {
+        // A = O diag(d) O^T on 80 modes, O a product of three reflections, the lowest eigenvalue
+        // -2 simple, then of multiplicity 3, with the next at -1.9: u is a unit vector of the
+        // lowest eigenspace (its projection on the first columns of O has length 1).
+        let m = 80;
+        let mut rng = SplitMix64::new(3);
+        let mut o = Mat::<f64>::identity(m, m);
+        for _ in 0..3 {
+            let v: Vec<f64> = normalize((0..m).map(|_| rng.normal()).collect());
+            o = Mat::from_fn(m, m, |i, j| {
+                o[(i, j)] - 2.0 * v[i] * (0..m).map(|k| v[k] * o[(k, j)]).sum::<f64>()
+            });
+        }
+        for multiplicity in [1, 3] {
+            let d: Vec<f64> = (0..m)
+                .map(|i| if i < multiplicity { -2.0 } else { -1.9 + 0.08 * i as f64 })
+                .collect();
+            let a = Mat::from_fn(m, m, |i, j| (0..m).map(|k| o[(i, k)] * d[k] * o[(j, k)]).sum());
+            let values = eigh(a.as_ref(), false, "test").unwrap().values;
+            assert!((values[0] + 2.0).abs() < 1e-13);
+            let u = lowest_eigenvector(&a, &values).expect("converged");
+            assert!((dot(&u, &u) - 1.0).abs() < 1e-13);
+            let inside: f64 = (0..multiplicity)
+                .map(|k| (0..m).map(|i| o[(i, k)] * u[i]).sum::<f64>().powi(2))
+                .sum();
+            assert!((inside - 1.0).abs() < 1e-12, "multiplicity {multiplicity}: {inside}");
+            let au = apply(&a, &u);
+            let r = au.iter().zip(&u).map(|(x, y)| (x + 2.0 * y).powi(2)).sum::<f64>().sqrt();
+            assert!(r <= 1e-11 * values[m - 1], "multiplicity {multiplicity}: residual {r:e}");
+        }
+    }
 }
