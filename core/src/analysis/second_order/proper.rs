@@ -29,7 +29,8 @@
 use faer::linalg::solvers::SolveLstsq;
 use faer::Mat;
 
-use super::{lambda_min, quad};
+use super::planes::lambda_min;
+use super::quad;
 use crate::error::Result;
 
 /// What the proper search found.
