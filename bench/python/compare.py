@@ -3,8 +3,9 @@
 Reads the sample the Rust example wrote (NPY files) and its timings (JSON), does the same work with
 numpy, scipy and jax on this machine, and prints each pair with its ratio:
 
-* dense eigh of the same 2000 x 2000 Hessian: numpy.linalg.eigh (LAPACK) against rigidity_core::eigen::eigh (a blocked
-  tridiagonal reduction of its own, faer's divide and conquer);
+* dense eigh of the same 2000 x 2000 Hessian: numpy.linalg.eigh (LAPACK) against
+  rigidity_core::linalg::eigen::eigh (faer's Householder tridiagonalisation and divide and
+  conquer);
 * the Hessian of the same 1500-spring energy: jax.hessian (jit-compiled, compile time excluded),
   checked against the Rust Hessian to 1e-10 of its scale, against the DSL, num-dual and
   hand-written springs;
