@@ -55,6 +55,10 @@ pub struct Preset {
     pub p0_voronoi: String,
     /// Seeds per value of the Voronoi model.
     pub voronoi_samples: usize,
+    /// Seeds per value of the Lloyd preparation studies.
+    pub lloyd_samples: usize,
+    /// Seeds per value of the SPV preparation studies (the paper's protocol).
+    pub spv_samples: usize,
 }
 
 impl Preset {
@@ -73,6 +77,8 @@ impl Preset {
             cells_voronoi: 100,
             p0_voronoi: "p0=3.70:4.00:0.02".into(),
             voronoi_samples: 8,
+            lloyd_samples: 4,
+            spv_samples: 8,
         }
     }
 
@@ -92,6 +98,8 @@ impl Preset {
             cells_voronoi: 100,
             p0_voronoi: "p0=3.70:4.00:0.02".into(),
             voronoi_samples: 16,
+            lloyd_samples: 4,
+            spv_samples: 4,
         }
     }
 
@@ -127,8 +135,8 @@ impl Preset {
 
     /// The preparation studies of both vertex models: the same sweeps from Voronoi starts relaxed
     /// by [`PREPARATION_LLOYD`] Lloyd steps (the main sweeps use the default, 5), and prepared the
-    /// paper's way, by [`PREPARATION_SPV`] steps of SPV dynamics from the random centres; at most
-    /// 4 seeds.
+    /// paper's way, by [`PREPARATION_SPV`] steps of SPV dynamics from the random centres;
+    /// [`Preset::lloyd_samples`] and [`Preset::spv_samples`] seeds.
     fn preparation_sweeps(&self) -> Result<Vec<Sweep>, ModelError> {
         use crate::model::voronoi::spv::SpvOptions;
         let mut out = Vec::new();
@@ -139,12 +147,9 @@ impl Preset {
                     .map(|&n| (0, Some(SpvOptions { steps: n, ..Default::default() }))),
             );
             for (lloyd, spv) in preps {
-                let mut sw = Sweep::new(
-                    kind,
-                    Some(ParamRange::parse(range)?),
-                    self.samples.min(4),
-                    self.cells_vertex,
-                )?;
+                let seeds = if spv.is_some() { self.spv_samples } else { self.lloyd_samples };
+                let mut sw =
+                    Sweep::new(kind, Some(ParamRange::parse(range)?), seeds, self.cells_vertex)?;
                 (sw.lloyd, sw.spv) = (lloyd, spv);
                 out.push(sw);
             }
