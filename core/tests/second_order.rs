@@ -521,10 +521,7 @@ mod proper {
             let found = proper_combination(&forms, &signs, 1e-9).unwrap();
             if let Some((c, l)) = &found.certificate {
                 outcomes[0] += 1;
-                // Proper to rounding, as the search defines it: a . c >= -1e-12 max |a_i|.
-                let size = |a: &[f64]| a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                let worst = signs.iter().map(|a| dot(a, c) / size(a)).fold(f64::INFINITY, f64::min);
-                assert!(worst >= -1e-12, "seed {seed}: {c:?}, a . c / max |a| = {worst:e}");
+                assert!(signs.iter().all(|a| dot(a, c) >= -1e-12), "seed {seed}: {c:?}");
                 assert!(*l > 0.0 && (lambda_min(&forms, c) - l).abs() < 1e-12);
                 assert!(found.bound >= *l * (1.0 - 1e-9), "the bound is above what is reached");
             } else {

@@ -92,8 +92,34 @@ pub fn proper_combination(
     Ok(ProperSearch { certificate, bound })
 }
 
-/// The point of conv{atoms} + cone{signs} nearest the origin.
+/// The point of conv{atoms} + cone{signs} nearest the origin, with a_r . w >= 0 for every sign
+/// row a_r ([`proper_side`]).
 fn nearest_point(atoms: &[Vec<f64>], signs: &[Vec<f64>]) -> Vec<f64> {
+    let w = nearest_point_solved(atoms, signs);
+    proper_side(w, signs)
+}
+
+/// The nearest point w satisfies a_r . w >= 0 exactly (w + t a_r is in the set for t >= 0), but
+/// the solve's rounding, relative to |w|, can leave a_r . w slightly negative, and w / |w| is
+/// then improper by as much. Adding t a_r with t = -a_r . w / |a_r|^2 (for each such row, twice
+/// over, since one row's step can move another's product) keeps w in the set and on the proper
+/// side, moving it by the rounding alone.
+fn proper_side(mut w: Vec<f64>, signs: &[Vec<f64>]) -> Vec<f64> {
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    for _ in 0..2 {
+        for a in signs {
+            let (aw, aa) = (dot(a, &w), dot(a, a));
+            if aw < 0.0 && aa > 0.0 {
+                let t = -aw / aa;
+                w.iter_mut().zip(a).for_each(|(wi, ai)| *wi += t * ai);
+            }
+        }
+    }
+    w
+}
+
+/// [`nearest_point`] as the least-squares solve gives it.
+fn nearest_point_solved(atoms: &[Vec<f64>], signs: &[Vec<f64>]) -> Vec<f64> {
     let k = atoms[0].len();
     let scale = atoms.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs())).max(f64::MIN_POSITIVE);
     let rho = 1e4 * scale;
