@@ -1,19 +1,10 @@
 //! Assembly of R and H (with Gram, P and the parameter blocks) for large spring networks.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
-use rigidity_core::{Order, System};
+use rigidity_core::Order;
 
-fn network(n: usize) -> System {
-    let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le = LeesEdwards::square(side, coords.len());
-    System::builder(coords, 2)
-        .parameter("gamma", 0.0)
-        .parameter("dilation", 0.0)
-        .constraints(HandSpringSet::new(springs, le, 2.0))
-        .build()
-        .unwrap()
-}
+mod common;
+use common::network;
 
 fn assembly(c: &mut Criterion) {
     let mut g = c.benchmark_group("assembly");

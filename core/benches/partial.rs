@@ -4,20 +4,13 @@
 //! many zeros, from eigenpairs and by inertia: the Laplacian of r disjoint rings (r exact zeros).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rigidity_core::constraint::spring::{triangulated_lattice, HandSpringSet, LeesEdwards};
 use rigidity_core::linalg::partial::{lowest_eigenpairs, PartialMethod, PartialOptions};
-use rigidity_core::System;
+
+mod common;
+use common::network;
 
 fn hessian(n: usize) -> rigidity_core::faer::sparse::SparseColMat<usize, f64> {
-    let (coords, springs, side) = triangulated_lattice(n, 0.2, 0.9, 1);
-    let le = LeesEdwards::square(side, coords.len());
-    let system = System::builder(coords, 2)
-        .parameter("gamma", 0.0)
-        .parameter("dilation", 0.0)
-        .constraints(HandSpringSet::new(springs, le, 2.0))
-        .build()
-        .unwrap();
-    system.assemble().unwrap().hessian
+    network(n).assemble().unwrap().hessian
 }
 
 fn partial(c: &mut Criterion) {

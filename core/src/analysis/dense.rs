@@ -1,7 +1,8 @@
 //! The dense analysis: every eigenvalue of H, R^T R (or R R^T) and P by dense
 //! eigendecompositions, as the paper computes them.
 //!
-//! The three spectra need eigenvalues only. The zero modes and self stresses are the null spaces
+//! The three spectra need eigenvalues only; H's and P's are computed side by side
+//! ([`eigenvalues_of_pair`]), and beside them R's spectrum and the null spaces. The zero modes and self stresses are the null spaces
 //! those eigenvalues count, found by inverse iteration on the sparse Gram matrices ([`modes`]); G
 //! by one solve when the trivial motions are H's only zero modes (a sparse Cholesky one with them
 //! held where H is positive definite on the rest, a dense LU one otherwise), and from H's
@@ -26,7 +27,9 @@ use crate::analysis::{
     case_inputs, one_signed, Analysis, AnalysisOptions, Clock, Method, SecondOrder, Spectrum,
 };
 use crate::error::Result;
-use crate::linalg::eigen::{column, eigh, norm_inf, symmetric_times_dense, Eigen};
+use crate::linalg::eigen::{
+    column, eigenvalues_of_pair, eigh, norm_inf, symmetric_times_dense, Eigen,
+};
 use crate::system::assembly::{Assembly, Evaluation};
 use crate::system::System;
 
@@ -48,23 +51,36 @@ pub(super) fn analyze_dense(
     let undeclared = check_trivial_motions(&asm.rigidity, system)?;
     let restricted = active.restrict(&asm.rigidity);
     let r = restricted.as_ref().unwrap_or(&asm.rigidity);
-    let (mut counts, mut bases, gram_values) =
-        modes(r, &asm.gram, system.trivial_motions(), tol, clear, want)?;
+    // The null spaces and R's spectrum (sparse solves and one decomposition) run beside H's and
+    // P's spectra (two decompositions side by side): none needs another.
+    let h_dense = asm.hessian.to_dense();
+    let p_dense = asm.prestress.to_dense();
+    let trivial = system.trivial_motions();
+    let (found, spectra) = rayon::join(
+        || modes(r, &asm.gram, trivial, tol, clear, want),
+        || {
+            let what = ["the Hessian", "the prestress matrix"];
+            eigenvalues_of_pair(h_dense.as_ref(), p_dense.as_ref(), what)
+        },
+    );
+    drop(p_dense);
+    let (mut counts, mut bases, gram_values) = found?;
+    let (h_values, p_values) = spectra?;
     counts.undeclared_rigid = undeclared;
     bases.self_stresses = active.expand(bases.self_stresses);
     let gram = Spectrum::complete(gram_values, tol, clear);
-    clock.lap(
-        "zero modes",
-        format!("N0 = {}, N_s = {}", counts.rigidity.count, counts.self_stress.count),
-    );
-
-    let h_dense = asm.hessian.to_dense();
-    let h_values = eigh(h_dense.as_ref(), false, "the Hessian")?.values;
     let hessian = Spectrum::complete(h_values, tol, clear);
-    clock.lap("Hessian", format!("{} zero eigenvalues", hessian.zeros.count));
-    let p_values = eigh(asm.prestress.to_dense().as_ref(), false, "the prestress matrix")?.values;
     let prestress = Spectrum::complete(p_values, tol, clear);
-    clock.lap("prestress", format!("{} negative eigenvalues", prestress.negative));
+    clock.lap(
+        "zero modes and spectra",
+        format!(
+            "N0 = {}, N_s = {}; {} zero eigenvalues of H, {} negative of P",
+            counts.rigidity.count,
+            counts.self_stress.count,
+            hessian.zeros.count,
+            prestress.negative
+        ),
+    );
     let mut h_vectors = HessianVectors::new(h_dense);
 
     let shear = match (system.shear_parameter(), system.volume()) {

@@ -28,8 +28,8 @@ use faer::{Mat, MatRef};
 
 use crate::error::{Result, RigidityError};
 use crate::linalg::eigen::{
-    column, eigh, from_columns, norm_inf, orthonormal_basis, orthonormal_basis_abs,
-    sparse_times_dense,
+    column, eigenvalues_on_one_thread, eigh, from_columns, norm_inf, orthonormal_basis,
+    orthonormal_basis_abs, sparse_times_dense,
 };
 use crate::linalg::ldlt::ShiftedLdlt;
 use crate::linalg::partial::{null_space, NullSpectrum};
@@ -216,9 +216,9 @@ pub fn modes(
 ) -> Result<(ModeCounts, ModeBases, Vec<f64>)> {
     let (m, n) = (rigidity.nrows(), rigidity.ncols());
     let smaller = if n <= m {
-        eigh(gram.to_dense().as_ref(), false, "the Gram term R^T R")?.values
+        eigenvalues_on_one_thread(gram.to_dense().as_ref(), "the Gram term R^T R")?
     } else {
-        eigh(outer_gram(rigidity).as_ref(), false, "R R^T")?.values
+        eigenvalues_on_one_thread(outer_gram(rigidity).as_ref(), "R R^T")?
     };
     let mut counts = ModeCounts::from_smaller_gram(&smaller, n, m, tolerance, clear_ratio);
     let (gram_values, left_values) = if n <= m {

@@ -1,6 +1,7 @@
 //! Linear algebra on the system's matrices.
 //!
-//! * [`eigen`]: dense symmetric eigendecompositions (values only or with vectors), orthonormal
+//! * [`eigen`]: dense symmetric eigendecompositions (values only or with vectors), spectra by a
+//!   two-stage reduction and a root-free QL iteration where two run side by side, orthonormal
 //!   bases, and the sparse-times-dense products the analysis needs;
 //! * [`sparse`]: R R^T from R, and a symmetric matrix's spectral scale by power iteration;
 //! * [`cholesky`]: sparse Cholesky factorisations of A - sigma I at any number of shifts, sharing

@@ -1,11 +1,54 @@
 //! Dense symmetric eigendecompositions (faer's `self_adjoint_eigen` and
 //! `self_adjoint_eigenvalues`, retried under a symmetric permutation when the tridiagonal
-//! iteration does not converge), orthonormal bases, and sparse-times-dense products.
+//! iteration does not converge), the spectra of two matrices side by side ([`two_stage`]),
+//! orthonormal bases, and sparse-times-dense products.
 
 use faer::sparse::SparseColMat;
-use faer::{Mat, MatRef, Side};
+use faer::{Mat, MatRef, Par, Side};
 
 use crate::error::{Result, RigidityError};
+
+pub mod pwk;
+pub mod two_stage;
+
+/// From this order on, [`eigenvalues_of_pair`] reduces each matrix in two stages.
+pub const TWO_STAGE_MIN: usize = 512;
+
+/// The eigenvalues of the symmetric `a` and `b` (lower triangles read), each ascending, computed
+/// side by side on rayon's pool, one matrix per thread; `what` names them for the error.
+///
+/// faer's one-stage tridiagonalisation is bound by memory, so two of them at once take as long
+/// as one after the other; the two-stage reduction ([`two_stage`]) does most of its work in
+/// matrix products and runs two at once in about the time of one. From [`TWO_STAGE_MIN`] on each
+/// matrix takes that path on its own thread (faer's kernels sequential inside it, so the result
+/// does not depend on the number of threads); below it, and wherever the two-stage path fails,
+/// each is [`eigh`]'s values-only decomposition.
+pub fn eigenvalues_of_pair(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    what: [&str; 2],
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let (x, y) = rayon::join(
+        || eigenvalues_on_one_thread(a, what[0]),
+        || eigenvalues_on_one_thread(b, what[1]),
+    );
+    Ok((x?, y?))
+}
+
+/// The eigenvalues of the symmetric `a` (lower triangle read), ascending, for a caller that
+/// runs other work beside it: from [`TWO_STAGE_MIN`] on by the two-stage reduction with faer's
+/// kernels sequential (one thread, bound by arithmetic rather than memory), below it and where
+/// that fails by [`eigh`]'s values-only decomposition. `what` names the matrix for the error.
+pub fn eigenvalues_on_one_thread(a: MatRef<'_, f64>, what: &str) -> Result<Vec<f64>> {
+    if a.nrows() >= TWO_STAGE_MIN {
+        if let Some(values) = two_stage::eigenvalues(a, Par::Seq) {
+            if values.iter().all(|v| v.is_finite()) {
+                return Ok(values);
+            }
+        }
+    }
+    Ok(eigh(a, false, what)?.values)
+}
 
 /// Eigenvalues in ascending order, with the eigenvectors as columns if asked for.
 #[derive(Debug, Clone)]
@@ -325,11 +368,11 @@ pub fn max_abs_diagonal(a: &SparseColMat<usize, f64>) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A symmetric matrix U diag(spectrum) U^T with a random orthogonal U (Householder products).
-    fn with_spectrum(spectrum: &[f64], seed: u64) -> Mat<f64> {
+    pub(crate) fn with_spectrum(spectrum: &[f64], seed: u64) -> Mat<f64> {
         let n = spectrum.len();
         let mut rng = crate::random::SplitMix64::new(seed);
         let mut q = Mat::<f64>::identity(n, n);
@@ -348,17 +391,22 @@ mod tests {
         Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
     }
 
-    /// Spectra a Hessian has: a large null space, clusters, a graded range, a negative tail;
-    /// on both sides of the sizes where the reduction goes parallel.
+    /// Spectra a Hessian has, of order n: a large null space, clusters, a graded range, a
+    /// negative tail.
+    pub(crate) fn hard_spectra(n: usize) -> Vec<Vec<f64>> {
+        vec![
+            (0..n).map(|i| if i < n / 3 { 0.0 } else { 1.0 + i as f64 / n as f64 }).collect(),
+            (0..n).map(|i| if i % 2 == 0 { 1.0 } else { 1.0 + 1e-12 * i as f64 }).collect(),
+            (0..n).map(|i| 10f64.powf(-9.0 + 9.0 * i as f64 / n.max(2) as f64)).collect(),
+            (0..n).map(|i| -1e-3 + i as f64 * 2.0 / n as f64).collect(),
+        ]
+    }
+
+    /// The [`hard_spectra`], on both sides of the sizes where the reduction goes parallel.
     #[test]
     fn eigh_recovers_hard_spectra() {
         for &n in &[1usize, 2, 5, 64, 150, 401, 600] {
-            let spectra: Vec<Vec<f64>> = vec![
-                (0..n).map(|i| if i < n / 3 { 0.0 } else { 1.0 + i as f64 / n as f64 }).collect(),
-                (0..n).map(|i| if i % 2 == 0 { 1.0 } else { 1.0 + 1e-12 * i as f64 }).collect(),
-                (0..n).map(|i| 10f64.powf(-9.0 + 9.0 * i as f64 / n.max(2) as f64)).collect(),
-                (0..n).map(|i| -1e-3 + i as f64 * 2.0 / n as f64).collect(),
-            ];
+            let spectra = hard_spectra(n);
             for (k, spectrum) in spectra.iter().enumerate() {
                 let a = with_spectrum(spectrum, 11 + k as u64);
                 let e = eigh(a.as_ref(), true, "test").unwrap();
