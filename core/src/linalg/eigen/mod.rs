@@ -391,6 +391,19 @@ pub(crate) mod tests {
         Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]))
     }
 
+    /// `got` is the spectrum `want` (in any order) to 1e-13 n of its scale.
+    pub(crate) fn assert_spectrum(got: &[f64], want: &[f64], what: &str) {
+        let mut want = want.to_vec();
+        want.sort_by(f64::total_cmp);
+        let n = want.len();
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        let tol = 1e-13 * n.max(8) as f64 * scale;
+        assert_eq!(got.len(), n, "{what}: {} eigenvalues, not {n}", got.len());
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!((g - w).abs() < tol, "{what}: eigenvalue {i} is {g:e}, not {w:e}");
+        }
+    }
+
     /// Spectra a Hessian has, of order n: a large null space, clusters, a graded range, a
     /// negative tail.
     pub(crate) fn hard_spectra(n: usize) -> Vec<Vec<f64>> {
@@ -433,6 +446,22 @@ pub(crate) mod tests {
                     assert!((a - b).abs() < tol, "n {n} spectrum {k}: values-only eigenvalue {i} is {a:e}, with vectors {b:e}");
                 }
             }
+        }
+    }
+
+    /// The pair's spectra are each matrix's own, on both sides of the order where it switches
+    /// to two stages, with the parallel first stage giving the same values as the sequential.
+    #[test]
+    fn a_pair_has_each_matrix_spectrum() {
+        for &n in &[40usize, TWO_STAGE_MIN + 3] {
+            let s1: Vec<f64> = (0..n).map(|i| if i < n / 4 { 0.0 } else { i as f64 }).collect();
+            let s2: Vec<f64> = (0..n).map(|i| (i as f64 - 10.0) * 1e-3).collect();
+            let (a, b) = (with_spectrum(&s1, 3), with_spectrum(&s2, 4));
+            let (x, y) = eigenvalues_of_pair(a.as_ref(), b.as_ref(), ["a", "b"]).unwrap();
+            assert_spectrum(&x, &s1, &format!("n {n}: the first"));
+            assert_spectrum(&y, &s2, &format!("n {n}: the second"));
+            let parallel = two_stage::eigenvalues(b.as_ref(), Par::rayon(4)).unwrap();
+            assert_spectrum(&parallel, &s2, &format!("n {n}: the parallel first stage"));
         }
     }
 }

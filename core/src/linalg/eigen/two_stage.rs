@@ -42,17 +42,31 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 /// The band's half-width after the first stage.
 pub const BANDWIDTH: usize = 32;
 
-/// The eigenvalues of the symmetric `a` (its lower triangle is read), ascending; `None` if the
-/// tridiagonal QR iteration did not converge.
+/// The eigenvalues of the symmetric `a` (its lower triangle is read), ascending; `None` if an
+/// entry is not finite or the QL iteration did not converge. `par` is the first stage's
+/// parallelism (its matrix products).
+///
+/// The matrix is first scaled by the power of two that brings its largest entry near 1, an exact
+/// operation, so that the reflectors' sums of squares neither overflow nor underflow.
 pub fn eigenvalues(a: MatRef<'_, f64>, par: Par) -> Option<Vec<f64>> {
     let n = a.nrows();
+    let largest =
+        (0..n).flat_map(|j| (j..n).map(move |i| (i, j))).try_fold(0.0f64, |m, (i, j)| {
+            let v = a[(i, j)];
+            v.is_finite().then(|| m.max(v.abs()))
+        })?;
+    if largest == 0.0 {
+        return Some(vec![0.0; n]);
+    }
+    let scale = 2f64.powi(-largest.log2().round().clamp(-1000.0, 1000.0) as i32);
     let b = BANDWIDTH.min(n.saturating_sub(1)).max(1);
-    let mut lower = a.to_owned();
+    let mut lower = Mat::from_fn(n, n, |i, j| if i >= j { scale * a[(i, j)] } else { 0.0 });
     reduce_to_band(lower.as_mut(), b, par);
     let mut band = Band::from_lower(lower.as_ref(), b);
     drop(lower);
     let (diag, sub) = pulp::Arch::new().dispatch(Tridiagonalise(&mut band));
-    super::pwk::eigenvalues(&diag, &sub)
+    let values = super::pwk::eigenvalues(&diag, &sub)?;
+    Some(values.into_iter().map(|v| v / scale).collect())
 }
 
 /// A Householder reflector I - tau v v^T with v[0] = 1 that maps x to (beta, 0, ..., 0), as
@@ -81,7 +95,7 @@ fn reduce_to_band(mut a: MatMut<'_, f64>, b: usize, par: Par) {
     let mut j = 0;
     while j + b + 1 < n {
         let (i0, m) = (j + b, n - j - b);
-        let (v, t) = panel_qr(a.rb_mut().submatrix_mut(i0, j, m, b), Par::Seq);
+        let (v, t) = panel_qr(a.rb_mut().submatrix_mut(i0, j, m, b));
         two_sided_update(a.rb_mut().submatrix_mut(i0, i0, m, m), v.as_ref(), t.as_ref(), par);
         j += b;
     }
@@ -89,8 +103,10 @@ fn reduce_to_band(mut a: MatMut<'_, f64>, b: usize, par: Par) {
 
 /// Householder QR of the m x w `panel` in place by faer (R above, zeros below); returns the
 /// reflectors' vectors V (m x k, unit lower trapezoidal, k = min(m, w)) and the upper triangular
-/// T with Q = I - V T V^T. faer's factor F has Q = I - V F^{-1} V^T, so T = F^{-1}.
-fn panel_qr(mut panel: MatMut<'_, f64>, par: Par) -> (Mat<f64>, Mat<f64>) {
+/// T with Q = I - V T V^T. faer's factor F has Q = I - V F^{-1} V^T, so T = F^{-1}. The panel
+/// is narrow, so its QR runs on one thread.
+fn panel_qr(mut panel: MatMut<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+    let par = Par::Seq;
     let (m, w) = (panel.nrows(), panel.ncols());
     let k = m.min(w);
     let mut factor = Mat::<f64>::zeros(k, k);
@@ -301,20 +317,7 @@ fn axpy(a: &mut [f64], s: f64, b: &[f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::eigen::tests::{hard_spectra, with_spectrum};
-    use crate::linalg::eigen::{eigenvalues_of_pair, TWO_STAGE_MIN};
-
-    fn assert_spectrum(got: &[f64], want: &[f64], what: &str) {
-        let mut want = want.to_vec();
-        want.sort_by(f64::total_cmp);
-        let n = want.len();
-        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-        let tol = 1e-13 * n.max(8) as f64 * scale;
-        assert_eq!(got.len(), n, "{what}: {} eigenvalues, not {n}", got.len());
-        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
-            assert!((g - w).abs() < tol, "{what}: eigenvalue {i} is {g:e}, not {w:e}");
-        }
-    }
+    use crate::linalg::eigen::tests::{assert_spectrum, hard_spectra, with_spectrum};
 
     /// The hard spectra (a large null space, clusters, a graded range, a negative tail), on
     /// orders around the band's width and its multiples, where the panels and the sweeps end.
@@ -369,19 +372,30 @@ mod tests {
         assert_spectrum(&eigenvalues(lap.as_ref(), Par::Seq).unwrap(), &want, "Laplacian");
     }
 
-    /// The pair's spectra are each matrix's own, on both sides of the order where it switches
-    /// to two stages, with the parallel first stage giving the same values as the sequential.
+    /// Matrices of entries near 1e-200 and 1e200, whose squares leave the range of f64, have the
+    /// spectrum scaled; a non-finite entry gives `None`.
     #[test]
-    fn a_pair_has_each_matrix_spectrum() {
-        for &n in &[40usize, TWO_STAGE_MIN + 3] {
-            let s1: Vec<f64> = (0..n).map(|i| if i < n / 4 { 0.0 } else { i as f64 }).collect();
-            let s2: Vec<f64> = (0..n).map(|i| (i as f64 - 10.0) * 1e-3).collect();
-            let (a, b) = (with_spectrum(&s1, 3), with_spectrum(&s2, 4));
-            let (x, y) = eigenvalues_of_pair(a.as_ref(), b.as_ref(), ["a", "b"]).unwrap();
-            assert_spectrum(&x, &s1, &format!("n {n}: the first"));
-            assert_spectrum(&y, &s2, &format!("n {n}: the second"));
-            let parallel = eigenvalues(b.as_ref(), Par::rayon(4)).unwrap();
-            assert_spectrum(&parallel, &s2, &format!("n {n}: the parallel first stage"));
+    fn two_stage_scales_tiny_and_huge_matrices() {
+        let n = 90;
+        let spectrum: Vec<f64> =
+            (0..n).map(|i| if i < 20 { 0.0 } else { i as f64 - 30.0 }).collect();
+        let a = with_spectrum(&spectrum, 9);
+        for scale in [1e-200, 1e200, 3e-310] {
+            let scaled = Mat::from_fn(n, n, |i, j| scale * a[(i, j)]);
+            let mut want: Vec<f64> = spectrum.iter().map(|v| scale * v).collect();
+            want.sort_by(f64::total_cmp);
+            let got = eigenvalues(scaled.as_ref(), Par::Seq).unwrap();
+            if scale > 1e-300 {
+                assert_spectrum(&got, &want, &format!("scaled by {scale:e}"));
+            } else {
+                // Subnormal entries carry few digits; the spectrum is right to their precision.
+                let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(got.iter().zip(&want).all(|(g, w)| (g - w).abs() <= 1e-3 * top), "{got:?}");
+            }
         }
+        let mut bad = a.clone();
+        bad[(5, 3)] = f64::NAN;
+        assert!(eigenvalues(bad.as_ref(), Par::Seq).is_none());
+        assert_eq!(eigenvalues(Mat::<f64>::zeros(4, 4).as_ref(), Par::Seq).unwrap(), vec![0.0; 4]);
     }
 }
