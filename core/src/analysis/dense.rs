@@ -2,14 +2,15 @@
 //! eigendecompositions, as the paper computes them.
 //!
 //! The three spectra need eigenvalues only; H's and P's are computed side by side
-//! ([`eigenvalues_of_pair`]), and beside them R's spectrum and the null spaces. The zero modes and self stresses are the null spaces
-//! those eigenvalues count, found by inverse iteration on the sparse Gram matrices ([`modes`]); G
-//! by one solve when the trivial motions are H's only zero modes (a sparse Cholesky one with them
-//! held where H is positive definite on the rest, a dense LU one otherwise), and from H's
-//! eigenpairs where H has more zero modes; the eigenvectors of H are formed only when something
-//! needs them (that G, the quartic probe, or the caller). The second-order test forms one m x m
-//! matrix per self stress; above 2^27 entries together it is left undetermined with their size,
-//! as no estimate made before the counts can foresee them.
+//! ([`eigenvalues_of_pair`]), and beside them R's spectrum and the null spaces. The zero modes
+//! and self stresses are the null spaces those eigenvalues count, found by inverse iteration on
+//! the sparse Gram matrices ([`modes`]); G by one solve when the trivial motions are H's only
+//! zero modes (a sparse Cholesky one with them held where H is positive definite on the rest, a
+//! dense LU one otherwise), and from H's eigenpairs where H has more zero modes; the
+//! eigenvectors of H are formed only when something needs them (that G, the quartic probe, or
+//! the caller). The second-order test forms one m x m matrix per self stress; above 2^27
+//! entries together it is left undetermined with their size, as no estimate made before the
+//! counts can foresee them.
 
 use faer::sparse::SparseColMat;
 use faer::Mat;
