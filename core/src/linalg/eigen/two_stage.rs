@@ -293,6 +293,8 @@ impl pulp::WithSimd for Tridiagonalise<'_> {
     }
 }
 
+/// a . b in eight partial sums, so that it vectorises inside the dispatch (the crate's
+/// [`super::dot`] sums in order, and its results elsewhere keep their bits).
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
