@@ -196,7 +196,8 @@ impl Band {
     fn tridiagonalise(&mut self) -> (Vec<f64>, Vec<f64>) {
         let (n, b) = (self.n, self.b);
         let v = &mut vec![0.0; b][..];
-        let w = &mut vec![0.0; 2 * b][..];
+        // Work space for one reflector: its block's A v, then the rows below it times v (b each).
+        let w = &mut vec![0.0; b][..];
         for k in 0..n.saturating_sub(2) {
             // The first reflector: column k, rows k+1 ..= k+b.
             let (r1, r2) = (k + 1, (k + b).min(n - 1));
@@ -244,8 +245,7 @@ impl Band {
         let len = v.len();
         // Diagonal block: w = tau A v, w += alpha v with alpha = -tau (w . v) / 2, then
         // A -= v w^T + w v^T.
-        let w = &mut w[..len.max(self.b)];
-        w.iter_mut().for_each(|e| *e = 0.0);
+        w[..len].iter_mut().for_each(|e| *e = 0.0);
         for jj in 0..len {
             let col = self.segment(r1 + jj, r1 + jj..r2 + 1);
             w[jj] += col[0] * v[jj] + dot(&col[1..], &v[jj + 1..]);
